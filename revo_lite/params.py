@@ -72,8 +72,9 @@ class VehicleParams:
     # mild understeer (K_us ~ 0.8 deg/g), as for a production SUV.
     cornering_coeff_front_per_rad: float = 8.0
     cornering_coeff_rear_per_rad: float = 9.0
-    # A tyre slides when its force demand reaches the friction circle mu * F_z; the vehicle
-    # counts as sliding when a tyre is saturated with a slip angle beyond this limit.
+    # A tyre is saturated when its force demand reaches the friction circle mu * F_z; the
+    # vehicle counts as sliding when both tyres of an axle are saturated and the axle's slip
+    # angle is beyond this limit (well past the peak of the tyre curve).
     slide_slip_limit_rad: float = math.radians(8.0)
 
     def __post_init__(self) -> None:

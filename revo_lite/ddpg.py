@@ -1,0 +1,455 @@
+"""DDPG, from scratch: Deep Deterministic Policy Gradient (Lillicrap et al. 2015).
+
+Reference: T. P. Lillicrap, J. J. Hunt, A. Pritzel, N. Heess, T. Erez, Y. Tassa, D. Silver,
+D. Wierstra, "Continuous control with deep reinforcement learning", arXiv:1509.02971.
+
+Algorithm 1 of the paper (the tags [1]..[15] are repeated in the code below):
+
+    [1]  randomly initialise critic Q(s, a | theta_Q) and actor mu(s | theta_mu)
+    [2]  initialise target networks Q', mu' with theta_Q' <- theta_Q, theta_mu' <- theta_mu
+    [3]  initialise replay buffer R
+    [4]  for episode = 1..M:
+    [5]      initialise a random process N for action exploration
+    [6]      receive initial observation s_1
+    [7]      for t = 1..T:
+    [8]          select a_t = mu(s_t | theta_mu) + N_t   (current policy + exploration noise)
+    [9]          execute a_t, observe reward r_t and new state s_{t+1}
+    [10]         store transition (s_t, a_t, r_t, s_{t+1}) in R
+    [11]         sample a random minibatch of N transitions (s_i, a_i, r_i, s_{i+1}) from R
+    [12]         set y_i = r_i + gamma Q'(s_{i+1}, mu'(s_{i+1} | theta_mu') | theta_Q')
+    [13]         update the critic by minimising L = 1/N sum_i (y_i - Q(s_i, a_i | theta_Q))^2
+    [14]         update the actor with the sampled policy gradient
+                     grad_theta_mu J ~ 1/N sum_i grad_a Q(s, a | theta_Q)|_{s=s_i, a=mu(s_i)}
+                                                 grad_theta_mu mu(s | theta_mu)|_{s_i}
+    [15]         update the targets: theta_Q' <- tau theta_Q + (1 - tau) theta_Q'
+                                     theta_mu' <- tau theta_mu + (1 - tau) theta_mu'
+
+What this implementation adds, and why:
+
+* [12] uses y_i = r_i + gamma (1 - terminated_i) Q'(...): no bootstrap from a terminal state,
+  but *do* bootstrap through a time-limit truncation (gymnasium's ``truncated``), which
+  ends the episode without ending the task. The buffer stores ``terminated`` only.
+* [8] acts in unit space [-1, 1]^act_dim (tanh actor, noise, clipping) and maps affinely onto
+  the env's ``Box(low, high)``, so every action sent to the env is inside the action space.
+* A warm-up of ``config.warmup_steps`` env steps with uniform random actions (or a given
+  ``warmup_policy``, e.g. a prior controller) and no updates; then ``updates_per_step``
+  repetitions of [11]-[15] after every env step.
+* Each env episode is reset with a seed drawn from the agent's RNG. Together with one numpy
+  Generator for all randomness (noise, sampling, warm-up actions) and seeded initialisation,
+  this makes a run bitwise reproducible on CPU, and lets a checkpoint resume mid-episode: the
+  env is brought back by resetting with the episode's seed and replaying its actions.
+
+Checkpoints (``agent.save`` / ``DDPG.load``) hold *everything*: config, the four networks,
+both Adam states, the update count, the numpy RNG state, the OU state, the whole replay
+buffer (filled part), and the training-loop state ``TrainState`` (env step count, updates
+still owed to the current env step, current observation, episode seed and actions so far,
+episode return so far, and the recorded history of returns and losses). So
+``train(N)`` == ``train(N/2); save; load; train(N)`` bitwise. A 1e6-transition buffer with
+small observations is a few tens of MB on disk.
+
+Threads: ``train`` calls ``torch.set_num_threads(config.torch_threads)`` (default 1) - a
+process-wide setting. With batch 64-256 and 400/300 nets on a 2-core CPU, one thread was
+faster than two (measured in benchmarks/bench_ddpg_update.py); set ``torch_threads=None`` to
+leave torch's choice alone.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from revo_lite.ddpg_config import DDPGConfig
+from revo_lite.ddpg_parts import (
+    Actor,
+    Critic,
+    GaussianNoise,
+    OUNoise,
+    ReplayBuffer,
+    critic_target,
+    soft_update,
+)
+
+__all__ = [
+    "DDPG",
+    "DDPGConfig",
+    "GaussianNoise",
+    "OUNoise",
+    "ReplayBuffer",
+    "TrainState",
+    "critic_target",
+    "evaluate",
+    "soft_update",
+    "train",
+]
+
+CHECKPOINT_FORMAT = "revo_lite.ddpg/1"
+_NETS = ("actor", "critic", "actor_targ", "critic_targ")
+_OPTIMIZERS = ("actor_opt", "critic_opt")
+
+
+@dataclass
+class TrainState:
+    """Where the training loop is: all it needs to continue exactly (saved in checkpoints)."""
+
+    env_steps: int = 0  # env steps taken so far, warm-up included
+    pending_updates: int = 0  # updates still owed to the last env step (> 0 only mid-step)
+    obs: np.ndarray | None = None  # current observation s_t; None before the first episode
+    episode_seed: int = 0  # seed of env.reset() for the current episode
+    episode_actions: list = field(default_factory=list)  # env actions of the current episode
+    episode_return: float = 0.0  # sum of rewards of the current episode so far
+    episode_returns: list = field(default_factory=list)  # returns of finished episodes
+    episode_lengths: list = field(default_factory=list)  # lengths of finished episodes
+    critic_losses: list = field(default_factory=list)  # critic loss of every update
+    actor_losses: list = field(default_factory=list)  # actor loss of every update
+
+    def history(self) -> dict[str, list]:
+        """The training curve: copies of the recorded lists."""
+        return {
+            "episode_returns": list(self.episode_returns),
+            "episode_lengths": list(self.episode_lengths),
+            "critic_loss": list(self.critic_losses),
+            "actor_loss": list(self.actor_losses),
+        }
+
+
+class DDPG:
+    """The DDPG agent: actor, critic, their targets, optimisers, replay buffer and noise."""
+
+    def __init__(
+        self,
+        obs_dim: int,
+        action_low: np.ndarray,
+        action_high: np.ndarray,
+        config: DDPGConfig,
+        seed: int,
+    ) -> None:
+        self.action_low = np.asarray(action_low).reshape(-1)
+        self.action_high = np.asarray(action_high).reshape(-1)
+        if not (np.all(np.isfinite(self.action_low)) and np.all(np.isfinite(self.action_high))):
+            raise ValueError("action bounds must be finite (the tanh actor is rescaled to them)")
+        if not np.all(self.action_high > self.action_low):
+            raise ValueError("action_high must be > action_low in every dimension")
+        self.obs_dim, self.act_dim = int(obs_dim), self.action_low.size
+        self.config, self.seed = config, int(seed)
+        cfg = config
+
+        # All randomness after initialisation comes from this one generator (saved in checkpoints).
+        self.rng = np.random.default_rng(seed)
+        init_gen = torch.Generator().manual_seed(seed)  # network init, no global torch state
+
+        # [1] actor mu(s | theta_mu) and critic Q(s, a | theta_Q)
+        self.actor = Actor(
+            self.obs_dim, self.act_dim, cfg.hidden_sizes, cfg.batch_norm, cfg.final_layer_init,
+            init_gen,
+        )  # fmt: skip
+        self.critic = Critic(
+            self.obs_dim, self.act_dim, cfg.hidden_sizes, cfg.critic_action_layer,
+            cfg.batch_norm, cfg.final_layer_init, init_gen,
+        )  # fmt: skip
+        # [2] targets start as exact copies: theta' <- theta. They are never trained directly.
+        self.actor_targ = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
+        for net in (self.actor, self.critic, self.actor_targ, self.critic_targ):
+            net.eval()  # batch norm uses running stats except inside update()
+
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr)
+        self.critic_opt = torch.optim.Adam(
+            self.critic.parameters(), lr=cfg.critic_lr, weight_decay=cfg.critic_weight_decay
+        )
+        self.buffer = ReplayBuffer(self.obs_dim, self.act_dim, cfg.buffer_size)  # [3]
+        if cfg.noise == "ou":
+            self.noise = OUNoise(self.act_dim, self.rng, cfg.ou_theta, cfg.noise_sigma, cfg.ou_dt)
+        else:
+            self.noise = GaussianNoise(self.act_dim, self.rng, cfg.noise_sigma)
+        self.n_updates = 0
+        self.train_state = TrainState()
+
+    @classmethod
+    def from_env(cls, env: gym.Env, config: DDPGConfig, seed: int) -> DDPG:
+        """An agent sized for ``env`` (1-D Box observations, Box actions with finite bounds)."""
+        obs_space, act_space = env.observation_space, env.action_space
+        if not (isinstance(obs_space, gym.spaces.Box) and len(obs_space.shape) == 1):
+            raise ValueError(f"need a 1-D Box observation space, got {obs_space}")
+        if not isinstance(act_space, gym.spaces.Box):
+            raise ValueError(f"DDPG needs a Box action space, got {act_space}")
+        return cls(obs_space.shape[0], act_space.low, act_space.high, config, seed)
+
+    # ---------------------------------------------------------------------------- actions
+    def unit_to_env(self, a_unit: np.ndarray) -> np.ndarray:
+        """[-1, 1] -> [low, high]:  a = low + (u + 1) / 2 * (high - low), clipped, env dtype."""
+        a = self.action_low + (np.asarray(a_unit, np.float64) + 1.0) * 0.5 * (
+            self.action_high - self.action_low
+        )
+        return np.clip(a, self.action_low, self.action_high).astype(self.action_low.dtype)
+
+    def env_to_unit(self, a_env: np.ndarray) -> np.ndarray:
+        """[low, high] -> [-1, 1], the inverse of ``unit_to_env`` (what the critic sees)."""
+        u = (
+            2.0
+            * (np.asarray(a_env, np.float64) - self.action_low)
+            / (self.action_high - self.action_low)
+            - 1.0
+        )
+        return np.clip(u, -1.0, 1.0).astype(np.float32)
+
+    def random_action(self) -> np.ndarray:
+        """Uniform over the action box (warm-up)."""
+        return self.unit_to_env(self.rng.uniform(-1.0, 1.0, self.act_dim))
+
+    def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
+        """[8] a = mu(s) (+ N if ``explore``), inside the action box.
+
+        ``obs`` of shape (obs_dim,) gives (act_dim,); (B, obs_dim) gives (B, act_dim). With
+        ``explore`` each call advances the noise process; a batch needs i.i.d. (Gaussian)
+        noise, since one OU process belongs to one trajectory.
+        """
+        obs = np.asarray(obs, dtype=np.float32)
+        single = obs.ndim == 1
+        with torch.no_grad():
+            a = self.actor(torch.as_tensor(obs.reshape(-1, self.obs_dim))).numpy()
+        if explore:
+            if single:
+                noise = self.noise.sample()
+            elif isinstance(self.noise, OUNoise):
+                raise ValueError("OU noise is one process for one trajectory: act one obs")
+            else:
+                noise = np.stack([self.noise.sample() for _ in range(len(a))])
+            a = np.clip(a + noise, -1.0, 1.0)  # noise may leave [-1, 1]; the env must not
+        a_env = self.unit_to_env(a)
+        return a_env[0] if single else a_env
+
+    # ----------------------------------------------------------------------------- update
+    def update(self) -> dict[str, float]:
+        """One DDPG update, lines [11]-[15]. Returns the losses and the mean Q."""
+        cfg = self.config
+        self.actor.train(), self.critic.train()  # only matters with batch norm
+        # [11] sample a random minibatch of N transitions from R
+        b = self.buffer.sample(cfg.batch_size, self.rng)
+        obs, act = torch.from_numpy(b.obs), torch.from_numpy(b.act)
+        reward, next_obs = torch.from_numpy(b.reward), torch.from_numpy(b.next_obs)
+        terminated = torch.from_numpy(b.terminated)
+
+        # [12] y_i = r_i + gamma (1 - terminated_i) Q'(s_{i+1}, mu'(s_{i+1})), no gradient
+        with torch.no_grad():
+            next_q = self.critic_targ(next_obs, self.actor_targ(next_obs))
+            y = critic_target(reward, terminated, next_q, cfg.gamma)
+
+        # [13] critic: minimise L = 1/N sum_i (y_i - Q(s_i, a_i))^2
+        q = self.critic(obs, act)
+        assert q.shape == y.shape == (cfg.batch_size,), (q.shape, y.shape)  # [B] vs [B, 1] bug
+        critic_loss = ((q - y) ** 2).mean()
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_opt.step()
+
+        # [14] actor: ascend Q(s, mu(s)). Minimising -mean Q(s_i, mu(s_i)) lets autograd form
+        # exactly grad_a Q * grad_theta mu. The critic is frozen meanwhile: it only passes the
+        # gradient through (and we save computing its weight gradients).
+        self.critic.requires_grad_(False)
+        actor_loss = -self.critic(obs, self.actor(obs)).mean()
+        self.actor_opt.zero_grad(set_to_none=True)
+        actor_loss.backward()
+        self.actor_opt.step()
+        self.critic.requires_grad_(True)
+
+        # [15] slowly track the learned networks: theta' <- tau theta + (1 - tau) theta'
+        soft_update(self.critic_targ, self.critic, cfg.tau)
+        soft_update(self.actor_targ, self.actor, cfg.tau)
+
+        self.actor.eval(), self.critic.eval()
+        self.n_updates += 1
+        return {
+            "critic_loss": critic_loss.item(),
+            "actor_loss": actor_loss.item(),
+            "q_mean": q.mean().item(),
+        }
+
+    # ------------------------------------------------------------------------ checkpoints
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the complete agent + training state to ``path`` atomically (see module doc)."""
+        st = self.train_state
+        actions = np.asarray(st.episode_actions, dtype=self.action_low.dtype)
+        ckpt = {
+            "format": CHECKPOINT_FORMAT,
+            "config": self.config.to_dict(),
+            "obs_dim": self.obs_dim,
+            "action_low": torch.from_numpy(self.action_low.copy()),
+            "action_high": torch.from_numpy(self.action_high.copy()),
+            "seed": self.seed,
+            **{name: getattr(self, name).state_dict() for name in _NETS + _OPTIMIZERS},
+            "n_updates": self.n_updates,
+            "rng": self.rng.bit_generator.state,
+            "noise": self.noise.state_dict(),
+            "buffer": self.buffer.state_dict(),
+            "train_state": {
+                "env_steps": st.env_steps,
+                "pending_updates": st.pending_updates,
+                "obs": None if st.obs is None else torch.from_numpy(np.array(st.obs)),
+                "episode_seed": st.episode_seed,
+                "episode_actions": torch.from_numpy(actions.reshape(-1, self.act_dim)),
+                "episode_return": st.episode_return,
+                "episode_returns": list(st.episode_returns),
+                "episode_lengths": list(st.episode_lengths),
+                "critic_losses": torch.tensor(st.critic_losses, dtype=torch.float64),
+                "actor_losses": torch.tensor(st.actor_losses, dtype=torch.float64),
+            },
+        }
+        # Atomic write: a crash mid-save leaves the previous checkpoint intact, never half a file.
+        directory = os.path.dirname(os.path.abspath(path))
+        fd, tmp = tempfile.mkstemp(dir=directory, prefix=".ddpg-", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as f:
+                torch.save(ckpt, f)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            os.unlink(tmp)
+            raise
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> DDPG:
+        """The agent saved by ``save``, bitwise identical, ready to act, update or train on."""
+        # weights_only=True: the checkpoint holds only tensors and plain Python values.
+        ckpt = torch.load(path, weights_only=True)
+        if ckpt.get("format") != CHECKPOINT_FORMAT:
+            raise ValueError(f"{path}: not a {CHECKPOINT_FORMAT} checkpoint")
+        config = DDPGConfig(**ckpt["config"])
+        low, high = ckpt["action_low"].numpy(), ckpt["action_high"].numpy()
+        agent = cls(ckpt["obs_dim"], low, high, config, ckpt["seed"])
+        for name in _NETS + _OPTIMIZERS:
+            getattr(agent, name).load_state_dict(ckpt[name])
+        agent.n_updates = ckpt["n_updates"]
+        agent.rng.bit_generator.state = ckpt["rng"]  # noise objects share this generator
+        agent.noise.load_state_dict(ckpt["noise"])
+        agent.buffer.load_state_dict(ckpt["buffer"])
+        s = ckpt["train_state"]
+        agent.train_state = TrainState(
+            env_steps=s["env_steps"],
+            pending_updates=s["pending_updates"],
+            obs=None if s["obs"] is None else s["obs"].numpy(),
+            episode_seed=s["episode_seed"],
+            episode_actions=list(s["episode_actions"].numpy()),
+            episode_return=s["episode_return"],
+            episode_returns=list(s["episode_returns"]),
+            episode_lengths=list(s["episode_lengths"]),
+            critic_losses=s["critic_losses"].tolist(),
+            actor_losses=s["actor_losses"].tolist(),
+        )
+        return agent
+
+
+# ----------------------------------------------------------------------------- training loop
+def _start_episode(env: gym.Env, agent: DDPG) -> np.ndarray:
+    """[5] fresh noise process, [6] initial observation s_1 (env seeded from the agent's RNG)."""
+    st = agent.train_state
+    st.episode_seed = int(agent.rng.integers(2**31 - 1))
+    st.episode_actions, st.episode_return = [], 0.0
+    agent.noise.reset()
+    obs, _ = env.reset(seed=st.episode_seed)
+    st.obs = obs
+    return obs
+
+
+def _replay_episode(env: gym.Env, st: TrainState) -> np.ndarray:
+    """Bring a fresh ``env`` to the saved s_t: reset with the episode seed, replay its actions."""
+    obs, _ = env.reset(seed=st.episode_seed)
+    for action in st.episode_actions:
+        obs, *_ = env.step(action)
+    if not np.array_equal(obs, st.obs):
+        raise RuntimeError("env did not reproduce the saved observation: is it deterministic?")
+    return obs
+
+
+def train(
+    env: gym.Env,
+    agent: DDPG,
+    total_updates: int,
+    *,
+    callback: Callable[[DDPG, int], None] | None = None,
+    warmup_policy: Callable[[np.ndarray], np.ndarray] | None = None,
+    progress: bool = False,
+) -> dict[str, list]:
+    """Train ``agent`` on ``env`` until ``agent.n_updates == total_updates``; return the history.
+
+    ``total_updates`` is a *total*, not an increment: after ``DDPG.load`` the same call
+    continues an interrupted run where it stopped. Env steps = warmup_steps + updates /
+    updates_per_step. ``callback(agent, n_updates)`` runs every ``config.eval_every``
+    updates (to evaluate or ``agent.save``); it must not step ``env`` - use another env to
+    evaluate. ``warmup_policy(obs) -> action`` replaces the uniform random warm-up actions
+    (e.g. a prior controller); for exact resumes it must be deterministic.
+
+    Returns ``TrainState.history()``: episode returns and lengths (exploration on, warm-up
+    included) and the critic / actor loss of every update.
+    """
+    cfg, st = agent.config, agent.train_state
+    if cfg.torch_threads is not None:
+        torch.set_num_threads(cfg.torch_threads)
+    # [4]-[6] put env in the loop's current state: a new episode, or the one we stopped in.
+    obs = _start_episode(env, agent) if st.obs is None else _replay_episode(env, st)
+    bar = tqdm(total=total_updates, initial=agent.n_updates, disable=not progress, desc="DDPG")
+
+    while agent.n_updates < total_updates:
+        if st.pending_updates == 0:  # (non-zero only if we stopped between a step's updates)
+            # [8] a_t = mu(s_t) + N_t; random or prior actions during warm-up
+            if st.env_steps < cfg.warmup_steps:
+                if warmup_policy is None:
+                    action = agent.random_action()
+                else:
+                    action = agent.unit_to_env(agent.env_to_unit(warmup_policy(obs)))  # clip
+            else:
+                action = agent.act(obs, explore=True)
+            # [9] execute a_t, observe r_t and s_{t+1}
+            next_obs, reward, terminated, truncated, _ = env.step(action)
+            # [10] store (s_t, a_t, r_t, s_{t+1}, terminated). Only `terminated` stops the
+            # bootstrap in [12]; a time-limit truncation keeps it (see critic_target).
+            agent.buffer.add(obs, agent.env_to_unit(action), reward, next_obs, terminated)
+            st.env_steps += 1
+            st.episode_actions.append(action)
+            st.episode_return += float(reward)
+            obs = next_obs
+            st.obs = obs
+            if terminated or truncated:  # episode over: record it and start the next [4]-[6]
+                st.episode_returns.append(st.episode_return)
+                st.episode_lengths.append(len(st.episode_actions))
+                bar.set_postfix(episode_return=f"{st.episode_return:.1f}", refresh=False)
+                obs = _start_episode(env, agent)
+            if st.env_steps >= cfg.warmup_steps and len(agent.buffer) >= cfg.batch_size:
+                st.pending_updates = cfg.updates_per_step  # synchronised with env steps
+
+        # [11]-[15], updates_per_step times per env step
+        while st.pending_updates > 0 and agent.n_updates < total_updates:
+            losses = agent.update()
+            st.pending_updates -= 1
+            st.critic_losses.append(losses["critic_loss"])
+            st.actor_losses.append(losses["actor_loss"])
+            bar.update(1)
+            if callback is not None and agent.n_updates % cfg.eval_every == 0:
+                callback(agent, agent.n_updates)
+    bar.close()
+    return st.history()
+
+
+def evaluate(env: gym.Env, agent: DDPG, n_episodes: int = 10, seed: int = 0) -> list[float]:
+    """Returns of ``n_episodes`` with the deterministic policy a = mu(s), env seeds seed + i.
+
+    Does not touch the agent's RNG, noise or training state (so it can run in a callback).
+    """
+    returns = []
+    for i in range(n_episodes):
+        obs, _ = env.reset(seed=seed + i)
+        episode_return, done = 0.0, False
+        while not done:
+            obs, reward, terminated, truncated, _ = env.step(agent.act(obs, explore=False))
+            episode_return += float(reward)
+            done = terminated or truncated
+        returns.append(episode_return)
+    return returns

@@ -1,0 +1,177 @@
+"""DDPG hyper-parameters: one frozen dataclass and three presets.
+
+    DDPGConfig.paper()            Lillicrap et al. 2015 (arXiv:1509.02971), low-dimensional tasks
+    DDPGConfig.quick()            small nets that learn fast on a CPU (demos, notebooks, tests)
+    DDPGConfig.rl_zoo_pendulum()  RL Zoo's tuned DDPG for Pendulum-v1 (our learning anchor)
+
+Override single fields with ``dataclasses.replace(DDPGConfig.paper(), batch_norm=True)``.
+``DDPGConfig()`` equals ``DDPGConfig.paper()``.
+
+Conventions used by all fields:
+
+* Actions are handled in a *unit* space ``[-1, 1]^act_dim``: the actor ends in ``tanh``, the
+  critic sees unit actions, exploration noise is added there, and only ``DDPG.act`` maps them
+  affinely onto the env's ``Box(low, high)``. So ``noise_sigma = 0.2`` means 10 % of the
+  action range, whatever the env's units are (SB3 / RL Zoo do the same).
+* "Step" means one environment step; "update" means one gradient step of critic + actor
+  followed by the soft target update.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+NOISE_TYPES = ("ou", "gaussian")
+
+
+@dataclass(frozen=True)
+class DDPGConfig:
+    """All DDPG hyper-parameters. Defaults are Lillicrap et al.'s low-dimensional settings."""
+
+    # --- networks -------------------------------------------------------------------------
+    hidden_sizes: tuple[int, ...] = (400, 300)  # widths of the ReLU hidden layers (actor & critic)
+    critic_action_layer: int = 2  # hidden layer (1-based) the action joins; 1 = with obs at input
+    batch_norm: bool = False  # BN on obs input and layers before the action (paper: on; see below)
+    final_layer_init: float | None = 3e-3  # output layers ~ U(+-this); None: U(+-1/sqrt(fan_in))
+    # --- optimisation ---------------------------------------------------------------------
+    actor_lr: float = 1e-4  # Adam learning rate of the actor mu(s)
+    critic_lr: float = 1e-3  # Adam learning rate of the critic Q(s, a)
+    critic_weight_decay: float = 1e-2  # L2 penalty on all critic parameters (Adam weight_decay)
+    gamma: float = 0.99  # discount factor in y = r + gamma * (1 - terminated) * Q'(s', mu'(s'))
+    tau: float = 1e-3  # soft target update rate: theta' <- tau * theta + (1 - tau) * theta'
+    batch_size: int = 64  # transitions per minibatch
+    buffer_size: int = 1_000_000  # replay buffer capacity (oldest transitions are overwritten)
+    # --- exploration ----------------------------------------------------------------------
+    noise: str = "ou"  # "ou" (Ornstein-Uhlenbeck, the paper) or "gaussian" (i.i.d. N(0, sigma^2))
+    noise_sigma: float = 0.2  # noise scale in unit-action space (OU sigma or Gaussian std)
+    ou_theta: float = 0.15  # OU mean-reversion rate theta (ignored for Gaussian noise)
+    ou_dt: float = 1.0  # OU time step dt of the Euler-Maruyama discretisation (one env step)
+    # --- schedule -------------------------------------------------------------------------
+    warmup_steps: int = 0  # first env steps with random (or prior) actions and no updates
+    updates_per_step: int = 2  # network updates after each env step once warm-up is over
+    eval_every: int = 5000  # updates between two calls of train()'s callback
+    torch_threads: int | None = 1  # torch.set_num_threads() at train() start; None: leave as is
+
+    def __post_init__(self) -> None:
+        # Validate here so that a typo fails at construction, not an hour into training.
+        def require(ok: bool, field: str, why: str) -> None:
+            if not ok:
+                raise ValueError(f"DDPGConfig.{field}: {why}, got {getattr(self, field)!r}")
+
+        require(
+            isinstance(self.hidden_sizes, tuple)
+            and len(self.hidden_sizes) >= 1
+            and all(isinstance(h, int) and h > 0 for h in self.hidden_sizes),
+            "hidden_sizes",
+            "must be a non-empty tuple of positive ints",
+        )
+        require(
+            isinstance(self.critic_action_layer, int)
+            and 1 <= self.critic_action_layer <= len(self.hidden_sizes),
+            "critic_action_layer",
+            f"must be an int in [1, len(hidden_sizes)={len(self.hidden_sizes)}]",
+        )
+        require(
+            self.final_layer_init is None or self.final_layer_init > 0,
+            "final_layer_init",
+            "must be > 0 or None",
+        )
+        for name in ("actor_lr", "critic_lr"):
+            require(getattr(self, name) > 0, name, "must be > 0")
+        require(self.critic_weight_decay >= 0, "critic_weight_decay", "must be >= 0")
+        require(0 <= self.gamma <= 1, "gamma", "must be in [0, 1]")
+        require(0 < self.tau <= 1, "tau", "must be in (0, 1]")
+        require(self.batch_size >= 1, "batch_size", "must be >= 1")
+        require(self.buffer_size >= self.batch_size, "buffer_size", "must be >= batch_size")
+        require(self.noise in NOISE_TYPES, "noise", f"must be one of {NOISE_TYPES}")
+        require(self.noise_sigma >= 0, "noise_sigma", "must be >= 0")
+        # theta * dt in (0, 2) keeps the discretised OU process x <- (1 - theta dt) x + ... stable.
+        require(self.ou_dt > 0, "ou_dt", "must be > 0")
+        require(0 < self.ou_theta * self.ou_dt < 2, "ou_theta", "theta * ou_dt must be in (0, 2)")
+        require(self.warmup_steps >= 0, "warmup_steps", "must be >= 0")
+        require(self.updates_per_step >= 1, "updates_per_step", "must be >= 1")
+        require(self.eval_every >= 1, "eval_every", "must be >= 1")
+        require(
+            self.torch_threads is None or self.torch_threads >= 1,
+            "torch_threads",
+            "must be >= 1 or None",
+        )
+
+    # ------------------------------------------------------------------------------ presets
+    @classmethod
+    def paper(cls) -> DDPGConfig:
+        """Lillicrap et al. 2015, Sec. 7 "Experiment details", low-dimensional observations.
+
+        400/300 ReLU, tanh output, action into the critic's 2nd hidden layer, Adam with
+        lr 1e-4 (actor) / 1e-3 (critic), critic L2 1e-2, gamma 0.99, tau 0.001, batch 64,
+        replay 1e6, OU noise theta 0.15 sigma 0.2, output layers U(+-3e-3), the other layers
+        U(+-1/sqrt(fan_in)).
+
+        Batch norm: the paper normalised the state input and all actor layers and the critic
+        layers before the action input. It is *off* here because most re-implementations
+        (e.g. Fujimoto et al. 2018's "our DDPG", SB3) learn as well or better without it on
+        low-dimensional observations; switch it on with ``replace(cfg, batch_norm=True)``.
+
+        Schedule (not Lillicrap's): ``updates_per_step=2`` as in the REVO paper (Lillicrap did
+        one update per step) and ``warmup_steps=0`` (Lillicrap has no warm-up; updates start
+        once the buffer holds one minibatch).
+        """
+        return cls()
+
+    @classmethod
+    def quick(cls) -> DDPGConfig:
+        """Small, fast settings for demos, notebooks and tests on a laptop CPU.
+
+        64/64 nets, action at the critic input, lr 1e-3 for both, no weight decay, tau 0.005,
+        Gaussian noise (no OU state to reason about), 1000 random warm-up steps, one update
+        per step.
+        """
+        return cls(
+            hidden_sizes=(64, 64),
+            critic_action_layer=1,
+            actor_lr=1e-3,
+            critic_lr=1e-3,
+            critic_weight_decay=0.0,
+            tau=0.005,
+            batch_size=64,
+            buffer_size=100_000,
+            noise="gaussian",
+            noise_sigma=0.1,
+            warmup_steps=1000,
+            updates_per_step=1,
+            eval_every=1000,
+        )
+
+    @classmethod
+    def rl_zoo_pendulum(cls) -> DDPGConfig:
+        """RL Zoo's DDPG for Pendulum-v1 (hyperparams/ddpg.yml, SB3 defaults elsewhere).
+
+        gamma 0.98, buffer 200k, learning_starts 10k (random actions, no updates), Gaussian
+        noise std 0.1, lr 1e-3 for actor and critic, net_arch [400, 300], train_freq 1,
+        gradient_steps 1, batch 256 and tau 0.005 (SB3 DDPG defaults), no weight decay.
+        SB3's critic concatenates obs and action at the input (critic_action_layer=1) and uses
+        PyTorch's default init, which is U(+-1/sqrt(fan_in)) for every layer
+        (final_layer_init=None). RL Zoo runs 20k env steps = 10k warm-up + 10k updates.
+        """
+        return cls(
+            hidden_sizes=(400, 300),
+            critic_action_layer=1,
+            final_layer_init=None,
+            actor_lr=1e-3,
+            critic_lr=1e-3,
+            critic_weight_decay=0.0,
+            gamma=0.98,
+            tau=0.005,
+            batch_size=256,
+            buffer_size=200_000,
+            noise="gaussian",
+            noise_sigma=0.1,
+            warmup_steps=10_000,
+            updates_per_step=1,
+            eval_every=2000,
+        )
+
+    def to_dict(self) -> dict:
+        """Plain dict of the fields (what a checkpoint stores)."""
+        return dataclasses.asdict(self)

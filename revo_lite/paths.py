@@ -1,0 +1,337 @@
+"""Planar paths: geometry, curvature, projection, look-ahead and random generation.
+
+A path is a polyline P = {p_1, ..., p_N}, p_i in R^2 (paper, "Problem Statement").
+Everything the rest of the package needs from it lives here:
+
+* arc length s_i = sum_{j<i} |p_{j+1} - p_j|  (chord lengths of the polyline);
+* heading theta_i, from central differences (one-sided at the ends);
+* signed curvature kappa_i from three consecutive points: the Menger curvature
+  of the circle through them,
+
+      kappa = 4 * Area(p_{i-1}, p_i, p_{i+1}) / (|a| |b| |c|),
+
+  with the sign of the cross product (positive = turning left). It is *exact* on
+  a circle for any spacing and second-order accurate on smooth curves;
+* projection of a position onto the path (closest point, arc length, signed
+  lateral offset d_err, positive to the left of the path);
+* the look-ahead segment P_s of the paper: k points at spacing d starting from the
+  closest point, expressed in the vehicle frame;
+* `random_path`: the paper's "smoothly connected short path segments of random
+  length and curvature", never sharper than a minimum radius, with clothoid
+  transitions so that curvature (not just heading) is continuous.
+
+The functions with a leading batch axis (B, ...) are used by the batch-first
+simulator; `Path` wraps them for a single path.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+# ---------------------------------------------------------------------------
+# Geometry of one polyline
+# ---------------------------------------------------------------------------
+
+
+def validate_points(points: np.ndarray) -> np.ndarray:
+    """Return `points` as a float (N, 2) array or raise ValueError saying what is wrong."""
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"path points must have shape (N, 2), got {pts.shape}")
+    if len(pts) < 3:
+        raise ValueError(f"a path needs at least 3 points, got {len(pts)}")
+    if not np.all(np.isfinite(pts)):
+        raise ValueError("path points contain NaN or inf")
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    scale = max(1.0, float(np.abs(pts).max()))
+    repeated = np.flatnonzero(seg <= 1e-9 * scale)
+    if len(repeated):
+        raise ValueError(f"path has repeated consecutive points at index {int(repeated[0])}")
+    return pts
+
+
+def arc_length(points: np.ndarray) -> np.ndarray:
+    """Cumulative chord length s_i, s_0 = 0 [m]."""
+    seg = np.linalg.norm(np.diff(points, axis=-2), axis=-1)
+    zero = np.zeros(seg.shape[:-1] + (1,))
+    return np.concatenate([zero, np.cumsum(seg, axis=-1)], axis=-1)
+
+
+def heading(points: np.ndarray) -> np.ndarray:
+    """Heading theta_i = atan2(dy, dx) of central differences, unwrapped [rad]."""
+    d = np.gradient(points, axis=-2)
+    return np.unwrap(np.arctan2(d[..., 1], d[..., 0]), axis=-1)
+
+
+def curvature(points: np.ndarray) -> np.ndarray:
+    """Signed Menger curvature at every point [1/m] (ends copy their neighbour).
+
+    For the triangle p_{i-1}, p_i, p_{i+1} with sides a = p_i - p_{i-1},
+    b = p_{i+1} - p_i, c = p_{i+1} - p_{i-1}:  kappa_i = 2 (a x b) / (|a| |b| |c|),
+    since the triangle area is (a x b) / 2.
+    """
+    a = points[..., 1:-1, :] - points[..., :-2, :]
+    b = points[..., 2:, :] - points[..., 1:-1, :]
+    c = points[..., 2:, :] - points[..., :-2, :]
+    cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    denom = np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1) * np.linalg.norm(c, axis=-1)
+    inner = 2.0 * cross / denom
+    return np.concatenate([inner[..., :1], inner, inner[..., -1:]], axis=-1)
+
+
+# ---------------------------------------------------------------------------
+# Batched queries: points (B, P, 2), s (B, P)
+# ---------------------------------------------------------------------------
+
+
+def interpolate_along(points: np.ndarray, s: np.ndarray, s_query: np.ndarray) -> np.ndarray:
+    """Points at arc lengths `s_query` (B, Q) on each of B polylines -> (B, Q, 2).
+
+    Linear interpolation on the polyline; beyond either end the first/last
+    segment is extended in a straight line (so a look-ahead never collapses).
+    """
+    n_batch, n_pts = s.shape
+    # One searchsorted for all rows: shift each row's arc lengths into its own range.
+    span = s[:, -1:] - s[:, :1] + 1.0
+    offset = np.arange(n_batch)[:, None] * (span.max() + 1.0)
+    flat = (s + offset).ravel()
+    idx = np.searchsorted(flat, (s_query + offset).ravel(), side="right").reshape(s_query.shape)
+    idx = idx - np.arange(n_batch)[:, None] * n_pts - 1
+    idx = np.clip(idx, 0, n_pts - 2)
+    rows = np.arange(n_batch)[:, None]
+    s0, s1 = s[rows, idx], s[rows, idx + 1]
+    w = ((s_query - s0) / (s1 - s0))[..., None]
+    return points[rows, idx] * (1.0 - w) + points[rows, idx + 1] * w
+
+
+def project(
+    points: np.ndarray,
+    s: np.ndarray,
+    xy: np.ndarray,
+    hint: np.ndarray | None = None,
+    window: int = 80,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Closest point of each of B polylines to positions `xy` (B, 2).
+
+    Returns (s_closest (B,), lateral offset (B,), segment index (B,)). The
+    lateral offset is signed: positive when `xy` lies left of the path direction.
+    With `hint` (the previous segment index) only `window` points around it are
+    searched, which keeps the batched simulator O(B) per step; the search
+    window runs from hint - window//4 to hint + window.
+    """
+    n_batch, n_pts = s.shape
+    rows = np.arange(n_batch)[:, None]
+    if hint is None:
+        cand = np.broadcast_to(np.arange(n_pts - 1), (n_batch, n_pts - 1))
+    else:
+        start = np.clip(np.asarray(hint) - window // 4, 0, max(0, n_pts - 1 - window))
+        cand = np.minimum(start[:, None] + np.arange(window), n_pts - 2)
+    a = points[rows, cand]  # segment starts (B, W, 2)
+    seg = points[rows, cand + 1] - a
+    seg_len2 = np.einsum("bwk,bwk->bw", seg, seg)
+    rel = xy[:, None, :] - a
+    t = np.clip(np.einsum("bwk,bwk->bw", rel, seg) / seg_len2, 0.0, 1.0)
+    foot = a + t[..., None] * seg
+    dist2 = np.einsum("bwk,bwk->bw", xy[:, None, :] - foot, xy[:, None, :] - foot)
+    best = np.argmin(dist2, axis=1)
+    r = np.arange(n_batch)
+    i = cand[r, best]
+    tb = t[r, best]
+    seg_b = seg[r, best]
+    rel_b = rel[r, best]
+    cross = seg_b[:, 0] * rel_b[:, 1] - seg_b[:, 1] * rel_b[:, 0]
+    lateral = cross / np.sqrt(seg_len2[r, best])
+    # Beyond the last point the closest point is the end itself (t clipped to 1);
+    # report the true distance but the signed side from the cross product.
+    d = np.sqrt(dist2[r, best])
+    lateral = np.where(lateral >= 0, d, -d)
+    s_closest = s[r, i] + tb * (s[r, i + 1] - s[r, i])
+    return s_closest, lateral, i
+
+
+def to_vehicle_frame(points: np.ndarray, xy: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """Express world points (B, Q, 2) in the frames of vehicles at xy (B, 2), yaw (B,).
+
+    p_vehicle = R(-yaw) (p - q): x forward, y to the left.
+    """
+    d = points - xy[:, None, :]
+    c, sn = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    return np.stack([c * d[..., 0] + sn * d[..., 1], -sn * d[..., 0] + c * d[..., 1]], axis=-1)
+
+
+# ---------------------------------------------------------------------------
+# A single path
+# ---------------------------------------------------------------------------
+
+
+class Path:
+    """A planar path with arc length, heading and curvature.
+
+    >>> import numpy as np
+    >>> t = np.linspace(0, np.pi, 50)
+    >>> p = Path(np.c_[10 * np.cos(t), 10 * np.sin(t)])
+    >>> round(float(p.curvature[10]), 6)
+    0.1
+    """
+
+    def __init__(self, points: np.ndarray, min_radius_m: float | None = None) -> None:
+        self.points = validate_points(points)
+        self.points.setflags(write=False)
+        self.s = arc_length(self.points)
+        self.heading = heading(self.points)
+        self.curvature = curvature(self.points)
+        if min_radius_m is not None:
+            k_max = float(np.max(np.abs(self.curvature)))
+            if k_max * min_radius_m > 1.0 + 1e-6:
+                i = int(np.argmax(np.abs(self.curvature)))
+                raise ValueError(
+                    f"path is sharper than the minimum turning radius {min_radius_m:.2f} m: "
+                    f"radius {1.0 / k_max:.2f} m at point {i}"
+                )
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+    @property
+    def length_m(self) -> float:
+        return float(self.s[-1])
+
+    def resample(self, spacing_m: float) -> Path:
+        """The same path with points every `spacing_m` metres of arc length."""
+        if not spacing_m > 0 or not math.isfinite(spacing_m):
+            raise ValueError(f"spacing must be positive, got {spacing_m}")
+        n = int(math.floor(self.length_m / spacing_m + 1e-9)) + 1
+        if n < 3:
+            raise ValueError(f"path of {self.length_m:.2f} m is too short for spacing {spacing_m}")
+        s_new = np.arange(n) * spacing_m
+        pts = interpolate_along(self.points[None], self.s[None], s_new[None])[0]
+        return Path(pts)
+
+    def project(self, xy: np.ndarray) -> tuple[float, float]:
+        """(arc length of the closest point, signed lateral offset) of position `xy`."""
+        s, lat, _ = project(self.points[None], self.s[None], np.asarray(xy, float)[None])
+        return float(s[0]), float(lat[0])
+
+    def points_at(self, s_query: np.ndarray) -> np.ndarray:
+        """World points at arc lengths `s_query` (straight extension beyond the ends)."""
+        q = np.atleast_1d(np.asarray(s_query, float))
+        return interpolate_along(self.points[None], self.s[None], q[None])[0]
+
+    def lookahead(
+        self, xy: np.ndarray, yaw: float, n_points: int = 25, spacing_m: float = 1.0
+    ) -> np.ndarray:
+        """The paper's P_s: `n_points` points `spacing_m` apart from the closest point,
+        in the vehicle frame (x forward, y left) -> (n_points, 2)."""
+        s0, _ = self.project(xy)
+        pts = self.points_at(s0 + spacing_m * np.arange(n_points))
+        return to_vehicle_frame(pts[None], np.asarray(xy, float)[None], np.array([yaw]))[0]
+
+
+# ---------------------------------------------------------------------------
+# Random paths
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PathConfig:
+    """Settings of the random path generator (lengths in m, curvature in 1/m)."""
+
+    length_m: float = 650.0  # 20 s at v_max = 30 m/s is 600 m, plus look-ahead and margin
+    spacing_m: float = 1.0  # point spacing of the generated path
+    segment_min_m: float = 10.0  # shortest segment of constant curvature
+    segment_max_m: float = 60.0  # longest segment
+    min_radius_m: float = 10.0  # sharpest curve; must be >= the vehicle's min turning radius
+    max_radius_m: float = 300.0  # gentlest curve; radii are drawn log-uniformly in between
+    straight_prob: float = 0.2  # probability that a segment is straight
+    curvature_rate_per_m2: float = 0.01  # max d(kappa)/ds of the clothoid transitions [1/m^2]
+
+    def __post_init__(self) -> None:
+        for name in ("length_m", "spacing_m", "segment_min_m", "min_radius_m"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"PathConfig.{name} must be positive")
+        if self.segment_max_m < self.segment_min_m:
+            raise ValueError("PathConfig.segment_max_m must be >= segment_min_m")
+        if self.max_radius_m < self.min_radius_m:
+            raise ValueError("PathConfig.max_radius_m must be >= min_radius_m")
+        if not 0.0 <= self.straight_prob <= 1.0:
+            raise ValueError("PathConfig.straight_prob must lie in [0, 1]")
+        if not self.curvature_rate_per_m2 > 0:
+            raise ValueError("PathConfig.curvature_rate_per_m2 must be positive")
+
+
+def random_curvature_profile(
+    rng: np.random.Generator, length_m: float, config: PathConfig, ds: float
+) -> np.ndarray:
+    """Curvature kappa(s) sampled every `ds`: piecewise constant targets joined by
+    linear ramps of slope <= curvature_rate (clothoids), so kappa is continuous."""
+    n = int(math.ceil(length_m / ds)) + 1
+    targets = np.empty(n)
+    i = 0
+    while i < n:
+        seg_len = rng.uniform(config.segment_min_m, config.segment_max_m)
+        if rng.random() < config.straight_prob:
+            k = 0.0
+        else:
+            radius = math.exp(
+                rng.uniform(math.log(config.min_radius_m), math.log(config.max_radius_m))
+            )
+            k = rng.choice([-1.0, 1.0]) / radius
+        j = min(n, i + max(1, int(round(seg_len / ds))))
+        targets[i:j] = k
+        i = j
+    # Rate-limit the piecewise-constant targets: kappa follows them with bounded slope.
+    kappa = np.empty(n)
+    kappa[0] = targets[0]
+    step = config.curvature_rate_per_m2 * ds
+    for m in range(1, n):
+        kappa[m] = kappa[m - 1] + np.clip(targets[m] - kappa[m - 1], -step, step)
+    return kappa
+
+
+def path_from_curvature(kappa: np.ndarray, ds: float) -> np.ndarray:
+    """Integrate theta' = kappa, (x', y') = (cos theta, sin theta) from the origin.
+
+    Heading by the trapezoidal rule, position with the midpoint heading of each
+    step (both second order), starting at (0, 0) heading along +x.
+    """
+    theta = np.concatenate([[0.0], np.cumsum(0.5 * (kappa[1:] + kappa[:-1]) * ds)])
+    mid = 0.5 * (theta[1:] + theta[:-1])
+    xy = np.cumsum(np.c_[np.cos(mid), np.sin(mid)] * ds, axis=0)
+    return np.vstack([[0.0, 0.0], xy])
+
+
+def random_path(
+    rng: np.random.Generator,
+    length: float | None = None,
+    config: PathConfig | None = None,
+    min_turn_radius_m: float | None = None,
+) -> Path:
+    """A random, kinematically feasible path of `length` metres (paper, sec. III).
+
+    Segments of random length and curvature (straight with probability
+    `straight_prob`, otherwise radius log-uniform in [min_radius, max_radius],
+    random sign) are joined by clothoid transitions, integrated finely (0.05 m)
+    and resampled to `config.spacing_m`. If `min_turn_radius_m` (the vehicle's)
+    is given, the generator refuses settings sharper than it.
+    """
+    config = config or PathConfig()
+    length = config.length_m if length is None else float(length)
+    if not length > 0:
+        raise ValueError(f"path length must be positive, got {length}")
+    if min_turn_radius_m is not None and config.min_radius_m < min_turn_radius_m:
+        raise ValueError(
+            f"PathConfig.min_radius_m = {config.min_radius_m} m is sharper than the "
+            f"vehicle's minimum turning radius {min_turn_radius_m:.2f} m"
+        )
+    ds = 0.05
+    kappa = random_curvature_profile(rng, length, config, ds)
+    fine = Path(path_from_curvature(kappa, ds))
+    path = fine.resample(config.spacing_m)
+    # Guard the promise: resampling must not create curves sharper than asked for
+    # (tiny slack for the chord approximation of the estimator).
+    k_max = float(np.max(np.abs(path.curvature)))
+    assert k_max <= 1.0 / config.min_radius_m * (1.0 + 1e-3), k_max
+    return path

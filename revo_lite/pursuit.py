@@ -1,0 +1,90 @@
+"""Pure-pursuit steering (Coulter 1992; Snider 2009, "Automatic Steering Methods
+for Autonomous Automobile Path Tracking", sec. 2.2), batch-first.
+
+Geometry: from the rear axle, aim at the path point a look-ahead distance L_d
+ahead. The circular arc through the rear axle, tangent to its direction of
+travel, that passes through that point has curvature
+
+    kappa = 2 sin(alpha) / L_d                                              (1)
+
+where alpha is the angle between the direction of travel and the line to the
+target. A kinematic bicycle follows curvature kappa with steering
+delta = atan(L kappa) (Snider eq. 6). The look-ahead grows with speed,
+L_d = L_0 + k_v v (Snider sec. 2.2.2), which trades tracking precision at low
+speed for stability at high speed.
+
+Two corrections for a vehicle with tyre slip (both on by default, both
+documented in the tests' tracking-error table):
+
+* `course_reference`: alpha is measured from the rear axle's velocity
+  direction instead of the body heading. At speed the rear tyres need a slip
+  angle, so the rear axle does not move where the body points; pure pursuit on
+  the body heading then runs wide.
+* `understeer_feedforward`: the steady-state steering of an understeering
+  vehicle needs K_us a_y more than the kinematic angle (Gillespie eq. 6-15):
+  delta = atan(L kappa) + K_us v^2 kappa.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from revo_lite.params import VehicleParams
+
+
+@dataclass(frozen=True)
+class PursuitConfig:
+    """Pure-pursuit settings."""
+
+    lookahead_min_m: float = 3.0  # L_0: look-ahead at standstill [m]
+    lookahead_gain_s: float = 0.3  # k_v: extra look-ahead per m/s of speed [s]
+    course_reference: bool = True  # measure alpha from the rear axle's velocity direction
+    understeer_feedforward: bool = True  # add K_us v^2 kappa to the steering angle
+
+    def __post_init__(self) -> None:
+        if not self.lookahead_min_m > 0:
+            raise ValueError("PursuitConfig.lookahead_min_m must be positive")
+        if not self.lookahead_gain_s >= 0:
+            raise ValueError("PursuitConfig.lookahead_gain_s must be >= 0")
+
+    def lookahead(self, speed: np.ndarray) -> np.ndarray:
+        """L_d = L_0 + k_v v [m]."""
+        return self.lookahead_min_m + self.lookahead_gain_s * np.asarray(speed)
+
+
+def pure_pursuit_steer(
+    rear_xy: np.ndarray,
+    course: np.ndarray,
+    target_xy: np.ndarray,
+    speed: np.ndarray,
+    params: VehicleParams,
+    understeer_feedforward: bool = True,
+) -> np.ndarray:
+    """Steering angle [rad] toward `target_xy` (B, 2) from the rear axle at `rear_xy` (B, 2).
+
+    `course` is the direction of travel used for alpha (the rear axle's
+    velocity direction, or the body heading for the textbook law). The result
+    is clipped to the steering limit.
+    """
+    d = target_xy - rear_xy
+    ld = np.hypot(d[:, 0], d[:, 1])
+    alpha = np.arctan2(d[:, 1], d[:, 0]) - course
+    kappa = 2.0 * np.sin(alpha) / np.maximum(ld, 1e-6)  # eq. (1)
+    steer = np.arctan(params.wheelbase_m * kappa)
+    if understeer_feedforward:
+        steer = steer + params.understeer_gradient_rad_per_mps2 * speed**2 * kappa
+    return np.clip(steer, -params.max_steer_rad, params.max_steer_rad)
+
+
+def rear_axle(x, y, yaw, params: VehicleParams) -> np.ndarray:
+    """Rear-axle position (B, 2): the CoM moved back by b along the heading."""
+    b = params.cg_to_rear_m
+    return np.stack([x - b * np.cos(yaw), y - b * np.sin(yaw)], axis=-1)
+
+
+def rear_axle_course(yaw, vx, vy, yaw_rate, params: VehicleParams) -> np.ndarray:
+    """Direction of the rear axle's velocity: psi + atan2(v_y - b r, v_x) [rad]."""
+    slip = np.arctan2(vy - params.cg_to_rear_m * yaw_rate, np.maximum(vx, 1e-3))
+    return yaw + slip

@@ -1,0 +1,224 @@
+"""The hand-coded planar rigid-body vehicle, batch-first (N vehicles at once).
+
+State per vehicle: position (x, y), yaw psi, body-frame velocities v_x
+(forward) and v_y (left), yaw rate r. Plus a roll engine (`revo_lite.roll` or
+`revo_lite.contact`) that turns the lateral acceleration into roll angle and
+left/right wheel loads.
+
+Equations of motion in the body frame (Rajamani 2012, "Vehicle Dynamics and
+Control", sec. 2.3 and 2.5; Gillespie 1992, ch. 6):
+
+    m (v_x' - v_y r) = sum F_x
+    m (v_y' + v_x r) = sum F_y
+    I_z r'           = a F_yf - b F_yr + (t/2) (F_x,right - F_x,left)
+    x' = v_x cos psi - v_y sin psi,  y' = v_x sin psi + v_y cos psi,  psi' = r
+
+with front-wheel forces rotated by the steering angle delta into the body frame.
+
+Tyres (per wheel i, loads F_z,i from the load-transfer model):
+
+* slip angles (single-track kinematics):
+  alpha_f = atan2(v_y + a r, v_x) - delta,  alpha_r = atan2(v_y - b r, v_x);
+* lateral force, linear in slip with a cornering stiffness proportional to the
+  wheel load:  F_y,i = -c_axle F_z,i alpha_axle;
+* longitudinal force: tau * F_max / 4 on every wheel (4x4 drive and brakes);
+* friction circle: if sqrt(F_x^2 + F_y^2) > mu F_z,i both are scaled down onto
+  the circle; the tyre is then *saturated*.
+
+Normal loads: longitudinal transfer m a_x h / L between the axles, lateral
+transfer from the roll engine (see `revo_lite.roll`). Both use the
+accelerations of the previous step (an explicit, one-step lag of 0.01 s;
+avoids an algebraic loop and is far below the 1.3 Hz roll mode).
+
+Low speed: the dynamic single-track model is stiff as v_x -> 0 (its lateral
+eigenvalue is ~ C / (m v_x)). Below 3 m/s its lateral velocity and yaw rate
+are blended into the kinematic bicycle (r = v_x tan(delta) / L, v_y = b r),
+fully kinematic below 1 m/s (Rajamani sec. 2.2 for the kinematic model).
+
+Speed: the drive force cuts out at v_max and the brakes cannot reverse the
+vehicle, so 0 <= v_x <= v_max (the paper's 0 <= v <= v_max).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from revo_lite.contact import PymunkRoll
+from revo_lite.params import G, VehicleParams
+from revo_lite.roll import AnalyticRoll, wheel_loads
+
+ROLL_ENGINES = ("analytic", "pymunk")
+KINEMATIC_BELOW_MPS = 1.0  # fully kinematic below this speed
+DYNAMIC_ABOVE_MPS = 3.0  # fully dynamic above this speed
+FAILURES = ("roll", "deviation", "lift_off", "slide")  # names reported on failure
+
+
+def make_roll_engine(name: str, params: VehicleParams, n: int):
+    if name == "analytic":
+        return AnalyticRoll(params, n)
+    if name == "pymunk":
+        return PymunkRoll(params, n)
+    raise ValueError(f"unknown roll engine {name!r}; choose one of {ROLL_ENGINES}")
+
+
+class Vehicle:
+    """N planar vehicles with tyres, load transfer and a roll engine.
+
+    All state attributes are float arrays of shape (N,); `loads` is (N, 4) in
+    the order FL, FR, RL, RR. `step(tau, steer)` advances all vehicles by the
+    internal step `dt`.
+    """
+
+    def __init__(
+        self,
+        params: VehicleParams | None = None,
+        n: int = 1,
+        roll_engine: str = "analytic",
+        dt: float = 0.01,
+    ) -> None:
+        if n < 1:
+            raise ValueError(f"need at least one vehicle, got n={n}")
+        if not dt > 0:
+            raise ValueError(f"internal step must be positive, got dt={dt}")
+        self.params = params or VehicleParams()
+        self.n = n
+        self.dt = dt
+        self.roll_engine = make_roll_engine(roll_engine, self.params, n)
+        z = np.zeros
+        self.x, self.y, self.yaw = z(n), z(n), z(n)
+        self.vx, self.vy, self.yaw_rate = z(n), z(n), z(n)
+        self.steer = z(n)  # front steering angle delta [rad]
+        self.ax, self.ay = z(n), z(n)  # body-frame accelerations sum(F)/m [m/s^2]
+        self.slip = z((n, 2))  # slip angles front, rear [rad]
+        self.saturated = np.zeros((n, 4), dtype=bool)  # tyre on the friction circle
+        self.loads = z((n, 4))
+        self.reset(z(n), z(n), z(n), z(n))
+
+    # ------------------------------------------------------------------
+    def reset(self, x, y, yaw, speed, mask: np.ndarray | None = None) -> None:
+        """Place vehicles at (x, y) heading `yaw` driving straight at `speed`."""
+        sel = np.ones(self.n, bool) if mask is None else np.asarray(mask, bool)
+        speed = np.broadcast_to(np.asarray(speed, float), (self.n,))
+        if np.any(speed[sel] < 0) or np.any(speed[sel] > self.params.v_max_mps):
+            raise ValueError(f"initial speed must lie in [0, {self.params.v_max_mps}] m/s")
+        for name, value in (("x", x), ("y", y), ("yaw", yaw), ("vx", speed)):
+            getattr(self, name)[sel] = np.broadcast_to(np.asarray(value, float), (self.n,))[sel]
+        for name in ("vy", "yaw_rate", "steer", "ax", "ay"):
+            getattr(self, name)[sel] = 0.0
+        self.slip[sel] = 0.0
+        self.saturated[sel] = False
+        self.roll_engine.reset(None if mask is None else sel)
+        self._update_loads()
+
+    def _update_loads(self) -> None:
+        f_left, f_right = self.roll_engine.side_loads()
+        self.loads = wheel_loads(self.params, self.ax, f_left, f_right)
+
+    # ------------------------------------------------------------------
+    @property
+    def speed(self) -> np.ndarray:
+        """Speed of the CoM [m/s]."""
+        return np.hypot(self.vx, self.vy)
+
+    @property
+    def roll(self) -> np.ndarray:
+        """Body roll angle relative to the ground [rad], positive = leaning right."""
+        return self.roll_engine.roll
+
+    @property
+    def roll_rate(self) -> np.ndarray:
+        return self.roll_engine.roll_rate
+
+    @property
+    def load_transfer_ratio(self) -> np.ndarray:
+        """LTR = (F_right - F_left) / (F_right + F_left); |LTR| = 1 at lift-off."""
+        left = self.loads[:, 0] + self.loads[:, 2]
+        right = self.loads[:, 1] + self.loads[:, 3]
+        return (right - left) / np.maximum(right + left, 1e-9)
+
+    # ------------------------------------------------------------------
+    def tyre_forces(
+        self, tau: np.ndarray, steer: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Tyre forces in each wheel's frame, (F_x (N,4), F_y (N,4), slip (N,2), saturated)."""
+        p = self.params
+        vx_safe = np.maximum(self.vx, 1e-3)  # slip is undefined at standstill
+        alpha_f = np.arctan2(self.vy + p.cg_to_front_m * self.yaw_rate, vx_safe) - steer
+        alpha_r = np.arctan2(self.vy - p.cg_to_rear_m * self.yaw_rate, vx_safe)
+        fz = np.maximum(self.loads, 0.0)  # a lifted wheel carries and transmits nothing
+        c = np.array([p.cornering_coeff_front_per_rad] * 2 + [p.cornering_coeff_rear_per_rad] * 2)
+        alpha = np.stack([alpha_f, alpha_f, alpha_r, alpha_r], axis=-1)
+        fy = -c * fz * alpha
+        # Drive force cuts out at v_max; brakes only resist motion (no reversing).
+        drive = np.where((tau > 0) & (self.vx >= p.v_max_mps), 0.0, tau)
+        drive = np.where((drive < 0) & (self.vx <= 0.0), 0.0, drive)
+        fx = np.repeat((drive * p.max_wheel_force_n / 4.0)[:, None], 4, axis=1)
+        # Friction circle: |F| <= mu F_z.
+        demand = np.hypot(fx, fy)
+        limit = p.mu * fz
+        saturated = demand > limit
+        scale = np.where(saturated, limit / np.maximum(demand, 1e-12), 1.0)
+        return fx * scale, fy * scale, np.stack([alpha_f, alpha_r], -1), saturated
+
+    def step(self, tau: np.ndarray, steer: np.ndarray) -> None:
+        """Advance all vehicles by `dt` with throttle/brake tau in [-1, 1] and steering."""
+        p = self.params
+        tau = np.clip(np.broadcast_to(np.asarray(tau, float), (self.n,)), -1.0, 1.0)
+        steer = np.clip(
+            np.broadcast_to(np.asarray(steer, float), (self.n,)), -p.max_steer_rad, p.max_steer_rad
+        )
+        fx, fy, self.slip, self.saturated = self.tyre_forces(tau, steer)
+        # Front wheels (0, 1) are steered: rotate their forces into the body frame.
+        cd, sd = np.cos(steer)[:, None], np.sin(steer)[:, None]
+        bx = fx.copy()
+        by = fy.copy()
+        bx[:, :2] = fx[:, :2] * cd - fy[:, :2] * sd
+        by[:, :2] = fx[:, :2] * sd + fy[:, :2] * cd
+        sum_fx, sum_fy = bx.sum(1), by.sum(1)
+        half_t = 0.5 * p.track_m
+        yaw_moment = (
+            p.cg_to_front_m * by[:, :2].sum(1)
+            - p.cg_to_rear_m * by[:, 2:].sum(1)
+            + half_t * (bx[:, 1] + bx[:, 3] - bx[:, 0] - bx[:, 2])
+        )
+        dt = self.dt
+        # Semi-implicit Euler: velocities first, then positions with the new velocities.
+        vx = self.vx + dt * (sum_fx / p.mass_kg + self.vy * self.yaw_rate)
+        vy = self.vy + dt * (sum_fy / p.mass_kg - self.vx * self.yaw_rate)
+        r = self.yaw_rate + dt * yaw_moment / p.yaw_inertia_kgm2
+        vx = np.clip(vx, 0.0, p.v_max_mps)
+        # Blend into the kinematic bicycle at low speed (see module docstring).
+        w = np.clip((vx - KINEMATIC_BELOW_MPS) / (DYNAMIC_ABOVE_MPS - KINEMATIC_BELOW_MPS), 0, 1)
+        r_kin = vx * np.tan(steer) / p.wheelbase_m
+        r = w * r + (1.0 - w) * r_kin
+        vy = w * vy + (1.0 - w) * r_kin * p.cg_to_rear_m
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        self.x = self.x + dt * (vx * c - vy * s)
+        self.y = self.y + dt * (vx * s + vy * c)
+        self.yaw = self.yaw + dt * r
+        self.vx, self.vy, self.yaw_rate, self.steer = vx, vy, r, steer
+        self.ax, self.ay = sum_fx / p.mass_kg, sum_fy / p.mass_kg
+        self.roll_engine.step(self.ay, dt)
+        self._update_loads()
+
+    # ------------------------------------------------------------------
+    def failures(self) -> dict[str, np.ndarray]:
+        """Instability flags (N,) that do not need the path: roll, lift_off, slide."""
+        p = self.params
+        # An axle slides when both its tyres are on the friction circle and its slip angle
+        # is past the stated limit (a single unloaded wheel spinning up is not sliding).
+        axle_saturated = np.stack(
+            [self.saturated[:, :2].all(1), self.saturated[:, 2:].all(1)], axis=-1
+        )
+        sliding = axle_saturated & (np.abs(self.slip) > p.slide_slip_limit_rad)
+        return {
+            "roll": np.abs(self.roll) > p.alpha_max_rad,
+            "lift_off": np.min(self.loads, axis=1) <= 0.0,
+            "slide": sliding.any(axis=1),
+        }
+
+
+def static_loads(params: VehicleParams) -> np.ndarray:
+    """Per-wheel loads at rest, FL, FR, RL, RR [N] (sum m g)."""
+    half = 0.5 * params.mass_kg * G
+    return wheel_loads(params, np.zeros(1), np.array([half]), np.array([half]))[0]

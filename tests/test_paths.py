@@ -1,0 +1,111 @@
+"""Paths: curvature estimator, resampling, projection, look-ahead, random paths, bad input."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from revo_lite import VehicleParams
+from revo_lite.paths import Path, PathConfig, path_from_curvature, random_path
+
+
+@given(
+    radius=st.floats(2.0, 500.0),
+    spacing=st.floats(0.2, 2.0),
+    direction=st.sampled_from([-1.0, 1.0]),
+)
+@settings(max_examples=50, deadline=None)
+def test_menger_curvature_is_exact_on_circles(radius, spacing, direction):
+    n = 30
+    t = direction * np.arange(n) * spacing / radius
+    pts = np.c_[radius * np.sin(np.abs(t)), direction * radius * (1 - np.cos(t))]
+    k = Path(pts).curvature
+    # Exact up to round-off: the cross product of near-parallel chords loses ~R/h digits.
+    np.testing.assert_allclose(k, direction / radius, rtol=1e-7)
+
+
+def test_curvature_of_a_clothoid_is_second_order_accurate():
+    # kappa(s) = c s; integrated finely, sampled at 1 m: error O(h^2 kappa'') -> tiny.
+    ds = 0.001
+    s = np.arange(0, 60 + ds / 2, ds)
+    kappa = 0.002 * s
+    fine = path_from_curvature(kappa, ds)
+    coarse = fine[::1000]  # every 1 m
+    est = Path(coarse).curvature[1:-1]
+    np.testing.assert_allclose(est, kappa[::1000][1:-1], atol=2e-5)
+
+
+def test_resample_spacing_and_shape_preserved():
+    t = np.linspace(0, np.pi, 400)
+    p = Path(np.c_[20 * np.cos(t), 20 * np.sin(t)]).resample(1.0)
+    seg = np.linalg.norm(np.diff(p.points, axis=0), axis=1)
+    np.testing.assert_allclose(seg, 1.0, atol=1e-3)  # chords of 1 m of arc
+    np.testing.assert_allclose(np.hypot(*p.points.T), 20.0, atol=2e-3)
+
+
+def test_projection_arc_length_and_signed_offset():
+    p = Path(np.c_[np.arange(0.0, 50.0), np.zeros(50)])
+    s, lat = p.project([10.3, 1.5])
+    assert s == pytest.approx(10.3) and lat == pytest.approx(1.5)
+    s, lat = p.project([20.0, -0.7])
+    assert s == pytest.approx(20.0) and lat == pytest.approx(-0.7)
+
+
+def test_lookahead_in_vehicle_frame():
+    p = Path(np.c_[np.arange(0.0, 100.0), np.zeros(100)])
+    la = p.lookahead([10.0, 1.0], yaw=0.0)
+    assert la.shape == (25, 2)
+    np.testing.assert_allclose(la[:, 0], np.arange(25.0))  # ahead, 1 m apart
+    np.testing.assert_allclose(la[:, 1], -1.0)  # path is 1 m to the right
+    la = p.lookahead([10.0, 0.0], yaw=np.pi / 2)  # facing +y: the path runs to the right
+    np.testing.assert_allclose(la[:, 1], -np.arange(25.0), atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "points, message",
+    [
+        (np.zeros((2, 2)), "at least 3"),
+        (np.zeros((5, 3)), "shape"),
+        (np.array([[0, 0], [1, np.nan], [2, 0]]), "NaN"),
+        (np.array([[0, 0], [1, 0], [1, 0], [2, 0]]), "repeated"),
+    ],
+)
+def test_bad_points_raise(points, message):
+    with pytest.raises(ValueError, match=message):
+        Path(points)
+
+
+def test_too_sharp_path_raises_when_feasibility_is_asked():
+    t = np.linspace(0, 1, 20)
+    pts = np.c_[3 * np.cos(t), 3 * np.sin(t)]  # R = 3 m < 4.28 m
+    Path(pts)  # geometry alone is fine
+    with pytest.raises(ValueError, match="minimum turning radius"):
+        Path(pts, min_radius_m=VehicleParams().min_turn_radius_m)
+
+
+def test_random_path_properties():
+    cfg = PathConfig()
+    params = VehicleParams()
+    for seed in range(20):
+        p = random_path(np.random.default_rng(seed), min_turn_radius_m=params.min_turn_radius_m)
+        assert p.length_m >= cfg.length_m - 2 * cfg.spacing_m  # 20 s at v_max + look-ahead
+        assert np.max(np.abs(p.curvature)) <= 1 / cfg.min_radius_m * 1.001
+        # Heading continuous: the turn per 1 m point is bounded by kappa_max * spacing.
+        assert np.max(np.abs(np.diff(p.heading))) <= 1.01 / cfg.min_radius_m
+        # Curvature continuous: clothoid transitions, |dk/ds| <= rate (+ estimator noise).
+        assert np.max(np.abs(np.diff(p.curvature))) <= cfg.curvature_rate_per_m2 * 1.05
+        np.testing.assert_allclose(np.diff(p.s), 1.0, atol=1e-3)
+
+
+def test_random_path_is_reproducible_and_varied():
+    a = random_path(np.random.default_rng(3)).points
+    b = random_path(np.random.default_rng(3)).points
+    c = random_path(np.random.default_rng(4)).points
+    assert np.array_equal(a, b)
+    assert not np.allclose(a, c)
+
+
+def test_random_path_refuses_sharper_than_the_vehicle():
+    with pytest.raises(ValueError, match="minimum turning radius"):
+        random_path(np.random.default_rng(0), config=PathConfig(min_radius_m=3.0),
+                    min_turn_radius_m=4.28)

@@ -1,0 +1,125 @@
+"""Load transfer and roll: both engines against closed forms and against each other."""
+
+import numpy as np
+import pytest
+
+from revo_lite import VehicleParams
+from revo_lite.contact import LEFT_WHEEL, RIGHT_WHEEL, PymunkRoll, RollPlane
+from revo_lite.params import G
+from revo_lite.roll import (
+    AnalyticRoll,
+    liftoff_accel_suspended,
+    steady_lateral_transfer,
+    steady_roll_angle,
+)
+from revo_lite.vehicle import Vehicle, static_loads
+
+P = VehicleParams()
+ENGINES = [AnalyticRoll, PymunkRoll]
+
+
+def settle(engine_cls, ay, seconds=4.0, dt=0.01):
+    eng = engine_cls(P, 1)
+    for _ in range(int(seconds / dt)):
+        eng.step(np.array([ay]), dt)
+    return eng
+
+
+def test_static_loads_sum_to_weight_and_follow_the_cg_position():
+    loads = static_loads(P)
+    assert loads.sum() == pytest.approx(P.mass_kg * G, rel=1e-12)
+    front = loads[:2].sum()
+    assert front == pytest.approx(P.mass_kg * G * P.cg_to_rear_m / P.wheelbase_m, rel=1e-12)
+    plane = RollPlane(P)  # contact impulses of the pymunk roll plane at rest
+    total = plane.load[LEFT_WHEEL] + plane.load[RIGHT_WHEEL]
+    assert total == pytest.approx(P.mass_kg * G, rel=1e-4)
+
+
+def test_longitudinal_load_transfer_matches_m_ax_h_over_L():
+    v = Vehicle(P, n=1)
+    v.reset(0.0, 0.0, 0.0, 5.0)
+    for _ in range(20):
+        v.step(1.0, 0.0)  # full throttle, straight
+    ax = v.ax[0]
+    assert ax == pytest.approx(P.max_accel_mps2, rel=1e-9)
+    rear_gain = v.loads[0, 2:].sum() - static_loads(P)[2:].sum()
+    assert rear_gain == pytest.approx(P.mass_kg * ax * P.cg_height_m / P.wheelbase_m, rel=5e-3)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("ay", [1.0, 3.0, -3.0])
+def test_steady_roll_and_lateral_transfer_match_closed_forms(engine, ay):
+    eng = settle(engine, ay)
+    # Linearised formulas vs the nonlinear models: sin/cos terms differ by < 0.1 % here.
+    assert eng.roll[0] == pytest.approx(steady_roll_angle(P, ay), rel=1e-2)
+    left, right = eng.side_loads()
+    transfer = 0.5 * (right[0] - left[0])
+    assert transfer == pytest.approx(steady_lateral_transfer(P, ay), rel=5e-3)
+    assert left[0] + right[0] == pytest.approx(P.mass_kg * G, rel=1e-3)
+
+
+def test_step_response_analytic_vs_pymunk():
+    """A 5 m/s^2 lateral step: overshoot and settling agree between the engines.
+
+    Linear theory for zeta = 0.4 gives 25.4 % overshoot. The analytic engine
+    (0.01 s) gives 24.7 %; pymunk (0.002 s substeps) 22.3 % - its iterative
+    joint solver adds numerical damping that vanishes as its step shrinks.
+    """
+    a, b = AnalyticRoll(P, 1), PymunkRoll(P, 1)
+    ra, rb = [], []
+    for _ in range(200):
+        a.step(np.array([5.0]), 0.01)
+        b.step(np.array([5.0]), 0.01)
+        ra.append(a.roll[0])
+        rb.append(b.roll[0])
+    ra, rb = np.array(ra), np.array(rb)
+    assert rb.max() == pytest.approx(ra.max(), rel=0.03)
+    assert rb[-1] == pytest.approx(ra[-1], rel=5e-3)
+    assert np.max(np.abs(ra - rb)) < np.radians(0.25)
+    z = P.roll_damping_ratio
+    theory = np.exp(-np.pi * z / np.sqrt(1 - z * z))
+    assert ra.max() / ra[-1] - 1 == pytest.approx(theory, abs=0.01)
+
+
+def ramp_until_liftoff(plane: RollPlane, rate=0.5, limit=20.0):
+    a = 0.0
+    while a < limit:
+        a += rate * plane.dt
+        plane.step(a, plane.dt)
+        if plane.load[LEFT_WHEEL] <= 0.0:
+            return a
+        if abs(plane.lateral_slip_speed) > 0.01:
+            return None  # slid instead
+    raise AssertionError("neither lifted off nor slid")
+
+
+def test_pymunk_rigid_body_tips_at_g_t_over_2h():
+    a = ramp_until_liftoff(RollPlane(P, rigid=True))
+    assert a == pytest.approx(P.tipover_accel_mps2, rel=5e-3)
+
+
+def test_pymunk_suspended_vehicle_lifts_off_at_the_suspended_formula():
+    a = ramp_until_liftoff(RollPlane(P))
+    # Formula is linear in phi (~6.6 deg here); the nonlinear contact model differs ~0.4 %.
+    assert a == pytest.approx(liftoff_accel_suspended(P), rel=1e-2)
+    assert a < P.tipover_accel_mps2  # body roll moves the CoM outward: lower threshold
+
+
+def test_pymunk_low_friction_slides_instead_of_tipping():
+    mu = 0.8  # below t / (2h) = 1.167
+    plane = RollPlane(P, rigid=True, mu=mu)
+    assert ramp_until_liftoff(plane) is None
+    assert plane.ay == pytest.approx(mu * G, rel=0.03)  # slid at the friction limit
+    assert plane.load[LEFT_WHEEL] > 0 and plane.load[RIGHT_WHEEL] > 0
+
+
+def test_pymunk_runs_are_bitwise_identical():
+    def run():
+        eng = PymunkRoll(P, 2)
+        out = []
+        for k in range(50):
+            eng.step(np.array([4.0 * np.sin(0.1 * k), 2.0]), 0.01)
+            out.append(np.concatenate([eng.roll, *eng.side_loads()]))
+        return np.array(out)
+
+    assert np.array_equal(run(), run())
