@@ -118,7 +118,9 @@ class DrivingSim:
             course = rear_axle_course(v.yaw, v.vx, v.vy, v.yaw_rate, self.params)
         else:
             course = v.yaw
-        return pure_pursuit_steer(rear, course, target, v.vx, self.params, cfg.understeer_feedforward)
+        return pure_pursuit_steer(
+            rear, course, target, v.vx, self.params, cfg.understeer_feedforward
+        )
 
     def step(self, tau: np.ndarray) -> np.ndarray:
         """Advance one control step with throttle/brake `tau` (B,). Returns the names of

@@ -173,4 +173,6 @@ class VehicleParams:
     def understeer_gradient_rad_per_mps2(self) -> float:
         """K_us = (m/L)(b/C_f - a/C_r) with C = c * static axle load (Gillespie eq. 6-14)."""
         # With C_f = c_f m g b / L and C_r = c_r m g a / L this reduces to (1/c_f - 1/c_r) / g.
-        return (1.0 / self.cornering_coeff_front_per_rad - 1.0 / self.cornering_coeff_rear_per_rad) / G
+        return (
+            1.0 / self.cornering_coeff_front_per_rad - 1.0 / self.cornering_coeff_rear_per_rad
+        ) / G

@@ -13,8 +13,10 @@ delta = atan(L kappa) (Snider eq. 6). The look-ahead grows with speed,
 L_d = L_0 + k_v v (Snider sec. 2.2.2), which trades tracking precision at low
 speed for stability at high speed.
 
-Two corrections for a vehicle with tyre slip (both on by default, both
-documented in the tests' tracking-error table):
+Two optional corrections for a vehicle with tyre slip (measured in
+`tests/test_pursuit.py`; only the feed-forward is on by default, because
+the course reference couples steering to the fast lateral-velocity dynamics
+and made tracking worse at high speed in our measurements):
 
 * `course_reference`: alpha is measured from the rear axle's velocity
   direction instead of the body heading. At speed the rear tyres need a slip
@@ -39,8 +41,8 @@ class PursuitConfig:
     """Pure-pursuit settings."""
 
     lookahead_min_m: float = 3.0  # L_0: look-ahead at standstill [m]
-    lookahead_gain_s: float = 0.3  # k_v: extra look-ahead per m/s of speed [s]
-    course_reference: bool = True  # measure alpha from the rear axle's velocity direction
+    lookahead_gain_s: float = 0.2  # k_v: extra look-ahead per m/s of speed [s]
+    course_reference: bool = False  # measure alpha from the rear axle's velocity direction
     understeer_feedforward: bool = True  # add K_us v^2 kappa to the steering angle
 
     def __post_init__(self) -> None:

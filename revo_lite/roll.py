@@ -50,7 +50,9 @@ def axle_loads(params: VehicleParams, ax: np.ndarray) -> tuple[np.ndarray, np.nd
     """
     m, h, wb = params.mass_kg, params.cg_height_m, params.wheelbase_m
     # Clipped so that no axle load turns negative even under absurd inputs.
-    transfer = np.clip(m * ax * h / wb, -m * G * params.cg_to_front_m / wb, m * G * params.cg_to_rear_m / wb)
+    transfer = np.clip(
+        m * ax * h / wb, -m * G * params.cg_to_front_m / wb, m * G * params.cg_to_rear_m / wb
+    )
     front = m * G * params.cg_to_rear_m / wb - transfer
     rear = m * G * params.cg_to_front_m / wb + transfer
     return front, rear
@@ -122,7 +124,9 @@ class AnalyticRoll:
         p = self.params
         msh = p.sprung_mass_kg * p.roll_arm_m
         torque = msh * (ay * np.cos(self.roll) + G * np.sin(self.roll))
-        torque -= p.roll_stiffness_nm_per_rad * self.roll + p.roll_damping_nms_per_rad * self.roll_rate
+        torque -= (
+            p.roll_stiffness_nm_per_rad * self.roll + p.roll_damping_nms_per_rad * self.roll_rate
+        )
         self.roll_rate = self.roll_rate + dt * torque / p.roll_inertia_kgm2
         self.roll = self.roll + dt * self.roll_rate
         self.ay = np.asarray(ay, dtype=float).copy()
@@ -130,10 +134,17 @@ class AnalyticRoll:
     def side_loads(self) -> tuple[np.ndarray, np.ndarray]:
         """(F_left, F_right) [N] from eq. (2) at the current state."""
         p = self.params
-        moment = p.roll_stiffness_nm_per_rad * self.roll + p.roll_damping_nms_per_rad * self.roll_rate
-        moment = moment + (
-            p.sprung_mass_kg * p.roll_center_height_m + p.unsprung_mass_kg * p.unsprung_cg_height_m
-        ) * self.ay
+        moment = (
+            p.roll_stiffness_nm_per_rad * self.roll + p.roll_damping_nms_per_rad * self.roll_rate
+        )
+        moment = (
+            moment
+            + (
+                p.sprung_mass_kg * p.roll_center_height_m
+                + p.unsprung_mass_kg * p.unsprung_cg_height_m
+            )
+            * self.ay
+        )
         half = 0.5 * p.mass_kg * G
         # Beyond lift-off (|dF_z| > m g / 2) the 1-DOF model no longer holds: the loads
         # stop at (0, m g) so that tyres never get more grip than the weight provides.

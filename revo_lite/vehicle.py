@@ -197,7 +197,10 @@ class Vehicle:
         self.y = self.y + dt * (vx * s + vy * c)
         self.yaw = self.yaw + dt * r
         self.vx, self.vy, self.yaw_rate, self.steer = vx, vy, r, steer
-        self.ax, self.ay = sum_fx / p.mass_kg, sum_fy / p.mass_kg
+        # Lateral acceleration felt by the body; blended like v_y and r, so that a stopped
+        # vehicle with its wheels turned (slip undefined) has none.
+        self.ax = sum_fx / p.mass_kg
+        self.ay = w * sum_fy / p.mass_kg + (1.0 - w) * vx * r
         self.roll_engine.step(self.ay, dt)
         self._update_loads()
 

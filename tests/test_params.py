@@ -27,7 +27,7 @@ def test_assumptions_land_in_the_documented_ranges():
     zeta = p.roll_damping_nms_per_rad / (2 * math.sqrt(k_eff * p.roll_inertia_kgm2))
     assert zeta == pytest.approx(p.roll_damping_ratio)
     # Mass split reproduces the paper's CoM height.
-    h = (p.sprung_mass_kg * p.sprung_cg_height_m + p.unsprung_mass_kg * p.unsprung_cg_height_m)
+    h = p.sprung_mass_kg * p.sprung_cg_height_m + p.unsprung_mass_kg * p.unsprung_cg_height_m
     assert h / p.mass_kg == pytest.approx(p.cg_height_m)
 
 

@@ -107,5 +107,6 @@ def test_random_path_is_reproducible_and_varied():
 
 def test_random_path_refuses_sharper_than_the_vehicle():
     with pytest.raises(ValueError, match="minimum turning radius"):
-        random_path(np.random.default_rng(0), config=PathConfig(min_radius_m=3.0),
-                    min_turn_radius_m=4.28)
+        random_path(
+            np.random.default_rng(0), config=PathConfig(min_radius_m=3.0), min_turn_radius_m=4.28
+        )

@@ -1,0 +1,49 @@
+"""Simulator speed: vehicle-steps per second for N vehicles, both roll engines.
+
+A vehicle-step is one internal step (0.01 s) of one vehicle, including pure
+pursuit, path projection and failure checks (the full closed loop of
+`DrivingSim`); a control step is 20 of them (0.2 s). Medians over repeats.
+
+    python benchmarks/bench_simulator.py [--n 1 10 100] [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+from revo_lite.drive import DrivingSim
+from revo_lite.paths import random_path
+
+
+def control_steps_per_second(n: int, engine: str, steps: int) -> float:
+    rng = np.random.default_rng(0)
+    sim = DrivingSim([random_path(rng) for _ in range(n)], roll_engine=engine)
+    sim.reset(speed=8.0)
+    tau = np.zeros(n)
+    t0 = time.perf_counter()
+    for k in range(steps):
+        tau[:] = 0.3 * np.sin(0.2 * k)
+        sim.step(tau)
+    return steps / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, nargs="+", default=[1, 10, 100])
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    print(f"{'engine':10s} {'N':>5s} {'control steps/s':>16s} {'vehicle-steps/s':>16s}")
+    for engine in ("analytic", "pymunk"):
+        for n in args.n:
+            steps = max(5, int(200 / n)) if engine == "analytic" else max(3, int(40 / n))
+            rates = [control_steps_per_second(n, engine, steps) for _ in range(args.repeats)]
+            rate = statistics.median(rates)
+            print(f"{engine:10s} {n:5d} {rate:16.1f} {rate * n * 20:16.0f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,73 @@
+"""Figures (matplotlib, Agg-safe). One function per figure; each returns the Figure."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from revo_lite.params import VehicleParams  # noqa: E402
+from revo_lite.paths import Path  # noqa: E402
+
+WHEELS = ("front left", "front right", "rear left", "rear right")
+
+
+def drive_figure(path: Path, trace: dict[str, np.ndarray], params: VehicleParams, title: str = ""):
+    """Path and driven trajectory, speed, roll angle and wheel loads over time.
+
+    `trace` holds arrays over time: t [s], x, y [m], speed [m/s], roll [rad],
+    loads (T, 4) [N]; optionally tau [-].
+    """
+    fig = plt.figure(figsize=(11, 7.5), constrained_layout=True)
+    grid = fig.add_gridspec(3, 2, width_ratios=[1.1, 1])
+    ax_path = fig.add_subplot(grid[:, 0])
+    ax_path.plot(*path.points.T, color="0.6", lw=5, alpha=0.5, label="path")
+    ax_path.plot(trace["x"], trace["y"], color="C3", lw=1.5, label="driven (CoM)")
+    ax_path.plot(trace["x"][0], trace["y"][0], "ko", label="start")
+    ax_path.set_aspect("equal", adjustable="datalim")
+    ax_path.set_xlabel("x [m]")
+    ax_path.set_ylabel("y [m]")
+    ax_path.legend(loc="best")
+    ax_path.set_title(title or "random path")
+
+    t = trace["t"]
+    ax_v = fig.add_subplot(grid[0, 1])
+    ax_v.plot(t, trace["speed"], color="C0")
+    ax_v.set_ylabel("speed [m/s]")
+    ax_v.set_ylim(0, params.v_max_mps * 1.05)
+    if "tau" in trace:
+        ax_tau = ax_v.twinx()
+        ax_tau.step(t, trace["tau"], where="post", color="C1", alpha=0.6, lw=1)
+        ax_tau.set_ylim(-1.1, 1.1)
+        ax_tau.set_ylabel("throttle/brake tau [-]", color="C1")
+
+    ax_r = fig.add_subplot(grid[1, 1], sharex=ax_v)
+    ax_r.plot(t, np.degrees(trace["roll"]), color="C2")
+    for sign in (-1, 1):
+        ax_r.axhline(sign * params.alpha_max_deg, color="k", ls="--", lw=1)
+    ax_r.set_ylabel("roll angle [deg]")
+
+    ax_l = fig.add_subplot(grid[2, 1], sharex=ax_v)
+    loads = np.asarray(trace["loads"]) / 1000.0
+    for i, name in enumerate(WHEELS):
+        ax_l.plot(t, loads[:, i], lw=1.2, label=name)
+    ax_l.axhline(0, color="k", lw=0.8)
+    ax_l.set_ylabel("wheel load [kN]")
+    ax_l.set_xlabel("time [s]")
+    ax_l.legend(ncol=2, fontsize=8)
+    return fig
+
+
+def save(fig, path) -> None:
+    """Write a figure atomically (temp file + rename) and close it."""
+    import os
+    from pathlib import Path as FsPath
+
+    target = FsPath(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_suffix(".tmp" + target.suffix)
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, target)
+    plt.close(fig)

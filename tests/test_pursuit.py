@@ -1,0 +1,55 @@
+"""Pure pursuit: exact on a circle with a kinematic plant; within d_max at realistic speeds."""
+
+import numpy as np
+import pytest
+
+from revo_lite import VehicleParams
+from revo_lite.drive import DrivingSim
+from revo_lite.paths import Path
+from revo_lite.pursuit import PursuitConfig, rear_axle
+
+P = VehicleParams()
+
+
+def circle(radius: float) -> Path:
+    s = np.arange(0.0, 2 * np.pi * radius * 3, 0.5)
+    return Path(np.c_[radius * np.sin(s / radius), radius * (1 - np.cos(s / radius))])
+
+
+@pytest.mark.parametrize("radius", [10.0, 20.0, 50.0])
+def test_pure_pursuit_on_a_circle_with_a_kinematic_plant(radius):
+    """Below 1 m/s the vehicle is exactly the kinematic bicycle: steady offset < 1 cm.
+
+    Pure pursuit steers the rear axle; the CoM, b ahead of it, runs on a circle
+    of radius sqrt(R^2 + b^2), which is the geometric offset checked second.
+    """
+    sim = DrivingSim([circle(radius)], P)
+    sim.reset(speed=0.8)
+    for _ in range(200):  # 40 s
+        sim.step(np.clip(0.8 - sim.vehicle.vx, -1, 1))
+    v = sim.vehicle
+    rear = rear_axle(v.x, v.y, v.yaw, P)[0]
+    assert abs(np.hypot(rear[0], rear[1] - radius) - radius) < 0.01
+    com_offset = np.sqrt(radius**2 + P.cg_to_rear_m**2) - radius
+    assert abs(sim.deviation[0]) == pytest.approx(com_offset, abs=0.01)
+
+
+@pytest.mark.parametrize("a_lat", [2.0, 4.0, 6.0])
+@pytest.mark.parametrize("radius", [15.0, 40.0, 120.0])
+def test_steady_tracking_on_arcs_at_realistic_lateral_accelerations(a_lat, radius):
+    """Entering an arc from a straight at v = sqrt(a_lat R): max deviation < d_max / 2."""
+    s = np.arange(0.0, 400.0, 1.0)
+    arc = np.c_[radius * np.sin((s - 50) / radius), radius * (1 - np.cos((s - 50) / radius))]
+    pts = np.where((s < 50)[:, None], np.c_[s - 50, np.zeros_like(s)], arc)
+    sim = DrivingSim([Path(pts)], P)
+    v = min(P.v_max_mps, np.sqrt(a_lat * radius))
+    sim.reset(speed=v)
+    for _ in range(int(300 / v / 0.2)):
+        sim.step(np.clip(v - sim.vehicle.vx, -1, 1))
+    assert sim.failure[0] == "" or (a_lat == 6.0 and sim.failure[0] == "roll")
+    assert sim.max_abs_deviation[0] < P.d_max_m / 2
+
+
+def test_pursuit_config_validates():
+    with pytest.raises(ValueError, match="lookahead_min_m"):
+        PursuitConfig(lookahead_min_m=0.0)

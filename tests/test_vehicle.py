@@ -1,0 +1,126 @@
+"""The planar vehicle and the closed loop: textbook formulas, step size, robustness, failures."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from revo_lite import VehicleParams
+from revo_lite.drive import DrivingSim
+from revo_lite.paths import Path, random_path
+from revo_lite.vehicle import Vehicle
+
+P = VehicleParams()
+
+
+def drive_circle(v0: float, delta: float, seconds: float = 15.0, dt: float = 0.01) -> Vehicle:
+    """Constant steering, speed held by a proportional throttle: steady circular driving."""
+    veh = Vehicle(P, 1, dt=dt)
+    veh.reset(0.0, 0.0, 0.0, v0)
+    for _ in range(int(seconds / dt)):
+        veh.step(np.clip(2.0 * (v0 - veh.vx), -1, 1), delta)
+    return veh
+
+
+@pytest.mark.parametrize("v0, delta", [(10.0, 0.03), (15.0, 0.015), (20.0, 0.01)])
+def test_steady_yaw_rate_matches_the_linear_bicycle(v0, delta):
+    """r = v delta / (L + K_us v^2) (Gillespie eq. 6-15) at a_y ~ 1 m/s^2."""
+    veh = drive_circle(v0, delta)
+    v = veh.vx[0]
+    expected = v * delta / (P.wheelbase_m + P.understeer_gradient_rad_per_mps2 * v**2)
+    assert veh.yaw_rate[0] == pytest.approx(expected, rel=5e-3)
+    assert abs(veh.ay[0]) < 1.5
+
+
+@pytest.mark.parametrize("v0", [0.5, 0.8, 2.0, 2.5])
+def test_low_speed_yaw_rate_is_kinematic(v0):
+    veh = drive_circle(v0, 0.3)
+    assert veh.yaw_rate[0] == pytest.approx(veh.vx[0] * np.tan(0.3) / P.wheelbase_m, rel=1e-2)
+
+
+def run_path(dt: float, engine: str = "analytic", seconds: float = 6.0) -> DrivingSim:
+    path = random_path(np.random.default_rng(7))
+    sim = DrivingSim([path], P, roll_engine=engine, internal_dt=dt)
+    sim.reset(speed=8.0)
+    for k in range(int(seconds / 0.2)):
+        sim.step(0.3 * np.sin(0.3 * k))
+    return sim
+
+
+def test_halving_the_internal_step_changes_little():
+    a, b = run_path(0.01), run_path(0.005)
+    va, vb = a.vehicle, b.vehicle
+    # Tolerances: 2 cm of position over ~60 m, 0.02 m/s, 0.02 deg of roll.
+    assert np.hypot(va.x - vb.x, va.y - vb.y)[0] < 0.02
+    assert abs(va.vx - vb.vx)[0] < 0.02
+    assert np.degrees(abs(va.roll - vb.roll))[0] < 0.02
+
+
+@given(
+    seed=st.integers(0, 10_000),
+    v0=st.floats(0.0, 30.0),
+    taus=st.lists(st.floats(-1.0, 1.0), min_size=5, max_size=30),
+)
+@settings(max_examples=25, deadline=None)
+def test_no_nan_or_inf_for_any_action_sequence(seed, v0, taus):
+    sim = DrivingSim([random_path(np.random.default_rng(seed))], P)
+    sim.reset(speed=v0)
+    for tau in taus:
+        sim.step(tau)
+        v = sim.vehicle
+        state = np.r_[v.x, v.y, v.yaw, v.vx, v.vy, v.yaw_rate, v.roll, v.loads.ravel()]
+        assert np.all(np.isfinite(state))
+        assert 0.0 <= v.vx[0] <= P.v_max_mps
+
+
+@pytest.mark.parametrize("engine", ["analytic", "pymunk"])
+def test_two_fresh_runs_are_bitwise_identical(engine):
+    a, b = run_path(0.01, engine, seconds=2.0), run_path(0.01, engine, seconds=2.0)
+    for name in ("x", "y", "yaw", "vx", "vy", "yaw_rate", "loads"):
+        assert np.array_equal(getattr(a.vehicle, name), getattr(b.vehicle, name))
+    assert np.array_equal(a.vehicle.roll, b.vehicle.roll)
+
+
+def test_engines_agree_in_the_closed_loop():
+    a, b = run_path(0.01, "analytic"), run_path(0.01, "pymunk")
+    assert np.degrees(np.max(np.abs(a.vehicle.roll - b.vehicle.roll))) < 0.1
+    assert np.hypot(a.vehicle.x - b.vehicle.x, a.vehicle.y - b.vehicle.y)[0] < 0.05
+
+
+def arc_path(radius: float, length: float = 300.0) -> Path:
+    s = np.arange(0.0, length, 1.0)
+    return Path(np.c_[radius * np.sin(s / radius), radius * (1 - np.cos(s / radius))])
+
+
+def first_failure(params: VehicleParams, radius: float, speed: float, **kw) -> str:
+    sim = DrivingSim([arc_path(radius)], params, **kw)
+    sim.reset(speed=speed)
+    for _ in range(50):
+        sim.step(np.clip(speed - sim.vehicle.vx, -1, 1))
+        if sim.failure[0]:
+            return sim.failure[0]
+    return ""
+
+
+def test_failures_are_reported_by_name():
+    assert first_failure(P, 30.0, 10.0) == ""  # a_y = 3.3 m/s^2: fine
+    assert first_failure(P, 30.0, 16.0) == "roll"  # a_y = 8.5 m/s^2 > ~6.5
+    no_roll_limit = dataclasses.replace(P, alpha_max_deg=60.0, d_max_m=50.0)
+    assert first_failure(no_roll_limit, 30.0, 20.0) == "lift_off"  # a_y = 13 > 10.8
+    icy = dataclasses.replace(P, mu=0.3, alpha_max_deg=60.0, d_max_m=50.0)
+    assert first_failure(icy, 30.0, 12.0) == "slide"  # a_y = 4.8 > mu g = 2.9
+    strict = dataclasses.replace(P, d_max_m=0.02)
+    assert first_failure(strict, 30.0, 8.0) == "deviation"
+
+
+def test_bad_inputs_raise():
+    with pytest.raises(ValueError, match="roll engine"):
+        Vehicle(P, 1, roll_engine="magic")
+    with pytest.raises(ValueError, match="initial speed"):
+        Vehicle(P, 1).reset(0, 0, 0, 31.0)
+    sim = DrivingSim([arc_path(50.0)], P)
+    sim.reset(5.0)
+    with pytest.raises(ValueError, match="NaN"):
+        sim.step(np.nan)
