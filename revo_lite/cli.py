@@ -12,7 +12,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Time-optimal velocity control of a ground vehicle: VOD, REVO, REVO+A, REVO+F.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
-    demo = sub.add_parser("demo", help="drive one random path and plot it (about a minute)")
+    demo = sub.add_parser("demo", help="drive one random path with VOD and plot it (seconds)")
     demo.add_argument("--out", default="runs/demo", help="output directory (default runs/demo)")
     demo.add_argument("--seed", type=int, default=0, help="seed of the random path")
     demo.add_argument(
@@ -29,8 +29,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "demo":
         from revo_lite.demo import run_demo
 
-        target = run_demo(args.out, seed=args.seed, roll_engine=args.engine)
-        print(f"figure written to {target}")
+        out = run_demo(args.out, seed=args.seed, roll_engine=args.engine)
+        for name in ("vod_profile.png", "vod_drive.png"):
+            print(f"figure written to {out / name}")
     return 0
 
 

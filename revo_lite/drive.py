@@ -149,3 +149,29 @@ class DrivingSim:
         s_query = self.progress[:, None] + spacing_m * np.arange(n_points)
         pts = P.interpolate_along(self.points, self.s, s_query)
         return P.to_vehicle_frame(pts, np.stack([v.x, v.y], -1), v.yaw)
+
+
+def rollout(sim: DrivingSim, policy, steps: int = 100, speed0: float = 0.0) -> dict:
+    """Drive every vehicle of `sim` from the start of its path with
+    `policy(speed (B,), lookahead (B, K, 2)) -> tau (B,)` for `steps` control steps.
+
+    Returns per-vehicle arrays: ``failure`` (name or ""), ``distance`` [m] and
+    ``avg_speed`` [m/s] up to the end or the failure, ``steps`` survived.
+    """
+    sim.reset(speed=speed0)
+    survived = np.full(sim.n, steps)
+    distance = np.zeros(sim.n)
+    for k in range(steps):
+        alive = sim.failure == ""
+        if not alive.any():
+            break
+        sim.step(policy(sim.vehicle.vx, sim.lookahead()))
+        distance[alive] = sim.distance[alive]
+        survived[alive & (sim.failure != "")] = k + 1
+    duration = survived * sim.control_dt
+    return {
+        "failure": sim.failure.copy(),
+        "distance": distance,
+        "avg_speed": distance / duration,
+        "steps": survived,
+    }

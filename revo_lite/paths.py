@@ -246,7 +246,10 @@ class PathConfig:
     min_radius_m: float = 10.0  # sharpest curve; must be >= the vehicle's min turning radius
     max_radius_m: float = 300.0  # gentlest curve; radii are drawn log-uniformly in between
     straight_prob: float = 0.2  # probability that a segment is straight
-    curvature_rate_per_m2: float = 0.01  # max d(kappa)/ds of the clothoid transitions [1/m^2]
+    # Max d(kappa)/ds of the clothoid transitions [1/m^2]: entering a 20 m radius takes
+    # 25 m, a transition length typical of road design (and gentle enough for the roll
+    # dynamics); 0.01 made VOD's quasi-static model fail on most paths.
+    curvature_rate_per_m2: float = 0.002
 
     def __post_init__(self) -> None:
         for name in ("length_m", "spacing_m", "segment_min_m", "min_radius_m"):

@@ -71,3 +71,48 @@ def save(fig, path) -> None:
     fig.savefig(tmp, dpi=110)
     os.replace(tmp, target)
     plt.close(fig)
+
+
+BINDING_COLOURS = {
+    "sliding": "C0",
+    "rollover": "C4",
+    "contact": "C5",
+    "roll_limit": "C2",
+    "v_max": "0.5",
+}
+
+
+def velocity_profile_figure(
+    path: Path,
+    v_limit: np.ndarray,
+    v_profile: np.ndarray,
+    binding: np.ndarray,
+    title: str = "",
+):
+    """The paper's Fig. 2: (a) a curved path, (b) the velocity limit curve (black)
+    and the optimal velocity profile (red), with the binding constraint marked."""
+    fig, (ax_p, ax_v) = plt.subplots(
+        2, 1, figsize=(8, 7), constrained_layout=True, gridspec_kw={"height_ratios": [1, 1.1]}
+    )
+    ax_p.plot(*path.points.T, color="k", lw=1.5)
+    ax_p.plot(*path.points[0], "go", label="start")
+    ax_p.plot(*path.points[-1], "rs", label="end")
+    ax_p.set_aspect("equal", adjustable="datalim")
+    ax_p.set_xlabel("x [m]")
+    ax_p.set_ylabel("y [m]")
+    ax_p.legend(loc="best")
+    ax_p.set_title(title or "(a) path")
+
+    s = path.s
+    for name, colour in BINDING_COLOURS.items():
+        mask = binding == name
+        if mask.any():
+            ax_v.fill_between(s, 0, 1, where=mask, color=colour, alpha=0.15, lw=0,
+                              transform=ax_v.get_xaxis_transform(), label=f"binds: {name}")
+    ax_v.plot(s, v_limit, color="k", lw=1.5, label="velocity limit curve")
+    ax_v.plot(s, v_profile, color="C3", lw=2, label="optimal velocity profile")
+    ax_v.set_ylim(0, min(np.max(v_limit), 40) * 1.1)
+    ax_v.set_xlabel("arc length s [m]")
+    ax_v.set_ylabel("speed [m/s]")
+    ax_v.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=3, fontsize=8, frameon=False)
+    return fig

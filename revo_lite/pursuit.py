@@ -41,7 +41,7 @@ class PursuitConfig:
     """Pure-pursuit settings."""
 
     lookahead_min_m: float = 3.0  # L_0: look-ahead at standstill [m]
-    lookahead_gain_s: float = 0.2  # k_v: extra look-ahead per m/s of speed [s]
+    lookahead_gain_s: float = 0.45  # k_v: extra look-ahead per m/s of speed [s]
     course_reference: bool = False  # measure alpha from the rear axle's velocity direction
     understeer_feedforward: bool = True  # add K_us v^2 kappa to the steering angle
 

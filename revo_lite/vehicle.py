@@ -19,8 +19,15 @@ Tyres (per wheel i, loads F_z,i from the load-transfer model):
 
 * slip angles (single-track kinematics):
   alpha_f = atan2(v_y + a r, v_x) - delta,  alpha_r = atan2(v_y - b r, v_x);
-* lateral force, linear in slip with a cornering stiffness proportional to the
-  wheel load:  F_y,i = -c_axle F_z,i alpha_axle;
+* lateral force, linear in slip: F_y,i = -C_i alpha_axle, with the cornering
+  stiffness C_i = c_axle * (static load of wheel i). The stiffness is fixed, as
+  in Rajamani's linear tyre model: real tyres are degressive in load, and a
+  stiffness proportional to the *instantaneous* load makes this vehicle oversteer
+  violently under full braking (front axle +43 %, rear -37 % load; the
+  understeer gradient turns to -0.09 rad/g, critical speed 18 m/s), an artefact
+  that real cars avoid with degressive tyres and front-biased brakes. The
+  instantaneous load still matters through the friction circle below (a lifted
+  wheel transmits nothing);
 * longitudinal force: tau * F_max / 4 on every wheel (4x4 drive and brakes);
 * friction circle: if sqrt(F_x^2 + F_y^2) > mu F_z,i both are scaled down onto
   the circle; the tyre is then *saturated*.
@@ -80,7 +87,7 @@ class Vehicle:
             raise ValueError(f"need at least one vehicle, got n={n}")
         if not dt > 0:
             raise ValueError(f"internal step must be positive, got dt={dt}")
-        self.params = params or VehicleParams()
+        self.params = p = params or VehicleParams()
         self.n = n
         self.dt = dt
         self.roll_engine = make_roll_engine(roll_engine, self.params, n)
@@ -92,6 +99,9 @@ class Vehicle:
         self.slip = z((n, 2))  # slip angles front, rear [rad]
         self.saturated = np.zeros((n, 4), dtype=bool)  # tyre on the friction circle
         self.loads = z((n, 4))
+        # Cornering stiffness of each wheel [N/rad], from its *static* load (see docstring).
+        c = np.array([p.cornering_coeff_front_per_rad] * 2 + [p.cornering_coeff_rear_per_rad] * 2)
+        self._cornering_stiffness = c * static_loads(self.params)
         self.reset(z(n), z(n), z(n), z(n))
 
     # ------------------------------------------------------------------
@@ -146,9 +156,8 @@ class Vehicle:
         alpha_f = np.arctan2(self.vy + p.cg_to_front_m * self.yaw_rate, vx_safe) - steer
         alpha_r = np.arctan2(self.vy - p.cg_to_rear_m * self.yaw_rate, vx_safe)
         fz = np.maximum(self.loads, 0.0)  # a lifted wheel carries and transmits nothing
-        c = np.array([p.cornering_coeff_front_per_rad] * 2 + [p.cornering_coeff_rear_per_rad] * 2)
         alpha = np.stack([alpha_f, alpha_f, alpha_r, alpha_r], axis=-1)
-        fy = -c * fz * alpha
+        fy = -self._cornering_stiffness * alpha
         # Drive force cuts out at v_max; brakes only resist motion (no reversing).
         drive = np.where((tau > 0) & (self.vx >= p.v_max_mps), 0.0, tau)
         drive = np.where((drive < 0) & (self.vx <= 0.0), 0.0, drive)

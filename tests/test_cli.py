@@ -11,8 +11,9 @@ from revo_lite.cli import main
 def test_demo_writes_its_figure(tmp_path, capsys):
     assert main(["demo", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert (tmp_path / "demo.png").stat().st_size > 10_000
-    assert str(tmp_path / "demo.png") in out
+    for name in ("vod_profile.png", "vod_drive.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
+        assert str(tmp_path / name) in out
 
 
 def test_help_works_for_every_command():
