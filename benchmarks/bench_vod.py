@@ -47,9 +47,8 @@ def timings() -> None:
     one.reset(speed=10.0)
     sim_step = time_call(lambda: one.step(0.0), number=20)
     print(f"VOD call, single 25-point horizon : {single * 1e6:8.1f} us")
-    print(
-        f"VOD call, batch of 100            : {batch * 1e6:8.1f} us ({batch / 100 * 1e6:.1f} us each)"
-    )
+    each = batch / 100 * 1e6
+    print(f"VOD call, batch of 100            : {batch * 1e6:8.1f} us ({each:.1f} us each)")
     print(f"simulator control step (N = 1)    : {sim_step * 1e6:8.1f} us")
 
 

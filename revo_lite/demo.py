@@ -17,7 +17,12 @@ from revo_lite.drive import DrivingSim
 from revo_lite.params import VehicleParams
 from revo_lite.paths import Path, random_path
 from revo_lite.plots import drive_figure, save, velocity_profile_figure
-from revo_lite.vod import VODController, optimal_velocity_profile, velocity_limit_curve
+from revo_lite.vod import (
+    VODConfig,
+    VODController,
+    optimal_velocity_profile,
+    velocity_limit_curve,
+)
 
 
 def drive(sim: DrivingSim, policy, steps: int = 100) -> dict[str, np.ndarray]:
@@ -26,8 +31,15 @@ def drive(sim: DrivingSim, policy, steps: int = 100) -> dict[str, np.ndarray]:
     trace = {k: [] for k in ("t", "x", "y", "speed", "roll", "loads", "tau")}
     for k in range(steps):
         tau = float(np.atleast_1d(policy(v.vx, sim.lookahead()))[0])
-        for key, value in (("t", 0.2 * k), ("x", v.x[0]), ("y", v.y[0]), ("speed", v.vx[0]),
-                           ("roll", v.roll[0]), ("loads", v.loads[0].copy()), ("tau", tau)):
+        for key, value in (
+            ("t", 0.2 * k),
+            ("x", v.x[0]),
+            ("y", v.y[0]),
+            ("speed", v.vx[0]),
+            ("roll", v.roll[0]),
+            ("loads", v.loads[0].copy()),
+            ("tau", tau),
+        ):
             trace[key].append(value)
         sim.step(tau)
         if sim.failure[0]:
@@ -42,11 +54,22 @@ def run_demo(out_dir: str = "runs/demo", seed: int = 0, roll_engine: str = "anal
 
     # Fig. 2: the full-path optimal profile on the first 250 m (from rest, stop at the end).
     head = Path(path.points[:251])
-    v_lim, binding = velocity_limit_curve(head.curvature, params, return_binding=True)
+    margin = VODConfig().lateral_margin  # the limit curve VOD itself plans with
+    v_lim, binding = velocity_limit_curve(
+        head.curvature, params, lateral_margin=margin, return_binding=True
+    )
     profile = optimal_velocity_profile(v_lim, np.diff(head.s), 0.0)
-    save(velocity_profile_figure(head, v_lim, profile, binding,
-                                 title=f"(a) random path, seed {seed}, first 250 m"),
-         out / "vod_profile.png")
+    save(
+        velocity_profile_figure(
+            head,
+            v_lim,
+            profile,
+            binding,
+            title=f"(a) random path, seed {seed}, first 250 m "
+            f"(limits with VOD's {margin:.0%} lateral margin)",
+        ),
+        out / "vod_profile.png",
+    )
 
     # The VOD controller driving the path for 20 s, as in the paper.
     sim = DrivingSim([path], params, roll_engine=roll_engine)
@@ -54,7 +77,11 @@ def run_demo(out_dir: str = "runs/demo", seed: int = 0, roll_engine: str = "anal
     trace = drive(sim, VODController(params))
     status = sim.failure[0] or "no failure"
     avg = sim.distance[0] / (0.2 * len(trace["t"]))
-    fig = drive_figure(path, trace, params,
-                       title=f"VOD on a random path (seed {seed}): {avg:.1f} m/s average, {status}")
+    fig = drive_figure(
+        path,
+        trace,
+        params,
+        title=f"VOD on a random path (seed {seed}): {avg:.1f} m/s average, {status}",
+    )
     save(fig, out / "vod_drive.png")
     return out

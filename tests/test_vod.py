@@ -153,8 +153,9 @@ def lp_profile(v_lim, ds, v0, a_acc, a_brk):
         rows += [up, -up]
         rhs += [2 * a_acc * ds[i], 2 * a_brk * ds[i]]
     bounds = [(v0**2, v0**2)] + [(0, vl**2) for vl in v_lim[1:-1]] + [(0, 0.0)]
-    res = linprog(-np.ones(n), A_ub=np.array(rows), b_ub=np.array(rhs), bounds=bounds,
-                  method="highs")
+    res = linprog(
+        -np.ones(n), A_ub=np.array(rows), b_ub=np.array(rhs), bounds=bounds, method="highs"
+    )
     return res
 
 
@@ -190,7 +191,8 @@ def straight(n=25):
 def test_controller_accelerates_brakes_and_batches():
     vod = VODController(P)
     assert vod(0.0, straight()) == pytest.approx(1.0)  # at rest on a straight: full throttle
-    assert vod(20.0, straight()) == pytest.approx(-1.0)  # must stop within 24 m: sqrt(2 a 24) = 17.7 m/s
+    # It must stop within 24 m, so it can never exceed sqrt(2 a 24) = 17.7 m/s:
+    assert vod(20.0, straight()) == pytest.approx(-1.0)
     # At 17.5 m/s the profile must already brake: over 3.5 m (one control step) b drops
     # from 306.25 to 2 a (24 - 3.5) = 269.1, i.e. a_0 = -5.31 m/s^2.
     assert vod(17.5, straight()) == pytest.approx((2 * A * 20.5 - 17.5**2) / 7.0 / A)
@@ -212,8 +214,10 @@ def test_controller_on_an_arc_respects_the_limit_curve():
 
 def test_speed_factor_scales_the_profile():
     pts = straight()
-    assert np.allclose(VODController(P, speed_factor=1.2).profile(np.array([0.0]), pts[None]),
-                       VODController(P).profile(np.array([0.0]), pts[None]))  # v_max & stop
+    assert np.allclose(
+        VODController(P, speed_factor=1.2).profile(np.array([0.0]), pts[None]),
+        VODController(P).profile(np.array([0.0]), pts[None]),
+    )  # v_max & stop
     r = 40.0
     s = np.arange(25.0)
     arc = np.c_[r * np.sin(s / r), r * (1 - np.cos(s / r))][None]
