@@ -1,11 +1,32 @@
 """revo_lite: time-optimal velocity control of a ground vehicle, with and without RL.
 
 Reproduces Hartmann, Shiller & Azaria, "Deep Reinforcement Learning for Time
-Optimal Velocity Control using Prior Knowledge".
+Optimal Velocity Control using Prior Knowledge". Importing the package
+registers the Gymnasium environment ``revo_lite/VelocityControl-v0``.
 """
 
+import gymnasium as _gym
+
+from revo_lite.env import EnvConfig, VelocityControlEnv
+from revo_lite.methods import METHODS, evaluate, evaluation_paths, make_env
 from revo_lite.params import VehicleParams
 
 __version__ = "0.1.0"
 
-__all__ = ["VehicleParams", "__version__"]
+if "revo_lite/VelocityControl-v0" not in _gym.registry:
+    _gym.register(
+        id="revo_lite/VelocityControl-v0",
+        entry_point="revo_lite.env:VelocityControlEnv",
+        max_episode_steps=100,
+    )
+
+__all__ = [
+    "METHODS",
+    "EnvConfig",
+    "VehicleParams",
+    "VelocityControlEnv",
+    "__version__",
+    "evaluate",
+    "evaluation_paths",
+    "make_env",
+]

@@ -96,6 +96,7 @@ class DrivingSim:
             self.failure[sel] = ""
             self.max_abs_deviation[sel] = 0.0
         self.progress, self.deviation, self.hint = self._project_com(self.hint)
+        self.vehicle_time = 0.0
         if mask is None:
             self._start_progress = self.progress.copy()
         else:
@@ -140,6 +141,7 @@ class DrivingSim:
                 self.failure[hit] = name
                 new_failure[hit] = name
         self.distance = self.progress - self._start_progress
+        self.vehicle_time += self.control_dt
         return new_failure
 
     # ------------------------------------------------------------------

@@ -1,0 +1,230 @@
+"""The paper's learning problem as a Gymnasium environment.
+
+Sections "Problem Statement", "Time Optimal Velocity Control using
+Reinforcement Learning" and "Settings" of the paper:
+
+* **action** tau in [-1, 1]: throttle (tau > 0) or brake (tau < 0), a fraction of
+  the 21 kN wheel force; steering is pure pursuit (not learned).
+* **state** s = {v, P_s}: the speed and the look-ahead segment P_s of 25 path
+  points 1 m apart from the closest path point, in the vehicle frame. Scaled
+  to order 1 for the networks::
+
+      obs = [v / v_max,  x_1 / H, y_1 / H, ..., x_K / H, y_K / H]     (1 + 2K,)
+
+  with H = (K - 1) * spacing (24 m), clipped to the declared bounds
+  [0, 1] x [-2, 2]^(2K) (the points lie within H + d_err of the vehicle).
+* **reward** (paper, "Settings")::
+
+      r = -1              the state is not stable (episode terminates)
+      r = 0.2 v / v_max   stable and moving
+      r = -0.2            v = 0 (|v| < 0.01 m/s here)
+
+  "Not stable": roll beyond alpha_max, deviation beyond d_max, wheel lift-off
+  or sliding (`revo_lite.drive`).
+* **episode** 100 control steps of 0.2 s (20 s), ended by truncation; a new
+  random path every episode, from the environment's own `np_random`.
+
+`info` on every step: speed [m/s], distance travelled [m], roll [deg], path
+deviation [m], ``tau_vod`` (the VOD action for the *new* state, which REVO+A and
+REVO+F use), ``failure`` (name, on failure) and, when the episode ends,
+``avg_speed`` [m/s] = distance / elapsed time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import gymnasium as gym
+import numpy as np
+
+from revo_lite.drive import DrivingSim
+from revo_lite.params import VehicleParams
+from revo_lite.paths import Path, PathConfig, random_path
+from revo_lite.pursuit import PursuitConfig
+from revo_lite.vehicle import ROLL_ENGINES
+from revo_lite.vod import VODConfig, VODController
+
+OBS_POINT_BOUND = 2.0  # |scaled point coordinate| <= this (clipped)
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines the environment (defaults: the paper's settings)."""
+
+    params: VehicleParams = field(default_factory=VehicleParams)  # the vehicle
+    roll_engine: str = "analytic"  # "analytic" (default, see README) or "pymunk"
+    horizon_points: int = 25  # K, points in P_s
+    horizon_spacing_m: float = 1.0  # distance between the points of P_s [m]
+    control_dt_s: float = 0.2  # one environment step [s]
+    internal_dt_s: float = 0.01  # simulator step inside a control step [s]
+    episode_steps: int = 100  # steps per episode (20 s), then truncation
+    initial_speed_mps: float = 0.0  # speed at the start of every episode [m/s]
+    path: PathConfig = field(default_factory=PathConfig)  # random path generator
+    pursuit: PursuitConfig = field(default_factory=PursuitConfig)  # steering
+    vod: VODConfig = field(default_factory=VODConfig)  # the VOD used for tau_vod
+    reward_unstable: float = -1.0  # reward when the state is not stable
+    reward_speed_gain: float = 0.2  # k in r = k v / v_max while stable
+    reward_stopped: float = -0.2  # reward when v = 0
+    stopped_speed_mps: float = 0.01  # |v| below this counts as v = 0 [m/s]
+
+    def __post_init__(self) -> None:
+        if self.roll_engine not in ROLL_ENGINES:
+            raise ValueError(f"EnvConfig.roll_engine must be one of {ROLL_ENGINES}")
+        if self.horizon_points < 3:
+            raise ValueError("EnvConfig.horizon_points must be >= 3")
+        for name in ("horizon_spacing_m", "control_dt_s", "internal_dt_s", "stopped_speed_mps"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"EnvConfig.{name} must be positive")
+        if self.episode_steps < 1:
+            raise ValueError("EnvConfig.episode_steps must be >= 1")
+        if not 0 <= self.initial_speed_mps <= self.params.v_max_mps:
+            raise ValueError("EnvConfig.initial_speed_mps must lie in [0, v_max]")
+
+    @property
+    def horizon_length_m(self) -> float:
+        return (self.horizon_points - 1) * self.horizon_spacing_m
+
+    @property
+    def obs_dim(self) -> int:
+        return 1 + 2 * self.horizon_points
+
+
+def make_config(config: EnvConfig | None = None, **overrides) -> EnvConfig:
+    """`config` (default EnvConfig()) with keyword overrides of its fields."""
+    config = config or EnvConfig()
+    unknown = set(overrides) - set(EnvConfig.__dataclass_fields__)
+    if unknown:
+        raise ValueError(f"unknown EnvConfig fields: {sorted(unknown)}")
+    return replace(config, **overrides)
+
+
+def observation_space(config: EnvConfig) -> gym.spaces.Box:
+    low = np.full(config.obs_dim, -OBS_POINT_BOUND, dtype=np.float32)
+    high = np.full(config.obs_dim, OBS_POINT_BOUND, dtype=np.float32)
+    low[0], high[0] = 0.0, 1.0
+    return gym.spaces.Box(low, high, dtype=np.float32)
+
+
+def observe(sim: DrivingSim, config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
+    """(scaled observations (B, obs_dim) float32, raw look-ahead points (B, K, 2)) of all
+    vehicles in `sim`. Shared by the environment and the batched evaluation."""
+    points = sim.lookahead(config.horizon_points, config.horizon_spacing_m)
+    speed = sim.vehicle.vx / config.params.v_max_mps
+    scaled = points.reshape(sim.n, -1) / config.horizon_length_m
+    obs = np.concatenate([speed[:, None], scaled], axis=1)
+    space = observation_space(config)
+    return np.clip(obs, space.low, space.high).astype(np.float32), points
+
+
+def reward(speed: np.ndarray, failed: np.ndarray, config: EnvConfig) -> np.ndarray:
+    """The paper's reward (see the module docstring), elementwise."""
+    moving = config.reward_speed_gain * speed / config.params.v_max_mps
+    r = np.where(np.abs(speed) < config.stopped_speed_mps, config.reward_stopped, moving)
+    return np.where(failed, config.reward_unstable, r)
+
+
+def check_action(action, size: int = 1) -> np.ndarray:
+    """Validate an action (B, 1) or (1,): finite and the right shape; clip to [-1, 1]."""
+    a = np.asarray(action, dtype=float)
+    if a.size != size:
+        raise ValueError(f"action must hold {size} value(s) (shape ({size},)), got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"action must be finite, got {a.ravel()}")
+    return np.clip(a.reshape(size), -1.0, 1.0)
+
+
+class VelocityControlEnv(gym.Env):
+    """One vehicle on one path; see the module docstring for spaces and reward."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
+
+    def __init__(
+        self, config: EnvConfig | None = None, render_mode: str | None = None, **overrides
+    ) -> None:
+        self.config = make_config(config, **overrides)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}")
+        self.render_mode = render_mode
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        self.observation_space = observation_space(self.config)
+        self.vod = VODController(self.config.params, self.config.vod)
+        self.sim: DrivingSim | None = None
+        self._renderer = None
+
+    # ------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        cfg = self.config
+        options = options or {}
+        if "path" in options:
+            given = options["path"]
+            path = given if isinstance(given, Path) else Path(np.asarray(given, dtype=float))
+        else:
+            path = random_path(
+                self.np_random, config=cfg.path, min_turn_radius_m=cfg.params.min_turn_radius_m
+            )
+        if self.sim is None:
+            self.sim = DrivingSim(
+                [path],
+                cfg.params,
+                cfg.roll_engine,
+                cfg.internal_dt_s,
+                cfg.control_dt_s,
+                cfg.pursuit,
+            )
+        else:
+            self.sim.set_paths([path])
+        self.sim.reset(speed=cfg.initial_speed_mps)
+        self.steps = 0
+        obs, points = observe(self.sim, cfg)
+        self.tau_vod = float(self.vod(self.sim.vehicle.vx, points)[0])
+        return obs[0], self._info()
+
+    def step(self, action):
+        if self.sim is None:
+            raise RuntimeError("call reset() before step()")
+        tau = check_action(action)
+        failure = self.sim.step(tau)[0]
+        self.steps += 1
+        obs, points = observe(self.sim, self.config)
+        self.tau_vod = float(self.vod(self.sim.vehicle.vx, points)[0])
+        terminated = bool(failure)
+        truncated = not terminated and self.steps >= self.config.episode_steps
+        r = float(reward(self.sim.vehicle.vx, np.array([terminated]), self.config)[0])
+        info = self._info()
+        if terminated:
+            info["failure"] = failure
+        if terminated or truncated:
+            info["avg_speed"] = info["distance"] / (self.steps * self.config.control_dt_s)
+        return obs[0], r, terminated, truncated, info
+
+    def _info(self) -> dict:
+        sim = self.sim
+        return {
+            "speed": float(sim.vehicle.vx[0]),
+            "distance": float(sim.distance[0]),
+            "roll_deg": float(np.degrees(sim.vehicle.roll[0])),
+            "deviation": float(sim.deviation[0]),
+            "tau_vod": self.tau_vod,
+        }
+
+    @property
+    def path(self) -> Path:
+        return self.sim.paths[0]
+
+    # ------------------------------------------------------------------
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        if self.sim is None:
+            raise RuntimeError("call reset() before render()")
+        from revo_lite.render import EnvRenderer
+
+        if self._renderer is None:
+            self._renderer = EnvRenderer(self.config)
+        return self._renderer.draw(self.sim)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

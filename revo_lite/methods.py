@@ -1,0 +1,174 @@
+"""The paper's four methods on one environment, and the shared evaluation.
+
+* **VOD**: the model-based controller as a policy, tau = tau_VOD.
+* **REVO**: DDPG on the raw environment, tau = pi(s).
+* **REVO+A** (action): the agent learns a correction, tau = clip(tau_VOD + pi(s), -1, 1)
+  (paper, "Using Direct Computation ..."); an agent that outputs 0 drives
+  exactly like VOD.
+* **REVO+F** (feature): tau_VOD is appended to the observation,
+  s = {tau_VOD, v, P_s}; the agent's output is executed as is.
+
+`make_env(method)` builds the matching Gymnasium stack; `evaluate` runs a
+policy on a fixed, seeded set of paths through the batch-first simulator (all
+episodes at once, not a loop over environments), so every method is measured
+on the same paths and results can be normalised by VOD's, as in the paper.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import gymnasium as gym
+import numpy as np
+
+from revo_lite.drive import DrivingSim
+from revo_lite.env import EnvConfig, make_config, observe, reward
+from revo_lite.paths import Path, random_path
+from revo_lite.vod import VODController
+
+METHODS = ("vod", "revo", "revo+a", "revo+f")
+ENV_ID = "revo_lite/VelocityControl-v0"
+
+
+def check_method(method: str) -> str:
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; valid methods: {', '.join(METHODS)}")
+    return method
+
+
+class REVOActionWrapper(gym.ActionWrapper):
+    """REVO+A: the executed action is clip(tau_VOD + a_agent, -1, 1)."""
+
+    def action(self, action):
+        tau_vod = self.env.unwrapped.tau_vod
+        # float64 on purpose: rounding tau_VOD to float32 would make a zero agent
+        # drive (very slightly) differently from VOD itself.
+        a = np.asarray(action, dtype=np.float64).reshape(1)
+        return np.clip(tau_vod + a, -1.0, 1.0)
+
+
+class REVOFeatureWrapper(gym.ObservationWrapper):
+    """REVO+F: the observation gains tau_VOD (in [-1, 1]) as its last entry."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        box = env.observation_space
+        self.observation_space = gym.spaces.Box(
+            np.append(box.low, -1.0).astype(np.float32),
+            np.append(box.high, 1.0).astype(np.float32),
+            dtype=np.float32,
+        )
+
+    def observation(self, observation):
+        tau_vod = np.float32(self.env.unwrapped.tau_vod)
+        return np.append(observation, tau_vod).astype(np.float32)
+
+
+class VODPolicy:
+    """VOD as a policy of the environment: reads tau_VOD from the unwrapped env."""
+
+    def __init__(self, env: gym.Env) -> None:
+        self.env = env
+
+    def __call__(self, obs) -> np.ndarray:
+        return np.array([self.env.unwrapped.tau_vod])
+
+
+def make_env(method: str, config: EnvConfig | None = None, **overrides) -> gym.Env:
+    """The environment stack of `method` ("vod" and "revo": the plain env)."""
+    check_method(method)
+    cfg = make_config(config, **overrides)
+    env = gym.make(ENV_ID, config=cfg, max_episode_steps=cfg.episode_steps)
+    if method == "revo+a":
+        env = REVOActionWrapper(env)
+    elif method == "revo+f":
+        env = REVOFeatureWrapper(env)
+    return env
+
+
+# ---------------------------------------------------------------------------
+# Evaluation on a fixed set of paths
+# ---------------------------------------------------------------------------
+
+
+def evaluation_paths(n: int, seed: int, config: EnvConfig | None = None) -> list[Path]:
+    """The fixed evaluation set: path i is drawn from its own generator seeded (seed, i),
+    so the first k paths do not depend on n."""
+    cfg = config or EnvConfig()
+    return [
+        random_path(
+            np.random.default_rng([seed, i]),
+            config=cfg.path,
+            min_turn_radius_m=cfg.params.min_turn_radius_m,
+        )
+        for i in range(n)
+    ]
+
+
+def evaluate(
+    policy: Callable[[np.ndarray], np.ndarray] | None,
+    method: str,
+    paths: list[Path],
+    config: EnvConfig | None = None,
+    record: bool = False,
+) -> dict[str, np.ndarray]:
+    """Run `method` with `policy` (obs (B, obs_dim) -> actions (B, 1); None for "vod")
+    on every path at once, without exploration, for one episode each.
+
+    Returns per-episode arrays: ``avg_speed`` [m/s] (distance / elapsed time),
+    ``distance`` [m], ``failure`` (name, "" for success), ``success`` (bool),
+    ``return`` (sum of rewards), and with `record=True` the speed and progress
+    along the path at every step, ``speed_trace`` / ``s_trace`` (B, T+1).
+    """
+    check_method(method)
+    if method != "vod" and policy is None:
+        raise ValueError(f"method {method!r} needs a policy")
+    cfg = config or EnvConfig()
+    vod = VODController(cfg.params, cfg.vod)
+    sim = DrivingSim(
+        paths, cfg.params, cfg.roll_engine, cfg.internal_dt_s, cfg.control_dt_s, cfg.pursuit
+    )
+    sim.reset(speed=cfg.initial_speed_mps)
+    n = sim.n
+    alive = np.ones(n, dtype=bool)
+    steps = np.zeros(n, dtype=int)
+    distance = np.zeros(n)
+    total = np.zeros(n)
+    speeds, progress = [sim.vehicle.vx.copy()], [sim.distance.copy()]
+    for _ in range(cfg.episode_steps):
+        obs, points = observe(sim, cfg)
+        tau_vod = vod(sim.vehicle.vx, points)
+        if method == "vod":
+            tau = tau_vod
+        elif method == "revo":
+            tau = np.asarray(policy(obs), dtype=float).reshape(n)
+        elif method == "revo+a":
+            tau = tau_vod + np.asarray(policy(obs), dtype=float).reshape(n)
+        else:  # revo+f
+            obs_f = np.concatenate([obs, tau_vod[:, None].astype(np.float32)], axis=1)
+            tau = np.asarray(policy(obs_f), dtype=float).reshape(n)
+        if not np.all(np.isfinite(tau)):
+            raise ValueError("the policy returned NaN or inf")
+        failure = sim.step(np.clip(tau, -1.0, 1.0))
+        failed = failure != ""
+        total[alive] += reward(sim.vehicle.vx, failed, cfg)[alive]
+        distance[alive] = sim.distance[alive]
+        steps[alive] += 1
+        alive &= ~failed
+        if record:
+            speeds.append(np.where(alive, sim.vehicle.vx, np.nan))
+            progress.append(np.where(alive, sim.distance, np.nan))
+        if not alive.any():
+            break
+    out = {
+        "avg_speed": distance / (steps * cfg.control_dt_s),
+        "distance": distance,
+        "failure": sim.failure.copy(),
+        "success": sim.failure == "",
+        "return": total,
+        "steps": steps,
+    }
+    if record:
+        out["speed_trace"] = np.array(speeds).T
+        out["s_trace"] = np.array(progress).T
+    return out

@@ -1,0 +1,81 @@
+"""rgb_array frames of the environment, drawn with matplotlib's Agg backend.
+
+Uses a `matplotlib.figure.Figure` with its own Agg canvas (no pyplot, no
+display), so it works headless and never touches a notebook's figures.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Polygon
+
+
+class EnvRenderer:
+    """Draws the path, the vehicle footprint, P_s, and speed and roll gauges."""
+
+    def __init__(self, config, width_px: int = 640, height_px: int = 480, view_m: float = 40.0):
+        self.config = config
+        self.view_m = view_m
+        dpi = 80
+        self.fig = Figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi)
+        self.canvas = FigureCanvasAgg(self.fig)
+        grid = self.fig.add_gridspec(1, 2, width_ratios=[5, 1], wspace=0.35)
+        self.ax = self.fig.add_subplot(grid[0])
+        gauges = grid[1].subgridspec(1, 2, wspace=1.2)
+        self.ax_speed = self.fig.add_subplot(gauges[0])
+        self.ax_roll = self.fig.add_subplot(gauges[1])
+
+    def footprint(self, x: float, y: float, yaw: float) -> np.ndarray:
+        """Corners of the vehicle's rectangle (length x width) around its CoM."""
+        p = self.config.params
+        a, b, w = p.length_m / 2, p.length_m / 2, p.width_m / 2
+        local = np.array([[a, w], [a, -w], [-b, -w], [-b, w]])
+        c, s = np.cos(yaw), np.sin(yaw)
+        return local @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+
+    def draw(self, sim) -> np.ndarray:
+        p = self.config.params
+        v = sim.vehicle
+        x, y, yaw = float(v.x[0]), float(v.y[0]), float(v.yaw[0])
+        ax = self.ax
+        ax.clear()
+        ax.plot(*sim.paths[0].points.T, color="0.6", lw=6, alpha=0.5)
+        points = sim.lookahead(self.config.horizon_points, self.config.horizon_spacing_m)[0]
+        c, s = np.cos(yaw), np.sin(yaw)
+        world = points @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+        ax.plot(*world.T, "o", ms=3, color="C0", label="look-ahead $P_s$")
+        ax.add_patch(Polygon(self.footprint(x, y, yaw), closed=True, color="C3", alpha=0.8))
+        ax.set_xlim(x - self.view_m, x + self.view_m)
+        ax.set_ylim(y - self.view_m * 0.75, y + self.view_m * 0.75)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        status = sim.failure[0] or "stable"
+        ax.set_title(f"t = {sim.vehicle_time:.1f} s   d_err = {sim.deviation[0]:+.2f} m   {status}")
+        ax.legend(loc="upper right", fontsize=8)
+
+        speed = float(v.vx[0])
+        self.ax_speed.clear()
+        self.ax_speed.bar([0], [speed], color="C0")
+        self.ax_speed.set_ylim(0, p.v_max_mps)
+        self.ax_speed.set_xticks([])
+        self.ax_speed.set_title(f"v\n{speed:.1f} m/s", fontsize=9)
+
+        roll = float(np.degrees(v.roll[0]))
+        self.ax_roll.clear()
+        ok = abs(roll) <= p.alpha_max_deg
+        self.ax_roll.bar([0], [roll], color="C2" if ok else "C3")
+        for sign in (-1, 1):
+            self.ax_roll.axhline(sign * p.alpha_max_deg, color="k", ls="--", lw=1)
+        self.ax_roll.set_ylim(-1.5 * p.alpha_max_deg, 1.5 * p.alpha_max_deg)
+        self.ax_roll.set_xticks([])
+        self.ax_roll.set_title(f"roll\n{roll:+.1f} deg", fontsize=9)
+
+        self.canvas.draw()
+        rgba = np.asarray(self.canvas.buffer_rgba())
+        return np.ascontiguousarray(rgba[..., :3])
+
+    def close(self) -> None:
+        self.fig.clear()

@@ -1,0 +1,194 @@
+"""The Gymnasium environment and the four methods."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import revo_lite
+from revo_lite import EnvConfig, evaluate, evaluation_paths, make_env
+from revo_lite.env import VelocityControlEnv, reward
+from revo_lite.methods import VODPolicy
+
+
+def rollout(env, policy, seed=0, options=None):
+    obs, info = env.reset(seed=seed, options=options)
+    traj = [obs]
+    rewards, infos = [], [info]
+    while True:
+        obs, r, terminated, truncated, info = env.step(policy(obs))
+        traj.append(obs)
+        rewards.append(r)
+        infos.append(info)
+        if terminated or truncated:
+            return np.array(traj), np.array(rewards), infos, terminated, truncated
+
+
+def test_check_env_passes_with_warnings_as_errors():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gym.make("revo_lite/VelocityControl-v0")
+        check_env(env.unwrapped)
+        env.close()
+
+
+def test_registered_ids_and_spaces():
+    for env_id in ("revo_lite/VelocityControl-v0", "revo_lite:revo_lite/VelocityControl-v0"):
+        env = gym.make(env_id)
+        assert env.spec.max_episode_steps == 100
+        assert env.action_space == gym.spaces.Box(-1, 1, (1,), np.float32)
+        assert env.observation_space.shape == (51,)
+        assert np.all(np.isfinite(env.observation_space.low))
+        assert np.all(np.isfinite(env.observation_space.high))
+        assert env.metadata["render_fps"] == 5 and "rgb_array" in env.metadata["render_modes"]
+
+
+def test_seeded_resets_are_reproducible():
+    env = make_env("vod")
+    policy = VODPolicy(env)
+    a = rollout(env, policy, seed=3)
+    b = rollout(env, policy, seed=3)
+    c = rollout(env, policy, seed=4)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    assert not np.array_equal(a[0][:5], c[0][:5])
+
+
+def test_truncation_only_at_step_100_and_termination_only_on_failure():
+    env = make_env("vod")
+    obs, rewards, infos, terminated, truncated = rollout(env, VODPolicy(env), seed=0)
+    assert truncated and not terminated and len(rewards) == 100
+    assert "failure" not in infos[-1] and infos[-1]["avg_speed"] > 0
+    # Full throttle everywhere: rolls over before the time limit.
+    obs, rewards, infos, terminated, truncated = rollout(env, lambda o: np.ones(1), seed=0)
+    assert terminated and not truncated and len(rewards) < 100
+    assert infos[-1]["failure"] in ("roll", "deviation", "lift_off", "slide")
+    assert rewards[-1] == -1.0 and np.all(rewards[:-1] > -1.0)
+
+
+def test_reward_values():
+    cfg = EnvConfig()
+    r = reward(
+        np.array([0.0, 0.005, 15.0, 30.0, 15.0]), np.array([False, False, False, False, True]), cfg
+    )
+    np.testing.assert_allclose(r, [-0.2, -0.2, 0.1, 0.2, -1.0])
+    env = VelocityControlEnv()
+    env.reset(seed=0)
+    _, r0, *_ = env.step(np.array([-1.0]))  # braking at rest: v = 0
+    assert r0 == -0.2
+    _, r1, _, _, info = env.step(np.array([1.0]))
+    assert r1 == pytest.approx(0.2 * info["speed"] / 30.0)
+
+
+def test_info_keys():
+    env = VelocityControlEnv()
+    _, info = env.reset(seed=0)
+    for key in ("speed", "distance", "roll_deg", "deviation", "tau_vod"):
+        assert key in info
+
+
+def test_revo_a_with_a_zero_agent_drives_exactly_like_vod():
+    vod_env, a_env = make_env("vod"), make_env("revo+a")
+    vod_traj = rollout(vod_env, VODPolicy(vod_env), seed=5)
+    a_traj = rollout(a_env, lambda o: np.zeros(1, np.float32), seed=5)
+    assert np.array_equal(vod_traj[0], a_traj[0])
+    assert np.array_equal(vod_traj[1], a_traj[1])
+
+
+def test_revo_f_feature_is_the_vod_action():
+    env = make_env("revo+f")
+    assert env.observation_space.shape == (52,)
+    obs, info = env.reset(seed=1)
+    for _ in range(20):
+        assert obs[-1] == np.float32(info["tau_vod"])
+        assert env.observation_space.contains(obs)
+        obs, *_, info = env.step(np.array([0.3], np.float32))
+
+
+def test_given_path_option():
+    s = np.arange(0.0, 700.0)
+    straight = np.c_[s, np.zeros_like(s)]
+    env = VelocityControlEnv()
+    obs, _ = env.reset(seed=0, options={"path": straight})
+    np.testing.assert_allclose(env.path.points, straight)
+    np.testing.assert_allclose(obs[2::2], 0.0, atol=1e-6)  # all look-ahead y = 0
+    with pytest.raises(ValueError, match="at least 3"):
+        env.reset(options={"path": straight[:2]})
+
+
+def test_observations_stay_inside_the_declared_bounds():
+    env = VelocityControlEnv()
+    rng = np.random.default_rng(0)
+    for episode in range(8):
+        obs, _ = env.reset(seed=episode)
+        done = False
+        while not done:
+            assert env.observation_space.contains(obs)
+            obs, _, term, trunc, _ = env.step(rng.uniform(-1, 1, 1).astype(np.float32))
+            done = term or trunc
+        assert env.observation_space.contains(obs)
+
+
+def test_bad_actions_raise_clear_errors():
+    env = VelocityControlEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([np.nan]))
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(2))
+
+
+def test_configs_and_overrides_do_not_leak_between_envs():
+    a = gym.make("revo_lite/VelocityControl-v0", config=EnvConfig(horizon_points=10))
+    b = gym.make("revo_lite/VelocityControl-v0", initial_speed_mps=5.0)
+    assert a.observation_space.shape == (21,) and b.observation_space.shape == (51,)
+    assert b.reset(seed=0)[1]["speed"] == 5.0 and a.reset(seed=0)[1]["speed"] == 0.0
+    with pytest.raises(ValueError, match="unknown EnvConfig"):
+        VelocityControlEnv(horizon=3)
+    with pytest.raises(ValueError, match="valid methods"):
+        make_env("ppo")
+
+
+def test_render_returns_an_rgb_frame():
+    env = gym.make("revo_lite/VelocityControl-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step(np.ones(1, np.float32))
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert frame.std() > 10  # something was drawn
+    env.close()
+
+
+def test_make_vec_sync():
+    envs = gym.make_vec("revo_lite/VelocityControl-v0", num_envs=2, vectorization_mode="sync")
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (2, 51)
+    obs, r, term, trunc, _ = envs.step(np.zeros((2, 1), np.float32))
+    assert obs.shape == (2, 51) and r.shape == (2,)
+    envs.close()
+
+
+def test_batched_evaluation_equals_single_env_rollouts():
+    paths = evaluation_paths(4, seed=9)
+    batch = evaluate(None, "vod", paths)
+    env = make_env("vod")
+    for i, path in enumerate(paths):
+        _, rewards, infos, terminated, _ = rollout(env, VODPolicy(env), options={"path": path})
+        assert batch["avg_speed"][i] == pytest.approx(infos[-1]["avg_speed"], rel=1e-12)
+        assert batch["return"][i] == pytest.approx(rewards.sum(), rel=1e-12)
+        assert batch["success"][i] == (not terminated)
+
+
+def test_evaluation_of_the_methods_on_the_same_paths():
+    paths = evaluation_paths(6, seed=1)
+    vod = evaluate(None, "vod", paths)
+    zero = evaluate(lambda obs: np.zeros((len(obs), 1)), "revo+a", paths)
+    np.testing.assert_array_equal(vod["avg_speed"], zero["avg_speed"])
+    feat = evaluate(lambda obs: obs[:, -1:], "revo+f", paths)  # copy the feature: = VOD
+    np.testing.assert_allclose(feat["avg_speed"], vod["avg_speed"], rtol=1e-5)
+    stop = evaluate(lambda obs: -np.ones((len(obs), 1)), "revo", paths)
+    assert np.all(stop["avg_speed"] == 0.0) and np.all(stop["success"])
+    with pytest.raises(ValueError, match="needs a policy"):
+        evaluate(None, "revo", paths)
+    assert revo_lite.METHODS == ("vod", "revo", "revo+a", "revo+f")
