@@ -3,7 +3,20 @@
 Reference: T. P. Lillicrap, J. J. Hunt, A. Pritzel, N. Heess, T. Erez, Y. Tassa, D. Silver,
 D. Wierstra, "Continuous control with deep reinforcement learning", arXiv:1509.02971.
 
-Algorithm 1 of the paper (the tags [1]..[15] are repeated in the code below):
+Usage::
+
+    env = gymnasium.make("Pendulum-v1")
+    agent = DDPG.from_env(env, DDPGConfig.rl_zoo_pendulum(), seed=0)
+    history = train(env, agent, total_updates=10_000)   # 10k warm-up steps + 10k updates
+    print(evaluate(gymnasium.make("Pendulum-v1"), agent, n_episodes=10))
+    agent.save("ddpg.pt");  agent = DDPG.load("ddpg.pt")
+
+Read in this order: ``ddpg_config.py`` (``DDPGConfig`` and presets), ``ddpg_parts.py``
+(networks, ``ReplayBuffer``, ``OUNoise`` / ``GaussianNoise``, ``critic_target``,
+``soft_update``), this file (the agent: ``act``, ``update``, ``save`` / ``load``), then
+``ddpg_train.py`` (``train``, ``evaluate``, ``TrainState``). Everything is importable from here.
+
+Algorithm 1 of the paper (the tags [1]..[15] are repeated in the code):
 
     [1]  randomly initialise critic Q(s, a | theta_Q) and actor mu(s | theta_mu)
     [2]  initialise target networks Q', mu' with theta_Q' <- theta_Q, theta_mu' <- theta_mu
@@ -37,7 +50,8 @@ What this implementation adds, and why:
 * Each env episode is reset with a seed drawn from the agent's RNG. Together with one numpy
   Generator for all randomness (noise, sampling, warm-up actions) and seeded initialisation,
   this makes a run bitwise reproducible on CPU, and lets a checkpoint resume mid-episode: the
-  env is brought back by resetting with the episode's seed and replaying its actions.
+  env is brought back by resetting with the episode's seed and replaying its actions
+  (this needs an env that is deterministic given its reset seed; ``train`` checks it).
 
 Checkpoints (``agent.save`` / ``DDPG.load``) hold *everything*: config, the four networks,
 both Adam states, the update count, the numpy RNG state, the OU state, the whole replay
@@ -47,10 +61,14 @@ episode return so far, and the recorded history of returns and losses). So
 ``train(N)`` == ``train(N/2); save; load; train(N)`` bitwise. A 1e6-transition buffer with
 small observations is a few tens of MB on disk.
 
-Threads: ``train`` calls ``torch.set_num_threads(config.torch_threads)`` (default 1) - a
-process-wide setting. With batch 64-256 and 400/300 nets on a 2-core CPU, one thread was
-faster than two (measured in benchmarks/bench_ddpg_update.py); set ``torch_threads=None`` to
-leave torch's choice alone.
+Threads: ``train`` calls ``torch.set_num_threads(config.torch_threads)``, default 1 (a
+process-wide setting; ``None`` leaves torch's choice alone). Measured on the 2-core course
+machine (benchmarks/bench_ddpg_update.py), ms per update with 1 / 2 threads on an idle second
+core: quick 1.25 / 1.36, paper 3.3 / 2.8, rl_zoo_pendulum (batch 256) 7.2 / 5.2. But when the
+other core is busy (a second seed, a notebook, another user) 2 threads collapse to 100-160 ms
+per update, as torch's worker threads wait for a descheduled peer; 1 thread never did. So 1
+thread: at most ~30 % slower in the best case, never catastrophically slow, and two runs in
+parallel use both cores fully.
 """
 
 from __future__ import annotations
@@ -58,13 +76,10 @@ from __future__ import annotations
 import copy
 import os
 import tempfile
-from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import gymnasium as gym
 import numpy as np
 import torch
-from tqdm.auto import tqdm
 
 from revo_lite.ddpg_config import DDPGConfig
 from revo_lite.ddpg_parts import (
@@ -76,6 +91,7 @@ from revo_lite.ddpg_parts import (
     critic_target,
     soft_update,
 )
+from revo_lite.ddpg_train import TrainState, evaluate, train  # the training loop
 
 __all__ = [
     "DDPG",
@@ -93,31 +109,6 @@ __all__ = [
 CHECKPOINT_FORMAT = "revo_lite.ddpg/1"
 _NETS = ("actor", "critic", "actor_targ", "critic_targ")
 _OPTIMIZERS = ("actor_opt", "critic_opt")
-
-
-@dataclass
-class TrainState:
-    """Where the training loop is: all it needs to continue exactly (saved in checkpoints)."""
-
-    env_steps: int = 0  # env steps taken so far, warm-up included
-    pending_updates: int = 0  # updates still owed to the last env step (> 0 only mid-step)
-    obs: np.ndarray | None = None  # current observation s_t; None before the first episode
-    episode_seed: int = 0  # seed of env.reset() for the current episode
-    episode_actions: list = field(default_factory=list)  # env actions of the current episode
-    episode_return: float = 0.0  # sum of rewards of the current episode so far
-    episode_returns: list = field(default_factory=list)  # returns of finished episodes
-    episode_lengths: list = field(default_factory=list)  # lengths of finished episodes
-    critic_losses: list = field(default_factory=list)  # critic loss of every update
-    actor_losses: list = field(default_factory=list)  # actor loss of every update
-
-    def history(self) -> dict[str, list]:
-        """The training curve: copies of the recorded lists."""
-        return {
-            "episode_returns": list(self.episode_returns),
-            "episode_lengths": list(self.episode_lengths),
-            "critic_loss": list(self.critic_losses),
-            "actor_loss": list(self.actor_losses),
-        }
 
 
 class DDPG:
@@ -160,9 +151,15 @@ class DDPG:
         for net in (self.actor, self.critic, self.actor_targ, self.critic_targ):
             net.eval()  # batch norm uses running stats except inside update()
 
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr)
+        # fused=True: the whole Adam step in one C++ kernel (CPU support since torch 2.4); it
+        # made the update ~15 % faster here. weight_decay adds c * theta to the gradient, the
+        # gradient of the paper's L2 penalty (c / 2) |theta_Q|^2.
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr, fused=True)
         self.critic_opt = torch.optim.Adam(
-            self.critic.parameters(), lr=cfg.critic_lr, weight_decay=cfg.critic_weight_decay
+            self.critic.parameters(),
+            lr=cfg.critic_lr,
+            weight_decay=cfg.critic_weight_decay,
+            fused=True,
         )
         self.buffer = ReplayBuffer(self.obs_dim, self.act_dim, cfg.buffer_size)  # [3]
         if cfg.noise == "ou":
@@ -230,7 +227,8 @@ class DDPG:
     def update(self) -> dict[str, float]:
         """One DDPG update, lines [11]-[15]. Returns the losses and the mean Q."""
         cfg = self.config
-        self.actor.train(), self.critic.train()  # only matters with batch norm
+        if cfg.batch_norm:  # batch statistics while learning, running statistics when acting
+            self.actor.train(), self.critic.train()
         # [11] sample a random minibatch of N transitions from R
         b = self.buffer.sample(cfg.batch_size, self.rng)
         obs, act = torch.from_numpy(b.obs), torch.from_numpy(b.act)
@@ -264,7 +262,8 @@ class DDPG:
         soft_update(self.critic_targ, self.critic, cfg.tau)
         soft_update(self.actor_targ, self.actor, cfg.tau)
 
-        self.actor.eval(), self.critic.eval()
+        if cfg.batch_norm:
+            self.actor.eval(), self.critic.eval()
         self.n_updates += 1
         return {
             "critic_loss": critic_loss.item(),
@@ -275,8 +274,6 @@ class DDPG:
     # ------------------------------------------------------------------------ checkpoints
     def save(self, path: str | os.PathLike) -> None:
         """Write the complete agent + training state to ``path`` atomically (see module doc)."""
-        st = self.train_state
-        actions = np.asarray(st.episode_actions, dtype=self.action_low.dtype)
         ckpt = {
             "format": CHECKPOINT_FORMAT,
             "config": self.config.to_dict(),
@@ -289,18 +286,7 @@ class DDPG:
             "rng": self.rng.bit_generator.state,
             "noise": self.noise.state_dict(),
             "buffer": self.buffer.state_dict(),
-            "train_state": {
-                "env_steps": st.env_steps,
-                "pending_updates": st.pending_updates,
-                "obs": None if st.obs is None else torch.from_numpy(np.array(st.obs)),
-                "episode_seed": st.episode_seed,
-                "episode_actions": torch.from_numpy(actions.reshape(-1, self.act_dim)),
-                "episode_return": st.episode_return,
-                "episode_returns": list(st.episode_returns),
-                "episode_lengths": list(st.episode_lengths),
-                "critic_losses": torch.tensor(st.critic_losses, dtype=torch.float64),
-                "actor_losses": torch.tensor(st.actor_losses, dtype=torch.float64),
-            },
+            "train_state": self.train_state.state_dict(self.act_dim, self.action_low.dtype),
         }
         # Atomic write: a crash mid-save leaves the previous checkpoint intact, never half a file.
         directory = os.path.dirname(os.path.abspath(path))
@@ -331,125 +317,5 @@ class DDPG:
         agent.rng.bit_generator.state = ckpt["rng"]  # noise objects share this generator
         agent.noise.load_state_dict(ckpt["noise"])
         agent.buffer.load_state_dict(ckpt["buffer"])
-        s = ckpt["train_state"]
-        agent.train_state = TrainState(
-            env_steps=s["env_steps"],
-            pending_updates=s["pending_updates"],
-            obs=None if s["obs"] is None else s["obs"].numpy(),
-            episode_seed=s["episode_seed"],
-            episode_actions=list(s["episode_actions"].numpy()),
-            episode_return=s["episode_return"],
-            episode_returns=list(s["episode_returns"]),
-            episode_lengths=list(s["episode_lengths"]),
-            critic_losses=s["critic_losses"].tolist(),
-            actor_losses=s["actor_losses"].tolist(),
-        )
+        agent.train_state = TrainState.from_state_dict(ckpt["train_state"])
         return agent
-
-
-# ----------------------------------------------------------------------------- training loop
-def _start_episode(env: gym.Env, agent: DDPG) -> np.ndarray:
-    """[5] fresh noise process, [6] initial observation s_1 (env seeded from the agent's RNG)."""
-    st = agent.train_state
-    st.episode_seed = int(agent.rng.integers(2**31 - 1))
-    st.episode_actions, st.episode_return = [], 0.0
-    agent.noise.reset()
-    obs, _ = env.reset(seed=st.episode_seed)
-    st.obs = obs
-    return obs
-
-
-def _replay_episode(env: gym.Env, st: TrainState) -> np.ndarray:
-    """Bring a fresh ``env`` to the saved s_t: reset with the episode seed, replay its actions."""
-    obs, _ = env.reset(seed=st.episode_seed)
-    for action in st.episode_actions:
-        obs, *_ = env.step(action)
-    if not np.array_equal(obs, st.obs):
-        raise RuntimeError("env did not reproduce the saved observation: is it deterministic?")
-    return obs
-
-
-def train(
-    env: gym.Env,
-    agent: DDPG,
-    total_updates: int,
-    *,
-    callback: Callable[[DDPG, int], None] | None = None,
-    warmup_policy: Callable[[np.ndarray], np.ndarray] | None = None,
-    progress: bool = False,
-) -> dict[str, list]:
-    """Train ``agent`` on ``env`` until ``agent.n_updates == total_updates``; return the history.
-
-    ``total_updates`` is a *total*, not an increment: after ``DDPG.load`` the same call
-    continues an interrupted run where it stopped. Env steps = warmup_steps + updates /
-    updates_per_step. ``callback(agent, n_updates)`` runs every ``config.eval_every``
-    updates (to evaluate or ``agent.save``); it must not step ``env`` - use another env to
-    evaluate. ``warmup_policy(obs) -> action`` replaces the uniform random warm-up actions
-    (e.g. a prior controller); for exact resumes it must be deterministic.
-
-    Returns ``TrainState.history()``: episode returns and lengths (exploration on, warm-up
-    included) and the critic / actor loss of every update.
-    """
-    cfg, st = agent.config, agent.train_state
-    if cfg.torch_threads is not None:
-        torch.set_num_threads(cfg.torch_threads)
-    # [4]-[6] put env in the loop's current state: a new episode, or the one we stopped in.
-    obs = _start_episode(env, agent) if st.obs is None else _replay_episode(env, st)
-    bar = tqdm(total=total_updates, initial=agent.n_updates, disable=not progress, desc="DDPG")
-
-    while agent.n_updates < total_updates:
-        if st.pending_updates == 0:  # (non-zero only if we stopped between a step's updates)
-            # [8] a_t = mu(s_t) + N_t; random or prior actions during warm-up
-            if st.env_steps < cfg.warmup_steps:
-                if warmup_policy is None:
-                    action = agent.random_action()
-                else:
-                    action = agent.unit_to_env(agent.env_to_unit(warmup_policy(obs)))  # clip
-            else:
-                action = agent.act(obs, explore=True)
-            # [9] execute a_t, observe r_t and s_{t+1}
-            next_obs, reward, terminated, truncated, _ = env.step(action)
-            # [10] store (s_t, a_t, r_t, s_{t+1}, terminated). Only `terminated` stops the
-            # bootstrap in [12]; a time-limit truncation keeps it (see critic_target).
-            agent.buffer.add(obs, agent.env_to_unit(action), reward, next_obs, terminated)
-            st.env_steps += 1
-            st.episode_actions.append(action)
-            st.episode_return += float(reward)
-            obs = next_obs
-            st.obs = obs
-            if terminated or truncated:  # episode over: record it and start the next [4]-[6]
-                st.episode_returns.append(st.episode_return)
-                st.episode_lengths.append(len(st.episode_actions))
-                bar.set_postfix(episode_return=f"{st.episode_return:.1f}", refresh=False)
-                obs = _start_episode(env, agent)
-            if st.env_steps >= cfg.warmup_steps and len(agent.buffer) >= cfg.batch_size:
-                st.pending_updates = cfg.updates_per_step  # synchronised with env steps
-
-        # [11]-[15], updates_per_step times per env step
-        while st.pending_updates > 0 and agent.n_updates < total_updates:
-            losses = agent.update()
-            st.pending_updates -= 1
-            st.critic_losses.append(losses["critic_loss"])
-            st.actor_losses.append(losses["actor_loss"])
-            bar.update(1)
-            if callback is not None and agent.n_updates % cfg.eval_every == 0:
-                callback(agent, agent.n_updates)
-    bar.close()
-    return st.history()
-
-
-def evaluate(env: gym.Env, agent: DDPG, n_episodes: int = 10, seed: int = 0) -> list[float]:
-    """Returns of ``n_episodes`` with the deterministic policy a = mu(s), env seeds seed + i.
-
-    Does not touch the agent's RNG, noise or training state (so it can run in a callback).
-    """
-    returns = []
-    for i in range(n_episodes):
-        obs, _ = env.reset(seed=seed + i)
-        episode_return, done = 0.0, False
-        while not done:
-            obs, reward, terminated, truncated, _ = env.step(agent.act(obs, explore=False))
-            episode_return += float(reward)
-            done = terminated or truncated
-        returns.append(episode_return)
-    return returns

@@ -107,8 +107,17 @@ def velocity_profile_figure(
     for name, colour in BINDING_COLOURS.items():
         mask = binding == name
         if mask.any():
-            ax_v.fill_between(s, 0, 1, where=mask, color=colour, alpha=0.15, lw=0,
-                              transform=ax_v.get_xaxis_transform(), label=f"binds: {name}")
+            ax_v.fill_between(
+                s,
+                0,
+                1,
+                where=mask,
+                color=colour,
+                alpha=0.15,
+                lw=0,
+                transform=ax_v.get_xaxis_transform(),
+                label=f"binds: {name}",
+            )
     ax_v.plot(s, v_limit, color="k", lw=1.5, label="velocity limit curve")
     ax_v.plot(s, v_profile, color="C3", lw=2, label="optimal velocity profile")
     ax_v.set_ylim(0, min(np.max(v_limit), 40) * 1.1)

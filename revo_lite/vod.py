@@ -271,8 +271,9 @@ class VODController:
     a whole 0.2 s control step.
     """
 
-    def __init__(self, params: VehicleParams | None = None, config: VODConfig | None = None,
-                 **overrides) -> None:
+    def __init__(
+        self, params: VehicleParams | None = None, config: VODConfig | None = None, **overrides
+    ) -> None:
         from dataclasses import replace
 
         self.params = params or VehicleParams()
@@ -295,10 +296,12 @@ class VODController:
             kappa = np.abs(menger_curvature(points))
             a_lat = np.minimum(v_lim**2 * kappa, self.params.mu * G)
             a = a * np.sqrt(np.clip(1 - (a_lat / (self.params.mu * G)) ** 2, 1e-4, 1))[:, :-1]
-            return np.stack([
-                optimal_velocity_profile(vl, d, s, self.config.v_end_mps, ai, ai, self.params)
-                for vl, d, s, ai in zip(v_lim, ds, speed, a, strict=True)
-            ])
+            return np.stack(
+                [
+                    optimal_velocity_profile(vl, d, s, self.config.v_end_mps, ai, ai, self.params)
+                    for vl, d, s, ai in zip(v_lim, ds, speed, a, strict=True)
+                ]
+            )
         return optimal_velocity_profile_batch(v_lim, ds, speed, self.config.v_end_mps, a, a)
 
     def __call__(self, speed, points):
@@ -314,8 +317,13 @@ class VODController:
         if np.any(speed < 0):
             raise ValueError("speed must be >= 0")
         v = self.profile(speed, pts)
-        s = np.concatenate([np.zeros((len(pts), 1)),
-                            np.cumsum(np.linalg.norm(np.diff(pts, axis=1), axis=-1), axis=1)], 1)
+        s = np.concatenate(
+            [
+                np.zeros((len(pts), 1)),
+                np.cumsum(np.linalg.norm(np.diff(pts, axis=1), axis=-1), axis=1),
+            ],
+            1,
+        )
         d = np.clip(speed * self.config.control_dt_s, s[:, 1], s[:, -1])
         # Linear interpolation of b = v^2 in s (b is piecewise linear in s by construction).
         rows = np.arange(len(pts))

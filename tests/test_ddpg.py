@@ -1,0 +1,456 @@
+"""Tests of revo_lite.ddpg: the pieces, the update, checkpoints, determinism, learning."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from gymnasium.wrappers import TimeLimit
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from revo_lite.ddpg import (
+    DDPG,
+    DDPGConfig,
+    GaussianNoise,
+    OUNoise,
+    ReplayBuffer,
+    critic_target,
+    evaluate,
+    soft_update,
+    train,
+)
+from revo_lite.ddpg_parts import Critic
+
+# A small, fast configuration for tests: quick() with tiny nets and a short warm-up.
+TINY = dataclasses.replace(
+    DDPGConfig.quick(), hidden_sizes=(32, 32), batch_size=32, warmup_steps=64, buffer_size=5000
+)
+
+
+# ------------------------------------------------------------------------------ test envs
+class TargetEnv(gym.Env):
+    """One-step task: obs x ~ U(-1, 1), reward -(a - target(x))^2, then the episode ends.
+
+    The action box [-2, 1] is deliberately asymmetric, so a wrong action scaling shows.
+    """
+
+    observation_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+    action_space = gym.spaces.Box(-2.0, 1.0, (1,), np.float32)
+
+    @staticmethod
+    def target(x):
+        return 0.5 * x - 0.5  # in [-1, 0], inside the action box
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self._x = self.np_random.uniform(-1, 1, size=1).astype(np.float32)
+        return self._x.copy(), {}
+
+    def step(self, action):
+        reward = -float((action[0] - self.target(self._x[0])) ** 2)
+        return self._x.copy(), reward, True, False, {}
+
+
+class ConstantEnv(gym.Env):
+    """Reward 1 every step, constant observation. Ends after 3 steps, by `terminated` or by
+    time limit (`truncated`), depending on `terminate`. The observation cannot tell the
+    time, so Q is the same number for every step:
+      truncation (bootstrap):  Q = 1 + gamma Q                   -> 1 / (1 - gamma)
+      termination (1 in 3 transitions terminal): Q = 1 + gamma (2/3) Q -> 1 / (1 - 2 gamma / 3)
+    """
+
+    observation_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+    action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+    def __init__(self, terminate: bool) -> None:
+        self.terminate = terminate
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self._t = 0
+        return np.zeros(1, np.float32), {}
+
+    def step(self, action):
+        self._t += 1
+        terminated = self.terminate and self._t == 3
+        return np.zeros(1, np.float32), 1.0, terminated, False, {}
+
+
+def constant_env(terminate: bool) -> gym.Env:
+    env = ConstantEnv(terminate)
+    return env if terminate else TimeLimit(env, max_episode_steps=3)
+
+
+def pendulum() -> gym.Env:
+    return gym.make("Pendulum-v1")
+
+
+def assert_same_history(h1: dict, h2: dict) -> None:
+    for key in h1:
+        assert h1[key] == h2[key], key  # exact equality of Python floats: bitwise
+
+
+# ----------------------------------------------------------------------------------- config
+def test_paper_preset_is_lillicrap():
+    c = DDPGConfig.paper()
+    assert c == DDPGConfig()
+    assert (c.hidden_sizes, c.critic_action_layer, c.final_layer_init) == ((400, 300), 2, 3e-3)
+    assert (c.actor_lr, c.critic_lr, c.critic_weight_decay) == (1e-4, 1e-3, 1e-2)
+    assert (c.gamma, c.tau, c.batch_size, c.buffer_size) == (0.99, 1e-3, 64, 1_000_000)
+    assert (c.noise, c.ou_theta, c.noise_sigma) == ("ou", 0.15, 0.2)
+
+
+def test_rl_zoo_preset():
+    c = DDPGConfig.rl_zoo_pendulum()
+    assert (c.gamma, c.buffer_size, c.warmup_steps, c.noise, c.noise_sigma) == (
+        0.98, 200_000, 10_000, "gaussian", 0.1,
+    )  # fmt: skip
+    assert (c.actor_lr, c.critic_lr, c.hidden_sizes, c.updates_per_step) == (
+        1e-3,
+        1e-3,
+        (400, 300),
+        1,
+    )
+    assert (c.batch_size, c.tau, c.critic_weight_decay) == (256, 0.005, 0.0)
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [("tau", 0.0), ("gamma", 1.5), ("noise", "pink"), ("batch_size", 0), ("hidden_sizes", [64]),
+     ("critic_action_layer", 3), ("buffer_size", 10), ("updates_per_step", 0)],
+)  # fmt: skip
+def test_config_validation_names_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        dataclasses.replace(DDPGConfig.paper(), **{field: value})
+
+
+def test_config_is_frozen():
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        DDPGConfig.quick().tau = 0.1
+
+
+# --------------------------------------------------------------------------------- networks
+def test_critic_returns_one_value_per_transition():
+    for layer in (1, 2):
+        critic = Critic(5, 2, (16, 8), layer, False, 3e-3, torch.Generator().manual_seed(0))
+        q = critic(torch.zeros(7, 5), torch.zeros(7, 2))
+        assert q.shape == (7,)  # [B], not [B, 1]
+
+
+def test_critic_target_formula_and_shape_check():
+    r = torch.tensor([1.0, 2.0, 3.0])
+    terminated = torch.tensor([0.0, 1.0, 0.0])
+    next_q = torch.tensor([10.0, 10.0, -4.0])
+    y = critic_target(r, terminated, next_q, gamma=0.5)
+    assert torch.equal(y, torch.tensor([6.0, 2.0, 1.0]))  # terminal: y = r, no bootstrap
+    with pytest.raises(ValueError, match="shape"):
+        critic_target(r, terminated, next_q[:, None], gamma=0.5)  # [B] + [B, 1] -> [B, B]
+
+
+def test_paper_initialisation_and_action_at_second_layer():
+    agent = DDPG(3, -np.ones(1), np.ones(1), DDPGConfig.paper(), seed=0)
+    first_joint = agent.critic.joint_net[0]
+    assert first_joint.in_features == 400 + 1  # action joins the 2nd hidden layer
+    hidden = agent.actor.net[2]  # Linear(400, 300)
+    bound = 1 / math.sqrt(400)
+    assert hidden.weight.abs().max() <= bound and hidden.weight.abs().max() > 0.99 * bound
+    for out in (agent.actor.net[-2], agent.critic.joint_net[-1]):
+        assert out.weight.abs().max() <= 3e-3 and out.bias.abs().max() <= 3e-3
+
+
+def test_soft_update_arithmetic():
+    gen = torch.Generator().manual_seed(0)
+    net, target = (torch.nn.Linear(4, 3) for _ in range(2))
+    for p in (*net.parameters(), *target.parameters()):
+        torch.nn.init.uniform_(p, -1, 1, generator=gen)
+    old = [p.clone() for p in target.parameters()]
+    soft_update(target, net, tau=0.3)
+    for p_new, p_old, p in zip(target.parameters(), old, net.parameters(), strict=True):
+        torch.testing.assert_close(p_new, 0.3 * p + 0.7 * p_old, rtol=0, atol=1e-6)
+    soft_update(target, net, tau=1.0)  # tau = 1 copies
+    for p_t, p in zip(target.parameters(), net.parameters(), strict=True):
+        assert torch.equal(p_t, p)
+
+
+def test_targets_track_the_online_networks_during_updates():
+    agent = DDPG(3, -np.ones(1), np.ones(1), TINY, seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        obs, act, next_obs = rng.normal(size=3), rng.uniform(-1, 1, 1), rng.normal(size=3)
+        agent.buffer.add(obs, act, rng.normal(), next_obs, False)
+    nets = [(agent.critic_targ, agent.critic), (agent.actor_targ, agent.actor)]
+    before = [[p.clone() for p in targ.parameters()] for targ, _ in nets]
+    agent.update()
+    for (targ, net), old in zip(nets, before, strict=True):
+        for p_t, p, b in zip(targ.parameters(), net.parameters(), old, strict=True):
+            assert not torch.equal(p_t, b)  # the target moved ...
+            torch.testing.assert_close(p_t, TINY.tau * p + (1 - TINY.tau) * b, rtol=0, atol=1e-6)
+
+
+# ---------------------------------------------------------------------------- replay buffer
+def test_buffer_wraps_around_and_samples_stored_rows():
+    buf = ReplayBuffer(obs_dim=2, act_dim=1, capacity=5)
+    for i in range(12):
+        buf.add([i, -i], [i / 100], float(i), [i + 1, 0], i % 2 == 0)
+    assert (len(buf), buf.ptr) == (5, 2)
+    assert buf.obs[:, 0].tolist() == [10, 11, 7, 8, 9]  # 10, 11 overwrote the oldest
+    b = buf.sample(50_000, np.random.default_rng(0))
+    i = b.obs[:, 0]
+    assert set(i.tolist()) == {7, 8, 9, 10, 11}
+    # rows stay aligned: every field comes from the same transition
+    np.testing.assert_array_equal(b.reward, i)
+    np.testing.assert_array_equal(b.next_obs[:, 0], i + 1)
+    np.testing.assert_array_equal(b.terminated, (i % 2 == 0).astype(np.float32))
+    # uniform: each count ~ Binomial(50000, 1/5), std 89; 5 std = 450
+    counts = np.bincount(i.astype(int))[7:]
+    assert np.all(np.abs(counts - 10_000) < 450), counts
+
+
+@settings(max_examples=60, deadline=None)
+@given(capacity=st.integers(1, 20), n=st.integers(1, 60))
+def test_buffer_keeps_exactly_the_last_capacity_transitions(capacity, n):
+    buf = ReplayBuffer(1, 1, capacity)
+    for i in range(n):
+        buf.add([i], [0.0], float(i), [i], False)
+    assert len(buf) == min(n, capacity)
+    assert sorted(buf.reward[: len(buf)].tolist()) == list(range(max(0, n - capacity), n))
+
+
+# ------------------------------------------------------------------------------------ noise
+def test_ou_noise_stationary_statistics():
+    """Discretised OU, dt = 1: x' = (1 - theta) x + sigma eps, an AR(1) with phi = 1 - theta.
+
+    Stationary std = sigma / sqrt(theta (2 - theta)) = 0.3797 (theta 0.15, sigma 0.2), lag-1
+    autocorrelation = phi = 0.85. n = 40000 independent coordinates (one sample each after a
+    burn-in of 300 steps, phi^300 ~ 1e-21) give i.i.d. draws: the std estimate has standard
+    error std / sqrt(2n) = 0.0013, the correlation (1 - phi^2) / sqrt(n) = 0.0014. We allow 4
+    standard errors. The continuous-time std sigma / sqrt(2 theta) = 0.3651 is 11 SE away.
+    """
+    n, theta, sigma = 40_000, 0.15, 0.2
+    noise = OUNoise(n, np.random.default_rng(0), theta=theta, sigma=sigma, dt=1.0)
+    assert np.all(noise.x == 0)  # starts at mu
+    for _ in range(300):
+        x = noise.sample()
+    x_next = noise.sample()
+    std = sigma / math.sqrt(theta * (2 - theta))
+    assert noise.stationary_std() == pytest.approx(std)
+    assert abs(x.std() - std) < 4 * std / math.sqrt(2 * n)
+    assert abs(x.std() - sigma / math.sqrt(2 * theta)) > 8 * std / math.sqrt(2 * n)
+    phi = 1 - theta
+    assert abs(np.corrcoef(x, x_next)[0, 1] - phi) < 4 * (1 - phi**2) / math.sqrt(n)
+
+
+def test_gaussian_noise_statistics():
+    n, sigma = 100_000, 0.1
+    x = GaussianNoise(n, np.random.default_rng(0), sigma).sample()
+    assert abs(x.std() - sigma) < 4 * sigma / math.sqrt(2 * n)
+    assert abs(x.mean()) < 4 * sigma / math.sqrt(n)
+
+
+# ---------------------------------------------------------------------------------- actions
+@pytest.mark.parametrize("noise", ["ou", "gaussian"])
+def test_actions_always_inside_the_action_box(noise):
+    low, high = np.array([-1.0, 0.0, 5.0], np.float32), np.array([3.0, 0.5, 6.0], np.float32)
+    cfg = dataclasses.replace(TINY, noise=noise, noise_sigma=5.0)  # noise far beyond the box
+    agent = DDPG(4, low, high, cfg, seed=0)
+    obs = np.random.default_rng(0).normal(scale=100, size=(500, 4)).astype(np.float32)
+    singles = np.stack([agent.act(o, explore=True) for o in obs])
+    assert singles.shape == (500, 3) and singles.dtype == np.float32
+    assert np.all((singles >= low) & (singles <= high))
+    assert np.any(singles == low) and np.any(singles == high)  # the noise does reach the bounds
+    batch = agent.act(obs, explore=False)
+    assert batch.shape == (500, 3) and np.all((batch >= low) & (batch <= high))
+    np.testing.assert_array_equal(batch[0], agent.act(obs[0], explore=False))
+    u = np.random.default_rng(1).uniform(-1, 1, (100, 3))
+    np.testing.assert_allclose(agent.env_to_unit(agent.unit_to_env(u)), u, atol=1e-6)
+
+
+def test_warmup_actions_random_or_prior_and_clipped():
+    env = TargetEnv()
+    agent = DDPG.from_env(env, dataclasses.replace(TINY, warmup_steps=200), seed=0)
+    train(env, agent, total_updates=0)  # nothing to do: no steps
+    assert agent.train_state.env_steps == 0
+    train(env, agent, total_updates=1)  # 200 warm-up steps, then one update
+    a = agent.unit_to_env(agent.buffer.act[:200])
+    assert np.all((a >= -2) & (a <= 1)) and a.std() > 0.5  # uniform over [-2, 1]: std 0.87
+    agent2 = DDPG.from_env(env, dataclasses.replace(TINY, warmup_steps=200), seed=0)
+    train(env, agent2, total_updates=1, warmup_policy=lambda obs: np.array([5.0]))
+    np.testing.assert_allclose(agent2.unit_to_env(agent2.buffer.act[:200]), 1.0)  # clipped
+
+
+# ----------------------------------------------------------------- truncation / termination
+def test_buffer_stores_terminated_not_truncated():
+    for terminate in (False, True):
+        env = constant_env(terminate)
+        agent = DDPG.from_env(env, TINY, seed=0)
+        train(env, agent, total_updates=1)
+        done = agent.buffer.terminated[: len(agent.buffer)]
+        expected = np.tile([0.0, 0.0, 1.0 if terminate else 0.0], len(done) // 3 + 1)
+        np.testing.assert_array_equal(done, expected[: len(done)])
+
+
+def test_truncation_bootstraps_termination_does_not():
+    """Same rewards, same observations; only the kind of episode end differs (see ConstantEnv).
+
+    Q is measured where the critic has data: the mean over the stored (s, a) pairs.
+    """
+    gamma = 0.8
+    cfg = dataclasses.replace(TINY, gamma=gamma, tau=0.05, batch_size=128)
+    q = {}
+    for terminate in (False, True):
+        env = constant_env(terminate)
+        agent = DDPG.from_env(env, cfg, seed=0)
+        train(env, agent, total_updates=1500)
+        n = len(agent.buffer)
+        with torch.no_grad():
+            obs, act = (
+                torch.from_numpy(agent.buffer.obs[:n]),
+                torch.from_numpy(agent.buffer.act[:n]),
+            )
+            q_data = agent.critic(obs, act)
+        q[terminate] = q_data.mean().item()
+    assert q[False] == pytest.approx(1 / (1 - gamma), rel=0.05)  # 5.0: bootstraps through
+    assert q[True] == pytest.approx(1 / (1 - 2 * gamma / 3), rel=0.05)  # 2.14: stops at the end
+
+
+# ------------------------------------------------------------ checkpoints, resume, determinism
+RESUME_CFG = dataclasses.replace(TINY, noise="ou", noise_sigma=0.2, updates_per_step=2)
+
+
+def test_save_load_round_trip_is_exact(tmp_path):
+    env = pendulum()
+    agent = DDPG.from_env(env, RESUME_CFG, seed=3)
+    train(env, agent, total_updates=301)  # odd: stops between the two updates of a step
+    path = tmp_path / "agent.pt"
+    agent.save(path)
+    loaded = DDPG.load(path)
+    assert loaded.config == agent.config and loaded.n_updates == agent.n_updates == 301
+    for name in ("actor", "critic", "actor_targ", "critic_targ"):
+        sd, sd2 = getattr(agent, name).state_dict(), getattr(loaded, name).state_dict()
+        assert all(torch.equal(sd[k], sd2[k]) for k in sd)
+    for name in ("actor_opt", "critic_opt"):
+        s1 = getattr(agent, name).state_dict()["state"]
+        s2 = getattr(loaded, name).state_dict()["state"]
+        assert all(torch.equal(s1[i][k], s2[i][k]) for i in s1 for k in s1[i])
+    assert loaded.rng.bit_generator.state == agent.rng.bit_generator.state
+    np.testing.assert_array_equal(loaded.noise.x, agent.noise.x)
+    assert (loaded.buffer.ptr, len(loaded.buffer)) == (agent.buffer.ptr, len(agent.buffer))
+    np.testing.assert_array_equal(loaded.buffer.next_obs, agent.buffer.next_obs)
+    s1, s2 = agent.train_state, loaded.train_state
+    assert (s1.env_steps, s1.pending_updates, s1.episode_seed) == (s2.env_steps, 1, s2.episode_seed)
+    np.testing.assert_array_equal(s1.obs, s2.obs)
+    np.testing.assert_array_equal(s1.episode_actions, s2.episode_actions)
+    assert s1.history() == s2.history()
+    assert agent.update() == loaded.update()  # and they continue identically
+    obs = np.ones((4, 3), np.float32)
+    np.testing.assert_array_equal(agent.act(obs[0], True), loaded.act(obs[0], True))
+
+
+def test_resume_equals_uninterrupted_run(tmp_path):
+    """train(600) == train(301); save; load; train(600) on a fresh env, bitwise.
+
+    301 updates end mid-episode (Pendulum: 200 steps) and between the 2 updates of a step.
+    """
+    env = pendulum()
+    full = DDPG.from_env(env, RESUME_CFG, seed=1)
+    h_full = train(env, full, total_updates=600)
+
+    first = DDPG.from_env(pendulum(), RESUME_CFG, seed=1)
+    train(pendulum(), first, total_updates=301)
+    assert 0 < len(first.train_state.episode_actions) < 200
+    first.save(tmp_path / "half.pt")
+    del first
+    resumed = DDPG.load(tmp_path / "half.pt")
+    h_resumed = train(pendulum(), resumed, total_updates=600)
+
+    assert len(h_full["critic_loss"]) == 600 and len(h_full["episode_returns"]) >= 1
+    assert_same_history(h_full, h_resumed)
+    for p, p2 in zip(full.actor_targ.parameters(), resumed.actor_targ.parameters(), strict=True):
+        assert torch.equal(p, p2)
+
+
+def test_same_seed_same_curve_other_seed_other_curve():
+    def run(seed):
+        env = pendulum()
+        agent = DDPG.from_env(env, RESUME_CFG, seed=seed)
+        return train(env, agent, total_updates=400)
+
+    h0 = run(0)
+    assert_same_history(h0, run(0))
+    assert h0["critic_loss"] != run(1)["critic_loss"]
+
+
+def test_save_is_atomic(tmp_path, monkeypatch):
+    env = TargetEnv()
+    agent = DDPG.from_env(env, TINY, seed=0)
+    path = tmp_path / "agent.pt"
+    agent.save(path)
+    before = path.read_bytes()
+    train(env, agent, total_updates=10)
+
+    def crash(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(torch, "save", crash)
+    with pytest.raises(OSError, match="disk full"):
+        agent.save(path)
+    assert path.read_bytes() == before  # the old checkpoint is untouched
+    assert os.listdir(tmp_path) == ["agent.pt"]  # and no temp file is left behind
+
+
+def test_callback_every_eval_every_updates():
+    env = TargetEnv()
+    agent = DDPG.from_env(env, dataclasses.replace(TINY, eval_every=25), seed=0)
+    calls = []
+    train(env, agent, 100, callback=lambda a, n: calls.append((a is agent, n, a.n_updates)))
+    assert calls == [(True, n, n) for n in (25, 50, 75, 100)]
+
+
+def test_batch_norm_variant_trains_acts_and_round_trips(tmp_path):
+    cfg = dataclasses.replace(TINY, batch_norm=True, critic_action_layer=2)
+    env = pendulum()
+    agent = DDPG.from_env(env, cfg, seed=0)
+    assert any(isinstance(m, torch.nn.BatchNorm1d) for m in agent.critic.obs_net)
+    train(env, agent, total_updates=50)
+    assert agent.act(np.zeros(3), explore=False).shape == (1,)
+    assert agent.act(np.zeros((5, 3)), explore=False).shape == (5, 1)
+    # the targets' running statistics follow the online networks (soft update of buffers)
+    bn, bn_t = agent.actor.net[0], agent.actor_targ.net[0]
+    assert not torch.equal(bn_t.running_mean, torch.zeros(3))
+    assert not torch.equal(bn_t.running_mean, bn.running_mean)
+    agent.save(tmp_path / "bn.pt")
+    loaded = DDPG.load(tmp_path / "bn.pt")
+    assert torch.equal(loaded.actor_targ.net[0].running_var, bn_t.running_var)
+    assert agent.update() == loaded.update()
+
+
+# --------------------------------------------------------------------------------- learning
+def test_learns_a_one_dimensional_target_task():
+    """quick() solves a 1-D contextual task within 3000 updates (a random policy: MSE ~1)."""
+    env = TargetEnv()
+    cfg = dataclasses.replace(DDPGConfig.quick(), warmup_steps=500)
+    agent = DDPG.from_env(env, cfg, seed=0)
+    train(env, agent, total_updates=3000)
+    x = np.linspace(-1, 1, 101, dtype=np.float32)[:, None]
+    mse = np.mean((agent.act(x, explore=False) - TargetEnv.target(x)) ** 2)
+    assert mse < 0.005, mse
+    assert np.mean(evaluate(env, agent, n_episodes=50)) > -0.005
+
+
+@pytest.mark.slow
+def test_pendulum_rl_zoo_anchor():
+    """RL Zoo's DDPG reaches about -150 on Pendulum-v1 after 20k steps; we need >= -200."""
+    cfg = DDPGConfig.rl_zoo_pendulum()
+    scores = []
+    for seed in range(3):
+        env = pendulum()
+        agent = DDPG.from_env(env, cfg, seed=seed)
+        train(env, agent, total_updates=(20_000 - cfg.warmup_steps) * cfg.updates_per_step)
+        scores.append(np.mean(evaluate(pendulum(), agent, n_episodes=10, seed=10_000)))
+    assert np.median(scores) >= -200, scores
