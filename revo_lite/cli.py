@@ -1,17 +1,34 @@
-"""Command line: `revo-lite demo` (and, in later issues, train / evaluate / reproduce / report)."""
+"""The `revo-lite` command: demo, train, evaluate, reproduce, report.
+
+Bad input (unknown method, negative updates, an output folder holding another
+configuration, ...) prints one line and exits with code 2, never a traceback.
+"""
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+from dataclasses import replace
+from pathlib import Path
+
+
+def positive_int(text: str) -> int:
+    value = int(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from revo_lite.experiments import LEARNERS
+
     parser = argparse.ArgumentParser(
         prog="revo-lite",
         description="Time-optimal velocity control of a ground vehicle: VOD, REVO, REVO+A, REVO+F.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
+
     demo = sub.add_parser("demo", help="drive one random path with VOD and plot it (seconds)")
     demo.add_argument("--out", default="runs/demo", help="output directory (default runs/demo)")
     demo.add_argument("--seed", type=int, default=0, help="seed of the random path")
@@ -21,17 +38,156 @@ def build_parser() -> argparse.ArgumentParser:
         default="analytic",
         help="roll engine (default analytic)",
     )
+
+    tr = sub.add_parser("train", help="train one method with periodic checkpoints + evaluation")
+    tr.add_argument("--method", required=True, choices=LEARNERS, help="the learner")
+    tr.add_argument("--updates", type=positive_int, help="policy updates (preset default)")
+    tr.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    tr.add_argument("--out", required=True, help="run directory, e.g. runs/NAME")
+    tr.add_argument(
+        "--preset",
+        choices=("paper", "quick"),
+        default="paper",
+        help="hyper-parameters and schedule (default paper)",
+    )
+    tr.add_argument("--eval-every", type=positive_int, help="updates between checkpoints")
+    tr.add_argument("--eval-paths", type=positive_int, help="evaluation paths per checkpoint")
+    tr.add_argument("--resume", action="store_true", help="continue an interrupted run")
+    tr.add_argument("--quiet", action="store_true", help="no progress bars")
+
+    ev = sub.add_parser("evaluate", help="best checkpoint(s) of a run on new episodes vs VOD")
+    ev.add_argument("run", help="a run directory (from train or reproduce)")
+    ev.add_argument("--episodes", type=positive_int, help="new episodes (preset default)")
+
+    rp = sub.add_parser("reproduce", help="the paper's experiments, then the report")
+    rp.add_argument(
+        "--preset",
+        choices=("paper", "quick"),
+        default="quick",
+        help="quick (minutes) or paper (hours); default quick",
+    )
+    rp.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=os.cpu_count() or 1,
+        help="parallel worker processes (default: number of cores)",
+    )
+    rp.add_argument("--out", required=True, help="output directory, e.g. runs/NAME")
+    rp.add_argument("--resume", action="store_true", help="continue an interrupted run")
+    rp.add_argument("--quiet", action="store_true", help="no progress bars")
+
+    rep = sub.add_parser("report", help="figures and summary.md from saved results (no training)")
+    rep.add_argument("run", help="a run directory")
     return parser
+
+
+def cmd_demo(args) -> None:
+    from revo_lite.demo import run_demo
+
+    out = run_demo(args.out, seed=args.seed, roll_engine=args.engine)
+    for name in ("vod_profile.png", "vod_drive.png"):
+        print(f"figure written to {out / name}")
+
+
+def cmd_train(args) -> None:
+    from revo_lite.experiments import ExperimentConfig
+    from revo_lite.report import write_report
+    from revo_lite.reproduce import train_single
+
+    cfg = ExperimentConfig.preset_named(args.preset)
+    changes = {"methods": (args.method,), "seeds": (args.seed,)}
+    for name in ("updates", "eval_every", "eval_paths"):
+        if getattr(args, name) is not None:
+            changes[name] = getattr(args, name)
+    if "updates" in changes and "eval_every" not in changes:
+        changes["eval_every"] = min(cfg.eval_every, changes["updates"])
+    cfg = replace(cfg, **changes)
+    rows = train_single(
+        Path(args.out), args.method, args.seed, cfg, args.resume, progress=not args.quiet
+    )
+    last = rows[-1]
+    print(
+        f"{args.method} seed {args.seed}: {last['updates']} updates, average velocity "
+        f"{last['norm_speed']:.3f} x VOD, failure rate {last['failure_rate']:.1%}"
+    )
+    print(f"summary written to {write_report(Path(args.out))}")
+
+
+def cmd_evaluate(args) -> None:
+    from revo_lite import experiments as X
+    from revo_lite.reproduce import load_config, run_dir
+
+    out = Path(args.run)
+    cfg = load_config(out)
+    if args.episodes:
+        cfg = replace(cfg, final_episodes=args.episodes)
+    best = {}
+    for m in cfg.methods:
+        rows = {s: X.read_metrics(run_dir(out, m, s) / "metrics.csv") for s in cfg.seeds}
+        rows = {s: r for s, r in rows.items() if r}
+        if rows:
+            best[m] = X.best_checkpoint(rows)
+    if not best:
+        raise ValueError(f"{out} has no evaluated checkpoints yet")
+    result = X.final_evaluation(out, cfg, best)
+    X.write_json(out / "evaluation.json", result)
+    v = result["vod"]
+    print(
+        f"{result['episodes']} new episodes; VOD {v['avg_speed']:.2f} m/s, "
+        f"{v['failure_rate']:.1%} failures"
+    )
+    for m in best:
+        r = result[m]
+        print(
+            f"{m:7s} seed {r['seed']} @ {r['updates']} updates: {r['avg_speed']:.2f} m/s "
+            f"({r['norm_speed']:.3f} x VOD), {r['failure_rate']:.1%} failures, "
+            f"Welch p = {r['p_value']:.2g}"
+        )
+
+
+def cmd_reproduce(args) -> None:
+    from revo_lite.experiments import ExperimentConfig
+    from revo_lite.reproduce import reproduce
+
+    out = reproduce(
+        Path(args.out),
+        ExperimentConfig.preset_named(args.preset),
+        args.jobs,
+        args.resume,
+        progress=not args.quiet,
+    )
+    print(f"figures in {out / 'figures'}, summary written to {out / 'summary.md'}")
+
+
+def cmd_report(args) -> None:
+    from revo_lite.report import write_report
+
+    if not (Path(args.run) / "config.json").exists():
+        raise ValueError(f"{args.run} is not a revo_lite run directory (no config.json)")
+    print(f"summary written to {write_report(Path(args.run))}")
+
+
+COMMANDS = {
+    "demo": cmd_demo,
+    "train": cmd_train,
+    "evaluate": cmd_evaluate,
+    "reproduce": cmd_reproduce,
+    "report": cmd_report,
+}
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if args.command == "demo":
-        from revo_lite.demo import run_demo
-
-        out = run_demo(args.out, seed=args.seed, roll_engine=args.engine)
-        for name in ("vod_profile.png", "vod_drive.png"):
-            print(f"figure written to {out / name}")
+    if getattr(args, "quiet", False):
+        os.environ["TQDM_DISABLE"] = "1"
+    try:
+        COMMANDS[args.command](args)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"revo-lite {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"revo-lite {args.command}: interrupted; continue with --resume", file=sys.stderr)
+        return 130
     return 0
 
 

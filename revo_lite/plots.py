@@ -125,3 +125,115 @@ def velocity_profile_figure(
     ax_v.set_ylabel("speed [m/s]")
     ax_v.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=3, fontsize=8, frameon=False)
     return fig
+
+
+# --- the experiment figures (Fig. 4, 5, 6, 8, 9) ------------------------------------------
+
+METHOD_STYLE = {  # one colour per method in every figure (VOD red as in the paper)
+    "vod": {"color": "C3", "label": "VOD"},
+    "revo": {"color": "C2", "label": "REVO"},
+    "revo+a": {"color": "k", "label": "REVO+A"},
+    "revo+f": {"color": "C0", "label": "REVO+F"},
+}
+
+
+def learning_curve_figure(curves: dict, key: str, ylabel: str, vod_level: float | None):
+    """Fig. 5 / Fig. 6: `key` vs updates, mean over seeds with +-1 std bars.
+
+    `curves[method]` = (updates (C,), values (S, C)) for S seeds and C checkpoints.
+    """
+    fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
+    for method, (updates, values) in curves.items():
+        style = METHOD_STYLE[method]
+        mean, std = np.nanmean(values, axis=0), np.nanstd(values, axis=0)
+        ax.errorbar(
+            updates,
+            mean,
+            yerr=std,
+            color=style["color"],
+            label=style["label"],
+            marker="o",
+            ms=3,
+            capsize=3,
+            lw=1.5,
+        )
+    if vod_level is not None:
+        ax.axhline(vod_level, color=METHOD_STYLE["vod"]["color"], lw=1.5, label="VOD")
+    ax.set_xlabel("policy updates")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def vod_factor_figure(factors, failure_rates, n_paths: int):
+    """Fig. 8: failure rate of VOD with its velocity scaled up."""
+    fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    ax.plot(factors, 100 * np.asarray(failure_rates), "o-", color=METHOD_STYLE["vod"]["color"])
+    ax.set_xlabel("VOD velocity factor")
+    ax.set_ylabel(f"failure rate [%] ({n_paths} paths)")
+    ax.set_ylim(-3, 103)
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def example_profile_figure(data: dict):
+    """Fig. 4: (a) an example random path, (b) VOD's and REVO+A's velocity profiles."""
+    fig, (ax_p, ax_v) = plt.subplots(2, 1, figsize=(8, 7), constrained_layout=True)
+    pts = np.asarray(data["path"])
+    ax_p.plot(*pts.T, color="k", lw=1.5)
+    ax_p.plot(*pts[0], "go")
+    ax_p.set_aspect("equal", adjustable="datalim")
+    ax_p.set_xlabel("x [m]")
+    ax_p.set_ylabel("y [m]")
+    ax_p.set_title("(a) an evaluation path")
+    s = np.asarray(data["s"])
+    ax_v.plot(s, data["v_limit"], color="0.5", lw=1, ls="--", label="velocity limit (no margin)")
+    ax_v.plot(s, data["v_limit_vod"], color="0.3", lw=1, label="VOD's planning limit")
+    end = 0.0
+    for method in ("vod", "revo+a"):
+        if method in data:
+            tr = data[method]
+            ax_v.plot(
+                tr["s"],
+                tr["speed"],
+                color=METHOD_STYLE[method]["color"],
+                lw=2,
+                label=METHOD_STYLE[method]["label"],
+            )
+            end = max(end, np.nanmax(tr["s"]))
+    ax_v.set_xlim(0, end * 1.02 + 1)
+    ax_v.set_ylim(0, 32)
+    ax_v.set_xlabel("distance along the path [m]")
+    ax_v.set_ylabel("speed [m/s]")
+    ax_v.set_title("(b) velocity profiles over the 20 s episode")
+    ax_v.legend(fontsize=8)
+    return fig
+
+
+def single_path_figure(data: dict, episodes):
+    """Fig. 9: training snapshots on one path, REVO (top) and REVO+F (bottom) vs VOD."""
+    methods = [m for m in ("revo", "revo+f") if m in data]
+    fig, axes = plt.subplots(
+        len(methods),
+        len(episodes),
+        figsize=(3.2 * len(episodes), 2.6 * len(methods)),
+        sharex=True,
+        sharey=True,
+        constrained_layout=True,
+        squeeze=False,
+    )
+    vod = data["vod"]
+    for row, method in enumerate(methods):
+        for col, ep in enumerate(episodes):
+            ax = axes[row, col]
+            ax.plot(vod["distance"], vod["speed"], color=METHOD_STYLE["vod"]["color"], lw=1.5)
+            tr = data[method].get(str(ep))
+            if tr:
+                ax.plot(tr["distance"], tr["speed"], color=METHOD_STYLE[method]["color"], lw=1.5)
+            ax.set_title(f"{METHOD_STYLE[method]['label']}, episode {ep}", fontsize=9)
+            if row == len(methods) - 1:
+                ax.set_xlabel("distance [m]")
+            if col == 0:
+                ax.set_ylabel("speed [m/s]")
+    return fig

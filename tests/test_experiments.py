@@ -1,0 +1,133 @@
+"""The experiment protocol through the CLI: tiny runs, resume, report, bad input."""
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from revo_lite import experiments as X
+from revo_lite.cli import main
+from revo_lite.ddpg import DDPG
+from revo_lite.reproduce import reproduce
+
+TINY = ["--preset", "quick", "--updates", "200", "--eval-every", "100", "--eval-paths", "2",
+        "--quiet"]
+
+
+def train(out, *extra):
+    return main(["train", "--method", "revo+a", "--seed", "0", "--out", str(out), *TINY, *extra])
+
+
+def test_tiny_training_run_through_the_cli(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert train(out) == 0
+    meta = json.loads((out / "config.json").read_text())
+    assert meta["version"] and meta["git_commit"]
+    metrics = out / "runs" / "revo+a_seed0" / "metrics.csv"
+    rows = X.read_metrics(metrics)
+    assert [r["updates"] for r in rows] == [0, 100, 200]
+    # The untrained REVO+A agent (outputs ~ +-3e-3) drives like VOD.
+    assert rows[0]["norm_speed"] == pytest.approx(1.0, abs=0.01)
+    for name in ("fig5_velocity.png", "fig6_failures.png"):
+        assert (out / "figures" / name).stat().st_size > 5000
+    assert "summary written" in capsys.readouterr().out
+    # Re-running a finished run is skipped (same metrics, no error).
+    text = metrics.read_text()
+    assert train(out) == 0
+    assert metrics.read_text() == text
+    # evaluate: best checkpoint on new episodes.
+    assert main(["evaluate", str(out), "--episodes", "3"]) == 0
+    assert (out / "evaluation.json").exists()
+
+
+def test_resume_after_interruption_gives_the_same_metrics(tmp_path, monkeypatch):
+    assert train(tmp_path / "a") == 0
+    saves = {"n": 0}
+    original = DDPG.save
+
+    def save_then_die(self, path):
+        original(self, path)
+        saves["n"] += 1
+        if saves["n"] == 2:  # after the checkpoint at 100 updates
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(DDPG, "save", save_then_die)
+    assert train(tmp_path / "b") == 130
+    monkeypatch.setattr(DDPG, "save", original)
+    partial = X.read_metrics(tmp_path / "b" / "runs" / "revo+a_seed0" / "metrics.csv")
+    assert [r["updates"] for r in partial] == [0, 100]
+    assert train(tmp_path / "b") == 2  # unfinished: needs --resume
+    assert train(tmp_path / "b", "--resume") == 0
+    a = (tmp_path / "a" / "runs" / "revo+a_seed0" / "metrics.csv").read_text()
+    b = (tmp_path / "b" / "runs" / "revo+a_seed0" / "metrics.csv").read_text()
+    assert a == b
+
+
+def test_report_regenerates_identical_summaries(tmp_path):
+    out = tmp_path / "run"
+    assert train(out) == 0
+    first = (out / "summary.md").read_text()
+    (out / "summary.md").unlink()
+    assert main(["report", str(out)]) == 0
+    assert (out / "summary.md").read_text() == first
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["train", "--method", "ppo", "--out", "x"],
+        ["train", "--method", "revo", "--updates", "-5", "--out", "x"],
+        ["reproduce", "--preset", "huge", "--out", "x"],
+    ],
+)
+def test_bad_arguments_exit_2(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+
+
+def test_bad_directories_exit_2_with_one_line(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert train(out) == 0
+    capsys.readouterr()
+    other = ["train", "--method", "revo", "--seed", "0", "--out", str(out), *TINY]
+    assert main(other) == 2  # a different configuration
+    err = capsys.readouterr().err
+    assert "different configuration" in err and len(err.strip().splitlines()) == 1
+    assert main(["report", str(tmp_path / "nothing")]) == 2
+    assert main(["evaluate", str(tmp_path / "nothing")]) == 2
+
+
+def test_help_on_every_command():
+    for cmd in ("train", "evaluate", "reproduce", "report", "demo"):
+        with pytest.raises(SystemExit) as exc:
+            main([cmd, "--help"])
+        assert exc.value.code == 0
+
+
+def test_best_checkpoint_prefers_fast_among_safe():
+    rows = {0: [{"updates": 0, "norm_speed": 1.0, "failure_rate": 0.0},
+                {"updates": 100, "norm_speed": 1.3, "failure_rate": 0.2}],
+            1: [{"updates": 100, "norm_speed": 1.1, "failure_rate": 0.01}]}
+    assert X.best_checkpoint(rows) == (1, 100)
+
+
+def test_tiny_reproduce_writes_every_result(tmp_path):
+    cfg = replace(X.ExperimentConfig.quick(), methods=("revo", "revo+a", "revo+f"), seeds=(0,),
+                  updates=100, eval_every=100, eval_paths=2, vod_factors=(1.0, 1.2),
+                  vod_factor_paths=3, final_episodes=3, single_path_episodes=(1, 2),
+                  ddpg=replace(X.ExperimentConfig.quick().ddpg, warmup_steps=64))
+    out = reproduce(tmp_path / "r", cfg, jobs=2, progress=False)
+    for name in ("vod_factors.json", "final.json", "single_path.json", "example.json",
+                 "summary.md"):
+        assert (out / name).exists(), name
+    for fig in ("fig4_example", "fig5_velocity", "fig6_failures", "fig8_vod_factor",
+                "fig9_single_path"):
+        assert (out / "figures" / f"{fig}.png").exists(), fig
+    final = X.read_json(out / "final.json")
+    assert set(final) >= {"vod", "revo", "revo+a", "revo+f"}
+    assert 0.0 <= final["revo+a"]["failure_rate"] <= 1.0
+    summary = (out / "summary.md").read_text()
+    assert "Best checkpoints on 3 new episodes" in summary and "| 1.20 |" in summary
+    assert np.isfinite(final["vod"]["avg_speed"])
