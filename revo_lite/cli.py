@@ -29,7 +29,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
 
-    demo = sub.add_parser("demo", help="drive one random path with VOD and plot it (seconds)")
+    demo = sub.add_parser(
+        "demo", help="VOD on a random path, then a short REVO+A run (about a minute)"
+    )
     demo.add_argument("--out", default="runs/demo", help="output directory (default runs/demo)")
     demo.add_argument("--seed", type=int, default=0, help="seed of the random path")
     demo.add_argument(
@@ -38,6 +40,13 @@ def build_parser() -> argparse.ArgumentParser:
         default="analytic",
         help="roll engine (default analytic)",
     )
+    demo.add_argument(
+        "--updates",
+        type=int,
+        default=2000,
+        help="REVO+A training updates after the VOD part (0: VOD only)",
+    )
+    demo.add_argument("--quiet", action="store_true", help="no progress bars")
 
     tr = sub.add_parser("train", help="train one method with periodic checkpoints + evaluation")
     tr.add_argument("--method", required=True, choices=LEARNERS, help="the learner")
@@ -84,9 +93,17 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_demo(args) -> None:
     from revo_lite.demo import run_demo
 
-    out = run_demo(args.out, seed=args.seed, roll_engine=args.engine)
-    for name in ("vod_profile.png", "vod_drive.png"):
-        print(f"figure written to {out / name}")
+    if args.updates < 0 or (args.updates and args.updates % 4):
+        raise ValueError("--updates must be 0 or a positive multiple of 4")
+    files = run_demo(
+        args.out,
+        seed=args.seed,
+        roll_engine=args.engine,
+        updates=args.updates,
+        progress=not args.quiet,
+    )
+    for f in files:
+        print(f"figure written to {f}")
 
 
 def cmd_train(args) -> None:

@@ -100,7 +100,10 @@ class ExperimentConfig:
             updates=6_000,
             eval_every=1_000,
             eval_paths=30,
-            ddpg=replace(DDPGConfig.quick(), updates_per_step=2, warmup_steps=500),
+            # DDPGConfig.quick() with the paper's two updates per step and actor lr 1e-4: with
+            # 1e-3 the REVO+A actor ran past the roll limit (55-70 % failures at 6k updates,
+            # vs 0 % with 1e-4; one seed, 20 paths).
+            ddpg=replace(DDPGConfig.quick(), updates_per_step=2, warmup_steps=500, actor_lr=1e-4),
             vod_factor_paths=100,
             final_episodes=200,
             single_path_episodes=(2, 10, 20, 40),

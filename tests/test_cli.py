@@ -9,7 +9,7 @@ from revo_lite.cli import main
 
 
 def test_demo_writes_its_figure(tmp_path, capsys):
-    assert main(["demo", "--out", str(tmp_path)]) == 0
+    assert main(["demo", "--out", str(tmp_path), "--updates", "0"]) == 0
     out = capsys.readouterr().out
     for name in ("vod_profile.png", "vod_drive.png"):
         assert (tmp_path / name).stat().st_size > 10_000

@@ -11,8 +11,17 @@ from revo_lite.cli import main
 from revo_lite.ddpg import DDPG
 from revo_lite.reproduce import reproduce
 
-TINY = ["--preset", "quick", "--updates", "200", "--eval-every", "100", "--eval-paths", "2",
-        "--quiet"]
+TINY = [
+    "--preset",
+    "quick",
+    "--updates",
+    "200",
+    "--eval-every",
+    "100",
+    "--eval-paths",
+    "2",
+    "--quiet",
+]
 
 
 def train(out, *extra):
@@ -107,23 +116,46 @@ def test_help_on_every_command():
 
 
 def test_best_checkpoint_prefers_fast_among_safe():
-    rows = {0: [{"updates": 0, "norm_speed": 1.0, "failure_rate": 0.0},
-                {"updates": 100, "norm_speed": 1.3, "failure_rate": 0.2}],
-            1: [{"updates": 100, "norm_speed": 1.1, "failure_rate": 0.01}]}
+    rows = {
+        0: [
+            {"updates": 0, "norm_speed": 1.0, "failure_rate": 0.0},
+            {"updates": 100, "norm_speed": 1.3, "failure_rate": 0.2},
+        ],
+        1: [{"updates": 100, "norm_speed": 1.1, "failure_rate": 0.01}],
+    }
     assert X.best_checkpoint(rows) == (1, 100)
 
 
 def test_tiny_reproduce_writes_every_result(tmp_path):
-    cfg = replace(X.ExperimentConfig.quick(), methods=("revo", "revo+a", "revo+f"), seeds=(0,),
-                  updates=100, eval_every=100, eval_paths=2, vod_factors=(1.0, 1.2),
-                  vod_factor_paths=3, final_episodes=3, single_path_episodes=(1, 2),
-                  ddpg=replace(X.ExperimentConfig.quick().ddpg, warmup_steps=64))
+    cfg = replace(
+        X.ExperimentConfig.quick(),
+        methods=("revo", "revo+a", "revo+f"),
+        seeds=(0,),
+        updates=100,
+        eval_every=100,
+        eval_paths=2,
+        vod_factors=(1.0, 1.2),
+        vod_factor_paths=3,
+        final_episodes=3,
+        single_path_episodes=(1, 2),
+        ddpg=replace(X.ExperimentConfig.quick().ddpg, warmup_steps=64),
+    )
     out = reproduce(tmp_path / "r", cfg, jobs=2, progress=False)
-    for name in ("vod_factors.json", "final.json", "single_path.json", "example.json",
-                 "summary.md"):
+    for name in (
+        "vod_factors.json",
+        "final.json",
+        "single_path.json",
+        "example.json",
+        "summary.md",
+    ):
         assert (out / name).exists(), name
-    for fig in ("fig4_example", "fig5_velocity", "fig6_failures", "fig8_vod_factor",
-                "fig9_single_path"):
+    for fig in (
+        "fig4_example",
+        "fig5_velocity",
+        "fig6_failures",
+        "fig8_vod_factor",
+        "fig9_single_path",
+    ):
         assert (out / "figures" / f"{fig}.png").exists(), fig
     final = X.read_json(out / "final.json")
     assert set(final) >= {"vod", "revo", "revo+a", "revo+f"}
