@@ -2,7 +2,7 @@
 
 This is the paper's plant as the velocity controller sees it: every control
 step (0.2 s) it chooses tau; inside, the vehicle is simulated with a fixed
-internal step (0.01 s), pure pursuit steers at every internal step, and the
+internal step (0.02 s), pure pursuit steers at every internal step, and the
 state is checked for instability at every internal step:
 
 * ``roll``      |alpha| > alpha_max (4 deg)
@@ -49,7 +49,7 @@ class DrivingSim:
         paths: list[P.Path],
         params: VehicleParams | None = None,
         roll_engine: str = "analytic",
-        internal_dt: float = 0.01,
+        internal_dt: float = 0.02,
         control_dt: float = 0.2,
         pursuit: PursuitConfig | None = None,
     ) -> None:

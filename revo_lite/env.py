@@ -56,7 +56,7 @@ class EnvConfig:
     horizon_points: int = 25  # K, points in P_s
     horizon_spacing_m: float = 1.0  # distance between the points of P_s [m]
     control_dt_s: float = 0.2  # one environment step [s]
-    internal_dt_s: float = 0.01  # simulator step inside a control step [s]
+    internal_dt_s: float = 0.02  # simulator step inside a control step [s] (see tests)
     episode_steps: int = 100  # steps per episode (20 s), then truncation
     initial_speed_mps: float = 0.0  # speed at the start of every episode [m/s]
     path: PathConfig = field(default_factory=PathConfig)  # random path generator

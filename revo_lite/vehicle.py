@@ -34,7 +34,7 @@ Tyres (per wheel i, loads F_z,i from the load-transfer model):
 
 Normal loads: longitudinal transfer m a_x h / L between the axles, lateral
 transfer from the roll engine (see `revo_lite.roll`). Both use the
-accelerations of the previous step (an explicit, one-step lag of 0.01 s;
+accelerations of the previous step (an explicit, one-step lag of 0.02 s;
 avoids an algebraic loop and is far below the 1.3 Hz roll mode).
 
 Low speed: the dynamic single-track model is stiff as v_x -> 0 (its lateral
@@ -81,7 +81,7 @@ class Vehicle:
         params: VehicleParams | None = None,
         n: int = 1,
         roll_engine: str = "analytic",
-        dt: float = 0.01,
+        dt: float = 0.02,
     ) -> None:
         if n < 1:
             raise ValueError(f"need at least one vehicle, got n={n}")

@@ -15,7 +15,7 @@ from revo_lite.vehicle import Vehicle
 P = VehicleParams()
 
 
-def drive_circle(v0: float, delta: float, seconds: float = 15.0, dt: float = 0.01) -> Vehicle:
+def drive_circle(v0: float, delta: float, seconds: float = 15.0, dt: float = 0.02) -> Vehicle:
     """Constant steering, speed held by a proportional throttle: steady circular driving."""
     veh = Vehicle(P, 1, dt=dt)
     veh.reset(0.0, 0.0, 0.0, v0)
@@ -50,12 +50,13 @@ def run_path(dt: float, engine: str = "analytic", seconds: float = 6.0) -> Drivi
 
 
 def test_halving_the_internal_step_changes_little():
-    a, b = run_path(0.01), run_path(0.005)
+    a, b = run_path(0.02), run_path(0.01)  # the default step, and half of it
     va, vb = a.vehicle, b.vehicle
-    # Tolerances: 2 cm of position over ~60 m, 0.02 m/s, 0.02 deg of roll.
-    assert np.hypot(va.x - vb.x, va.y - vb.y)[0] < 0.02
-    assert abs(va.vx - vb.vx)[0] < 0.02
-    assert np.degrees(abs(va.roll - vb.roll))[0] < 0.02
+    # Measured: 1.2 cm of position over 55 m, 5e-4 m/s, 5e-4 deg of roll. Tolerances:
+    # 3 cm (0.05 % of the distance), 0.01 m/s, 0.01 deg.
+    assert np.hypot(va.x - vb.x, va.y - vb.y)[0] < 0.03
+    assert abs(va.vx - vb.vx)[0] < 0.01
+    assert np.degrees(abs(va.roll - vb.roll))[0] < 0.01
 
 
 @given(
@@ -77,14 +78,14 @@ def test_no_nan_or_inf_for_any_action_sequence(seed, v0, taus):
 
 @pytest.mark.parametrize("engine", ["analytic", "pymunk"])
 def test_two_fresh_runs_are_bitwise_identical(engine):
-    a, b = run_path(0.01, engine, seconds=2.0), run_path(0.01, engine, seconds=2.0)
+    a, b = run_path(0.02, engine, seconds=2.0), run_path(0.02, engine, seconds=2.0)
     for name in ("x", "y", "yaw", "vx", "vy", "yaw_rate", "loads"):
         assert np.array_equal(getattr(a.vehicle, name), getattr(b.vehicle, name))
     assert np.array_equal(a.vehicle.roll, b.vehicle.roll)
 
 
 def test_engines_agree_in_the_closed_loop():
-    a, b = run_path(0.01, "analytic"), run_path(0.01, "pymunk")
+    a, b = run_path(0.02, "analytic"), run_path(0.02, "pymunk")
     assert np.degrees(np.max(np.abs(a.vehicle.roll - b.vehicle.roll))) < 0.1
     assert np.hypot(a.vehicle.x - b.vehicle.x, a.vehicle.y - b.vehicle.y)[0] < 0.05
 
