@@ -26,15 +26,21 @@ $(VENV)/.installed-dev: $(VENV)/.installed-run
 demo: $(VENV)/.installed-run
 	$(VENV)/bin/revo-lite demo
 
+NOTEBOOKS := $(wildcard notebooks/*.ipynb notebooks/exercises/*.ipynb)
+
+# Unit tests plus every notebook executed in quick mode (nbmake).
 test: $(VENV)/.installed-dev
-	$(PY) -m pytest -m "not slow" -q
+	REVO_LITE_QUICK=1 TQDM_DISABLE=1 $(PY) -m pytest -m "not slow" -q --nbmake tests notebooks
 
 test-all: $(VENV)/.installed-dev
-	$(PY) -m pytest -q
+	REVO_LITE_QUICK=1 TQDM_DISABLE=1 $(PY) -m pytest -q --nbmake tests notebooks
 
+# ruff (lint + format), notebooks stripped of outputs and in sync with their .py pairs.
 lint: $(VENV)/.installed-dev
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/nbstripout --verify $(NOTEBOOKS)
+	$(PY) -m pytest -q tests/test_notebooks.py
 
 format: $(VENV)/.installed-dev
 	$(VENV)/bin/ruff check --fix .

@@ -98,14 +98,16 @@ def check_curvature(fn: Callable[[np.ndarray], np.ndarray], n_cases: int = 20, s
 # --- 2. Velocity limit curve ------------------------------------------------------------
 
 
-def check_velocity_limit(fn: Callable[[np.ndarray, VehicleParams], np.ndarray], n_cases=20,
-                         seed: int = 0):
+def check_velocity_limit(
+    fn: Callable[[np.ndarray, VehicleParams], np.ndarray], n_cases=20, seed: int = 0
+):
     """`fn(kappa (N,), params) -> v_lim (N,)`: min of sliding, rollover, roll limit, v_max."""
     rng = np.random.default_rng(seed)
     cases = []
     for _ in range(n_cases):
-        p = VehicleParams(mu=float(rng.choice([0.3, 0.8, 5.0])),
-                          alpha_max_deg=float(rng.choice([4.0, 30.0])))
+        p = VehicleParams(
+            mu=float(rng.choice([0.3, 0.8, 5.0])), alpha_max_deg=float(rng.choice([4.0, 30.0]))
+        )
         kappa = rng.uniform(-0.2, 0.2, int(rng.integers(2, 10)))
         kappa[rng.random(kappa.shape) < 0.2] = 0.0
         cases.append((kappa, p))
@@ -148,8 +150,10 @@ def pure_pursuit_reference(alpha: float, lookahead_m: float, wheelbase_m: float)
 def check_pure_pursuit(fn, n_cases: int = 30, seed: int = 0):
     """`fn(alpha [rad], lookahead [m], wheelbase [m]) -> delta [rad]`."""
     rng = np.random.default_rng(seed)
-    cases = [(float(rng.uniform(-1.2, 1.2)), float(rng.uniform(1.0, 20.0)),
-              float(rng.uniform(2.0, 4.0))) for _ in range(n_cases)]
+    cases = [
+        (float(rng.uniform(-1.2, 1.2)), float(rng.uniform(1.0, 20.0)), float(rng.uniform(2.0, 4.0)))
+        for _ in range(n_cases)
+    ]
     return _compare("pure pursuit", fn, cases, pure_pursuit_reference)
 
 
@@ -165,10 +169,14 @@ def check_critic_target(fn, n_cases: int = 20, seed: int = 0):
     cases = []
     for _ in range(n_cases):
         b = int(rng.integers(1, 16))
-        cases.append((torch.tensor(rng.normal(size=b), dtype=torch.float32),
-                      torch.tensor(rng.random(b) < 0.3, dtype=torch.float32),
-                      torch.tensor(rng.normal(size=b), dtype=torch.float32),
-                      float(rng.uniform(0.9, 0.999))))
+        cases.append(
+            (
+                torch.tensor(rng.normal(size=b), dtype=torch.float32),
+                torch.tensor(rng.random(b) < 0.3, dtype=torch.float32),
+                torch.tensor(rng.normal(size=b), dtype=torch.float32),
+                float(rng.uniform(0.9, 0.999)),
+            )
+        )
 
     def to_np(fn_):
         return lambda *a: np.asarray(torch.as_tensor(fn_(*a)).detach().numpy(), dtype=float)
@@ -180,7 +188,8 @@ def check_critic_target(fn, n_cases: int = 20, seed: int = 0):
 
 
 def check_soft_update(fn, n_cases: int = 10, seed: int = 0):
-    """`fn(target_net, net, tau)` updates target_net in place: theta' <- tau theta + (1-tau) theta'."""
+    """`fn(target_net, net, tau)` updates target_net in place:
+    theta' <- tau theta + (1 - tau) theta'."""
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     failures = []
@@ -195,17 +204,19 @@ def check_soft_update(fn, n_cases: int = 10, seed: int = 0):
         try:
             out = fn(target, net, tau)
         except NotImplementedError:
-            return _report("soft update", ["not implemented yet (the stub raises "
-                                           "NotImplementedError)"], 0)
+            return _report(
+                "soft update", ["not implemented yet (the stub raises NotImplementedError)"], 0
+            )
         except Exception as exc:
             return _report("soft update", [f"raised {type(exc).__name__}: {exc}"], n_cases)
         if isinstance(out, torch.nn.Module) and out is not target:
             target = out  # also accept a function that returns the updated network
-        for (name, got), want in zip(target.named_parameters(), expected.parameters(),
-                                     strict=True):
+        for (name, got), want in zip(target.named_parameters(), expected.parameters(), strict=True):
             if not torch.allclose(got, want, rtol=1e-5, atol=1e-7):
-                failures.append(f"tau = {tau:.4f}: parameter {name} expected "
-                                f"{want.flatten()[0].item():.6g}, got {got.flatten()[0].item():.6g}")
+                expected, obtained = want.flatten()[0].item(), got.flatten()[0].item()
+                failures.append(
+                    f"tau = {tau:.4f}: parameter {name} expected {expected:.6g}, got {obtained:.6g}"
+                )
                 break
         if failures:
             break

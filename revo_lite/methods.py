@@ -74,11 +74,14 @@ class VODPolicy:
         return np.array([self.env.unwrapped.tau_vod])
 
 
-def make_env(method: str, config: EnvConfig | None = None, **overrides) -> gym.Env:
-    """The environment stack of `method` ("vod" and "revo": the plain env)."""
+def make_env(
+    method: str, config: EnvConfig | None = None, render_mode: str | None = None, **overrides
+) -> gym.Env:
+    """The environment stack of `method` ("vod" and "revo": the plain env); keyword
+    overrides change fields of `config`."""
     check_method(method)
     cfg = make_config(config, **overrides)
-    env = gym.make(ENV_ID, config=cfg, max_episode_steps=cfg.episode_steps)
+    env = gym.make(ENV_ID, config=cfg, max_episode_steps=cfg.episode_steps, render_mode=render_mode)
     if method == "revo+a":
         env = REVOActionWrapper(env)
     elif method == "revo+f":

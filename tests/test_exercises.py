@@ -24,15 +24,27 @@ S = load_solutions()
 CASES = [
     # (checker, solution, a plausible wrong answer a student might write)
     ("curvature", S.curvature, lambda pts: np.abs(S.curvature(pts))),  # lost the sign
-    ("velocity_limit", S.velocity_limit,
-     lambda k, p: np.minimum(np.sqrt(p.mu * 9.81 / np.maximum(np.abs(k), 1e-12)), p.v_max_mps)),
-    ("backward_pass", S.backward_pass,
-     lambda v, ds, a: np.minimum(v, np.sqrt(v[-1] ** 2 + 2 * a * np.cumsum(ds[::-1])[::-1].tolist()
-                                            + [0.0]))),  # ignores the limits further ahead
+    (
+        "velocity_limit",
+        S.velocity_limit,
+        lambda k, p: np.minimum(np.sqrt(p.mu * 9.81 / np.maximum(np.abs(k), 1e-12)), p.v_max_mps),
+    ),
+    (
+        "backward_pass",
+        S.backward_pass,
+        lambda v, ds, a: np.minimum(
+            v, np.sqrt(v[-1] ** 2 + 2 * a * np.cumsum(ds[::-1])[::-1].tolist() + [0.0])
+        ),
+    ),  # ignores the limits further ahead
     ("pure_pursuit", S.pure_pursuit, lambda al, ld, L: math.atan(L * math.sin(al) / ld)),
     ("critic_target", S.critic_target, lambda r, d, q, g: r + g * q),  # bootstraps terminals
-    ("soft_update", S.soft_update, lambda t, n, tau: [p.data.copy_(q.data) for p, q in
-                                                      zip(t.parameters(), n.parameters())]),
+    (
+        "soft_update",
+        S.soft_update,
+        lambda t, n, tau: [  # copies instead of blending
+            p.data.copy_(q.data) for p, q in zip(t.parameters(), n.parameters(), strict=True)
+        ],
+    ),
     ("revo_a_action", S.revo_a_action, lambda t, a: t + a),  # forgot the clip
 ]
 

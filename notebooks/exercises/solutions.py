@@ -59,7 +59,7 @@ def critic_target(reward, terminated, next_q, gamma):
 def soft_update(target_net, net, tau):
     """theta' <- tau theta + (1 - tau) theta', in place."""
     with torch.no_grad():
-        for t, p in zip(target_net.parameters(), net.parameters()):
+        for t, p in zip(target_net.parameters(), net.parameters(), strict=True):
             t.mul_(1 - tau).add_(tau * p)
 
 

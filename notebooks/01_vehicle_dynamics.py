@@ -1,0 +1,227 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Lesson 1 — Vehicle dynamics: paths, pure pursuit, load transfer, roll
+#
+# **Learning goals.** After this lesson you can
+# 1. compute the curvature of a path from its points and generate random, drivable paths;
+# 2. explain how pure pursuit turns a path into a steering angle;
+# 3. derive longitudinal and lateral load transfer and the steady-state roll angle;
+# 4. compare the hand-coded roll model with a contact simulation (pymunk) and with the
+#    closed-form tip-over threshold;
+# 5. name the four ways the vehicle can fail: roll, deviation, wheel lift-off, sliding.
+#
+# Everything here is the simulator of the paper *Deep Reinforcement Learning for Time
+# Optimal Velocity Control using Prior Knowledge* (Hartmann, Shiller, Azaria).
+# Set `REVO_LITE_QUICK=1` to run the lesson in well under a minute.
+
+# %%
+import os
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from revo_lite import VehicleParams
+from revo_lite.contact import LEFT_WHEEL, RollPlane
+from revo_lite.drive import DrivingSim
+from revo_lite.params import G
+from revo_lite.paths import Path, random_path
+from revo_lite.roll import AnalyticRoll, liftoff_accel_suspended, steady_roll_angle
+from revo_lite.vehicle import Vehicle
+
+QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
+params = VehicleParams()
+print(
+    f"roll gradient {params.roll_gradient_deg_per_g:.1f} deg/g, "
+    f"tip-over at {params.tipover_accel_mps2:.2f} m/s^2, "
+    f"min turning radius {params.min_turn_radius_m:.2f} m"
+)
+
+# %% [markdown]
+# ## 1. Paths and curvature
+#
+# A path is a list of points $p_1, \dots, p_N$. Its curvature at $p_i$ is that of the
+# circle through $p_{i-1}, p_i, p_{i+1}$ (the *Menger curvature*):
+#
+# $$\kappa_i = \frac{4\,\mathrm{Area}(p_{i-1}, p_i, p_{i+1})}{|a|\,|b|\,|c|}$$
+#
+# with the triangle's sides $a, b, c$; its sign says left (+) or right (−). The paper's
+# random paths join segments of random length and curvature; ours join them with
+# *clothoids* (curvature changing linearly with arc length), so the curvature itself is
+# continuous — the way roads are built.
+
+# %%
+path = random_path(np.random.default_rng(3), min_turn_radius_m=params.min_turn_radius_m)
+fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
+ax1.plot(*path.points.T)
+ax1.set_aspect("equal")
+ax1.set(xlabel="x [m]", ylabel="y [m]", title=f"a random path, {path.length_m:.0f} m")
+ax2.plot(path.s, path.curvature)
+ax2.set(xlabel="arc length s [m]", ylabel="curvature [1/m]", title="piecewise clothoids")
+plt.show()
+
+# %% [markdown]
+# ## 2. Pure pursuit
+#
+# Steering is not learned: pure pursuit aims the rear axle at a point a look-ahead
+# distance $L_d$ ahead on the path. The arc through the rear axle, tangent to the heading,
+# that reaches that point has curvature $\kappa = 2\sin\alpha / L_d$, where $\alpha$ is the
+# angle to the target, and a bicycle follows it with $\delta = \arctan(L\kappa)$.
+# With a speed-dependent look-ahead $L_d = L_0 + k_v v$ the tracking stays calm at speed.
+
+# %%
+sim = DrivingSim([path], params)
+sim.reset(speed=8.0)
+xs, ys, dev = [], [], []
+for _ in range(60):
+    sim.step(np.clip(8.0 - sim.vehicle.vx, -1, 1))  # hold 8 m/s
+    xs.append(sim.vehicle.x[0])
+    ys.append(sim.vehicle.y[0])
+    dev.append(sim.deviation[0])
+fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
+ax1.plot(*path.points[:200].T, color="0.7", lw=6, label="path")
+ax1.plot(xs, ys, "C3", label="CoM at 8 m/s")
+ax1.set_aspect("equal")
+ax1.legend()
+ax2.plot(np.arange(1, 61) * 0.2, dev)
+ax2.set(xlabel="time [s]", ylabel="deviation d_err [m]", title="tracking error (limit 2 m)")
+plt.show()
+
+# %% [markdown]
+# ## 3. The planar vehicle
+#
+# A rigid body with position, yaw $\psi$, body velocities $v_x, v_y$ and yaw rate $r$
+# (Rajamani 2012, sec. 2.3):
+#
+# $$m(\dot v_x - v_y r) = \textstyle\sum F_x,\quad m(\dot v_y + v_x r) = \sum F_y,\quad
+# I_z \dot r = a F_{yf} - b F_{yr}.$$
+#
+# Tyres produce $F_y = -C\alpha$ from their slip angle $\alpha$, limited by the friction
+# circle $\sqrt{F_x^2+F_y^2} \le \mu F_z$. In steady cornering the linear bicycle model
+# predicts the yaw rate $r = v\delta / (L + K_{us} v^2)$ with the understeer gradient
+# $K_{us}$. Let us check the simulator against it.
+
+# %%
+rows = []
+for v0, delta in [(5.0, 0.1), (10.0, 0.03), (15.0, 0.015), (20.0, 0.01)]:
+    veh = Vehicle(params)
+    veh.reset(0.0, 0.0, 0.0, v0)
+    for _ in range(500):
+        veh.step(np.clip(2 * (v0 - veh.vx), -1, 1), delta)
+    v = veh.vx[0]
+    linear = v * delta / (params.wheelbase_m + params.understeer_gradient_rad_per_mps2 * v**2)
+    rows.append((v0, veh.yaw_rate[0], linear))
+    print(
+        f"v = {v0:4.1f} m/s: yaw rate {veh.yaw_rate[0]:.4f} rad/s, "
+        f"linear bicycle {linear:.4f} ({100 * (veh.yaw_rate[0] / linear - 1):+.2f} %)"
+    )
+
+# %% [markdown]
+# ## 4. Load transfer and roll
+#
+# Accelerating moves load to the rear axle: $\Delta F_z = m a_x h / L$. Cornering moves
+# load to the outer wheels. The sprung body rolls on its suspension about a roll axis at
+# height $h_r$:
+#
+# $$I\ddot\phi + c\dot\phi + K_\phi\phi = m_s h'(a_y\cos\phi + g\sin\phi),\qquad
+# \phi_{ss} = \frac{m_s h' a_y}{K_\phi - m_s g h'}$$
+#
+# and the outer wheels carry $\Delta F_z\, t = m a_y h + m_s g h' \phi$ more. The paper's
+# limit is $|\phi| \le 4°$. Below: a step of 5 m/s² of lateral acceleration in the
+# hand-coded model and in pymunk, where a real contact solver computes the wheel loads.
+
+# %%
+from revo_lite.contact import PymunkRoll  # noqa: E402
+
+analytic, contact = AnalyticRoll(params, 1), PymunkRoll(params, 1)
+t = np.arange(200) * 0.01
+ra, rb = [], []
+for _ in t:
+    analytic.step(np.array([5.0]), 0.01)
+    contact.step(np.array([5.0]), 0.01)
+    ra.append(np.degrees(analytic.roll[0]))
+    rb.append(np.degrees(contact.roll[0]))
+plt.plot(t, ra, label="hand-coded 1-DOF roll model")
+plt.plot(t, rb, "--", label="pymunk roll plane")
+plt.axhline(np.degrees(steady_roll_angle(params, 5.0)), color="k", lw=0.8, label="steady formula")
+plt.axhline(params.alpha_max_deg, color="C3", ls=":", label="4 deg limit")
+plt.xlabel("time [s]")
+plt.ylabel("roll angle [deg]")
+plt.legend()
+plt.show()
+
+# %% [markdown]
+# The step overshoots the steady value by about 25 % (damping ratio 0.4): a quick
+# change of lateral acceleration can exceed the 4° limit although the steady roll would
+# not. This is one reason why the quasi-static VOD of the next lesson needs a margin.
+#
+# ## 5. Tip-over: contact simulation vs formula
+#
+# For a rigid body the inner wheels lift off when $a_y = g t / (2h)$ = 11.45 m/s². With
+# a suspension the body leans outward and it happens earlier. We ramp up the lateral
+# acceleration slowly and read the inner wheel load from pymunk's contact impulses.
+
+# %%
+rate = 2.0 if QUICK else 0.5  # m/s^2 per second
+fig, ax = plt.subplots(figsize=(7, 4))
+for rigid, label in [(True, "rigid body"), (False, "with suspension")]:
+    plane = RollPlane(params, rigid=rigid)
+    a, acc, load = 0.0, [], []
+    while plane.load[LEFT_WHEEL] > 0 and a < 14:
+        a += rate * plane.dt
+        plane.step(a, plane.dt)
+        acc.append(a)
+        load.append(plane.load[LEFT_WHEEL] / 1000)
+    ax.plot(acc, load, label=f"pymunk, {label}: lift-off at {a:.2f} m/s^2")
+ay = np.linspace(0, 12, 50)
+ax.plot(
+    ay,
+    (params.mass_kg * G / 2 - params.mass_kg * ay * params.cg_height_m / params.track_m) / 1000,
+    "k:",
+    label="rigid formula",
+)
+ax.axvline(params.tipover_accel_mps2, color="k", lw=0.8)
+ax.axvline(
+    liftoff_accel_suspended(params),
+    color="C1",
+    lw=0.8,
+    ls="--",
+    label=f"suspended formula {liftoff_accel_suspended(params):.2f} m/s^2",
+)
+ax.set(xlabel="lateral acceleration [m/s^2]", ylabel="inner wheels' load [kN]", ylim=(0, None))
+ax.legend(fontsize=8)
+plt.show()
+
+# %% [markdown]
+# ## 6. What makes the vehicle fail
+#
+# Driving a 30 m radius arc at increasing speed: the roll limit (4°) is reached near
+# $a_y \approx 6.5$ m/s², long before tip-over. On slippery ground ($\mu = 0.3$) the tyres
+# slide first.
+
+# %%
+import dataclasses  # noqa: E402
+
+s = np.arange(0.0, 300.0)
+arc = Path(np.c_[30 * np.sin(s / 30), 30 * (1 - np.cos(s / 30))])
+for p, label in [(params, "dry, mu = 5"), (dataclasses.replace(params, mu=0.3), "icy, mu = 0.3")]:
+    for v in (10.0, 13.0, 16.0):
+        sim = DrivingSim([arc], p)
+        sim.reset(speed=v)
+        for _ in range(40):
+            sim.step(np.clip(v - sim.vehicle.vx, -1, 1))
+        print(
+            f"{label:14s} v = {v:4.1f} m/s (a_y = {v * v / 30:4.1f} m/s^2): "
+            f"{sim.failure[0] or 'stable'}"
+        )

@@ -1,0 +1,172 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Lesson 2 — VOD: the time-optimal velocity profile by direct computation
+#
+# **Learning goals.** After this lesson you can
+# 1. build the velocity limit curve from the vehicle's constraints and say which binds;
+# 2. compute the time-optimal profile with the forward/backward bang-bang passes, and
+#    check it against a linear program;
+# 3. use it as a receding-horizon controller (VOD) and explain why stopping at the end of
+#    a 25 m horizon costs speed;
+# 4. reproduce the paper's Fig. 2 and Fig. 8 (scaled-up VOD fails).
+
+# %%
+import os
+
+import matplotlib.pyplot as plt
+import numpy as np
+from scipy.optimize import linprog
+
+from revo_lite import VehicleParams
+from revo_lite.drive import DrivingSim, rollout
+from revo_lite.paths import Path, random_path
+from revo_lite.plots import velocity_profile_figure
+from revo_lite.vod import (
+    VODController,
+    limit_terms,
+    optimal_velocity_profile,
+    velocity_limit_curve,
+)
+
+QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
+params = VehicleParams()
+
+# %% [markdown]
+# ## 1. The velocity limit curve
+#
+# VOD assumes a rigid vehicle moving exactly on the path. At curvature $\kappa$ the lateral
+# acceleration is $a_y = v^2|\kappa|$, and each constraint caps the speed:
+#
+# | constraint | condition | limit |
+# |---|---|---|
+# | sliding | $a_y \le \mu g$ | $\sqrt{\mu g/|\kappa|}$ |
+# | rollover | $a_y \le g t/(2h)$ | $\sqrt{g t/(2h|\kappa|)}$ |
+# | roll limit | $G_\phi a_y \le \alpha_{max}$ | $\sqrt{\alpha_{max}/(G_\phi|\kappa|)}$ |
+# | speed | | $v_{max}$ |
+
+# %%
+kappa = np.linspace(-0.1, 0.1, 401)
+terms = limit_terms(kappa, params)
+for name, v in terms.items():
+    if np.isfinite(v).any():
+        plt.plot(kappa, np.minimum(v, 60), label=name)
+plt.plot(kappa, velocity_limit_curve(kappa, params), "k", lw=3, alpha=0.4, label="limit curve")
+plt.ylim(0, 60)
+plt.xlabel("curvature [1/m]")
+plt.ylabel("speed limit [m/s]")
+plt.legend()
+plt.show()
+
+# %% [markdown]
+# With $\mu = 5$ sliding never binds; the 4° roll limit does, far below rigid tip-over.
+#
+# ## 2. Forward and backward passes
+#
+# With $b = v^2$, constant acceleration $a$ over a segment $ds$ changes $b$ by $2a\,ds$.
+# The time-optimal profile is the largest $b$ that is (i) below the limit, (ii) reachable
+# from the start accelerating at most $a_{acc}$, (iii) able to brake at most $a_{brk}$:
+#
+# * **backward**: $b^B_{N} = v_{end}^2$, $\;b^B_i = \min(v_{lim,i}^2,\; b^B_{i+1} + 2a_{brk}ds_i)$
+# * **forward**: $b_0 = v_0^2$, $\;b_{i+1} = \min(b^B_{i+1},\; b_i + 2a_{acc}ds_i)$
+
+# %%
+path = Path(random_path(np.random.default_rng(5)).points[:201])
+v_lim, binding = velocity_limit_curve(path.curvature, params, return_binding=True)
+a = params.max_accel_mps2
+b_back = v_lim**2
+b_back[-1] = 0.0
+for i in range(len(b_back) - 2, -1, -1):
+    b_back[i] = min(b_back[i], b_back[i + 1] + 2 * a * 1.0)
+b_fwd = np.empty_like(b_back)
+b_fwd[0] = 0.0
+for i in range(len(b_fwd) - 1):
+    b_fwd[i + 1] = min(b_back[i + 1], b_fwd[i] + 2 * a * 1.0)
+plt.plot(path.s, v_lim, "k", label="limit curve")
+plt.plot(path.s, np.sqrt(b_back), "C0--", label="backward pass (max braking)")
+plt.plot(path.s, np.sqrt(b_fwd), "C3", lw=2, label="forward pass = optimal profile")
+plt.xlabel("s [m]")
+plt.ylabel("speed [m/s]")
+plt.ylim(0, 32)
+plt.legend()
+plt.show()
+assert np.allclose(np.sqrt(b_fwd), optimal_velocity_profile(v_lim, 1.0, 0.0))
+
+# %% [markdown]
+# **Check with an independent solver.** The same problem is a linear program in $b$:
+# maximise $\sum b_i$ subject to the limit and the acceleration bounds.
+
+# %%
+n = len(v_lim)
+A, rhs = [], []
+for i in range(n - 1):
+    row = np.zeros(n)
+    row[i + 1], row[i] = 1, -1
+    A += [row, -row]
+    rhs += [2 * a, 2 * a]
+bounds = [(0, 0)] + [(0, v**2) for v in v_lim[1:-1]] + [(0, 0)]
+lp = linprog(-np.ones(n), A_ub=np.array(A), b_ub=rhs, bounds=bounds, method="highs")
+print("max |v_passes - v_LP| =", np.max(np.abs(np.sqrt(b_fwd) - np.sqrt(np.maximum(lp.x, 0)))))
+
+# %% [markdown]
+# ## 3. The paper's Fig. 2
+
+# %%
+fig = velocity_profile_figure(path, v_lim, np.sqrt(b_fwd), binding)
+plt.show()
+
+# %% [markdown]
+# ## 4. VOD as a receding-horizon controller
+#
+# Every 0.2 s VOD recomputes the profile over the look-ahead $P_s$ (25 points, 1 m apart)
+# from the current speed to **zero** at its end, and commands the profile's initial
+# acceleration. Stopping within 24 m caps the speed at $\sqrt{2 a \cdot 24}$ = 17.7 m/s
+# even on a straight — the price of not knowing the path beyond $P_s$. revo_lite's VOD
+# also plans with 70 % of the lateral limits (a documented margin for roll overshoot and
+# tracking, see `VODConfig`).
+
+# %%
+n_paths = 20 if QUICK else 100
+rng = np.random.default_rng(0)
+paths = [random_path(rng) for _ in range(n_paths)]
+vod = VODController(params)
+for horizon in (25, 50):
+    sim = DrivingSim(paths, params)
+
+    def vod_with_horizon(speed, lookahead, sim=sim, horizon=horizon):
+        return vod(speed, sim.lookahead(horizon))  # a longer P_s than the default 25
+
+    res = rollout(sim, vod_with_horizon, steps=100)
+    ok = res["failure"] == ""
+    print(
+        f"horizon {horizon:3d} points: average speed {res['avg_speed'][ok].mean():5.2f} m/s, "
+        f"failures {1 - ok.mean():.0%}"
+    )
+
+# %% [markdown]
+# ## 5. Near optimality of VOD (the paper's Fig. 8)
+#
+# Scale VOD's velocity limit up by a factor: if VOD were conservative, the vehicle would
+# still be fine. It is not: failures rise quickly.
+
+# %%
+factors = (1.0, 1.05, 1.1, 1.15, 1.2, 1.25)
+rates = []
+for f in factors:
+    res = rollout(DrivingSim(paths, params), VODController(params, speed_factor=f))
+    rates.append(np.mean(res["failure"] != ""))
+plt.plot(factors, 100 * np.array(rates), "o-", color="C3")
+plt.xlabel("VOD velocity factor")
+plt.ylabel(f"failure rate [%] ({n_paths} paths)")
+plt.show()
