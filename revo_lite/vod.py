@@ -234,10 +234,11 @@ class VODConfig:
     of the simulated vehicle: the roll overshoot of the suspension (+25 % for a
     step at damping ratio 0.4) and pure pursuit turning tighter than the path on
     curve entries (+13-15 % lateral acceleration measured), together a factor
-    of about 1 / (1.25 * 1.14) = 0.70. With no margin VOD fails on 98 % of
-    random paths; with 0.3 it fails on none at speed factor 1.00 and on 3 % at
-    1.05 (100 paths; see `benchmarks/bench_vod.py` and docs/results.md), which
-    is the paper's "near optimality of VOD".
+    of about 1 / (1.25 * 1.14) = 0.70. With no margin VOD failed on 98 % of
+    100 random paths (the tuning set); with 0.3 it fails, on 200 fresh paths
+    (`benchmarks/bench_vod.py`), on 0.5 % at speed factor 1.00, 10.5 % at 1.05,
+    50 % at 1.10 and 97.5 % at 1.20: the paper's "near optimality of VOD", with
+    a steeper rise than the paper's (3 % at 1.05, ~50 % at 1.20).
     """
 
     speed_factor: float = 1.0  # scales the velocity limit (paper Fig. 8: 1.00-1.25)

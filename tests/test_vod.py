@@ -242,7 +242,7 @@ def test_controller_rejects_bad_input():
 def test_vod_drives_near_the_real_envelope():
     """200 random paths, the paper's settings (100 steps of 0.2 s, from rest).
 
-    Measured (seed 11): factor 1.00 -> 0.5 % failures (1 of 200), 1.20 -> 97.5 %. The paper saw
+    Measured (seed 11): factor 1.00 -> 1.0 % failures (2 of 200), 1.20 -> 97.5 %. The paper saw
     ~0 %, and ~50 % at 1.20: revo_lite's VOD sits closer to the envelope (see
     docs/results.md).
     """
