@@ -40,8 +40,8 @@ def test_steady_tracking_on_arcs_at_realistic_lateral_accelerations(a_lat, radiu
     """Entering an arc from a straight (no transition) at v = sqrt(a_lat R): within d_max.
 
     Measured max deviation [m] (steady offset grows with speed, the entry adds):
-    a_lat 2: 0.21 / 0.19 / 0.27; 4: 0.37 / 0.45 / 0.73; 6: 0.57 / 0.78 / 1.31
-    for R = 15 / 40 / 120 m (v = 5.5 ... 26.8 m/s).
+    a_lat 2: 0.21 / 0.19 / 0.27; 4: 0.39 / 0.46 / 0.75; 6: 0.59 / 0.80 / 1.34
+    for R = 15 / 40 / 120 m (v = 5.5 ... 26.8 m/s); steady offsets 0.17-0.95 m.
     """
     s = np.arange(0.0, 400.0, 1.0)
     arc = np.c_[radius * np.sin((s - 50) / radius), radius * (1 - np.cos((s - 50) / radius))]
