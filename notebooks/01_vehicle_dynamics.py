@@ -206,9 +206,10 @@ plt.show()
 # %% [markdown]
 # ## 6. What makes the vehicle fail
 #
-# Driving a 30 m radius arc at increasing speed: the roll limit (4°) is reached near
-# $a_y \approx 6.5$ m/s², long before tip-over. On slippery ground ($\mu = 0.3$) the tyres
-# slide first.
+# Driving onto a 30 m radius arc at constant speed. In steady state the roll limit (4°)
+# is reached near $a_y \approx 6.5$ m/s², long before tip-over; with this abrupt entry
+# (no transition curve) the roll overshoot already fails at 5.6 m/s². On slippery ground
+# ($\mu = 0.3$, $\mu g$ = 2.9 m/s²) the tyres slide first.
 
 # %%
 import dataclasses  # noqa: E402

@@ -155,6 +155,10 @@ for horizon in (25, 50):
     )
 
 # %% [markdown]
+# A longer horizon drives faster — and fails more: the 30 % margin was set for the paper's
+# 25-point horizon, whose stop-at-the-end requirement also keeps the speed down on gentle
+# curves. Prior knowledge and its assumptions come as a package.
+#
 # ## 5. Near optimality of VOD (the paper's Fig. 8)
 #
 # Scale VOD's velocity limit up by a factor: if VOD were conservative, the vehicle would

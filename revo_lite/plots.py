@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import matplotlib
+# No backend is forced here: without a display matplotlib falls back to Agg by itself,
+# and in a notebook the inline backend keeps working.
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from revo_lite.params import VehicleParams  # noqa: E402
-from revo_lite.paths import Path  # noqa: E402
+from revo_lite.params import VehicleParams
+from revo_lite.paths import Path
 
 WHEELS = ("front left", "front right", "rear left", "rear right")
 
