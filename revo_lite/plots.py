@@ -141,7 +141,7 @@ def learning_curve_figure(curves: dict, key: str, ylabel: str, vod_level: float 
 
     `curves[method]` = (updates (C,), values (S, C)) for S seeds and C checkpoints.
     """
-    fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(8.5, 4.5), constrained_layout=True)
     for method, (updates, values) in curves.items():
         style = METHOD_STYLE[method]
         mean, std = np.nanmean(values, axis=0), np.nanstd(values, axis=0)
@@ -161,7 +161,7 @@ def learning_curve_figure(curves: dict, key: str, ylabel: str, vod_level: float 
     ax.set_xlabel("policy updates")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))  # outside: never hides a curve
     return fig
 
 
