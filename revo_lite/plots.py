@@ -4,6 +4,8 @@ from __future__ import annotations
 
 # No backend is forced here: without a display matplotlib falls back to Agg by itself,
 # and in a notebook the inline backend keeps working.
+import warnings
+
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -144,7 +146,9 @@ def learning_curve_figure(curves: dict, key: str, ylabel: str, vod_level: float 
     fig, ax = plt.subplots(figsize=(8.5, 4.5), constrained_layout=True)
     for method, (updates, values) in curves.items():
         style = METHOD_STYLE[method]
-        mean, std = np.nanmean(values, axis=0), np.nanstd(values, axis=0)
+        with warnings.catch_warnings():  # a checkpoint where every seed failed is NaN: a gap
+            warnings.simplefilter("ignore", RuntimeWarning)
+            mean, std = np.nanmean(values, axis=0), np.nanstd(values, axis=0)
         ax.errorbar(
             updates,
             mean,

@@ -64,13 +64,13 @@ def summary_markdown(out: FsPath, cfg: X.ExperimentConfig) -> str:
         for i, u in enumerate(updates):
             cells = []
             for m in speed:
-                sv, fv = (
-                    speed[m][1][:, i] if i < speed[m][1].shape[1] else [np.nan],
-                    fails[m][1][:, i] if i < fails[m][1].shape[1] else [np.nan],
-                )
+                sv = speed[m][1][:, i] if i < speed[m][1].shape[1] else np.array([np.nan])
+                fv = fails[m][1][:, i] if i < fails[m][1].shape[1] else np.array([np.nan])
+                ok = sv[np.isfinite(sv)]  # seeds with at least one successful episode
+                spread = f" +- {fmt(ok.std())}" if len(ok) > 1 else f" ({len(ok)} seed)"
                 cells += [
-                    f"{fmt(np.nanmean(sv))} +- {fmt(np.nanstd(sv))}",
-                    f"{fmt(100 * np.nanmean(fv), '.1f')} %",
+                    f"{fmt(ok.mean())}{spread}" if len(ok) else "n/a",
+                    f"{fmt(100 * np.mean(fv), '.1f')} %",
                 ]
             lines.append(f"| {u} | " + " | ".join(cells) + " |")
         lines.append("")
