@@ -31,12 +31,7 @@ are skipped when re-run.
 
 from __future__ import annotations
 
-import csv
-import io
 import json
-import os
-import subprocess
-import tempfile
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path as FsPath
 
@@ -45,11 +40,18 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from revo_lite import __version__
 from revo_lite.ddpg import DDPG, DDPGConfig, train
 from revo_lite.env import EnvConfig
 from revo_lite.methods import check_method, evaluate, evaluation_paths, make_env
 from revo_lite.paths import Path
+from revo_lite.runfiles import (  # noqa: F401  (re-exported: the run-directory helpers)
+    atomic_write_text,
+    prepare_dir,
+    read_json,
+    read_metrics,
+    write_json,
+    write_metrics,
+)
 from revo_lite.vod import VODConfig, velocity_limit_curve
 
 LEARNERS = ("revo", "revo+a", "revo+f")
@@ -139,88 +141,6 @@ class ExperimentConfig:
         tuples = ("methods", "seeds", "vod_factors", "single_path_episodes")
         d = {k: tuple(v) if k in tuples else v for k, v in d.items()}
         return cls(ddpg=DDPGConfig(**ddpg), env=env, **d)
-
-
-# ---------------------------------------------------------------------------
-# Files
-# ---------------------------------------------------------------------------
-
-
-def atomic_write_text(path: FsPath, text: str) -> None:
-    """Write `text` to `path` via a temp file in the same folder and os.replace."""
-    path = FsPath(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}-", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def write_json(path: FsPath, data) -> None:
-    atomic_write_text(path, json.dumps(data, indent=1, sort_keys=True) + "\n")
-
-
-def read_json(path: FsPath):
-    return json.loads(FsPath(path).read_text())
-
-
-METRIC_FIELDS = ("updates", "avg_speed", "norm_speed", "failure_rate", "failures", "return")
-
-
-def read_metrics(path: FsPath) -> list[dict]:
-    if not FsPath(path).exists():
-        return []
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    for r in rows:
-        r["updates"] = int(r["updates"])
-        for k in ("avg_speed", "norm_speed", "failure_rate", "return"):
-            r[k] = float(r[k])
-    return rows
-
-
-def write_metrics(path: FsPath, rows: list[dict]) -> None:
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=METRIC_FIELDS, lineterminator="\n")
-    writer.writeheader()
-    for r in rows:
-        writer.writerow({k: r[k] for k in METRIC_FIELDS})
-    atomic_write_text(path, buf.getvalue())
-
-
-def git_commit() -> str:
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            capture_output=True,
-            text=True,
-            timeout=5,
-            cwd=FsPath(__file__).parent,
-        )
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
-
-def prepare_dir(out: FsPath, config: dict, resume: bool) -> None:
-    """Create `out` with config.json, or check that the existing one holds the same config."""
-    out = FsPath(out)
-    cfg_file = out / "config.json"
-    if cfg_file.exists():
-        old = read_json(cfg_file)
-        if old.get("config") != config:
-            raise ValueError(f"{out} holds a different configuration; choose another --out")
-        if not resume and not (out / "done").exists():
-            raise ValueError(f"{out} holds an unfinished run; pass --resume to continue it")
-        return
-    if out.exists() and any(out.iterdir()):
-        raise ValueError(f"{out} exists and is not a revo_lite run directory")
-    write_json(cfg_file, {"config": config, "version": __version__, "git_commit": git_commit()})
 
 
 # ---------------------------------------------------------------------------
