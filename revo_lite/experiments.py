@@ -45,6 +45,7 @@ from revo_lite.env import EnvConfig
 from revo_lite.methods import check_method, evaluate, evaluation_paths, make_env
 from revo_lite.paths import Path
 from revo_lite.runfiles import (  # noqa: F401  (re-exported: the run-directory helpers)
+    atomic_torch_save,
     atomic_write_text,
     prepare_dir,
     read_json,
@@ -227,7 +228,7 @@ def train_run(
     )
 
     def checkpoint(agent: DDPG, n_updates: int) -> None:
-        torch.save(
+        atomic_torch_save(
             {"actor": agent.actor.state_dict(), "critic": agent.critic.state_dict()},
             run_dir / "policies" / f"policy_{n_updates:06d}.pt",
         )

@@ -33,6 +33,22 @@ def atomic_write_text(path: FsPath, text: str) -> None:
         raise
 
 
+def atomic_torch_save(obj, path: FsPath) -> None:
+    """`torch.save` through a temp file and os.replace (checkpoints, policy snapshots)."""
+    import torch
+
+    path = FsPath(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}-", suffix=".tmp")
+    os.close(fd)
+    try:
+        torch.save(obj, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
 def write_json(path: FsPath, data) -> None:
     atomic_write_text(path, json.dumps(data, indent=1, sort_keys=True) + "\n")
 
