@@ -1,8 +1,8 @@
 """Simulator speed: vehicle-steps per second for N vehicles, both roll engines.
 
-A vehicle-step is one internal step (0.01 s) of one vehicle, including pure
-pursuit, path projection and failure checks (the full closed loop of
-`DrivingSim`); a control step is 20 of them (0.2 s). Medians over repeats.
+A vehicle-step is one internal step (0.02 s by default) of one vehicle,
+including pure pursuit, path projection and failure checks (the full closed
+loop of `DrivingSim`); a control step (0.2 s) is 10 of them. Medians over repeats.
 
     python benchmarks/bench_simulator.py [--n 1 10 100] [--repeats 3]
 """
@@ -19,7 +19,8 @@ from revo_lite.drive import DrivingSim
 from revo_lite.paths import random_path
 
 
-def control_steps_per_second(n: int, engine: str, steps: int) -> float:
+def control_steps_per_second(n: int, engine: str, steps: int) -> tuple[float, int]:
+    """(control steps per second, internal steps per control step)."""
     rng = np.random.default_rng(0)
     sim = DrivingSim([random_path(rng) for _ in range(n)], roll_engine=engine)
     sim.reset(speed=8.0)
@@ -28,7 +29,7 @@ def control_steps_per_second(n: int, engine: str, steps: int) -> float:
     for k in range(steps):
         tau[:] = 0.3 * np.sin(0.2 * k)
         sim.step(tau)
-    return steps / (time.perf_counter() - t0)
+    return steps / (time.perf_counter() - t0), sim.substeps
 
 
 def main() -> None:
@@ -40,9 +41,9 @@ def main() -> None:
     for engine in ("analytic", "pymunk"):
         for n in args.n:
             steps = max(5, int(200 / n)) if engine == "analytic" else max(3, int(40 / n))
-            rates = [control_steps_per_second(n, engine, steps) for _ in range(args.repeats)]
-            rate = statistics.median(rates)
-            print(f"{engine:10s} {n:5d} {rate:16.1f} {rate * n * 20:16.0f}")
+            runs = [control_steps_per_second(n, engine, steps) for _ in range(args.repeats)]
+            rate, substeps = statistics.median(r[0] for r in runs), runs[0][1]
+            print(f"{engine:10s} {n:5d} {rate:16.1f} {rate * n * substeps:16.0f}")
 
 
 if __name__ == "__main__":
