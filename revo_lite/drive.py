@@ -72,9 +72,8 @@ class DrivingSim:
         self.paths = list(paths)
         self.points, self.s = stack_paths(self.paths)
 
-    def reset(self, speed: np.ndarray | float = 0.0, mask: np.ndarray | None = None) -> None:
-        """Put vehicles (all, or where `mask`) at their path's start, on it, at `speed`."""
-        sel = np.ones(self.n, bool) if mask is None else np.asarray(mask, bool)
+    def reset(self, speed: np.ndarray | float = 0.0) -> None:
+        """Put every vehicle at its path's start, on the path, driving at `speed`."""
         start = self.points[:, 0]
         d = self.points[:, 1] - self.points[:, 0]
         yaw = np.arctan2(d[:, 1], d[:, 0])
@@ -82,25 +81,15 @@ class DrivingSim:
         b = self.params.cg_to_rear_m
         x = start[:, 0] + b * np.cos(yaw)
         y = start[:, 1] + b * np.sin(yaw)
-        self.vehicle.reset(x, y, yaw, speed, mask=None if mask is None else sel)
-        if mask is None:
-            self.hint = np.zeros(self.n, dtype=int)
-            self.rear_hint = np.zeros(self.n, dtype=int)
-            self.distance = np.zeros(self.n)
-            self.failure = np.full(self.n, "", dtype=object)
-            self.max_abs_deviation = np.zeros(self.n)
-        else:
-            self.hint[sel] = 0
-            self.rear_hint[sel] = 0
-            self.distance[sel] = 0.0
-            self.failure[sel] = ""
-            self.max_abs_deviation[sel] = 0.0
+        self.vehicle.reset(x, y, yaw, speed)
+        self.hint = np.zeros(self.n, dtype=int)  # segment index hints for the projections
+        self.rear_hint = np.zeros(self.n, dtype=int)
+        self.distance = np.zeros(self.n)  # travelled along the path since the reset [m]
+        self.failure = np.full(self.n, "", dtype=object)  # first failure of each vehicle
+        self.max_abs_deviation = np.zeros(self.n)
         self.progress, self.deviation, self.hint = self._project_com(self.hint)
+        self._start_progress = self.progress.copy()
         self.vehicle_time = 0.0
-        if mask is None:
-            self._start_progress = self.progress.copy()
-        else:
-            self._start_progress[sel] = self.progress[sel]
 
     # ------------------------------------------------------------------
     def _project_com(self, hint):
