@@ -140,7 +140,8 @@ def evaluate(
     speeds, progress = [sim.vehicle.vx.copy()], [sim.distance.copy()]
     for _ in range(cfg.episode_steps):
         obs, points = observe(sim, cfg)
-        tau_vod = vod(sim.vehicle.vx, points)
+        # REVO alone does not use VOD: skip its 25-point solves there.
+        tau_vod = vod(sim.vehicle.vx, points) if method != "revo" else None
         if method == "vod":
             tau = tau_vod
         elif method == "revo":
