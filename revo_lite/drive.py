@@ -23,6 +23,11 @@ from revo_lite.params import VehicleParams
 from revo_lite.pursuit import PursuitConfig, pure_pursuit_steer, rear_axle, rear_axle_course
 from revo_lite.vehicle import FAILURES, Vehicle
 
+# Path points searched around the previous closest segment in each internal step (from 4
+# behind to 12 ahead). A vehicle moves at most v_max dt = 0.6 m per step and the path points
+# are ~1 m apart, so this is ample, and the cost stays small for 1000 vehicles.
+PROJECTION_WINDOW = 16
+
 
 def stack_paths(paths: list[P.Path]) -> tuple[np.ndarray, np.ndarray]:
     """Stack paths of possibly different lengths into (B, P, 2) points and (B, P) arc lengths.
@@ -95,13 +100,15 @@ class DrivingSim:
     def _project_com(self, hint):
         v = self.vehicle
         xy = np.stack([v.x, v.y], axis=-1)
-        return P.project(self.points, self.s, xy, hint)
+        return P.project(self.points, self.s, xy, hint, PROJECTION_WINDOW)
 
     def steering(self) -> np.ndarray:
         """Pure-pursuit steering for the current state (B,) [rad]."""
         v, cfg = self.vehicle, self.pursuit
         rear = rear_axle(v.x, v.y, v.yaw, self.params)
-        s_rear, _, self.rear_hint = P.project(self.points, self.s, rear, self.rear_hint)
+        s_rear, _, self.rear_hint = P.project(
+            self.points, self.s, rear, self.rear_hint, PROJECTION_WINDOW
+        )
         ld = cfg.lookahead(v.vx)
         target = P.interpolate_along(self.points, self.s, (s_rear + ld)[:, None])[:, 0]
         if cfg.course_reference:
@@ -125,6 +132,8 @@ class DrivingSim:
             self.max_abs_deviation = np.maximum(self.max_abs_deviation, np.abs(self.deviation))
             flags = self.vehicle.failures()
             flags["deviation"] = np.abs(self.deviation) > self.params.d_max_m
+            if not np.any(np.stack(list(flags.values()))):
+                continue  # the common case: skip the (slow) bookkeeping on str arrays
             for name in FAILURES:
                 hit = flags[name] & (self.failure == "")
                 self.failure[hit] = name

@@ -24,6 +24,7 @@ makes the paper's problem interesting.
 from __future__ import annotations
 
 import math
+from functools import cached_property
 from dataclasses import dataclass, fields
 
 G = 9.81  # gravitational acceleration [m/s^2]
@@ -102,21 +103,23 @@ class VehicleParams:
             raise ValueError("VehicleParams.max_steer_rad must be below 90 degrees")
 
     # --- derived quantities -------------------------------------------------
-    @property
+    # cached_property: computed once per (frozen, so unchanging) instance; the simulator
+    # reads them in every internal step.
+    @cached_property
     def track_m(self) -> float:
         """Track width t [m] (the body width; the paper gives no separate track)."""
         return self.width_m
 
-    @property
+    @cached_property
     def cg_to_rear_m(self) -> float:
         """b = L - a [m]."""
         return self.wheelbase_m - self.cg_to_front_m
 
-    @property
+    @cached_property
     def unsprung_mass_kg(self) -> float:
         return self.mass_kg - self.sprung_mass_kg
 
-    @property
+    @cached_property
     def sprung_cg_height_m(self) -> float:
         """h_s from m h = m_s h_s + m_u h_u [m]."""
         m_u = self.unsprung_mass_kg
@@ -124,52 +127,52 @@ class VehicleParams:
             self.sprung_mass_kg
         )
 
-    @property
+    @cached_property
     def roll_arm_m(self) -> float:
         """h' = h_s - h_r, the sprung CoM height above the roll axis [m]."""
         return self.sprung_cg_height_m - self.roll_center_height_m
 
-    @property
+    @cached_property
     def roll_inertia_kgm2(self) -> float:
         """Sprung-mass roll inertia about the roll axis, I_x + m_s h'^2 (parallel axes)."""
         return self.sprung_roll_inertia_kgm2 + self.sprung_mass_kg * self.roll_arm_m**2
 
-    @property
+    @cached_property
     def roll_damping_nms_per_rad(self) -> float:
         """c = 2 zeta sqrt((K_phi - m_s g h') I) [N m s/rad]."""
         k_eff = self.roll_stiffness_nm_per_rad - self.sprung_mass_kg * G * self.roll_arm_m
         return 2.0 * self.roll_damping_ratio * math.sqrt(k_eff * self.roll_inertia_kgm2)
 
-    @property
+    @cached_property
     def roll_gradient_rad_per_mps2(self) -> float:
         """Steady roll per lateral acceleration, m_s h' / (K_phi - m_s g h') [rad/(m/s^2)]."""
         msh = self.sprung_mass_kg * self.roll_arm_m
         return msh / (self.roll_stiffness_nm_per_rad - msh * G)
 
-    @property
+    @cached_property
     def roll_gradient_deg_per_g(self) -> float:
         return math.degrees(self.roll_gradient_rad_per_mps2 * G)
 
-    @property
+    @cached_property
     def alpha_max_rad(self) -> float:
         return math.radians(self.alpha_max_deg)
 
-    @property
+    @cached_property
     def max_accel_mps2(self) -> float:
         """Maximum acceleration (and braking) F_max / m [m/s^2]: 6.5625 for the paper's car."""
         return self.max_wheel_force_n / self.mass_kg
 
-    @property
+    @cached_property
     def min_turn_radius_m(self) -> float:
         """Kinematic minimum turning radius of the rear axle, L / tan(delta_max) [m]."""
         return self.wheelbase_m / math.tan(self.max_steer_rad)
 
-    @property
+    @cached_property
     def tipover_accel_mps2(self) -> float:
         """Rigid-body static rollover threshold g t / (2 h) [m/s^2] (Gillespie eq. 9-2)."""
         return G * self.track_m / (2.0 * self.cg_height_m)
 
-    @property
+    @cached_property
     def understeer_gradient_rad_per_mps2(self) -> float:
         """K_us = (m/L)(b/C_f - a/C_r) with C = c * static axle load (Gillespie eq. 6-14)."""
         # With C_f = c_f m g b / L and C_r = c_r m g a / L this reduces to (1/c_f - 1/c_r) / g.

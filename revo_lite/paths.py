@@ -100,7 +100,7 @@ def interpolate_along(points: np.ndarray, s: np.ndarray, s_query: np.ndarray) ->
     flat = (s + offset).ravel()
     idx = np.searchsorted(flat, (s_query + offset).ravel(), side="right").reshape(s_query.shape)
     idx = idx - np.arange(n_batch)[:, None] * n_pts - 1
-    idx = np.clip(idx, 0, n_pts - 2)
+    idx = np.minimum(np.maximum(idx, 0), n_pts - 2)  # np.clip, minus its Python overhead
     rows = np.arange(n_batch)[:, None]
     s0, s1 = s[rows, idx], s[rows, idx + 1]
     w = ((s_query - s0) / (s1 - s0))[..., None]
@@ -123,32 +123,34 @@ def project(
     window runs from hint - window//4 to hint + window.
     """
     n_batch, n_pts = s.shape
-    rows = np.arange(n_batch)[:, None]
     if hint is None:
         cand = np.broadcast_to(np.arange(n_pts - 1), (n_batch, n_pts - 1))
     else:
-        start = np.clip(np.asarray(hint) - window // 4, 0, max(0, n_pts - 1 - window))
+        start = np.minimum(np.maximum(hint - window // 4, 0), max(0, n_pts - 1 - window))
         cand = np.minimum(start[:, None] + np.arange(window), n_pts - 2)
-    a = points[rows, cand]  # segment starts (B, W, 2)
-    seg = points[rows, cand + 1] - a
-    seg_len2 = np.einsum("bwk,bwk->bw", seg, seg)
-    rel = xy[:, None, :] - a
-    t = np.clip(np.einsum("bwk,bwk->bw", rel, seg) / seg_len2, 0.0, 1.0)
-    foot = a + t[..., None] * seg
-    dist2 = np.einsum("bwk,bwk->bw", xy[:, None, :] - foot, xy[:, None, :] - foot)
-    best = np.argmin(dist2, axis=1)
-    r = np.arange(n_batch)
-    i = cand[r, best]
-    tb = t[r, best]
-    seg_b = seg[r, best]
-    rel_b = rel[r, best]
-    cross = seg_b[:, 0] * rel_b[:, 1] - seg_b[:, 1] * rel_b[:, 0]
-    lateral = cross / np.sqrt(seg_len2[r, best])
-    # Beyond the last point the closest point is the end itself (t clipped to 1);
-    # report the true distance but the signed side from the cross product.
-    d = np.sqrt(dist2[r, best])
-    lateral = np.where(lateral >= 0, d, -d)
-    s_closest = s[r, i] + tb * (s[r, i + 1] - s[r, i])
+    # Flat indices into the (B * n_pts) points: one cheap 1-D gather per coordinate.
+    flat = cand + (n_pts * np.arange(n_batch))[:, None]
+    px, py = points[..., 0].ravel(), points[..., 1].ravel()
+    ax, ay = px[flat], py[flat]  # segment starts a (B, W)
+    sx, sy = px[flat + 1] - ax, py[flat + 1] - ay  # segment vectors
+    rx, ry = xy[:, :1] - ax, xy[:, 1:] - ay  # from a to the query point
+    seg_len2 = sx * sx + sy * sy
+    # Foot of the perpendicular a + t (b - a), t clipped to the segment.
+    t = np.minimum(np.maximum((rx * sx + ry * sy) / seg_len2, 0.0), 1.0)
+    dx, dy = rx - t * sx, ry - t * sy
+    dist2 = dx * dx + dy * dy
+    # The closest segment of each row, as flat indices into the (B, W) arrays.
+    best = np.argmin(dist2, axis=1) + cand.shape[1] * np.arange(n_batch)
+    pick = lambda arr: arr.ravel()[best]  # noqa: E731
+    i = pick(cand)
+    # The signed side from the cross product (b - a) x (q - a); the distance itself is the
+    # true one, also beyond the last point where the closest point is the end (t = 1).
+    cross = pick(sx) * pick(ry) - pick(sy) * pick(rx)
+    d = np.sqrt(pick(dist2))
+    lateral = np.where(cross >= 0, d, -d)
+    s_flat = s.ravel()
+    i_flat = i + n_pts * np.arange(n_batch)
+    s_closest = s_flat[i_flat] + pick(t) * (s_flat[i_flat + 1] - s_flat[i_flat])
     return s_closest, lateral, i
 
 
@@ -286,12 +288,12 @@ def random_curvature_profile(
         targets[i:j] = k
         i = j
     # Rate-limit the piecewise-constant targets: kappa follows them with bounded slope.
-    kappa = np.empty(n)
-    kappa[0] = targets[0]
+    # (A plain loop over Python floats: numpy scalar arithmetic is ~10x slower per element.)
     step = config.curvature_rate_per_m2 * ds
-    for m in range(1, n):
-        kappa[m] = kappa[m - 1] + np.clip(targets[m] - kappa[m - 1], -step, step)
-    return kappa
+    kappa = [float(targets[0])]
+    for target in targets[1:].tolist():
+        kappa.append(kappa[-1] + min(max(target - kappa[-1], -step), step))
+    return np.array(kappa)
 
 
 def path_from_curvature(kappa: np.ndarray, ds: float) -> np.ndarray:

@@ -77,7 +77,7 @@ def pure_pursuit_steer(
     steer = np.arctan(params.wheelbase_m * kappa)
     if understeer_feedforward:
         steer = steer + params.understeer_gradient_rad_per_mps2 * speed**2 * kappa
-    return np.clip(steer, -params.max_steer_rad, params.max_steer_rad)
+    return np.minimum(np.maximum(steer, -params.max_steer_rad), params.max_steer_rad)
 
 
 def rear_axle(x, y, yaw, params: VehicleParams) -> np.ndarray:

@@ -50,8 +50,9 @@ def axle_loads(params: VehicleParams, ax: np.ndarray) -> tuple[np.ndarray, np.nd
     """
     m, h, wb = params.mass_kg, params.cg_height_m, params.wheelbase_m
     # Clipped so that no axle load turns negative even under absurd inputs.
-    transfer = np.clip(
-        m * ax * h / wb, -m * G * params.cg_to_front_m / wb, m * G * params.cg_to_rear_m / wb
+    transfer = np.minimum(  # = np.clip, without its Python overhead (called every step)
+        np.maximum(m * ax * h / wb, -m * G * params.cg_to_front_m / wb),
+        m * G * params.cg_to_rear_m / wb,
     )
     front = m * G * params.cg_to_rear_m / wb - transfer
     rear = m * G * params.cg_to_front_m / wb + transfer
@@ -69,7 +70,10 @@ def wheel_loads(
     front, rear = axle_loads(params, ax)
     w = params.mass_kg * G
     ff, fr = front / w, rear / w
-    return np.stack([f_left * ff, f_right * ff, f_left * fr, f_right * fr], axis=-1)
+    loads = np.empty(np.shape(f_left) + (4,))  # (faster than np.stack; called every step)
+    loads[..., 0], loads[..., 1] = f_left * ff, f_right * ff
+    loads[..., 2], loads[..., 3] = f_left * fr, f_right * fr
+    return loads
 
 
 def steady_roll_angle(params: VehicleParams, ay: np.ndarray | float) -> np.ndarray:
@@ -148,7 +152,7 @@ class AnalyticRoll:
         half = 0.5 * p.mass_kg * G
         # Beyond lift-off (|dF_z| > m g / 2) the 1-DOF model no longer holds: the loads
         # stop at (0, m g) so that tyres never get more grip than the weight provides.
-        transfer = np.clip(moment / p.track_m, -half, half)
+        transfer = np.minimum(np.maximum(moment / p.track_m, -half), half)  # = np.clip, faster
         return half - transfer, half + transfer
 
     @property

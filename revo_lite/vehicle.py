@@ -172,10 +172,11 @@ class Vehicle:
     def step(self, tau: np.ndarray, steer: np.ndarray) -> None:
         """Advance all vehicles by `dt` with throttle/brake tau in [-1, 1] and steering."""
         p = self.params
-        tau = np.clip(np.broadcast_to(np.asarray(tau, float), (self.n,)), -1.0, 1.0)
-        steer = np.clip(
-            np.broadcast_to(np.asarray(steer, float), (self.n,)), -p.max_steer_rad, p.max_steer_rad
-        )
+        # np.minimum(np.maximum(.)) is np.clip without its ~4 us of Python overhead per call
+        # (this runs 10 times per control step).
+        tau = np.minimum(np.maximum(np.broadcast_to(tau, (self.n,)), -1.0), 1.0)
+        steer = np.broadcast_to(steer, (self.n,))
+        steer = np.minimum(np.maximum(steer, -p.max_steer_rad), p.max_steer_rad)
         fx, fy, self.slip, self.saturated = self.tyre_forces(tau, steer)
         # Front wheels (0, 1) are steered: rotate their forces into the body frame.
         cd, sd = np.cos(steer)[:, None], np.sin(steer)[:, None]
@@ -195,9 +196,10 @@ class Vehicle:
         vx = self.vx + dt * (sum_fx / p.mass_kg + self.vy * self.yaw_rate)
         vy = self.vy + dt * (sum_fy / p.mass_kg - self.vx * self.yaw_rate)
         r = self.yaw_rate + dt * yaw_moment / p.yaw_inertia_kgm2
-        vx = np.clip(vx, 0.0, p.v_max_mps)
+        vx = np.minimum(np.maximum(vx, 0.0), p.v_max_mps)
         # Blend into the kinematic bicycle at low speed (see module docstring).
-        w = np.clip((vx - KINEMATIC_BELOW_MPS) / (DYNAMIC_ABOVE_MPS - KINEMATIC_BELOW_MPS), 0, 1)
+        w = (vx - KINEMATIC_BELOW_MPS) / (DYNAMIC_ABOVE_MPS - KINEMATIC_BELOW_MPS)
+        w = np.minimum(np.maximum(w, 0.0), 1.0)
         r_kin = vx * np.tan(steer) / p.wheelbase_m
         r = w * r + (1.0 - w) * r_kin
         vy = w * vy + (1.0 - w) * r_kin * p.cg_to_rear_m
