@@ -156,18 +156,19 @@ class Vehicle:
         alpha_f = np.arctan2(self.vy + p.cg_to_front_m * self.yaw_rate, vx_safe) - steer
         alpha_r = np.arctan2(self.vy - p.cg_to_rear_m * self.yaw_rate, vx_safe)
         fz = np.maximum(self.loads, 0.0)  # a lifted wheel carries and transmits nothing
-        alpha = np.stack([alpha_f, alpha_f, alpha_r, alpha_r], axis=-1)
-        fy = -self._cornering_stiffness * alpha
+        slip = np.empty((self.n, 2))
+        slip[:, 0], slip[:, 1] = alpha_f, alpha_r
+        fy = -self._cornering_stiffness * np.repeat(slip, 2, axis=1)  # FL, FR, RL, RR
         # Drive force cuts out at v_max; brakes only resist motion (no reversing).
         drive = np.where((tau > 0) & (self.vx >= p.v_max_mps), 0.0, tau)
         drive = np.where((drive < 0) & (self.vx <= 0.0), 0.0, drive)
-        fx = np.repeat((drive * p.max_wheel_force_n / 4.0)[:, None], 4, axis=1)
+        fx = (drive * p.max_wheel_force_n / 4.0)[:, None]  # the same on all 4 wheels
         # Friction circle: |F| <= mu F_z.
         demand = np.hypot(fx, fy)
         limit = p.mu * fz
         saturated = demand > limit
         scale = np.where(saturated, limit / np.maximum(demand, 1e-12), 1.0)
-        return fx * scale, fy * scale, np.stack([alpha_f, alpha_r], -1), saturated
+        return fx * scale, fy * scale, slip, saturated
 
     def step(self, tau: np.ndarray, steer: np.ndarray) -> None:
         """Advance all vehicles by `dt` with throttle/brake tau in [-1, 1] and steering."""
@@ -180,10 +181,8 @@ class Vehicle:
         fx, fy, self.slip, self.saturated = self.tyre_forces(tau, steer)
         # Front wheels (0, 1) are steered: rotate their forces into the body frame.
         cd, sd = np.cos(steer)[:, None], np.sin(steer)[:, None]
-        bx = fx.copy()
-        by = fy.copy()
-        bx[:, :2] = fx[:, :2] * cd - fy[:, :2] * sd
-        by[:, :2] = fx[:, :2] * sd + fy[:, :2] * cd
+        bx, by = fx, fy  # (new arrays from tyre_forces: safe to change in place)
+        bx[:, :2], by[:, :2] = fx[:, :2] * cd - fy[:, :2] * sd, fx[:, :2] * sd + fy[:, :2] * cd
         sum_fx, sum_fy = bx.sum(1), by.sum(1)
         half_t = 0.5 * p.track_m
         yaw_moment = (
@@ -221,9 +220,7 @@ class Vehicle:
         p = self.params
         # An axle slides when both its tyres are on the friction circle and its slip angle
         # is past the stated limit (a single unloaded wheel spinning up is not sliding).
-        axle_saturated = np.stack(
-            [self.saturated[:, :2].all(1), self.saturated[:, 2:].all(1)], axis=-1
-        )
+        axle_saturated = self.saturated.reshape(self.n, 2, 2).all(axis=2)  # front, rear
         sliding = axle_saturated & (np.abs(self.slip) > p.slide_slip_limit_rad)
         return {
             "roll": np.abs(self.roll) > p.alpha_max_rad,
