@@ -131,14 +131,14 @@ def compare(problems, repeats: int, label: str) -> None:
     v_lim = np.stack([np.sqrt(limit_squared(k)) for k, _, _ in problems])
     ds = np.stack([np.diff(s) for _, s, _ in problems])
     v0 = np.array([p[2] for p in problems])
-    batch = np.max(
-        np.abs(
-            optimal_velocity_profile_batch(v_lim, ds, v0, 0.0, A_MAX, A_MAX)
-            - np.stack([solve_revo(*p) for p in problems])
-        )
-    )
-    assert batch < 1e-12, batch
-    t_bat = median_time(
+
+    def batch_one_by_one():
+        for i in range(len(problems)):
+            optimal_velocity_profile_batch(v_lim[i : i + 1], ds[i : i + 1], v0[i : i + 1], 0.0,
+                                           A_MAX, A_MAX)  # fmt: skip
+
+    t_one = median_time(batch_one_by_one, repeats) / len(problems)
+    t_all = median_time(
         lambda: optimal_velocity_profile_batch(v_lim, ds, v0, 0.0, A_MAX, A_MAX), repeats
     ) / len(problems)
     print(f"\n{label}: {len(problems)} problem(s), {len(problems[0][1])} points each")
@@ -148,7 +148,10 @@ def compare(problems, repeats: int, label: str) -> None:
     print(
         f"  {'revo_lite optimal_velocity_profile':34s} {t_rev * 1e6:10.1f}us {t_top / t_rev:9.1f}"
     )
-    print(f"  {'revo_lite batch variant':34s} {t_bat * 1e6:10.1f}us {t_top / t_bat:9.1f}")
+    print(f"  {'revo_lite batch variant, B = 1':34s} {t_one * 1e6:10.1f}us {t_top / t_one:9.1f}")
+    if len(problems) > 1:
+        label_all = f"revo_lite batch variant, B = {len(problems)}"
+        print(f"  {label_all:34s} {t_all * 1e6:10.1f}us {t_top / t_all:9.1f}  (per problem)")
 
 
 def main() -> None:

@@ -137,17 +137,19 @@ def optimal_velocity_profile(
         v_limit, ds, v_start, v_end, a_accel, a_brake, params
     )
     n = len(v_limit)
-    b_lim = v_limit**2
+    # Plain Python lists of floats in the loops: ~5x faster than indexing numpy arrays.
+    b_lim = (v_limit**2).tolist()
     b_lim[-1] = min(b_lim[-1], v_end**2)
+    ds, a_accel, a_brake = ds.tolist(), a_accel.tolist(), a_brake.tolist()
 
     # Backward pass: the fastest speeds from which one can still brake to the end.
-    b_back = np.empty(n)
+    b_back = [0.0] * n
     b_back[-1] = b_lim[-1]
     for i in range(n - 2, -1, -1):
         b_back[i] = min(b_lim[i], b_back[i + 1] + 2.0 * a_brake[i] * ds[i])
 
     # Forward pass: accelerate as hard as allowed, never above the backward curve.
-    b = np.empty(n)
+    b = [0.0] * n
     b[0] = v_start**2
     feasible = b[0] <= b_back[0] * (1 + 1e-12) + 1e-12
     for i in range(n - 1):
@@ -163,25 +165,52 @@ def optimal_velocity_profile_batch(
     ds: np.ndarray,
     v_start: np.ndarray,
     v_end: float = 0.0,
-    a_accel: float = 1.0,
-    a_brake: float = 1.0,
+    a_accel: float | np.ndarray = 1.0,
+    a_brake: float | np.ndarray = 1.0,
 ) -> np.ndarray:
-    """`optimal_velocity_profile` for B problems at once: v_limit (B, N), ds (B, N-1),
-    v_start (B,) -> (B, N). The same two passes, vectorised over the batch
-    (tested equal to the readable version). No input checks: callers validate."""
+    """`optimal_velocity_profile` for B problems at once, without a loop over the points:
+    v_limit (B, N), ds (B, N-1), v_start (B,), a_accel / a_brake scalars or (B, N-1)
+    -> (B, N). Tested equal to the readable version. No input checks: callers validate.
+
+    Each pass of the readable version is a running minimum in disguise. With the
+    cumulative "budgets" S_a[i] = sum_{k<i} 2 a_accel,k ds_k and S_b likewise,
+
+        backward:  b_back[i] = min_{j >= i} (b_lim[j] + S_b[j]) - S_b[i]
+        forward:   b[i]      = min_{k <= j <= i} (c_j - S_a[j]) + S_a[i],   i >= k,
+
+    with c_j = b_back[j], except c_k = b[k] at the first point k where the profile is
+    under the backward curve (k = 0 and b[0] = v_start^2 when v_start is feasible).
+    Before k, an infeasible start brakes: b[i] = v_start^2 - S_b[i]. numpy evaluates a
+    running minimum (`np.minimum.accumulate`) in one call, whatever N is.
+    """
     b_lim = v_limit**2
     b_lim[:, -1] = np.minimum(b_lim[:, -1], v_end**2)
-    n = b_lim.shape[1]
-    b_back = np.empty_like(b_lim)
-    b_back[:, -1] = b_lim[:, -1]
-    for i in range(n - 2, -1, -1):
-        b_back[:, i] = np.minimum(b_lim[:, i], b_back[:, i + 1] + 2.0 * a_brake * ds[:, i])
-    b = np.empty_like(b_lim)
-    b[:, 0] = v_start**2
-    for i in range(n - 1):
-        up = np.minimum(b_back[:, i + 1], b[:, i] + 2.0 * a_accel * ds[:, i])
-        b[:, i + 1] = np.maximum(up, np.maximum(b[:, i] - 2.0 * a_brake * ds[:, i], 0.0))
-    return np.sqrt(b)
+    n_batch, n = b_lim.shape
+    zero = np.zeros((n_batch, 1))
+    s_a = np.concatenate([zero, np.cumsum(2.0 * a_accel * ds, axis=1)], axis=1)
+    s_b = np.concatenate([zero, np.cumsum(2.0 * a_brake * ds, axis=1)], axis=1)
+    # Backward pass: a running minimum from the end.
+    b_back = np.minimum.accumulate((b_lim + s_b)[:, ::-1], axis=1)[:, ::-1] - s_b
+    # Forward pass. k: where the profile first runs under the backward curve.
+    b0 = np.asarray(v_start, dtype=float) ** 2
+    braking = b0[:, None] - s_b
+    under = braking <= b_back
+    under[:, 0] = b0 <= b_back[:, 0] * (1 + 1e-12) + 1e-12  # the readable version's test
+    k = np.where(under.any(axis=1), under.argmax(axis=1), n)
+    rows = np.flatnonzero(k < n)
+    kr = k[rows]
+    b_k = np.where(
+        kr == 0,
+        b0[rows],  # feasible start: b[0] = v_start^2
+        np.minimum(b_back[rows, kr], braking[rows, kr - 1] + (s_a[rows, kr] - s_a[rows, kr - 1])),
+    )
+    c = b_back - s_a
+    c[np.arange(n)[None, :] < k[:, None]] = np.inf  # points before k do not count
+    c[rows, kr] = b_k - s_a[rows, kr]
+    b = np.minimum.accumulate(c, axis=1) + s_a
+    before_k = np.arange(n)[None, :] < k[:, None]
+    b[before_k] = braking[before_k]
+    return np.sqrt(np.maximum(b, 0.0))
 
 
 def _check_finite(x, name: str) -> np.ndarray:
@@ -297,12 +326,6 @@ class VODController:
             kappa = np.abs(menger_curvature(points))
             a_lat = np.minimum(v_lim**2 * kappa, self.params.mu * G)
             a = a * np.sqrt(np.clip(1 - (a_lat / (self.params.mu * G)) ** 2, 1e-4, 1))[:, :-1]
-            return np.stack(
-                [
-                    optimal_velocity_profile(vl, d, s, self.config.v_end_mps, ai, ai, self.params)
-                    for vl, d, s, ai in zip(v_lim, ds, speed, a, strict=True)
-                ]
-            )
         return optimal_velocity_profile_batch(v_lim, ds, speed, self.config.v_end_mps, a, a)
 
     def __call__(self, speed, points):

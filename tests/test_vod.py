@@ -171,14 +171,30 @@ def test_profile_equals_the_linear_programming_optimum(problem):
         np.testing.assert_allclose(v**2, res.x, rtol=1e-6, atol=1e-6 * (1 + res.x.max()))
 
 
-def test_batch_version_equals_the_readable_version():
-    rng = np.random.default_rng(0)
-    v_lim = rng.uniform(1, 30, (50, 25))
-    ds = rng.uniform(0.5, 1.5, (50, 24))
-    v0 = rng.uniform(0, 30, 50)  # some infeasible starts too
-    batch = optimal_velocity_profile_batch(v_lim.copy(), ds, v0, 0.0, A, A)
-    for i in range(50):
-        np.testing.assert_allclose(batch[i], optimal_velocity_profile(v_lim[i], ds[i], v0[i]))
+@pytest.mark.parametrize("n_points", [3, 25, 1000])
+@pytest.mark.parametrize("per_segment_accel", [False, True])
+def test_batch_version_equals_the_readable_version(n_points, per_segment_accel):
+    """The loop-free batch variant solves the same passes in another order of additions.
+
+    Compared in b = v^2, the LP's variable: near v = 0 the square root turns a rounding
+    difference of 1e-15 in b into 6e-8 in v. Tolerance: 1e-9 of the largest b (the
+    cumulative sums over up to 1000 segments carry ~1e-13 relative rounding).
+    """
+    rng = np.random.default_rng(n_points)
+    n = 50
+    v_lim = rng.uniform(1, 30, (n, n_points))
+    ds = rng.uniform(0.5, 1.5, (n, n_points - 1))
+    v0 = rng.uniform(0, 30, n)  # some infeasible starts too
+    if per_segment_accel:
+        a_acc, a_brk = rng.uniform(1, 8, (n, n_points - 1)), rng.uniform(1, 8, (n, n_points - 1))
+    else:
+        a_acc, a_brk = np.full((n, n_points - 1), A), np.full((n, n_points - 1), A)
+    v_end = 2.0 if per_segment_accel else 0.0
+    batch = optimal_velocity_profile_batch(v_lim.copy(), ds, v0, v_end, a_acc, a_brk)
+    for i in range(n):
+        v = optimal_velocity_profile(v_lim[i], ds[i], v0[i], v_end, a_acc[i], a_brk[i])
+        scale = np.max(v**2)
+        np.testing.assert_allclose(batch[i] ** 2, v**2, rtol=1e-9, atol=1e-9 * scale)
 
 
 # --- the controller --------------------------------------------------------
