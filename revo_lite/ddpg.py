@@ -84,6 +84,7 @@ import torch
 from revo_lite.ddpg_config import DDPGConfig
 from revo_lite.ddpg_parts import (
     Actor,
+    Batch,
     Critic,
     GaussianNoise,
     OUNoise,
@@ -94,6 +95,7 @@ from revo_lite.ddpg_parts import (
 from revo_lite.ddpg_train import TrainState, evaluate, train  # the training loop
 
 __all__ = [
+    "Batch",
     "DDPG",
     "DDPGConfig",
     "GaussianNoise",
@@ -226,11 +228,14 @@ class DDPG:
     # ----------------------------------------------------------------------------- update
     def update(self) -> dict[str, float]:
         """One DDPG update, lines [11]-[15]. Returns the losses and the mean Q."""
+        # [11] sample a random minibatch of N transitions from R
+        return self.update_from_batch(self.buffer.sample(self.config.batch_size, self.rng))
+
+    def update_from_batch(self, b: Batch) -> dict[str, float]:
+        """Lines [12]-[15] on a given minibatch (``update`` without the sampling)."""
         cfg = self.config
         if cfg.batch_norm:  # batch statistics while learning, running statistics when acting
             self.actor.train(), self.critic.train()
-        # [11] sample a random minibatch of N transitions from R
-        b = self.buffer.sample(cfg.batch_size, self.rng)
         obs, act = torch.from_numpy(b.obs), torch.from_numpy(b.act)
         reward, next_obs = torch.from_numpy(b.reward), torch.from_numpy(b.next_obs)
         terminated = torch.from_numpy(b.terminated)

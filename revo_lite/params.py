@@ -24,8 +24,8 @@ makes the paper's problem interesting.
 from __future__ import annotations
 
 import math
-from functools import cached_property
 from dataclasses import dataclass, fields
+from functools import cached_property
 
 G = 9.81  # gravitational acceleration [m/s^2]
 
