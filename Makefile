@@ -4,6 +4,7 @@
 # torch would pull a multi-GB CUDA build. Elsewhere, override, e.g.
 #   make test TORCH_SPEC="torch --index-url https://download.pytorch.org/whl/cpu"
 
+SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
@@ -46,9 +47,15 @@ format: $(VENV)/.installed-dev
 	$(VENV)/bin/ruff check --fix .
 	$(VENV)/bin/ruff format .
 
+# Every benchmark script (about 30 min on 2 cores); the raw output goes to
+# benchmarks/results.txt, the curated tables to docs/benchmarks.md. The torch pin is
+# repeated so that installing stable-baselines3 cannot pull another (CUDA) torch.
 bench: $(VENV)/.installed-dev
 	$(PY) -m pip install --quiet -e ".[bench]" "$(TORCH_SPEC)"
-	for f in benchmarks/bench_*.py; do echo "== $$f"; $(PY) $$f || exit 1; done
+	$(PY) benchmarks/machine.py | tee benchmarks/results.txt
+	set -o pipefail; for f in benchmarks/bench_*.py; do \
+		echo "== $$f" | tee -a benchmarks/results.txt; \
+		$(PY) $$f 2>&1 | tee -a benchmarks/results.txt || exit 1; done
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .hypothesis

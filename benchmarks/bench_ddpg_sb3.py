@@ -15,6 +15,9 @@ wall time (median over seeds and the ratio of medians) and the mean return of
 10 deterministic evaluation episodes (env seeds 10000-10009) after training.
 Target: revo_lite's wall time <= 0.8x SB3's with returns in the same range
 (RL Zoo reports -152 +- 94).
+
+This is also revo_lite's DDPG learning anchor: the median over seeds of its
+evaluation return must be >= -200 (a random policy scores about -1100 to -1300).
 """
 
 from __future__ import annotations
@@ -30,7 +33,8 @@ import torch
 
 from revo_lite.ddpg import DDPG, DDPGConfig, evaluate, train
 
-EVAL_SEED = 10_000
+EVAL_SEED = 10_000  # evaluation episodes use env seeds 10000..10009, unseen in training
+ANCHOR = -200.0
 
 
 def run_revo(seed: int, steps: int) -> tuple[float, float]:
@@ -103,8 +107,11 @@ def main() -> None:
     t_sb3 = statistics.median(r[1][0] for r in rows)
     print(f"median wall time: revo_lite {t_revo:.1f} s, SB3 {t_sb3:.1f} s, "
           f"ratio {t_revo / t_sb3:.2f} (target <= 0.8)")  # fmt: skip
-    print(f"median return: revo_lite {statistics.median(r[0][1] for r in rows):.1f}, "
+    median_revo = statistics.median(r[0][1] for r in rows)
+    print(f"median return: revo_lite {median_revo:.1f}, "
           f"SB3 {statistics.median(r[1][1] for r in rows):.1f} (RL Zoo: -152 +- 94)")  # fmt: skip
+    verdict = "PASS" if median_revo >= ANCHOR else "FAIL"
+    print(f"learning anchor, revo_lite median >= {ANCHOR:.0f}: {verdict}")
 
 
 if __name__ == "__main__":

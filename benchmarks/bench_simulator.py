@@ -4,7 +4,7 @@ A vehicle-step is one internal step (0.02 s by default) of one vehicle,
 including pure pursuit, path projection and failure checks (the full closed
 loop of `DrivingSim`); a control step (0.2 s) is 10 of them. Medians over repeats.
 
-    python benchmarks/bench_simulator.py [--n 1 10 100] [--repeats 3]
+    python benchmarks/bench_simulator.py [--n 1 10 100 1000] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ def control_steps_per_second(n: int, engine: str, steps: int) -> tuple[float, in
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--n", type=int, nargs="+", default=[1, 10, 100])
+    parser.add_argument("--n", type=int, nargs="+", default=[1, 10, 100, 1000])
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     print(f"{'engine':10s} {'N':>5s} {'control steps/s':>16s} {'vehicle-steps/s':>16s}")
