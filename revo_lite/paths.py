@@ -128,11 +128,12 @@ def project(
     else:
         start = np.minimum(np.maximum(hint - window // 4, 0), max(0, n_pts - 1 - window))
         cand = np.minimum(start[:, None] + np.arange(window), n_pts - 2)
-    # Flat indices into the (B * n_pts) points: one cheap 1-D gather per coordinate.
+    # Flat indices into the (B * n_pts, 2) points: a cheap 1-D gather of the candidates only.
     flat = cand + (n_pts * np.arange(n_batch))[:, None]
-    px, py = points[..., 0].ravel(), points[..., 1].ravel()
-    ax, ay = px[flat], py[flat]  # segment starts a (B, W)
-    sx, sy = px[flat + 1] - ax, py[flat + 1] - ay  # segment vectors
+    flat_points = points.reshape(-1, 2)  # a view of the (contiguous) stacked paths
+    a, b = flat_points[flat], flat_points[flat + 1]  # segment starts and ends (B, W, 2)
+    ax, ay = a[..., 0], a[..., 1]
+    sx, sy = b[..., 0] - ax, b[..., 1] - ay  # segment vectors
     rx, ry = xy[:, :1] - ax, xy[:, 1:] - ay  # from a to the query point
     seg_len2 = sx * sx + sy * sy
     # Foot of the perpendicular a + t (b - a), t clipped to the segment.
