@@ -125,3 +125,28 @@ def test_bad_inputs_raise():
     sim.reset(5.0)
     with pytest.raises(ValueError, match="NaN"):
         sim.step(np.nan)
+
+
+def test_the_narrow_projection_window_finds_the_same_closest_points(monkeypatch):
+    """DrivingSim searches 16 path points around the previous closest one (for speed); the
+    wider default window of `paths.project` (80 points) must give bitwise the same run, also
+    when vehicles fail (VOD scaled by 1.25 rolls over on most paths, at the highest speeds).
+    (Not the whole path: a path that curls back can come closer than the local closest
+    point, and the local one is the one that is meant.)"""
+    from revo_lite import drive
+    from revo_lite.vod import VODController
+
+    rng = np.random.default_rng(3)
+    paths = [random_path(rng) for _ in range(20)]
+
+    def run(window: int) -> DrivingSim:
+        monkeypatch.setattr(drive, "PROJECTION_WINDOW", window)
+        sim = DrivingSim(paths)
+        drive.rollout(sim, VODController(speed_factor=1.25), steps=60)
+        return sim
+
+    narrow, full = run(16), run(80)
+    for name in ("x", "y", "yaw", "vx"):
+        assert np.array_equal(getattr(narrow.vehicle, name), getattr(full.vehicle, name))
+    assert np.array_equal(narrow.progress, full.progress)
+    assert list(narrow.failure) == list(full.failure)
