@@ -18,9 +18,14 @@ Horizons: the controller's 25-point look-ahead (many problems at random
 places and start speeds) and one 1000-point path from rest to rest. Time per
 solve is the median over repeats; for toppra it includes building the solver
 instance, which a receding-horizon controller must do at every step because
-its constraint changes. revo_lite is timed as the readable
-`optimal_velocity_profile` (with its input checks) and the vectorised batch
-variant per problem (a batch of all problems at once, divided by their number).
+its constraint changes. revo_lite is timed three ways: the readable
+`optimal_velocity_profile` (with its input checks), the loop-free
+`optimal_velocity_profile_batch` called on one problem at a time (B = 1), and
+the same on all problems in one call, divided by their number - the way the
+batched evaluation and `VODController` on B vehicles use it.
+
+Agreement is reported as max |dv| over all points; the largest differences sit
+where v is near 0 (the horizon end), where sqrt amplifies solver rounding in v^2.
 """
 
 from __future__ import annotations
@@ -121,10 +126,11 @@ def horizon_problems(n_problems: int, rng: np.random.Generator):
 
 
 def compare(problems, repeats: int, label: str) -> None:
-    dv, dt = 0.0, 0.0
+    dv, db, dt = 0.0, 0.0, 0.0
     for kappa, s, v0 in problems:
         a, b = solve_revo(kappa, s, v0), solve_toppra(kappa, s, v0)
         dv = max(dv, float(np.max(np.abs(a - b))))
+        db = max(db, float(np.max(np.abs(a**2 - b**2))))
         dt = max(dt, abs(travel_time(a, s) - travel_time(b, s)) / travel_time(b, s))
     t_top = median_time(lambda: [solve_toppra(*p) for p in problems], repeats) / len(problems)
     t_rev = median_time(lambda: [solve_revo(*p) for p in problems], repeats) / len(problems)
@@ -142,7 +148,8 @@ def compare(problems, repeats: int, label: str) -> None:
         lambda: optimal_velocity_profile_batch(v_lim, ds, v0, 0.0, A_MAX, A_MAX), repeats
     ) / len(problems)
     print(f"\n{label}: {len(problems)} problem(s), {len(problems[0][1])} points each")
-    print(f"  agreement: max |dv| = {dv:.2e} m/s, max rel. travel-time diff = {dt:.2e}")
+    print(f"  agreement: max |dv| = {dv:.2e} m/s (target <= 1e-3), max |d(v^2)| = {db:.2e} "
+          f"m^2/s^2, max rel. travel-time diff = {dt:.2e}")  # fmt: skip
     print(f"  {'solver':34s} {'time/solve':>12s} {'speed-up':>9s}")
     print(f"  {'toppra (seidel, incl. setup)':34s} {t_top * 1e6:10.1f}us {1.0:9.1f}")
     print(

@@ -1,6 +1,6 @@
 """Print what a benchmark result depends on: date, commit, CPU, cores and library versions.
 
-    python benchmarks/machine.py
+python benchmarks/machine.py
 """
 
 from __future__ import annotations
