@@ -39,6 +39,7 @@ def filled_agent(preset: str) -> DDPG:
 def time_updates(preset: str, threads: int, n: int, repeats: int) -> float:
     """Median over `repeats` of the mean seconds per update over `n` updates."""
     torch.set_num_threads(threads)
+    torch.set_flush_denormal(True)  # as train() does
     agent = filled_agent(preset)
     for _ in range(20):  # warm-up: allocator, Adam state
         agent.update()

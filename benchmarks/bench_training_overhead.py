@@ -29,7 +29,8 @@ import numpy as np
 import torch
 
 from revo_lite import experiments as X
-from revo_lite.ddpg import DDPG, Batch
+from revo_lite.ddpg import DDPG
+from revo_lite.ddpg_parts import Batch
 from revo_lite.env import VelocityControlEnv
 from revo_lite.methods import evaluation_paths, make_env
 
@@ -105,6 +106,7 @@ def main() -> None:
     parser.add_argument("--methods", nargs="+", default=list(X.LEARNERS))
     args = parser.parse_args()
     torch.set_num_threads(1)
+    torch.set_flush_denormal(True)  # as train() does, for the bare updates too
     cfg = replace(X.ExperimentConfig.paper(), updates=args.updates, eval_every=args.updates)
     print(f"paper preset, {args.updates} updates, 1 torch thread, evaluations at 0 and "
           f"{args.updates} on {cfg.eval_paths} paths")  # fmt: skip

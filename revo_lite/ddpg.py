@@ -61,6 +61,12 @@ episode return so far, and the recorded history of returns and losses). So
 ``train(N)`` == ``train(N/2); save; load; train(N)`` bitwise. A 1e6-transition buffer with
 small observations is a few tens of MB on disk.
 
+Denormals: ``train`` calls ``torch.set_flush_denormal(True)`` (process-wide). Without it,
+critic weights fed only by dead ReLU units (whose one gradient is the weight decay) and
+Adam's first moments decay to denormal floats, on which the CPU is ~100x slower: with the
+paper preset on the vehicle env, 44 % of the critic's weights were denormal after 2,000
+updates and an update had slowed from 4 ms to 49 ms.
+
 Threads: ``train`` calls ``torch.set_num_threads(config.torch_threads)``, default 1 (a
 process-wide setting; ``None`` leaves torch's choice alone). Measured on the 2-core course
 machine (benchmarks/bench_ddpg_update.py), ms per update with 1 / 2 threads on an idle second

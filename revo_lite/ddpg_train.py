@@ -123,6 +123,13 @@ def train(
     cfg, st = agent.config, agent.train_state
     if cfg.torch_threads is not None:
         torch.set_num_threads(cfg.torch_threads)
+    # Flush denormal floats (|x| < 1.2e-38) to zero. Weights fed only by dead ReLU units
+    # (their one gradient is the L2 weight decay) and Adam's first moments decay into that
+    # range, where x86 arithmetic is ~100x slower: with the paper preset on the vehicle env
+    # 44 % of the critic's weights were denormal after 2000 updates, and an update had
+    # slowed from 4 ms to 49 ms. Process-wide, like the thread count; it changes only values
+    # below 1.2e-38.
+    torch.set_flush_denormal(True)
     # [4]-[6] put env in the loop's current state: a new episode, or the one we stopped in.
     obs = _start_episode(env, agent) if st.obs is None else _replay_episode(env, st)
     bar = tqdm(total=total_updates, initial=agent.n_updates, disable=not progress, desc="DDPG")
