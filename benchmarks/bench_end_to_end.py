@@ -49,9 +49,11 @@ def main() -> None:
     parser.add_argument("--paper", action="store_true", help="also time a paper seed-method")
     parser.add_argument("--paper-updates", type=int, default=PAPER_UPDATES)
     parser.add_argument("--skip-quick", action="store_true")
+    parser.add_argument("--keep", metavar="DIR", help="write the runs into DIR (must not exist)")
     args = parser.parse_args()
     print(f"{os.cpu_count()} cores; each run a fresh process on an empty directory")
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as scratch:
+        tmp = args.keep or scratch
         if not args.skip_quick:
             t = timed_cli(["reproduce", "--preset", "quick", "--jobs", str(args.jobs),
                            "--out", f"{tmp}/quick", "--quiet"])  # fmt: skip
