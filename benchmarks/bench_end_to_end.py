@@ -1,12 +1,13 @@
 """End to end: wall time of `revo-lite reproduce --preset quick`, and of the paper preset.
 
     python benchmarks/bench_end_to_end.py                    # quick reproduce, --jobs 2
-    python benchmarks/bench_end_to_end.py --paper            # + one paper seed-method (~45 min)
+    python benchmarks/bench_end_to_end.py --paper            # + paper seed-methods (~11 min)
     python benchmarks/bench_end_to_end.py --paper --paper-updates 10000   # shortened, projected
 
 Each run is a fresh `revo-lite` process on an empty temporary directory, as a user
 would start it. The paper seed-method is `revo-lite train --preset paper --method
-revo+a --seed 0` (90k updates, evaluations at 0, 5k, ..., 90k on 100 paths).
+revo+a --seed S` (90k updates, evaluations at 0, 5k, ..., 90k on 100 paths); `--jobs`
+of them (seeds 0, 1, ...) run at once, as `reproduce --jobs` would run them.
 
 Projection of the full paper protocol (`reproduce --preset paper --jobs J`): 15
 training runs (3 methods x 5 seeds) of about one seed-method each, J at a time, then
@@ -32,10 +33,14 @@ PAPER_RUNS = 15  # 3 methods x 5 seeds
 SINGLE_PATH_SHARE = 406 * 100 * 2 / PAPER_UPDATES  # updates of the single-path runs
 
 
-def timed_cli(args: list[str]) -> float:
-    """Run `revo-lite ARGS` in a new process; seconds of wall time (raises on failure)."""
+def timed_cli(*commands: list[str]) -> float:
+    """Run `revo-lite ARGS` for each ARGS, all at once, each in a new process; seconds of
+    wall time until the last one ends (raises if one fails)."""
     t0 = time.perf_counter()
-    subprocess.run(CLI + args, check=True, stdout=subprocess.DEVNULL)
+    procs = [subprocess.Popen(CLI + args, stdout=subprocess.DEVNULL) for args in commands]
+    for p in procs:
+        if p.wait() != 0:
+            raise RuntimeError(f"revo-lite {' '.join(p.args[len(CLI) :])} failed")
     return time.perf_counter() - t0
 
 
@@ -59,14 +64,17 @@ def main() -> None:
                            "--out", f"{tmp}/quick", "--quiet"])  # fmt: skip
             print(f"reproduce --preset quick --jobs {args.jobs}: {fmt(t)} (target <= 10 min)")
         if args.paper:
+            # `--jobs` seed-methods at once, as `reproduce --jobs` runs them (they share the
+            # cores, memory bandwidth and caches).
             u = args.paper_updates
-            t = timed_cli(["train", "--preset", "paper", "--method", "revo+a", "--seed", "0",
-                           "--updates", str(u), "--eval-every", str(min(u, 5000)),
-                           "--out", f"{tmp}/paper", "--quiet"])  # fmt: skip
+            t = timed_cli(*[["train", "--preset", "paper", "--method", "revo+a", "--seed", str(s),
+                             "--updates", str(u), "--eval-every", str(min(u, 5000)),
+                             "--out", f"{tmp}/paper_seed{s}", "--quiet"]
+                            for s in range(args.jobs)])  # fmt: skip
             seed_method = t * PAPER_UPDATES / u
             note = "measured" if u == PAPER_UPDATES else f"projected from {u} updates"
-            print(f"paper seed-method (revo+a, 90k updates + 19 evaluations): "
-                  f"{fmt(seed_method)} ({note})")  # fmt: skip
+            print(f"paper seed-method (revo+a, 90k updates + 19 evaluations), {args.jobs} at "
+                  f"once: {fmt(seed_method)} ({note})")  # fmt: skip
             rounds = math.ceil(PAPER_RUNS / args.jobs)
             full = (rounds + SINGLE_PATH_SHARE) * seed_method
             print(f"projected reproduce --preset paper --jobs {args.jobs}: {full / 3600:.1f} h "
