@@ -10,7 +10,8 @@ batch 64, two updates per env step, a checkpoint evaluation on 100 paths every
   random tensors - the network math alone (forward, backward, Adam, soft update);
 * run:  `experiments.train_run` for `--updates` updates with its evaluations at 0
   and at `--updates` (env steps, VOD, replay buffer, exploration noise, metrics,
-  checkpoints), timed in the same process right after the bare updates.
+  checkpoints), timed in the same process between two bare measurements; bare is
+  their mean, so that a drift of the machine's speed hits both sides alike.
 
 ratio (run) = run / bare for this short run. ratio (protocol) projects the paper's
 protocol from the same measurements: 90k updates of the run's training loop and
@@ -113,8 +114,9 @@ def main() -> None:
     print(f"{'method':>7} {'bare s':>7} {'run s':>7} {'updates':>8} {'env.step':>8} "
           f"{'evals':>6} {'rest':>6} {'ratio (run)':>11} {'ratio (protocol)':>16}")  # fmt: skip
     for method in args.methods:
-        bare = bare_updates(cfg, method, args.updates)
+        before = bare_updates(cfg, method, args.updates)
         r = training_run(cfg, method)
+        bare = 0.5 * (before + bare_updates(cfg, method, args.updates))
         loop_per_update = (r["total"] - r["eval"]) / args.updates
         protocol = (loop_per_update * PAPER_UPDATES + PAPER_EVALS * r["eval"] / r["n_eval"]) / (
             bare / args.updates * PAPER_UPDATES

@@ -30,7 +30,12 @@ def main() -> None:
         commit = subprocess.run(
             ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
         ).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain"], capture_output=True, text=True)
+        # (benchmarks/results.txt is the file `make bench` is writing: not a code change.)
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--", ".", ":!benchmarks/results.txt"],
+            capture_output=True,
+            text=True,
+        )
         commit += " (uncommitted changes)" if dirty.stdout.strip() else ""
     except (OSError, subprocess.CalledProcessError):
         commit = "unknown"
