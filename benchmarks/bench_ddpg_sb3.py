@@ -52,20 +52,28 @@ def run_sb3(seed: int, steps: int) -> tuple[float, float]:
     from stable_baselines3 import DDPG as SB3DDPG
     from stable_baselines3.common.noise import NormalActionNoise
 
+    # SB3's arguments read off the same DDPGConfig, so that the two cannot drift apart.
+    cfg = DDPGConfig.rl_zoo_pendulum()
+    assert (
+        cfg.actor_lr == cfg.critic_lr and cfg.noise == "gaussian" and cfg.critic_action_layer == 1
+    )
+    assert cfg.critic_weight_decay == 0 and cfg.final_layer_init is None and not cfg.batch_norm
     env = gym.make("Pendulum-v1")
+    n_act = env.action_space.shape[0]
     model = SB3DDPG(
         "MlpPolicy",
         env,
-        learning_rate=1e-3,
-        buffer_size=200_000,
-        learning_starts=10_000,
-        batch_size=256,
-        tau=0.005,
-        gamma=0.98,
+        learning_rate=cfg.actor_lr,  # one rate for actor and critic in SB3
+        buffer_size=cfg.buffer_size,
+        learning_starts=cfg.warmup_steps,
+        batch_size=cfg.batch_size,
+        tau=cfg.tau,
+        gamma=cfg.gamma,
         train_freq=1,
-        gradient_steps=1,
-        action_noise=NormalActionNoise(np.zeros(1), 0.1 * np.ones(1) * env.action_space.high),
-        policy_kwargs={"net_arch": [400, 300]},
+        gradient_steps=cfg.updates_per_step,
+        # SB3 adds action noise in its [-1, 1] scaled action space, as revo_lite does.
+        action_noise=NormalActionNoise(np.zeros(n_act), cfg.noise_sigma * np.ones(n_act)),
+        policy_kwargs={"net_arch": list(cfg.hidden_sizes)},
         seed=seed,
         device="cpu",
         verbose=0,
