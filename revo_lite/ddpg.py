@@ -61,7 +61,8 @@ episode return so far, and the recorded history of returns and losses). So
 ``train(N)`` == ``train(N/2); save; load; train(N)`` bitwise. A 1e6-transition buffer with
 small observations is a few tens of MB on disk.
 
-Denormals: ``train`` calls ``torch.set_flush_denormal(True)`` (process-wide). Without it,
+Denormals: ``train`` flushes denormal floats to zero while it runs (``flush_denormals``,
+``torch.set_flush_denormal``; switched off again on return). Without it,
 critic weights fed only by dead ReLU units (whose one gradient is the weight decay) and
 Adam's first moments decay to denormal floats, on which the CPU is ~100x slower: with the
 paper preset on the vehicle env, 44 % of the critic's weights were denormal after 2,000

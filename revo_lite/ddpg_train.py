@@ -10,6 +10,7 @@ agent. ``evaluate`` runs the deterministic policy.
 from __future__ import annotations
 
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -78,6 +79,24 @@ class TrainState:
         )
 
 
+@contextmanager
+def flush_denormals():
+    """Flush denormal floats (|x| < 1.2e-38) to zero inside the block, then restore IEEE.
+
+    Critic weights fed only by dead ReLU units (their one gradient is the L2 weight decay)
+    and Adam's first moments decay into that range, where x86 arithmetic is ~100x slower:
+    with the paper preset on the vehicle env, 44 % of the critic's weights were denormal
+    after 2000 updates and an update had slowed from 4 ms to 49 ms. The setting is
+    process-wide, hence switched off again on the way out (other code, e.g. hypothesis,
+    needs IEEE subnormals); it changes only values below 1.2e-38.
+    """
+    torch.set_flush_denormal(True)
+    try:
+        yield
+    finally:
+        torch.set_flush_denormal(False)
+
+
 def _start_episode(env: gym.Env, agent: DDPG) -> np.ndarray:
     """[5] fresh noise process, [6] initial observation s_1 (env seeded from the agent's RNG)."""
     st = agent.train_state
@@ -123,56 +142,50 @@ def train(
     cfg, st = agent.config, agent.train_state
     if cfg.torch_threads is not None:
         torch.set_num_threads(cfg.torch_threads)
-    # Flush denormal floats (|x| < 1.2e-38) to zero. Weights fed only by dead ReLU units
-    # (their one gradient is the L2 weight decay) and Adam's first moments decay into that
-    # range, where x86 arithmetic is ~100x slower: with the paper preset on the vehicle env
-    # 44 % of the critic's weights were denormal after 2000 updates, and an update had
-    # slowed from 4 ms to 49 ms. Process-wide, like the thread count; it changes only values
-    # below 1.2e-38.
-    torch.set_flush_denormal(True)
-    # [4]-[6] put env in the loop's current state: a new episode, or the one we stopped in.
-    obs = _start_episode(env, agent) if st.obs is None else _replay_episode(env, st)
-    bar = tqdm(total=total_updates, initial=agent.n_updates, disable=not progress, desc="DDPG")
+    with flush_denormals():  # see flush_denormals
+        # [4]-[6] put env in the loop's current state: a new episode, or the one we stopped in.
+        obs = _start_episode(env, agent) if st.obs is None else _replay_episode(env, st)
+        bar = tqdm(total=total_updates, initial=agent.n_updates, disable=not progress, desc="DDPG")
 
-    while agent.n_updates < total_updates:  # [7] env steps (episodes restart inside)
-        if st.pending_updates == 0:  # (non-zero only if we stopped between a step's updates)
-            # [8] a_t = mu(s_t) + N_t; random or prior actions during warm-up
-            if st.env_steps < cfg.warmup_steps:
-                if warmup_policy is None:
-                    action = agent.random_action()
-                else:  # a prior controller; its actions, too, must stay inside the box
-                    action = np.clip(warmup_policy(obs), agent.action_low, agent.action_high)
-                    action = action.astype(agent.action_low.dtype)
-            else:
-                action = agent.act(obs, explore=True)
-            # [9] execute a_t, observe r_t and s_{t+1}
-            next_obs, reward, terminated, truncated, _ = env.step(action)
-            # [10] store (s_t, a_t, r_t, s_{t+1}, terminated). Only `terminated` stops the
-            # bootstrap in [12]; a time-limit truncation keeps it (see critic_target).
-            agent.buffer.add(obs, agent.env_to_unit(action), reward, next_obs, terminated)
-            st.env_steps += 1
-            st.episode_actions.append(action)
-            st.episode_return += float(reward)
-            obs = next_obs
-            if terminated or truncated:  # episode over: record it and start the next [4]-[6]
-                st.episode_returns.append(st.episode_return)
-                st.episode_lengths.append(len(st.episode_actions))
-                bar.set_postfix(episode_return=f"{st.episode_return:.1f}", refresh=False)
-                obs = _start_episode(env, agent)
-            st.obs = obs  # s_t, kept for checkpoints
-            if st.env_steps >= cfg.warmup_steps and len(agent.buffer) >= cfg.batch_size:
-                st.pending_updates = cfg.updates_per_step  # synchronised with env steps
+        while agent.n_updates < total_updates:  # [7] env steps (episodes restart inside)
+            if st.pending_updates == 0:  # (non-zero only if we stopped between a step's updates)
+                # [8] a_t = mu(s_t) + N_t; random or prior actions during warm-up
+                if st.env_steps < cfg.warmup_steps:
+                    if warmup_policy is None:
+                        action = agent.random_action()
+                    else:  # a prior controller; its actions, too, must stay inside the box
+                        action = np.clip(warmup_policy(obs), agent.action_low, agent.action_high)
+                        action = action.astype(agent.action_low.dtype)
+                else:
+                    action = agent.act(obs, explore=True)
+                # [9] execute a_t, observe r_t and s_{t+1}
+                next_obs, reward, terminated, truncated, _ = env.step(action)
+                # [10] store (s_t, a_t, r_t, s_{t+1}, terminated). Only `terminated` stops the
+                # bootstrap in [12]; a time-limit truncation keeps it (see critic_target).
+                agent.buffer.add(obs, agent.env_to_unit(action), reward, next_obs, terminated)
+                st.env_steps += 1
+                st.episode_actions.append(action)
+                st.episode_return += float(reward)
+                obs = next_obs
+                if terminated or truncated:  # episode over: record it and start the next [4]-[6]
+                    st.episode_returns.append(st.episode_return)
+                    st.episode_lengths.append(len(st.episode_actions))
+                    bar.set_postfix(episode_return=f"{st.episode_return:.1f}", refresh=False)
+                    obs = _start_episode(env, agent)
+                st.obs = obs  # s_t, kept for checkpoints
+                if st.env_steps >= cfg.warmup_steps and len(agent.buffer) >= cfg.batch_size:
+                    st.pending_updates = cfg.updates_per_step  # synchronised with env steps
 
-        # [11]-[15], updates_per_step times per env step
-        while st.pending_updates > 0 and agent.n_updates < total_updates:
-            losses = agent.update()
-            st.pending_updates -= 1
-            st.critic_losses.append(losses["critic_loss"])
-            st.actor_losses.append(losses["actor_loss"])
-            bar.update(1)
-            if callback is not None and agent.n_updates % cfg.eval_every == 0:
-                callback(agent, agent.n_updates)
-    bar.close()
+            # [11]-[15], updates_per_step times per env step
+            while st.pending_updates > 0 and agent.n_updates < total_updates:
+                losses = agent.update()
+                st.pending_updates -= 1
+                st.critic_losses.append(losses["critic_loss"])
+                st.actor_losses.append(losses["actor_loss"])
+                bar.update(1)
+                if callback is not None and agent.n_updates % cfg.eval_every == 0:
+                    callback(agent, agent.n_updates)
+        bar.close()
     return st.history()
 
 

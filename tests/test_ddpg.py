@@ -454,3 +454,16 @@ def test_pendulum_rl_zoo_anchor():
         train(env, agent, total_updates=(20_000 - cfg.warmup_steps) * cfg.updates_per_step)
         scores.append(np.mean(evaluate(pendulum(), agent, n_episodes=10, seed=10_000)))
     assert np.median(scores) >= -200, scores
+
+
+def test_train_flushes_denormals_only_while_it_runs():
+    """Denormals are flushed inside train() (they made paper-preset updates 12x slower) and
+    IEEE subnormals are back afterwards, since the setting is process-wide."""
+    tiny = torch.tensor([1e-40], dtype=torch.float32)  # a float32 subnormal
+    seen = []
+    cfg = dataclasses.replace(DDPGConfig.quick(), warmup_steps=64, eval_every=10)
+    env = gym.make("Pendulum-v1")
+    agent = DDPG.from_env(env, cfg, seed=0)
+    train(env, agent, 10, callback=lambda a, n: seen.append(float((tiny * 1.0)[0])))
+    assert seen == [0.0]  # flushed inside
+    assert float((tiny * 1.0)[0]) > 0.0  # representable again after train()
