@@ -132,7 +132,7 @@ class DrivingSim:
             self.max_abs_deviation = np.maximum(self.max_abs_deviation, np.abs(self.deviation))
             flags = self.vehicle.failures()
             flags["deviation"] = np.abs(self.deviation) > self.params.d_max_m
-            if not (flags["roll"] | flags["deviation"] | flags["lift_off"] | flags["slide"]).any():
+            if not any(flags[name].any() for name in FAILURES):
                 continue  # the common case: skip the (slow) bookkeeping on str arrays
             for name in FAILURES:
                 hit = flags[name] & (self.failure == "")

@@ -126,7 +126,9 @@ def project(
     if hint is None:
         cand = np.broadcast_to(np.arange(n_pts - 1), (n_batch, n_pts - 1))
     else:
-        start = np.minimum(np.maximum(hint - window // 4, 0), max(0, n_pts - 1 - window))
+        start = np.minimum(
+            np.maximum(np.asarray(hint) - window // 4, 0), max(0, n_pts - 1 - window)
+        )
         cand = np.minimum(start[:, None] + np.arange(window), n_pts - 2)
     # Flat indices into the (B * n_pts, 2) points: a cheap 1-D gather of the candidates only.
     flat = cand + (n_pts * np.arange(n_batch))[:, None]
@@ -142,7 +144,10 @@ def project(
     dist2 = dx * dx + dy * dy
     # The closest segment of each row, as flat indices into the (B, W) arrays.
     best = np.argmin(dist2, axis=1) + cand.shape[1] * np.arange(n_batch)
-    pick = lambda arr: arr.ravel()[best]  # noqa: E731
+
+    def pick(arr: np.ndarray) -> np.ndarray:  # arr[row, best[row]] for every row
+        return arr.ravel()[best]
+
     i = pick(cand)
     # The signed side from the cross product (b - a) x (q - a); the distance itself is the
     # true one, also beyond the last point where the closest point is the end (t = 1).

@@ -204,11 +204,11 @@ def optimal_velocity_profile_batch(
         b0[rows],  # feasible start: b[0] = v_start^2
         np.minimum(b_back[rows, kr], braking[rows, kr - 1] + (s_a[rows, kr] - s_a[rows, kr - 1])),
     )
+    before_k = np.arange(n)[None, :] < k[:, None]
     c = b_back - s_a
-    c[np.arange(n)[None, :] < k[:, None]] = np.inf  # points before k do not count
+    c[before_k] = np.inf  # points before k do not count
     c[rows, kr] = b_k - s_a[rows, kr]
     b = np.minimum.accumulate(c, axis=1) + s_a
-    before_k = np.arange(n)[None, :] < k[:, None]
     b[before_k] = braking[before_k]
     return np.sqrt(np.maximum(b, 0.0))
 
