@@ -146,6 +146,24 @@ def _g90p5() -> X.ExperimentConfig:
     return _env(ARMS["gamma95_90k"][2](), reward_unstable=-5.0)
 
 
+@arm(
+    "gamma95_avg",
+    "gamma95_90k",
+    "evaluate a Polyak-averaged actor (tau_avg 2e-4: ~5,000 updates); training unchanged",
+)
+def _g90avg() -> X.ExperimentConfig:
+    return _ddpg(ARMS["gamma95_90k"][2](), policy_average_tau=2e-4)
+
+
+@arm(
+    "gamma95_anneal",
+    "gamma95_90k",
+    "exploration noise annealed linearly 0.1 -> 0.02 over the first 60,000 updates",
+)
+def _g90anneal() -> X.ExperimentConfig:
+    return _ddpg(ARMS["gamma95_90k"][2](), noise_decay_updates=60_000, noise_sigma_final=0.02)
+
+
 @arm("sigma05", "authority2", "exploration noise std 0.05 instead of 0.1")
 def _a4() -> X.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), noise_sigma=0.05)

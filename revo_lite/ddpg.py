@@ -123,6 +123,7 @@ __all__ = [
 CHECKPOINT_FORMAT = "revo_lite.ddpg/1"
 _NETS = ("actor", "critic", "actor_targ", "critic_targ")
 _TWIN_NETS = ("critic2", "critic2_targ")  # only with config.twin_critics (TD3)
+_AVERAGE_NETS = ("actor_avg",)  # only with config.policy_average_tau > 0
 _OPTIMIZERS = ("actor_opt", "critic_opt")
 
 
@@ -171,6 +172,8 @@ class DDPG:
         self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
         if cfg.twin_critics:
             self.critic2_targ = copy.deepcopy(self.critic2).requires_grad_(False)
+        if cfg.policy_average_tau > 0:  # the Polyak-averaged actor that evaluations use
+            self.actor_avg = copy.deepcopy(self.actor).requires_grad_(False)
         for name in self._net_names():
             getattr(self, name).eval()  # batch norm uses running stats except inside update()
 
@@ -197,7 +200,24 @@ class DDPG:
         self.train_state = TrainState()
 
     def _net_names(self) -> tuple[str, ...]:
-        return _NETS + (_TWIN_NETS if self.config.twin_critics else ())
+        return (
+            _NETS
+            + (_TWIN_NETS if self.config.twin_critics else ())
+            + (_AVERAGE_NETS if self.config.policy_average_tau > 0 else ())
+        )
+
+    @property
+    def policy_actor(self) -> Actor:
+        """The actor of the deterministic policy: the averaged one if policy_average_tau > 0."""
+        return self.actor_avg if self.config.policy_average_tau > 0 else self.actor
+
+    def noise_scale(self) -> float:
+        """Exploration noise multiplier now: 1, or the linear anneal of noise_decay_updates."""
+        cfg = self.config
+        if cfg.noise_decay_updates == 0 or cfg.noise_sigma == 0:
+            return 1.0
+        done = min(1.0, self.n_updates / cfg.noise_decay_updates)
+        return (cfg.noise_sigma + done * (cfg.noise_sigma_final - cfg.noise_sigma)) / cfg.noise_sigma
 
     @classmethod
     def from_env(cls, env: gym.Env, config: DDPGConfig, seed: int) -> DDPG:
@@ -234,14 +254,16 @@ class DDPG:
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
         """[8] a = mu(s) (+ N if ``explore``), inside the action box.
 
-        ``obs`` of shape (obs_dim,) gives (act_dim,); (B, obs_dim) gives (B, act_dim). With
+        Without ``explore`` mu is ``policy_actor`` (the averaged actor if the config asks
+        for one). ``obs`` of shape (obs_dim,) gives (act_dim,); (B, obs_dim) gives (B, act_dim). With
         ``explore`` each call advances the noise process; a batch needs i.i.d. (Gaussian)
         noise, since one OU process belongs to one trajectory.
         """
         obs = np.asarray(obs, dtype=np.float32)
         single = obs.ndim == 1
+        actor = self.actor if explore else self.policy_actor
         with torch.no_grad():
-            a = self.actor(torch.as_tensor(obs.reshape(-1, self.obs_dim))).numpy()
+            a = actor(torch.as_tensor(obs.reshape(-1, self.obs_dim))).numpy()
         if explore:
             if single:
                 noise = self.noise.sample()
@@ -249,6 +271,8 @@ class DDPG:
                 raise ValueError("OU noise is one process for one trajectory: act one obs")
             else:
                 noise = np.stack([self.noise.sample() for _ in range(len(a))])
+            if self.config.noise_decay_updates > 0:  # annealed exploration (off: exactly N_t)
+                noise = noise * self.noise_scale()
             a = np.clip(a + noise, -1.0, 1.0)  # noise may leave [-1, 1]; the env must not
         a_env = self.unit_to_env(a)
         return a_env[0] if single else a_env
@@ -321,6 +345,8 @@ class DDPG:
                 soft_update(self.critic2_targ, self.critic2, cfg.tau)
         if actor_turn:
             soft_update(self.actor_targ, self.actor, cfg.tau)
+            if cfg.policy_average_tau > 0:  # the evaluated policy: a slow average of mu
+                soft_update(self.actor_avg, self.actor, cfg.policy_average_tau)
 
         if cfg.batch_norm:
             for net in learners:

@@ -48,6 +48,13 @@ class DDPGConfig:
     noise_sigma: float = 0.2  # noise scale in unit-action space (OU sigma or Gaussian std)
     ou_theta: float = 0.15  # OU mean-reversion rate theta (ignored for Gaussian noise)
     ou_dt: float = 1.0  # OU time step dt of the Euler-Maruyama discretisation (one env step)
+    # Annealed exploration: the noise scale falls linearly from noise_sigma to
+    # noise_sigma_final over the first noise_decay_updates updates, then stays there. The
+    # critic learns the value of the policy that *explores*; the less it explores late in
+    # training, the closer that is to the deterministic policy being evaluated ("greedy in
+    # the limit": Singh, Jaakkola, Littman, Szepesvari 2000). 0 = off (constant noise_sigma).
+    noise_decay_updates: int = 0
+    noise_sigma_final: float = 0.0
     # --- TD3 remedies (Fujimoto, van Hoof, Meger 2018, arXiv:1802.09477); all off = DDPG -----
     twin_critics: bool = False  # clipped double Q: two critics, y = r + gamma min(Q1', Q2')
     target_noise: float = 0.0  # target policy smoothing: a' = mu'(s') + clip(N(0, this^2), +-c)
@@ -64,6 +71,15 @@ class DDPGConfig:
     # arXiv:1812.03201). The actor then starts on a critic that already knows the prior's
     # values, instead of following the gradient of a random critic. 0 = off.
     critic_warmup_updates: int = 0
+    # --- the policy that is evaluated ------------------------------------------------------
+    # Polyak averaging of the actor: mu_avg <- tau_avg mu + (1 - tau_avg) mu_avg after every
+    # actor step, and act(explore=False) - evaluations, checkpoints, shipped policies - uses
+    # mu_avg; exploration still uses the online mu. An average over ~1/tau_avg updates
+    # smooths the swings of the online actor between checkpoints (Polyak & Juditsky 1992;
+    # in deep RL: Nikishin, Izmailov, Athiwaratkun et al. 2018, "Improving stability in deep
+    # reinforcement learning with weight averaging"). It does not change what is learned.
+    # 0 = off (the online actor is evaluated, as in plain DDPG).
+    policy_average_tau: float = 0.0
     # --- schedule -------------------------------------------------------------------------
     warmup_steps: int = 0  # first env steps with random (or prior) actions and no updates
     updates_per_step: int = 2  # network updates after each env step once warm-up is over
@@ -124,6 +140,13 @@ class DDPGConfig:
             "policy_delay",
             "must be an int >= 1",
         )
+        require(
+            isinstance(self.noise_decay_updates, int) and self.noise_decay_updates >= 0,
+            "noise_decay_updates",
+            "must be an int >= 0",
+        )
+        require(self.noise_sigma_final >= 0, "noise_sigma_final", "must be >= 0")
+        require(0 <= self.policy_average_tau <= 1, "policy_average_tau", "must be in [0, 1]")
         require(self.warmup_steps >= 0, "warmup_steps", "must be >= 0")
         require(self.updates_per_step >= 1, "updates_per_step", "must be >= 1")
         require(self.eval_every >= 1, "eval_every", "must be >= 1")

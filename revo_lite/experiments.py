@@ -278,7 +278,8 @@ def train_run(
 
     def checkpoint(agent: DDPG, n_updates: int) -> None:
         atomic_torch_save(
-            {"actor": agent.actor.state_dict(), "critic": agent.critic.state_dict()},
+            # "actor" is the policy evaluated here (the averaged actor, if the config has one)
+            {"actor": agent.policy_actor.state_dict(), "critic": agent.critic.state_dict()},
             run_dir / "policies" / f"policy_{n_updates:06d}.pt",
         )
         res = evaluate(policy_fn(agent), method, paths, cfg.env)
@@ -365,7 +366,7 @@ def load_policy(run_dir: FsPath, method: str, updates: int, cfg: ExperimentConfi
     agent = DDPG.from_env(env, replace(cfg.ddpg, buffer_size=cfg.ddpg.batch_size), seed=0)
 
     def use(weights: dict) -> DDPG:
-        agent.actor.load_state_dict(weights["actor"])
+        agent.policy_actor.load_state_dict(weights["actor"])
         agent.critic.load_state_dict(weights["critic"])
         return agent
 
