@@ -52,6 +52,10 @@ What this implementation adds, and why:
   policy smoothing in [12]) and ``policy_delay`` ([14]-[15] every k-th update);
   ``DDPGConfig.with_td3()`` switches on all three. Why they matter for the vehicle:
   docs/results.md, "Ablations".
+* Two more options, also off in the presets: ``noise_decay_updates`` anneals the
+  exploration noise in [8], and ``policy_average_tau`` keeps a Polyak average mu_avg of
+  the actor (one more soft update after [15]) that ``act(explore=False)`` uses; training
+  itself is bitwise unchanged by the average.
 * Each env episode is reset with a seed drawn from the agent's RNG. Together with one numpy
   Generator for all randomness (noise, sampling, warm-up actions) and seeded initialisation,
   this makes a run bitwise reproducible on CPU, and lets a checkpoint resume mid-episode: the

@@ -36,6 +36,7 @@ def test_every_remedy_is_off_in_the_paper_and_quick_presets():
         assert not cfg.twin_critics and cfg.target_noise == 0 and cfg.policy_delay == 1
         assert cfg.actor_action_l2 == 0 and not cfg.critic_layer_norm
         assert cfg.critic_warmup_updates == 0
+        assert cfg.policy_average_tau == 0 and cfg.noise_decay_updates == 0
     td3 = DDPGConfig.paper().with_td3()
     assert (td3.twin_critics, td3.target_noise, td3.target_noise_clip, td3.policy_delay) == (
         True,
@@ -141,6 +142,47 @@ def test_td3_run_resumes_bitwise(tmp_path):
     for name in ("actor", "critic2", "critic2_targ"):
         ours, theirs = getattr(full, name).parameters(), getattr(resumed, name).parameters()
         assert all(torch.equal(p, q) for p, q in zip(ours, theirs, strict=True))
+
+
+def test_policy_average_changes_only_the_evaluated_actor_not_what_is_learned(tmp_path):
+    """Same seed with and without the averaged actor: bitwise the same online networks and
+    history; act(explore=False) uses mu_avg, which is the exponential average of mu."""
+    plain = DDPG.from_env(pendulum(), TINY, seed=4)
+    h_plain = train(pendulum(), plain, total_updates=200)
+    cfg = dataclasses.replace(TINY, policy_average_tau=0.05)
+    avg = DDPG.from_env(pendulum(), cfg, seed=4)
+    h_avg = train(pendulum(), avg, total_updates=200)
+    for key in h_plain:
+        np.testing.assert_array_equal(h_plain[key], h_avg[key])
+    for name in ("actor", "critic", "actor_targ", "critic_targ"):
+        ours, theirs = getattr(plain, name).parameters(), getattr(avg, name).parameters()
+        assert all(torch.equal(p, q) for p, q in zip(ours, theirs, strict=True))
+    obs = avg.buffer.obs[:50]
+    with torch.no_grad():
+        mu_avg = avg.actor_avg(torch.from_numpy(obs)).numpy()
+        mu = avg.actor(torch.from_numpy(obs)).numpy()
+    assert np.abs(mu_avg - mu).max() > 1e-3  # the average lags the online actor
+    np.testing.assert_array_equal(avg.act(obs, explore=False), avg.unit_to_env(mu_avg))
+    avg.save(tmp_path / "avg.pt")  # the average is part of the checkpoint
+    loaded = DDPG.load(tmp_path / "avg.pt")
+    np.testing.assert_array_equal(loaded.act(obs, explore=False), avg.act(obs, explore=False))
+
+
+def test_noise_anneal_scales_the_noise_linearly_to_its_final_value():
+    """sigma(n) = sigma + min(1, n / N_decay) (sigma_final - sigma), measured from samples."""
+    cfg = dataclasses.replace(
+        TINY, noise_sigma=0.2, noise_decay_updates=1000, noise_sigma_final=0.05
+    )
+    agent = DDPG.from_env(pendulum(), cfg, seed=0)
+    obs = np.zeros((3,), np.float32)
+    with torch.no_grad():  # mu(s) = 0, so a = N_t exactly (unclipped for these sigmas)
+        for p in agent.actor.parameters():
+            p.zero_()
+    for n, sigma in ((0, 0.2), (500, 0.125), (1000, 0.05), (5000, 0.05)):
+        agent.n_updates = n
+        assert agent.noise_scale() == pytest.approx(sigma / 0.2)
+        a = np.array([agent.act(obs, explore=True)[0] for _ in range(4000)]) / 2.0  # unit
+        assert np.std(a) == pytest.approx(sigma, rel=0.05), n  # 4000 samples: ~1.1 % std err
 
 
 def test_actor_action_l2_pulls_the_action_towards_zero_when_q_is_flat():
