@@ -221,7 +221,8 @@ class DDPG:
         if cfg.noise_decay_updates == 0 or cfg.noise_sigma == 0:
             return 1.0
         done = min(1.0, self.n_updates / cfg.noise_decay_updates)
-        return (cfg.noise_sigma + done * (cfg.noise_sigma_final - cfg.noise_sigma)) / cfg.noise_sigma
+        sigma_now = cfg.noise_sigma + done * (cfg.noise_sigma_final - cfg.noise_sigma)
+        return sigma_now / cfg.noise_sigma
 
     @classmethod
     def from_env(cls, env: gym.Env, config: DDPGConfig, seed: int) -> DDPG:
@@ -259,8 +260,8 @@ class DDPG:
         """[8] a = mu(s) (+ N if ``explore``), inside the action box.
 
         Without ``explore`` mu is ``policy_actor`` (the averaged actor if the config asks
-        for one). ``obs`` of shape (obs_dim,) gives (act_dim,); (B, obs_dim) gives (B, act_dim). With
-        ``explore`` each call advances the noise process; a batch needs i.i.d. (Gaussian)
+        for one). ``obs`` of shape (obs_dim,) gives (act_dim,); (B, obs_dim) gives
+        (B, act_dim). With ``explore`` each call advances the noise process; a batch needs i.i.d. (Gaussian)
         noise, since one OU process belongs to one trajectory.
         """
         obs = np.asarray(obs, dtype=np.float32)
