@@ -261,8 +261,8 @@ class DDPG:
 
         Without ``explore`` mu is ``policy_actor`` (the averaged actor if the config asks
         for one). ``obs`` of shape (obs_dim,) gives (act_dim,); (B, obs_dim) gives
-        (B, act_dim). With ``explore`` each call advances the noise process; a batch needs i.i.d. (Gaussian)
-        noise, since one OU process belongs to one trajectory.
+        (B, act_dim). With ``explore`` each call advances the noise process; a batch needs
+        i.i.d. (Gaussian) noise, since one OU process belongs to one trajectory.
         """
         obs = np.asarray(obs, dtype=np.float32)
         single = obs.ndim == 1
