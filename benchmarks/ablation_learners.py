@@ -164,6 +164,20 @@ def _g90anneal() -> X.ExperimentConfig:
     return _ddpg(ARMS["gamma95_90k"][2](), noise_decay_updates=60_000, noise_sigma_final=0.02)
 
 
+@arm("gamma95_avg_p5", "gamma95_avg", "failure reward -5 instead of -1")
+def _g90avgp5() -> X.ExperimentConfig:
+    return _env(ARMS["gamma95_avg"][2](), reward_unstable=-5.0)
+
+
+@arm(
+    "gamma95_avg_anneal",
+    "gamma95_avg",
+    "exploration noise annealed linearly 0.1 -> 0.02 over the first 60,000 updates",
+)
+def _g90avganneal() -> X.ExperimentConfig:
+    return _ddpg(ARMS["gamma95_avg"][2](), noise_decay_updates=60_000, noise_sigma_final=0.02)
+
+
 @arm("sigma05", "authority2", "exploration noise std 0.05 instead of 0.1")
 def _a4() -> X.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), noise_sigma=0.05)
