@@ -18,7 +18,7 @@ from pathlib import Path
 
 # = ExperimentConfig.PRESETS (tests check it), spelled out here so that `--help` stays fast:
 # importing revo_lite.experiments imports torch.
-PRESETS = ("paper", "quick", "gamma95")
+PRESETS = ("paper", "quick", "gamma95", "gamma95_avg")
 
 
 def positive_int(text: str) -> int:
@@ -104,7 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--preset",
         choices=PRESETS,
         default="quick",
-        help="quick (minutes), paper or gamma95 (hours); default quick",
+        help="quick (minutes), paper, gamma95 or gamma95_avg (hours); default quick",
     )
     rp.add_argument(
         "--jobs",

@@ -152,7 +152,22 @@ class ExperimentConfig:
         quick = cls.quick().ddpg
         return cls(preset="gamma95", ddpg=replace(quick, gamma=0.95))
 
-    PRESETS = ("paper", "quick", "gamma95")
+    @classmethod
+    def gamma95_avg(cls) -> ExperimentConfig:
+        """`gamma95` with a Polyak-averaged evaluation actor (DDPGConfig.policy_average_tau
+        = 2e-4: an exponential average over about 5,000 updates, the checkpoint interval).
+
+        Exploration and learning are bitwise those of `gamma95` (the average only decides
+        which actor is evaluated, checkpointed and shipped); the online actor swings by
+        5-15 % between checkpoints, its average much less. Measured (REVO+A, 3 seeds, 300
+        held-out paths; docs/results.md section 4.6): best checkpoints 1.011-1.069x VOD
+        (median 1.040x) at 1.0-4.0 % failures (median 1.0 %), against 1.001-1.036x for the
+        same seeds' online actors.
+        """
+        base = cls.gamma95()
+        return replace(base, preset="gamma95_avg", ddpg=replace(base.ddpg, policy_average_tau=2e-4))
+
+    PRESETS = ("paper", "quick", "gamma95", "gamma95_avg")
 
     @classmethod
     def preset_named(cls, name: str) -> ExperimentConfig:
