@@ -1,0 +1,56 @@
+"""The learning-curve criteria of the learners issue, over seeds, per checkpoint.
+
+REVO+A's curve "never falls far below VOD": at every checkpoint the median over seeds
+of its speed / VOD is >= 0.97 and its median failure rate <= 5 % (on the protocol's 100
+evaluation paths). Give the metrics.csv files of one method, one per seed:
+
+    python benchmarks/curve_criteria.py runs/NAME/runs/revo+a_seed*/metrics.csv
+    cd benchmarks/ablation_results && python ../curve_criteria.py gamma95_avg/*/metrics.csv
+
+A checkpoint where every path failed has no speed (NaN); it counts as below 0.97.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from pathlib import Path
+
+import numpy as np
+
+
+def curves(files: list[Path]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(updates, speed (seeds, checkpoints), failure rate (seeds, checkpoints))."""
+    runs = [list(csv.DictReader(f.open())) for f in files]
+    n = min(len(r) for r in runs)  # unfinished runs: the checkpoints all seeds have
+    updates = np.array([int(r["updates"]) for r in runs[0][:n]])
+    speed = np.array([[float(r["norm_speed"]) for r in run[:n]] for run in runs])
+    fail = np.array([[float(r["failure_rate"]) for r in run[:n]] for run in runs])
+    return updates, speed, fail
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("metrics", type=Path, nargs="+", help="metrics.csv files, one per seed")
+    ap.add_argument("--min-speed", type=float, default=0.97)
+    ap.add_argument("--max-failure", type=float, default=0.05)
+    args = ap.parse_args()
+    updates, speed, fail = curves(args.metrics)
+    med_speed = np.median(np.nan_to_num(speed, nan=0.0), axis=0)
+    med_fail = np.median(fail, axis=0)
+    print(f"{len(args.metrics)} seeds, {len(updates)} checkpoints")
+    print("| updates | median speed / VOD | median failures | min-max failures |")
+    print("|---|---|---|---|")
+    for u, s, f, lo, hi in zip(updates, med_speed, med_fail, fail.min(0), fail.max(0), strict=True):
+        flag = " **" if s < args.min_speed or f > args.max_failure + 1e-9 else ""
+        print(f"| {u} | {s:.3f} | {f:.0%}{flag} | {lo:.0%}-{hi:.0%} |")
+    slow = int(np.sum(med_speed < args.min_speed))
+    risky = int(np.sum(med_fail > args.max_failure + 1e-9))
+    print(
+        f"median speed < {args.min_speed}: {slow} of {len(updates)} checkpoints; "
+        f"median failures > {args.max_failure:.0%}: {risky} of {len(updates)}"
+    )
+
+
+if __name__ == "__main__":
+    main()
