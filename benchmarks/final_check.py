@@ -1,10 +1,13 @@
 """The final check of docs/results.md section 4.5: checkpoints on a fresh path set.
 
     python benchmarks/final_check.py 1000 RUN_DIR:UPDATES [RUN_DIR:UPDATES ...]
+    FINAL_SEED=555000 python benchmarks/final_check.py 1000 RUN_DIR:UPDATES ...
 
 The set (seed 777,000) was chosen before any of the 90k-update results were looked at;
-no training or checkpoint selection used it. RUN_DIR is a training run directory as
-written by benchmarks/ablation_learners.py (config.json, policies/); its name
+no training or checkpoint selection used it. The second set (seed 555,000, section 4.6)
+was chosen before the `gamma95_avg` reproduce run's results were looked at. RUN_DIR is a
+training run directory as written by benchmarks/ablation_learners.py (config.json,
+policies/) or by `revo-lite reproduce` (OUT/runs/<method>_seed<s>); its name
 ``<method>_seed<s>`` gives the method. Prints speed over successful episodes relative to
 VOD's on the same paths, failure rates, and Welch's t-test of the two speed samples.
 """
@@ -12,6 +15,7 @@ VOD's on the same paths, failure rates, and Welch's t-test of the two speed samp
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -20,15 +24,23 @@ from scipy.stats import ttest_ind
 from revo_lite import experiments as X
 from revo_lite.methods import evaluate, evaluation_paths
 
-FINAL_SEED = 777_000
+FINAL_SEED = int(os.environ.get("FINAL_SEED", 777_000))
 
 
 def main() -> None:
     n = int(sys.argv[1])
+    print(f"# {n} paths, seed {FINAL_SEED}", flush=True)
     for spec in sys.argv[2:]:
         run, updates = spec.rsplit(":", 1)
         run, updates = Path(run), int(updates)
-        cfg = X.ExperimentConfig.from_dict(json.loads((run / "config.json").read_text()))
+        # an ablation run holds its config; a reproduce run's is OUT/config.json, wrapped
+        saved = (
+            run / "config.json"
+            if (run / "config.json").exists()
+            else run.parents[1] / "config.json"
+        )
+        config = json.loads(saved.read_text())
+        cfg = X.ExperimentConfig.from_dict(config.get("config", config))
         method = run.name.split("_seed")[0]
         paths = evaluation_paths(n, FINAL_SEED, cfg.env)
         vod = evaluate(None, "vod", paths, cfg.env)
