@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from revo_lite import experiments as X
-from revo_lite.methods import evaluate, evaluation_paths
+from revo_lite.env.methods import evaluate, evaluation_paths
 
 HELD_OUT_SEED = 31_000  # 300 paths for the ablations' held-out check
 HELD_OUT_PATHS = 300

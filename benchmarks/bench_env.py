@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from revo_lite import EnvConfig, evaluate, evaluation_paths, make_env
-from revo_lite.methods import VODPolicy
+from revo_lite.env.methods import VODPolicy
 
 
 def env_steps_per_second(engine: str, steps: int) -> float:

@@ -15,8 +15,8 @@ import time
 
 import numpy as np
 
-from revo_lite.drive import DrivingSim
-from revo_lite.paths import random_path
+from revo_lite.sim.drive import DrivingSim
+from revo_lite.sim.paths import random_path
 
 
 def control_steps_per_second(n: int, engine: str, steps: int) -> tuple[float, int]:

@@ -31,9 +31,9 @@ import torch
 
 from revo_lite import experiments as X
 from revo_lite.ddpg import DDPG
-from revo_lite.ddpg_parts import Batch
-from revo_lite.env import VelocityControlEnv
-from revo_lite.methods import evaluation_paths, make_env
+from revo_lite.ddpg.parts import Batch
+from revo_lite.env.environment import VelocityControlEnv
+from revo_lite.env.methods import evaluation_paths, make_env
 
 PAPER_UPDATES, PAPER_EVALS = 90_000, 19
 

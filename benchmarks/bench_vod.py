@@ -15,8 +15,8 @@ import time
 
 import numpy as np
 
-from revo_lite.drive import DrivingSim, rollout
-from revo_lite.paths import random_path
+from revo_lite.sim.drive import DrivingSim, rollout
+from revo_lite.sim.paths import random_path
 from revo_lite.vod import VODController
 
 FACTORS = (1.00, 1.05, 1.10, 1.15, 1.20, 1.25)

@@ -41,8 +41,8 @@ import toppra
 import toppra.algorithm
 import toppra.constraint
 
-from revo_lite.params import VehicleParams
-from revo_lite.paths import curvature, random_path
+from revo_lite.sim.params import VehicleParams
+from revo_lite.sim.paths import curvature, random_path
 from revo_lite.vod import optimal_velocity_profile, optimal_velocity_profile_batch
 
 PARAMS = VehicleParams()

@@ -18,7 +18,7 @@ from pathlib import Path
 from scipy.stats import ttest_ind
 
 from revo_lite import experiments as X
-from revo_lite.methods import evaluate, evaluation_paths
+from revo_lite.env.methods import evaluate, evaluation_paths
 
 FINAL_SEED = 777_000
 

@@ -33,9 +33,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from revo_lite.env import EnvConfig
-from revo_lite.methods import evaluate, evaluation_paths
-from revo_lite.paths import curvature as menger_curvature
+from revo_lite.env.environment import EnvConfig
+from revo_lite.env.methods import evaluate, evaluation_paths
+from revo_lite.sim.paths import curvature as menger_curvature
 from revo_lite.vod import VODController, velocity_limit_curve
 
 TUNING_SEED, CHECK_SEEDS, N_PATHS = 40_000, (41_000, 42_000), 300

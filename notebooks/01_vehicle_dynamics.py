@@ -35,12 +35,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from revo_lite import VehicleParams
-from revo_lite.contact import LEFT_WHEEL, RollPlane
-from revo_lite.drive import DrivingSim
-from revo_lite.params import G
-from revo_lite.paths import Path, random_path
-from revo_lite.roll import AnalyticRoll, liftoff_accel_suspended, steady_roll_angle
-from revo_lite.vehicle import Vehicle
+from revo_lite.sim.contact import LEFT_WHEEL, RollPlane
+from revo_lite.sim.drive import DrivingSim
+from revo_lite.sim.params import G
+from revo_lite.sim.paths import Path, random_path
+from revo_lite.sim.roll import AnalyticRoll, liftoff_accel_suspended, steady_roll_angle
+from revo_lite.sim.vehicle import Vehicle
 
 QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
 params = VehicleParams()
@@ -143,13 +143,13 @@ for v0, delta in [(5.0, 0.1), (10.0, 0.03), (15.0, 0.015), (20.0, 0.01)]:
 # state. While the body is still rolling, the roll centre carries only
 # $m_s(a_y - h'\ddot\phi)$ instead of $m_s a_y$ (the body lags behind the axle), so at the
 # start of a step the load transfer is about 1 kN lower than $m_s a_y$ would give; pymunk,
-# which uses no formula, agrees within 18 N over the whole step (`revo_lite/roll.py`,
+# which uses no formula, agrees within 18 N over the whole step (`revo_lite/sim/roll.py`,
 # eq. (2)). The paper's limit is $|\phi| \le 4°$, reached at 6.53 m/s² in steady state.
 # Below: a step of 5 m/s² of lateral acceleration in the hand-coded model and in pymunk,
 # where a real contact solver computes the wheel loads.
 
 # %%
-from revo_lite.contact import PymunkRoll  # noqa: E402
+from revo_lite.sim.contact import PymunkRoll  # noqa: E402
 
 analytic, contact = AnalyticRoll(params, 1), PymunkRoll(params, 1)
 t = np.arange(200) * 0.01

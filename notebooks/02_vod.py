@@ -30,9 +30,9 @@ import numpy as np
 from scipy.optimize import linprog
 
 from revo_lite import VehicleParams
-from revo_lite.drive import DrivingSim, rollout
-from revo_lite.paths import Path, random_path
-from revo_lite.plots import velocity_profile_figure
+from revo_lite.experiments.plots import velocity_profile_figure
+from revo_lite.sim.drive import DrivingSim, rollout
+from revo_lite.sim.paths import Path, random_path
 from revo_lite.vod import (
     VODController,
     limit_terms,

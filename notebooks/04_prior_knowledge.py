@@ -41,9 +41,10 @@ from IPython.display import HTML
 from matplotlib.animation import FuncAnimation
 
 from revo_lite import experiments as X
-from revo_lite import make_env, plots
-from revo_lite.methods import VODPolicy, evaluate, evaluation_paths
-from revo_lite.report import learning_curves
+from revo_lite import make_env
+from revo_lite.env.methods import VODPolicy, evaluate, evaluation_paths
+from revo_lite.experiments import plots
+from revo_lite.experiments.report import learning_curves
 
 QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
 RUN = os.environ.get("REVO_LITE_RUN")
@@ -100,7 +101,7 @@ if not RUN:
             out / "runs" / f"{method}_seed0", method, 0, cfg, vod["avg_speed"], paths, progress=True
         )
 else:
-    from revo_lite.reproduce import load_config
+    from revo_lite.experiments.runner import load_config
 
     cfg = load_config(out)
 speed = learning_curves(out, cfg, "norm_speed")

@@ -7,16 +7,16 @@ registers the Gymnasium environment ``revo_lite/VelocityControl-v0``.
 
 import gymnasium as _gym
 
-from revo_lite.env import EnvConfig, VelocityControlEnv
-from revo_lite.methods import METHODS, evaluate, evaluation_paths, make_env
-from revo_lite.params import VehicleParams
+from revo_lite.env.environment import EnvConfig, VelocityControlEnv
+from revo_lite.env.methods import METHODS, evaluate, evaluation_paths, make_env
+from revo_lite.sim.params import VehicleParams
 
 __version__ = "0.1.0"
 
 
 def pretrained(method: str):
-    """A trained policy shipped with the package (see `revo_lite.shipped`)."""
-    from revo_lite.shipped import pretrained as load
+    """A trained policy shipped with the package (see `revo_lite.experiments.shipped`)."""
+    from revo_lite.experiments.shipped import pretrained as load
 
     return load(method)
 
@@ -24,7 +24,7 @@ def pretrained(method: str):
 if "revo_lite/VelocityControl-v0" not in _gym.registry:
     _gym.register(
         id="revo_lite/VelocityControl-v0",
-        entry_point="revo_lite.env:VelocityControlEnv",
+        entry_point="revo_lite.env.environment:VelocityControlEnv",
         max_episode_steps=100,
     )
 

@@ -3,7 +3,7 @@
 Bad input prints one line on stderr and exits with code 2, never a traceback: a bad
 option (unknown method, negative updates, a seed out of range), an unusable folder (a
 file, read-only, used by another revo-lite process, holding another configuration), or a
-damaged file of a run directory (revo_lite.runfiles raises `RunFileError`, naming the file
+damaged file of a run directory (revo_lite.core.files raises `RunFileError`, naming the file
 and what to do). Options are all checked before anything is written, so a corrected
 command can simply be run again.
 """
@@ -122,8 +122,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_demo(args) -> None:
-    from revo_lite.demo import run_demo
-    from revo_lite.runfiles import run_lock
+    from revo_lite.core.files import run_lock
+    from revo_lite.teaching.demo import run_demo
 
     if args.updates < 0 or (args.updates and args.updates % 4):
         raise ValueError("--updates must be 0 or a positive multiple of 4")
@@ -171,8 +171,8 @@ def experiment_config(args):
 
 def cmd_train(args) -> None:
     from revo_lite.experiments import ExperimentConfig
-    from revo_lite.report import write_report
-    from revo_lite.reproduce import train_single
+    from revo_lite.experiments.report import write_report
+    from revo_lite.experiments.runner import train_single
 
     cfg = experiment_config(args)
     if (
@@ -193,8 +193,8 @@ def cmd_train(args) -> None:
 
 def cmd_evaluate(args) -> None:
     from revo_lite import experiments as X
-    from revo_lite.reproduce import load_config, run_dir
-    from revo_lite.runfiles import check_run_dir, run_lock
+    from revo_lite.core.files import check_run_dir, run_lock
+    from revo_lite.experiments.runner import load_config, run_dir
 
     with run_lock(check_run_dir(args.run)) as out:
         cfg = load_config(out)
@@ -226,7 +226,7 @@ def cmd_evaluate(args) -> None:
 
 def cmd_reproduce(args) -> None:
     from revo_lite.experiments import ExperimentConfig
-    from revo_lite.reproduce import reproduce
+    from revo_lite.experiments.runner import reproduce
 
     out = reproduce(
         Path(args.out),
@@ -239,8 +239,8 @@ def cmd_reproduce(args) -> None:
 
 
 def cmd_report(args) -> None:
-    from revo_lite.report import unfinished_note, write_report
-    from revo_lite.reproduce import load_config
+    from revo_lite.experiments.report import unfinished_note, write_report
+    from revo_lite.experiments.runner import load_config
 
     summary = write_report(Path(args.run))
     note = unfinished_note(args.run, load_config(args.run))

@@ -45,9 +45,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from revo_lite.checks import NON_NEGATIVE, POSITIVE, Range, check_fields
-from revo_lite.params import G, VehicleParams
-from revo_lite.paths import curvature as menger_curvature
+from revo_lite.core.checks import NON_NEGATIVE, POSITIVE, Range, check_fields
+from revo_lite.sim.params import G, VehicleParams
+from revo_lite.sim.paths import curvature as menger_curvature
 
 # ---------------------------------------------------------------------------
 # 1. Velocity limit curve

@@ -371,7 +371,7 @@ def test_a_second_process_on_the_same_run_is_refused(run, capsys):
             sys.executable,
             "-c",
             "import sys, time\n"
-            "from revo_lite.runfiles import run_lock\n"
+            "from revo_lite.core.files import run_lock\n"
             "with run_lock(sys.argv[1]):\n"
             "    print('locked', flush=True)\n"
             "    time.sleep(60)\n",

@@ -14,6 +14,7 @@ from gymnasium.wrappers import TimeLimit
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from revo_lite.core.files import RunFileError
 from revo_lite.ddpg import (
     DDPG,
     DDPGConfig,
@@ -25,8 +26,7 @@ from revo_lite.ddpg import (
     soft_update,
     train,
 )
-from revo_lite.ddpg_parts import Critic
-from revo_lite.runfiles import RunFileError
+from revo_lite.ddpg.parts import Critic
 
 # A small, fast configuration for tests: quick() with tiny nets and a short warm-up.
 TINY = dataclasses.replace(

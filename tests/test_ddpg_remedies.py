@@ -11,8 +11,8 @@ import pytest
 import torch
 
 from revo_lite.ddpg import DDPG, DDPGConfig, critic_target, train
-from revo_lite.env import EnvConfig
-from revo_lite.methods import evaluate, evaluation_paths, make_env, revo_a_action
+from revo_lite.env.environment import EnvConfig
+from revo_lite.env.methods import evaluate, evaluation_paths, make_env, revo_a_action
 
 TINY = dataclasses.replace(
     DDPGConfig.quick(), hidden_sizes=(32, 32), batch_size=32, warmup_steps=64, buffer_size=5000
@@ -251,8 +251,8 @@ def test_revo_a_env_and_batched_evaluation_use_the_same_authority():
 
 # ------------------------------------------------------------------ N vehicles at once
 def _batched(tmp_path=None, stop=None, total=120, resume_from=None):
-    from revo_lite.batch_train import train_batched
     from revo_lite.experiments import warmup_policy
+    from revo_lite.experiments.batch_train import train_batched
 
     cfg = EnvConfig(episode_steps=12)
     env = make_env("revo+a", cfg)
@@ -283,7 +283,7 @@ def test_batched_training_stores_n_transitions_per_step_and_resumes_bitwise(tmp_
 
 
 def test_batched_training_refuses_ou_noise():
-    from revo_lite.batch_train import train_batched
+    from revo_lite.experiments.batch_train import train_batched
 
     agent = DDPG.from_env(make_env("revo"), dataclasses.replace(TINY, noise="ou"), seed=0)
     with pytest.raises(ValueError, match="OU noise"):

@@ -11,9 +11,9 @@ from hypothesis import strategies as st
 
 import revo_lite
 from revo_lite import EnvConfig, evaluate, evaluation_paths, make_env
-from revo_lite.env import VelocityControlEnv, reward
-from revo_lite.methods import VODPolicy
-from revo_lite.paths import PathConfig, random_path
+from revo_lite.env.environment import VelocityControlEnv, reward
+from revo_lite.env.methods import VODPolicy
+from revo_lite.sim.paths import PathConfig, random_path
 
 
 def rollout(env, policy, seed=0, options=None):
@@ -270,8 +270,8 @@ def test_an_episode_cut_by_the_time_limit_reports_no_path_end():
 
 
 def test_batched_evaluation_ends_at_the_path_end_like_the_env():
-    paths = [revo_lite.paths.Path(straight(60.0)), *evaluation_paths(2, seed=9)]
-    paths.append(revo_lite.paths.Path(straight(140.0, 0.5, (3.0, -2.0), 0.7)))
+    paths = [revo_lite.sim.paths.Path(straight(60.0)), *evaluation_paths(2, seed=9)]
+    paths.append(revo_lite.sim.paths.Path(straight(140.0, 0.5, (3.0, -2.0), 0.7)))
     batch = evaluate(lambda obs: np.ones((len(obs), 1)), "revo", paths)
     np.testing.assert_array_equal(batch["path_end"], [True, False, False, True])
     assert batch["success"][0] and batch["success"][3]
@@ -305,11 +305,11 @@ def test_the_car_moves_off_from_rest_on_every_allowed_radius(radius_factor):
 @pytest.mark.parametrize("radius", [1.0, 2.0, 4.0, 4.27])
 def test_paths_sharper_than_the_minimum_turning_radius_are_refused(radius):
     env = VelocityControlEnv()
-    for points in (circle(radius, 0.3), revo_lite.paths.Path(circle(radius, 0.3))):
+    for points in (circle(radius, 0.3), revo_lite.sim.paths.Path(circle(radius, 0.3))):
         with pytest.raises(ValueError, match="minimum turning radius 4.28 m"):
             env.reset(seed=0, options={"path": points})
     with pytest.raises(ValueError, match="minimum turning radius 4.28 m"):
-        evaluate(None, "vod", [revo_lite.paths.Path(circle(radius, 0.3))])
+        evaluate(None, "vod", [revo_lite.sim.paths.Path(circle(radius, 0.3))])
 
 
 @given(

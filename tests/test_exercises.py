@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from revo_lite import exercises as E
+from revo_lite.teaching import exercises as E
 
 SOLUTIONS = Path(__file__).parents[1] / "notebooks" / "exercises" / "solutions.py"
 

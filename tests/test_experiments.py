@@ -9,7 +9,7 @@ import pytest
 from revo_lite import experiments as X
 from revo_lite.cli import main
 from revo_lite.ddpg import DDPG
-from revo_lite.reproduce import reproduce
+from revo_lite.experiments.runner import reproduce
 
 TINY = [
     "--preset",

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from revo_lite import VehicleParams
-from revo_lite.paths import Path, PathConfig, path_from_curvature, random_path
+from revo_lite.sim.paths import Path, PathConfig, path_from_curvature, random_path
 
 
 @given(

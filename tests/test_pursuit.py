@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from revo_lite import VehicleParams
-from revo_lite.drive import DrivingSim
-from revo_lite.paths import Path
-from revo_lite.pursuit import PursuitConfig, rear_axle
+from revo_lite.sim.drive import DrivingSim
+from revo_lite.sim.paths import Path
+from revo_lite.sim.pursuit import PursuitConfig, rear_axle
 
 P = VehicleParams()
 

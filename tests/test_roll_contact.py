@@ -4,15 +4,15 @@ import numpy as np
 import pytest
 
 from revo_lite import VehicleParams
-from revo_lite.contact import LEFT_WHEEL, RIGHT_WHEEL, PymunkRoll, RollPlane
-from revo_lite.params import G
-from revo_lite.roll import (
+from revo_lite.sim.contact import LEFT_WHEEL, RIGHT_WHEEL, PymunkRoll, RollPlane
+from revo_lite.sim.params import G
+from revo_lite.sim.roll import (
     AnalyticRoll,
     liftoff_accel_suspended,
     steady_lateral_transfer,
     steady_roll_angle,
 )
-from revo_lite.vehicle import Vehicle, static_loads
+from revo_lite.sim.vehicle import Vehicle, static_loads
 
 P = VehicleParams()
 ENGINES = [AnalyticRoll, PymunkRoll]

@@ -9,11 +9,11 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from revo_lite import EnvConfig, VehicleParams, make_env
-from revo_lite.checks import POSITIVE, Range
-from revo_lite.env import check_action
-from revo_lite.paths import Path, PathConfig, random_path
-from revo_lite.pursuit import PursuitConfig
-from revo_lite.vehicle import Vehicle
+from revo_lite.core.checks import POSITIVE, Range
+from revo_lite.env.environment import check_action
+from revo_lite.sim.paths import Path, PathConfig, random_path
+from revo_lite.sim.pursuit import PursuitConfig
+from revo_lite.sim.vehicle import Vehicle
 
 BAD_REALS = [True, False, 1 + 0j, "3200", None, math.nan, math.inf, -math.inf, [1.0]]
 

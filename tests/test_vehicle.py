@@ -8,10 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from revo_lite import VehicleParams
-from revo_lite.drive import DrivingSim
-from revo_lite.params import G
-from revo_lite.paths import Path, random_path
-from revo_lite.vehicle import Vehicle, static_loads
+from revo_lite.sim.drive import DrivingSim
+from revo_lite.sim.params import G
+from revo_lite.sim.paths import Path, random_path
+from revo_lite.sim.vehicle import Vehicle, static_loads
 
 P = VehicleParams()
 
@@ -156,7 +156,7 @@ def test_load_proportional_stiffness_would_oversteer_under_full_braking():
     """The numbers in vehicle.py's docstring: full braking moves +37.6 % load onto the front
     axle and -43.0 % off the rear; stiffness proportional to that load would give
     K_us = -0.104 rad/g and a critical speed of 16.8 m/s (why the stiffness is static)."""
-    from revo_lite.roll import axle_loads
+    from revo_lite.sim.roll import axle_loads
 
     front, rear = (float(x[0]) for x in axle_loads(P, np.array([-P.max_accel_mps2])))
     f0, r0 = static_loads(P)[:2].sum(), static_loads(P)[2:].sum()
@@ -243,7 +243,7 @@ def test_the_narrow_projection_window_finds_the_same_closest_points(monkeypatch)
     when vehicles fail (VOD scaled by 1.25 rolls over on most paths, at the highest speeds).
     (Not the whole path: a path that curls back can come closer than the local closest
     point, and the local one is the one that is meant.)"""
-    from revo_lite import drive
+    from revo_lite.sim import drive
     from revo_lite.vod import VODController
 
     rng = np.random.default_rng(3)
@@ -308,7 +308,7 @@ def test_the_low_speed_blend_leaves_the_dynamic_tyres_untouched_from_3_mps(vx, v
 def test_a_vehicle_driven_on_past_its_path_end_records_no_failure():
     """DrivingSim's rule (issue 14, item 2): passing the end is `reached_end`, and a vehicle
     that keeps being stepped (here for 20 s, far beyond the 12 m extension) never fails."""
-    from revo_lite.drive import rollout
+    from revo_lite.sim.drive import rollout
 
     s = np.arange(0.0, 61.0)
     sim = DrivingSim([Path(np.c_[s, 0 * s]), random_path(np.random.default_rng(0))], P)

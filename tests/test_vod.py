@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 
 from revo_lite import VehicleParams
-from revo_lite.params import G
+from revo_lite.sim.params import G
 from revo_lite.vod import (
     VODController,
     limit_terms,
@@ -262,8 +262,8 @@ def test_vod_drives_near_the_real_envelope():
     ~0 %, and ~50 % at 1.20: revo_lite's VOD sits closer to the envelope (see
     docs/results.md).
     """
-    from revo_lite.drive import DrivingSim, rollout
-    from revo_lite.paths import random_path
+    from revo_lite.sim.drive import DrivingSim, rollout
+    from revo_lite.sim.paths import random_path
 
     rng = np.random.default_rng(11)
     paths = [random_path(rng) for _ in range(200)]

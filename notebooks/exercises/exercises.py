@@ -25,7 +25,7 @@
 
 
 from revo_lite import VehicleParams
-from revo_lite import exercises as check
+from revo_lite.teaching import exercises as check
 
 # %% [markdown]
 # ## 1. Curvature of a polyline (lesson 1)

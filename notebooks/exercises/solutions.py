@@ -1,6 +1,6 @@
 """Teacher's solutions to the revo_lite exercises (keep this file away from students).
 
-Each function passes its checker in `revo_lite.exercises`; `tests/test_exercises.py`
+Each function passes its checker in `revo_lite.teaching.exercises`; `tests/test_exercises.py`
 checks that they do.
 """
 

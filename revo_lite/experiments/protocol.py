@@ -24,7 +24,7 @@ Layout of a run directory (all files written atomically: temp file + rename)::
                            previous.pt (the checkpoint before it),
                            policies/policy_<updates>.pt (actor + critic weights)
     vod_factors.json, final.json, single_path.json, example.json
-    figures/*.png, summary.md   (revo_lite.report)
+    figures/*.png, summary.md   (revo_lite.experiments.report)
     done                   written last: the run is finished
 
 A killed run loses at most the work since its last checkpoint: `train_run`
@@ -45,12 +45,7 @@ import gymnasium as gym
 import numpy as np
 from tqdm.auto import tqdm
 
-from revo_lite.batch_train import train_batched
-from revo_lite.ddpg import DDPG, DDPGConfig, train
-from revo_lite.env import EnvConfig
-from revo_lite.methods import check_method, evaluate, evaluation_paths, make_env
-from revo_lite.paths import Path
-from revo_lite.runfiles import (  # noqa: F401  (re-exported: the run-directory helpers)
+from revo_lite.core.files import (  # noqa: F401  (re-exported: the run-directory helpers)
     REMEDIES,
     RunFileError,
     atomic_torch_save,
@@ -63,6 +58,11 @@ from revo_lite.runfiles import (  # noqa: F401  (re-exported: the run-directory 
     write_json,
     write_metrics,
 )
+from revo_lite.ddpg import DDPG, DDPGConfig, train
+from revo_lite.env.environment import EnvConfig
+from revo_lite.env.methods import check_method, evaluate, evaluation_paths, make_env
+from revo_lite.experiments.batch_train import train_batched
+from revo_lite.sim.paths import Path
 from revo_lite.vod import VODConfig, velocity_limit_curve
 
 LEARNERS = ("revo", "revo+a", "revo+f")
@@ -88,7 +88,7 @@ class ExperimentConfig:
     final_seed: int = 20_000  # seed of those episodes
     single_path_episodes: tuple[int, ...] = (5, 155, 205, 405)  # Fig. 9 snapshots
     single_path_seed: int = 7  # seed of the single fixed path
-    # Vehicles driven at once while training (revo_lite.batch_train): 1 = one env, the
+    # Vehicles driven at once while training (revo_lite.experiments.batch_train): 1 = one env, the
     # paper's schedule; N > 1 gives N transitions per step of the batch, so N times the
     # experience for the same number of updates (a remedy, see docs/results.md).
     n_envs: int = 1
@@ -166,9 +166,9 @@ class ExperimentConfig:
     @classmethod
     def from_dict(cls, d: dict) -> ExperimentConfig:
         """Inverse of `to_dict` (tuples restored; nested env config rebuilt)."""
-        from revo_lite.params import VehicleParams
-        from revo_lite.paths import PathConfig
-        from revo_lite.pursuit import PursuitConfig
+        from revo_lite.sim.params import VehicleParams
+        from revo_lite.sim.paths import PathConfig
+        from revo_lite.sim.pursuit import PursuitConfig
 
         d = dict(d)
         e = dict(d.pop("env"))

@@ -25,9 +25,9 @@ from collections.abc import Callable
 import gymnasium as gym
 import numpy as np
 
-from revo_lite.drive import DrivingSim
-from revo_lite.env import EnvConfig, make_config, observe, reward
-from revo_lite.paths import Path, random_path
+from revo_lite.env.environment import EnvConfig, make_config, observe, reward
+from revo_lite.sim.drive import DrivingSim
+from revo_lite.sim.paths import Path, random_path
 from revo_lite.vod import VODController
 
 METHODS = ("vod", "revo", "revo+a", "revo+f")

@@ -28,11 +28,11 @@ from pathlib import Path as FsPath
 import numpy as np
 import torch
 
-from revo_lite.ddpg_parts import Actor
-from revo_lite.env import EnvConfig
-from revo_lite.methods import check_method
+from revo_lite.ddpg.parts import Actor
+from revo_lite.env.environment import EnvConfig
+from revo_lite.env.methods import check_method
 
-FOLDER = FsPath(__file__).with_name("shipped")
+FOLDER = FsPath(__file__).parent.parent / "shipped"
 FILES = {"revo+a": "revo_a_gamma95_seed0_55000.pt", "revo+f": "revo_f_gamma95_seed0_65000.pt"}
 
 
@@ -53,9 +53,9 @@ class PretrainedPolicy:
 def pretrained(method: str) -> PretrainedPolicy:
     """The shipped policy of `method` ("revo+a" or "revo+f"), or ValueError naming what is
     shipped."""
+    from revo_lite.core.files import load_torch
+    from revo_lite.env.methods import make_env
     from revo_lite.experiments import ExperimentConfig
-    from revo_lite.methods import make_env
-    from revo_lite.runfiles import load_torch
 
     check_method(method)
     if method not in FILES:
@@ -77,7 +77,7 @@ def export(run_dir: FsPath, updates: int, target: FsPath, source: str | None = N
     with config.json) in the shipped format (how the files in shipped/ were made)."""
     import json
 
-    from revo_lite.runfiles import atomic_torch_save
+    from revo_lite.core.files import atomic_torch_save
 
     run_dir = FsPath(run_dir)
     config = json.loads((run_dir / "config.json").read_text())

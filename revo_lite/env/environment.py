@@ -20,7 +20,7 @@ Reinforcement Learning" and "Settings" of the paper:
       r = -0.2            v = 0 (|v| < 0.01 m/s here)
 
   "Not stable": roll beyond alpha_max, deviation beyond d_max, wheel lift-off
-  or sliding (`revo_lite.drive`).
+  or sliding (`revo_lite.sim.drive`).
 * **episode** 100 control steps of 0.2 s (20 s), ended by truncation; a new
   random path every episode, from the environment's own `np_random`.
 
@@ -38,7 +38,7 @@ of the task, ``truncated`` for a cut that is not part of it):
   state beyond it is not zero. The random paths (650 m) are longer than 20 s at
   v_max, so this only happens on shorter custom paths. Beyond its last point a path
   continues as a straight line, for the look-ahead, the steering *and* the deviation
-  check alike (`revo_lite.drive`), so the final control step is judged consistently.
+  check alike (`revo_lite.sim.drive`), so the final control step is judged consistently.
 
 After an end (terminated or truncated) `step` raises RuntimeError until `reset`:
 the episode is over, and stepping a failed vehicle on would revive it (positive
@@ -63,12 +63,19 @@ from dataclasses import dataclass, field, replace
 import gymnasium as gym
 import numpy as np
 
-from revo_lite.checks import ANY_REAL, POSITIVE, Range, check_fields, check_instance, real_array
-from revo_lite.drive import DrivingSim, substeps
-from revo_lite.params import VehicleParams
-from revo_lite.paths import Path, PathConfig, random_path
-from revo_lite.pursuit import PursuitConfig
-from revo_lite.vehicle import ROLL_ENGINES
+from revo_lite.core.checks import (
+    ANY_REAL,
+    POSITIVE,
+    Range,
+    check_fields,
+    check_instance,
+    real_array,
+)
+from revo_lite.sim.drive import DrivingSim, substeps
+from revo_lite.sim.params import VehicleParams
+from revo_lite.sim.paths import Path, PathConfig, random_path
+from revo_lite.sim.pursuit import PursuitConfig
+from revo_lite.sim.vehicle import ROLL_ENGINES
 from revo_lite.vod import VODConfig, VODController
 
 OBS_POINT_BOUND = 2.0  # |scaled point coordinate| <= this (clipped)
@@ -94,7 +101,7 @@ class EnvConfig:
     reward_stopped: float = -0.2  # reward when v = 0
     stopped_speed_mps: float = 0.01  # |v| below this counts as v = 0 [m/s]
     # REVO+A executes clip(tau_VOD + revo_a_authority * a, -1, 1) for an agent action a in
-    # [-1, 1] (revo_lite.methods.revo_a_action). 2 lets the sum reach every actuator value
+    # [-1, 1] (revo_lite.env.methods.revo_a_action). 2 lets the sum reach every actuator value
     # from every tau_VOD: revo_lite's reading of the paper's unbounded tau_VOD + tau_REVO.
     revo_a_authority: float = 2.0
 
@@ -278,7 +285,7 @@ class VelocityControlEnv(gym.Env):
             return None
         if self.sim is None:
             raise RuntimeError("call reset() before render()")
-        from revo_lite.render import EnvRenderer
+        from revo_lite.env.render import EnvRenderer
 
         if self._renderer is None:
             self._renderer = EnvRenderer(self.config)

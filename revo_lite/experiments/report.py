@@ -12,9 +12,9 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
-from revo_lite import experiments as X
-from revo_lite import plots
-from revo_lite.runfiles import check_run_dir, damaged, read_run_meta, run_lock
+from revo_lite.core.files import check_run_dir, damaged, read_run_meta, run_lock
+from revo_lite.experiments import plots
+from revo_lite.experiments import protocol as X
 
 
 def optional_json(path: FsPath, keys: tuple[str, ...] = ()):
@@ -150,7 +150,7 @@ def summary_markdown(out: FsPath, cfg: X.ExperimentConfig) -> str:
 
 def write_report(out: FsPath) -> FsPath:
     """figures/*.png and summary.md of `out`; returns the summary's path."""
-    from revo_lite.reproduce import load_config
+    from revo_lite.experiments.runner import load_config
 
     with run_lock(check_run_dir(out)) as out:
         # 1. Read and check every input; nothing is written if one of them is damaged.

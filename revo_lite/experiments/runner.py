@@ -14,9 +14,9 @@ from pathlib import Path as FsPath
 
 from tqdm.auto import tqdm
 
-from revo_lite import experiments as X
-from revo_lite.methods import evaluation_paths
-from revo_lite.runfiles import read_run_config
+from revo_lite.core.files import read_run_config
+from revo_lite.env.methods import evaluation_paths
+from revo_lite.experiments import protocol as X
 
 
 def load_config(out: FsPath) -> X.ExperimentConfig:
@@ -89,7 +89,7 @@ def reproduce(
 
 def _reproduce(out: FsPath, cfg: X.ExperimentConfig, jobs: int | None, progress: bool) -> None:
     """The steps of `reproduce`, in the run directory it holds."""
-    from revo_lite.report import write_report
+    from revo_lite.experiments.report import write_report
 
     jobs = jobs or os.cpu_count() or 1
     X.vod_baseline(out, cfg, eval_paths(cfg))  # once, before the workers need it

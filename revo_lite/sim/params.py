@@ -16,7 +16,7 @@ choices combine:
 * roll damping ratio     ~ 0.4       (typical 0.3-0.5)
 * 4 deg reached at       6.531 m/s^2 steady lateral acceleration (6.515 by the
                            linear formula; the simulator solves the sin/cos of the
-                           roll equation, `revo_lite.roll` eq. (1))
+                           roll equation, `revo_lite.sim.roll` eq. (1))
 * rigid tip-over at      g t / (2 h) = 11.45 m/s^2 (static stability factor 1.167)
 
 so the roll limit binds well before tip-over - that is intended and is what
@@ -29,7 +29,7 @@ import math
 from dataclasses import dataclass, fields
 from functools import cached_property
 
-from revo_lite.checks import POSITIVE, Range, check_fields
+from revo_lite.core.checks import POSITIVE, Range, check_fields
 
 G = 9.81  # gravitational acceleration [m/s^2]
 

@@ -57,7 +57,7 @@ from functools import cached_property
 
 import numpy as np
 
-from revo_lite.params import G, VehicleParams
+from revo_lite.sim.params import G, VehicleParams
 
 
 def axle_loads(params: VehicleParams, ax: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -26,8 +26,8 @@ import numpy as np
 import torch
 
 from revo_lite.ddpg import critic_target, soft_update
-from revo_lite.params import VehicleParams
-from revo_lite.paths import curvature as menger_curvature
+from revo_lite.sim.params import VehicleParams
+from revo_lite.sim.paths import curvature as menger_curvature
 from revo_lite.vod import velocity_limit_curve
 
 
@@ -229,7 +229,7 @@ def check_soft_update(fn, n_cases: int = 10, seed: int = 0):
 def check_revo_a_action(fn, n_cases: int = 30, seed: int = 0):
     """`fn(tau_vod, a_agent, k) -> tau`: the action REVO+A executes, clip(tau_VOD + k a, -1, 1)
     with the authority k (`EnvConfig.revo_a_authority`; 1 is the paper's literal sum)."""
-    from revo_lite.methods import revo_a_action
+    from revo_lite.env.methods import revo_a_action
 
     rng = np.random.default_rng(seed)
     cases = [

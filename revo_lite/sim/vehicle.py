@@ -1,8 +1,8 @@
 """The hand-coded planar rigid-body vehicle, batch-first (N vehicles at once).
 
 State per vehicle: position (x, y), yaw psi, body-frame velocities v_x
-(forward) and v_y (left), yaw rate r. Plus a roll engine (`revo_lite.roll` or
-`revo_lite.contact`) that turns the lateral acceleration into roll angle and
+(forward) and v_y (left), yaw rate r. Plus a roll engine (`revo_lite.sim.roll` or
+`revo_lite.sim.contact`) that turns the lateral acceleration into roll angle and
 left/right wheel loads.
 
 Equations of motion in the body frame (Rajamani 2012, "Vehicle Dynamics and
@@ -34,7 +34,7 @@ Tyres (per wheel i, loads F_z,i from the load-transfer model):
   the circle; the tyre is then *saturated*.
 
 Normal loads: longitudinal transfer m a_x h / L between the axles, lateral
-transfer from the roll engine (see `revo_lite.roll`). Both use the
+transfer from the roll engine (see `revo_lite.sim.roll`). Both use the
 accelerations of the previous step (an explicit, one-step lag of 0.02 s;
 avoids an algebraic loop and is far below the 1.3 Hz roll mode). As the
 cornering stiffness is fixed, the loads act only through the friction circle:
@@ -56,7 +56,7 @@ linear theory (3.2 % at 0.01 s, 0.6 % at 0.002 s: first order in dt). Now:
 * x, y, psi: semi-implicit Euler with the new velocities (first order; 1 cm
   over 55 m between 0.02 and 0.01 s).
 * roll: the exact zero-order-hold discretisation of the linear roll equation
-  (`revo_lite.roll.AnalyticRoll`), fed with the step's mean a_y.
+  (`revo_lite.sim.roll.AnalyticRoll`), fed with the step's mean a_y.
 
 Low speed: the dynamic single-track model is stiff as v_x -> 0 (its lateral
 eigenvalue is ~ C / (m v_x)). Below 3 m/s its lateral velocity and yaw rate
@@ -102,9 +102,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from revo_lite.contact import PymunkRoll
-from revo_lite.params import G, VehicleParams
-from revo_lite.roll import AnalyticRoll, wheel_loads
+from revo_lite.sim.contact import PymunkRoll
+from revo_lite.sim.params import G, VehicleParams
+from revo_lite.sim.roll import AnalyticRoll, wheel_loads
 
 ROLL_ENGINES = ("analytic", "pymunk")
 KINEMATIC_BELOW_MPS = 1.0  # fully kinematic below this speed

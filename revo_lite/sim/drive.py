@@ -32,10 +32,10 @@ import math
 
 import numpy as np
 
-from revo_lite import paths as P
-from revo_lite.params import VehicleParams
-from revo_lite.pursuit import PursuitConfig, pure_pursuit_steer, rear_axle, rear_axle_course
-from revo_lite.vehicle import FAILURES, Vehicle
+from revo_lite.sim import paths as P
+from revo_lite.sim.params import VehicleParams
+from revo_lite.sim.pursuit import PursuitConfig, pure_pursuit_steer, rear_axle, rear_axle_course
+from revo_lite.sim.vehicle import FAILURES, Vehicle
 
 # Path points searched around the previous closest segment in each internal step (from 4
 # behind to 12 ahead). A vehicle moves at most v_max dt = 0.6 m per step and the path points

@@ -4,7 +4,7 @@ Everything here is small and independent, so it can be read, tested and changed 
 ``revo_lite.ddpg`` puts the pieces together (agent, update step, training loop).
 
 Shapes: B = batch size, obs_dim / act_dim = observation / action dimension. Actions here are
-always *unit* actions in [-1, 1]^act_dim (see ``revo_lite.ddpg_config``).
+always *unit* actions in [-1, 1]^act_dim (see ``revo_lite.ddpg.config``).
 """
 
 from __future__ import annotations

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from revo_lite.checks import POSITIVE, UNIT_INTERVAL, Range, check_fields, real_array
+from revo_lite.core.checks import POSITIVE, UNIT_INTERVAL, Range, check_fields, real_array
 
 # A segment shorter than this many units in the last place (ulps) of its coordinates counts
 # as a repeated point: its direction would be mostly round-off (1000 ulps: a 1e-3 relative

@@ -1,8 +1,8 @@
 """DDPG on N vehicles at once: Algorithm 1 with N trajectories per env step.
 
-``revo_lite.ddpg_train.train`` steps one Gymnasium environment; this loop steps N
+``revo_lite.ddpg.training.train`` steps one Gymnasium environment; this loop steps N
 episodes of the same method together through the batch-first simulator
-(``revo_lite.methods.MethodBatch``), as the batched evaluation does. Everything else is
+(``revo_lite.env.methods.MethodBatch``), as the batched evaluation does. Everything else is
 the same agent, buffer and update: per step of the batch, [8]-[10] run for all N
 vehicles (N transitions into the buffer) and then [11]-[15] run ``updates_per_step``
 times. So N vehicles give N times the experience per update, at little more cost per
@@ -30,10 +30,10 @@ import numpy as np
 import torch
 
 from revo_lite.ddpg import DDPG
-from revo_lite.ddpg_train import flush_denormals
-from revo_lite.env import EnvConfig
-from revo_lite.methods import MethodBatch, check_method
-from revo_lite.paths import random_path
+from revo_lite.ddpg.training import flush_denormals
+from revo_lite.env.environment import EnvConfig
+from revo_lite.env.methods import MethodBatch, check_method
+from revo_lite.sim.paths import random_path
 
 
 def _paths(config: EnvConfig, n: int, seed: int) -> list:

@@ -1,6 +1,6 @@
 """The roll plane simulated by pymunk's contact solver ("pymunk" roll engine).
 
-The same cross-section as `revo_lite.roll` (look there for the equations), but
+The same cross-section as `revo_lite.sim.roll` (look there for the equations), but
 nothing about loads or lift-off is a formula here: a 2-D rigid-body world
 in the (y, z) plane of the vehicle (pymunk x = vehicle y = left, pymunk y = up)
 holds
@@ -33,7 +33,7 @@ import math
 import numpy as np
 import pymunk
 
-from revo_lite.params import G, VehicleParams
+from revo_lite.sim.params import G, VehicleParams
 
 GROUND, LEFT_WHEEL, RIGHT_WHEEL = 1, 2, 3
 
@@ -157,7 +157,7 @@ class RollPlane:
 
 
 class PymunkRoll:
-    """Batch of N `RollPlane`s with the interface of `revo_lite.roll.AnalyticRoll`."""
+    """Batch of N `RollPlane`s with the interface of `revo_lite.sim.roll.AnalyticRoll`."""
 
     name = "pymunk"
 

@@ -17,10 +17,10 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
-from revo_lite.drive import DrivingSim
-from revo_lite.params import VehicleParams
-from revo_lite.paths import Path, random_path
-from revo_lite.plots import drive_figure, save, velocity_profile_figure
+from revo_lite.experiments.plots import drive_figure, save, velocity_profile_figure
+from revo_lite.sim.drive import DrivingSim
+from revo_lite.sim.params import VehicleParams
+from revo_lite.sim.paths import Path, random_path
 from revo_lite.vod import (
     VODConfig,
     VODController,
@@ -81,8 +81,8 @@ def vod_demo(out: FsPath, seed: int = 0, roll_engine: str = "analytic") -> list[
 def revo_a_demo(out: FsPath, updates: int = 2000, progress: bool = True) -> list[FsPath]:
     """A short REVO+A training against VOD, with the Fig. 4 and Fig. 5 style figures."""
     from revo_lite import experiments as X
-    from revo_lite.plots import example_profile_figure, learning_curve_figure
-    from revo_lite.reproduce import train_single
+    from revo_lite.experiments.plots import example_profile_figure, learning_curve_figure
+    from revo_lite.experiments.runner import train_single
 
     cfg = replace(
         X.ExperimentConfig.quick(),

@@ -33,8 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from revo_lite.checks import NON_NEGATIVE, POSITIVE, check_fields
-from revo_lite.params import VehicleParams
+from revo_lite.core.checks import NON_NEGATIVE, POSITIVE, check_fields
+from revo_lite.sim.params import VehicleParams
 
 
 @dataclass(frozen=True)

@@ -96,8 +96,9 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from revo_lite.ddpg_config import DDPGConfig
-from revo_lite.ddpg_parts import (
+from revo_lite.core.files import atomic_write, load_torch  # atomic writes, checked reads
+from revo_lite.ddpg.config import DDPGConfig
+from revo_lite.ddpg.parts import (
     Actor,
     Batch,
     Critic,
@@ -107,8 +108,7 @@ from revo_lite.ddpg_parts import (
     critic_target,
     soft_update,
 )
-from revo_lite.ddpg_train import TrainState, evaluate, train  # the training loop
-from revo_lite.runfiles import atomic_write, load_torch  # atomic writes, checked reads
+from revo_lite.ddpg.training import TrainState, evaluate, train  # the training loop
 
 __all__ = [
     "Batch",

@@ -9,8 +9,8 @@ import warnings
 import matplotlib.pyplot as plt
 import numpy as np
 
-from revo_lite.params import VehicleParams
-from revo_lite.paths import Path
+from revo_lite.sim.params import VehicleParams
+from revo_lite.sim.paths import Path
 
 WHEELS = ("front left", "front right", "rear left", "rear right")
 
@@ -62,10 +62,10 @@ def drive_figure(path: Path, trace: dict[str, np.ndarray], params: VehicleParams
 
 
 def save(fig, path) -> None:
-    """Write a figure atomically (temp file + rename, see revo_lite.runfiles) and close it."""
+    """Write a figure atomically (temp file + rename, see revo_lite.core.files) and close it."""
     from pathlib import Path as FsPath
 
-    from revo_lite.runfiles import atomic_write
+    from revo_lite.core.files import atomic_write
 
     target = FsPath(path)
     try:

@@ -1,0 +1,1 @@
+"""Layer 0: what every layer uses (input checks, run-directory files)."""

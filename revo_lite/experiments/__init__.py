@@ -1,0 +1,3 @@
+"""The paper's experiments."""
+
+from revo_lite.experiments.protocol import *  # noqa: F403
