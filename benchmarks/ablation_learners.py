@@ -25,18 +25,19 @@ from pathlib import Path
 
 import numpy as np
 
-from revo_lite import experiments as X
+from revo_lite import experiments
+from revo_lite.ddpg import DDPG
 from revo_lite.env.methods import evaluate, evaluation_paths
 
 HELD_OUT_SEED = 31_000  # 300 paths for the ablations' held-out check
 HELD_OUT_PATHS = 300
 
 
-def _base() -> X.ExperimentConfig:
+def _base() -> experiments.ExperimentConfig:
     """The quick preset's learner on the paper's protocol, shortened to 30k updates."""
-    quick = X.ExperimentConfig.quick()
+    quick = experiments.ExperimentConfig.quick()
     return replace(
-        X.ExperimentConfig.paper(),
+        experiments.ExperimentConfig.paper(),
         preset="ablation",
         updates=30_000,
         eval_every=5_000,
@@ -45,11 +46,11 @@ def _base() -> X.ExperimentConfig:
     )
 
 
-def _env(cfg: X.ExperimentConfig, **kw) -> X.ExperimentConfig:
+def _env(cfg: experiments.ExperimentConfig, **kw) -> experiments.ExperimentConfig:
     return replace(cfg, env=replace(cfg.env, **kw))
 
 
-def _ddpg(cfg: X.ExperimentConfig, **kw) -> X.ExperimentConfig:
+def _ddpg(cfg: experiments.ExperimentConfig, **kw) -> experiments.ExperimentConfig:
     return replace(cfg, ddpg=replace(cfg.ddpg, **kw))
 
 
@@ -66,59 +67,59 @@ def arm(name: str, base: str | None, change: str):
 
 
 @arm("quick", None, "quick-preset DDPG (64/64, Gaussian 0.1), REVO+A authority 1")
-def _a0() -> X.ExperimentConfig:
+def _a0() -> experiments.ExperimentConfig:
     return _base()
 
 
 @arm("authority2", "quick", "REVO+A authority 2 (tau = clip(tau_VOD + 2a))")
-def _a1() -> X.ExperimentConfig:
+def _a1() -> experiments.ExperimentConfig:
     return _env(_base(), revo_a_authority=2.0)
 
 
 @arm("penalty10", "authority2", "failure reward -10 instead of -1")
-def _a2() -> X.ExperimentConfig:
+def _a2() -> experiments.ExperimentConfig:
     return _env(ARMS["authority2"][2](), reward_unstable=-10.0)
 
 
 @arm("td3", "penalty10", "TD3: twin critics, target smoothing 0.2, policy delay 2")
-def _a3() -> X.ExperimentConfig:
+def _a3() -> experiments.ExperimentConfig:
     cfg = ARMS["penalty10"][2]()
     return replace(cfg, ddpg=cfg.ddpg.with_td3())
 
 
 @arm("td3_p1", "authority2", "TD3 with the paper's -1 failure reward")
-def _a3b() -> X.ExperimentConfig:
+def _a3b() -> experiments.ExperimentConfig:
     cfg = ARMS["authority2"][2]()
     return replace(cfg, ddpg=cfg.ddpg.with_td3())
 
 
 @arm("gamma95", "authority2", "discount 0.95 instead of 0.99 (horizon 4 s instead of 20 s)")
-def _g95() -> X.ExperimentConfig:
+def _g95() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), gamma=0.95)
 
 
 @arm("actor_l2", "authority2", "actor loss + 0.1 mean |a|^2 (residual pulled towards VOD)")
-def _l2() -> X.ExperimentConfig:
+def _l2() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), actor_action_l2=0.1)
 
 
 @arm("critic_ln", "authority2", "LayerNorm in the critic's hidden layers")
-def _ln() -> X.ExperimentConfig:
+def _ln() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), critic_layer_norm=True)
 
 
 @arm("ou05", "authority2", "OU noise (theta 0.15, sigma 0.05: stationary std 0.095) for Gaussian")
-def _ou() -> X.ExperimentConfig:
+def _ou() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), noise="ou", noise_sigma=0.05)
 
 
 @arm("critic_warmup", "authority2", "critic-only warm-up: the actor waits 5,000 updates")
-def _cw() -> X.ExperimentConfig:
+def _cw() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), critic_warmup_updates=5000)
 
 
 @arm("n_envs8", "authority2", "8 vehicles per step of the batch (8x the transitions per update)")
-def _n8() -> X.ExperimentConfig:
+def _n8() -> experiments.ExperimentConfig:
     return replace(ARMS["authority2"][2](), n_envs=8)
 
 
@@ -127,22 +128,22 @@ def _n8() -> X.ExperimentConfig:
     "critic_warmup",
     "critic warm-up + discount 0.95 + actor L2 0.1 (the mildly positive ones)",
 )
-def _combo() -> X.ExperimentConfig:
+def _combo() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["critic_warmup"][2](), gamma=0.95, actor_action_l2=0.1)
 
 
 @arm("authority2_90k", "authority2", "the paper's 90,000 updates instead of 30,000")
-def _a90() -> X.ExperimentConfig:
+def _a90() -> experiments.ExperimentConfig:
     return replace(ARMS["authority2"][2](), updates=90_000)
 
 
 @arm("gamma95_90k", "gamma95", "the paper's 90,000 updates instead of 30,000")
-def _g90() -> X.ExperimentConfig:
+def _g90() -> experiments.ExperimentConfig:
     return replace(ARMS["gamma95"][2](), updates=90_000)
 
 
 @arm("gamma95_p5_90k", "gamma95_90k", "failure reward -5 instead of -1")
-def _g90p5() -> X.ExperimentConfig:
+def _g90p5() -> experiments.ExperimentConfig:
     return _env(ARMS["gamma95_90k"][2](), reward_unstable=-5.0)
 
 
@@ -151,7 +152,7 @@ def _g90p5() -> X.ExperimentConfig:
     "gamma95_90k",
     "evaluate a Polyak-averaged actor (tau_avg 2e-4: ~5,000 updates); training unchanged",
 )
-def _g90avg() -> X.ExperimentConfig:
+def _g90avg() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["gamma95_90k"][2](), policy_average_tau=2e-4)
 
 
@@ -160,12 +161,12 @@ def _g90avg() -> X.ExperimentConfig:
     "gamma95_90k",
     "exploration noise annealed linearly 0.1 -> 0.02 over the first 60,000 updates",
 )
-def _g90anneal() -> X.ExperimentConfig:
+def _g90anneal() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["gamma95_90k"][2](), noise_decay_updates=60_000, noise_sigma_final=0.02)
 
 
 @arm("gamma95_avg_p5", "gamma95_avg", "failure reward -5 instead of -1")
-def _g90avgp5() -> X.ExperimentConfig:
+def _g90avgp5() -> experiments.ExperimentConfig:
     return _env(ARMS["gamma95_avg"][2](), reward_unstable=-5.0)
 
 
@@ -174,17 +175,17 @@ def _g90avgp5() -> X.ExperimentConfig:
     "gamma95_avg",
     "exploration noise annealed linearly 0.1 -> 0.02 over the first 60,000 updates",
 )
-def _g90avganneal() -> X.ExperimentConfig:
+def _g90avganneal() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["gamma95_avg"][2](), noise_decay_updates=60_000, noise_sigma_final=0.02)
 
 
 @arm("sigma05", "authority2", "exploration noise std 0.05 instead of 0.1")
-def _a4() -> X.ExperimentConfig:
+def _a4() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), noise_sigma=0.05)
 
 
 @arm("ups1", "authority2", "1 update per env step (2x the env steps for the same updates)")
-def _a5() -> X.ExperimentConfig:
+def _a5() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), updates_per_step=1)
 
 
@@ -194,33 +195,33 @@ def run(arm_name: str, method: str, seed: int, out: Path, updates: int | None = 
         cfg = replace(cfg, updates=updates, eval_every=updates)
     run_dir = out / arm_name / f"{method}_seed{seed}"
     run_dir.mkdir(parents=True, exist_ok=True)
-    X.write_json(run_dir / "config.json", cfg.to_dict())
+    experiments.write_json(run_dir / "config.json", cfg.to_dict())
     paths = evaluation_paths(cfg.eval_paths, cfg.eval_seed, cfg.env)
-    vod = X.summarise(evaluate(None, "vod", paths, cfg.env))
+    vod = experiments.summarise(evaluate(None, "vod", paths, cfg.env))
     t0 = time.perf_counter()
-    rows = X.train_run(run_dir, method, seed, cfg, vod["avg_speed"], paths)
+    rows = experiments.train_run(run_dir, method, seed, cfg, vod["avg_speed"], paths)
     wall = time.perf_counter() - t0
-    seed_best, updates = X.best_checkpoint({seed: rows})
-    agent = X.load_policy(run_dir, method, updates, cfg)
+    seed_best, updates = experiments.best_checkpoint({seed: rows})
+    agent = experiments.load_policy(run_dir, method, updates, cfg)
     held = evaluation_paths(HELD_OUT_PATHS, HELD_OUT_SEED, cfg.env)
     vod_held = evaluate(None, "vod", held, cfg.env)
-    res = evaluate(X.policy_fn(agent), method, held, cfg.env)
+    res = evaluate(experiments.policy_fn(agent), method, held, cfg.env)
     vod_speed = float(np.mean(vod_held["avg_speed"][vod_held["success"]]))
-    lengths = np.asarray(X.DDPG.load(run_dir / "latest.pt").train_state.episode_lengths)
+    lengths = np.asarray(DDPG.load(run_dir / "latest.pt").train_state.episode_lengths)
     result = {
         "arm": arm_name,
         "method": method,
         "seed": seed,
         "best_updates": updates,
         "best_on_selection": next(r for r in rows if r["updates"] == updates),
-        "held_out": X.summarise(res, vod_speed),
+        "held_out": experiments.summarise(res, vod_speed),
         "vod_held_out_failure_rate": float(1 - vod_held["success"].mean()),
         # Training episodes ended early = failures (exploration on, warm-up included).
         "train_episode_failure_rate": float(np.mean(lengths < cfg.env.episode_steps)),
         "curve": [(r["updates"], r["norm_speed"], r["failure_rate"]) for r in rows],
         "wall_s": wall,
     }
-    X.write_json(run_dir / "ablation.json", result)
+    experiments.write_json(run_dir / "ablation.json", result)
     return result
 
 
@@ -251,7 +252,7 @@ def table(out: Path) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--arm", choices=sorted(ARMS))
-    ap.add_argument("--method", default="revo+a", choices=X.LEARNERS)
+    ap.add_argument("--method", default="revo+a", choices=experiments.LEARNERS)
     ap.add_argument("--seed", type=int, nargs="+", default=[0])
     ap.add_argument("--out", type=Path, default=Path("runs/ablation"))
     ap.add_argument("--updates", type=int, help="override the arm's updates (smoke runs)")

@@ -29,11 +29,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from revo_lite import experiments as X
+from revo_lite import experiments
 from revo_lite.ddpg import DDPG
 from revo_lite.ddpg.parts import Batch
 from revo_lite.env.environment import VelocityControlEnv
 from revo_lite.env.methods import evaluation_paths, make_env
+from revo_lite.experiments import protocol  # where train_run looks up evaluate
 
 PAPER_UPDATES, PAPER_EVALS = 90_000, 19
 
@@ -55,7 +56,7 @@ class Timed:
         self.function = function
 
 
-def bare_updates(cfg: X.ExperimentConfig, method: str, updates: int) -> float:
+def bare_updates(cfg: experiments.ExperimentConfig, method: str, updates: int) -> float:
     """Seconds for `updates` updates on a fixed random minibatch."""
     env = make_env(method, cfg.env)
     agent = DDPG.from_env(env, cfg.ddpg, seed=0)
@@ -75,13 +76,13 @@ def bare_updates(cfg: X.ExperimentConfig, method: str, updates: int) -> float:
     return time.perf_counter() - t0
 
 
-def training_run(cfg: X.ExperimentConfig, method: str) -> dict[str, float]:
+def training_run(cfg: experiments.ExperimentConfig, method: str) -> dict[str, float]:
     """Seconds of one `train_run`: total, and in evaluations, DDPG.update and env steps."""
     paths = evaluation_paths(cfg.eval_paths, cfg.eval_seed, cfg.env)
-    vod = X.summarise(X.evaluate(None, "vod", paths, cfg.env))
+    vod = experiments.summarise(protocol.evaluate(None, "vod", paths, cfg.env))
     # Timed wrappers where train_run looks them up (restored afterwards).
     timed = {
-        "eval": (X, "evaluate", Timed(X.evaluate)),
+        "eval": (protocol, "evaluate", Timed(protocol.evaluate)),
         "update": (DDPG, "update", Timed(DDPG.update)),
         "env": (VelocityControlEnv, "step", Timed(VelocityControlEnv.step)),
     }
@@ -90,7 +91,7 @@ def training_run(cfg: X.ExperimentConfig, method: str) -> dict[str, float]:
     try:
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            X.train_run(Path(tmp) / "run", method, 0, cfg, vod["avg_speed"], paths)
+            experiments.train_run(Path(tmp) / "run", method, 0, cfg, vod["avg_speed"], paths)
             total = time.perf_counter() - t0
     finally:
         for owner, name, wrapper in timed.values():
@@ -104,11 +105,13 @@ def training_run(cfg: X.ExperimentConfig, method: str) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--updates", type=int, default=5000)
-    parser.add_argument("--methods", nargs="+", default=list(X.LEARNERS))
+    parser.add_argument("--methods", nargs="+", default=list(experiments.LEARNERS))
     args = parser.parse_args()
     torch.set_num_threads(1)
     torch.set_flush_denormal(True)  # as train() does, for the bare updates too
-    cfg = replace(X.ExperimentConfig.paper(), updates=args.updates, eval_every=args.updates)
+    cfg = replace(
+        experiments.ExperimentConfig.paper(), updates=args.updates, eval_every=args.updates
+    )
     print(f"paper preset, {args.updates} updates, 1 torch thread, evaluations at 0 and "
           f"{args.updates} on {cfg.eval_paths} paths")  # fmt: skip
     print(f"{'method':>7} {'bare s':>7} {'run s':>7} {'updates':>8} {'env.step':>8} "

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from revo_lite import experiments as X
+from revo_lite import experiments
 from revo_lite.env.methods import MethodBatch, evaluation_paths
 from revo_lite.sim.paths import curvature as menger_curvature
 
@@ -39,9 +39,11 @@ def main() -> None:
     ap.add_argument("updates", type=int)
     ap.add_argument("--paths", type=int, default=200)
     args = ap.parse_args()
-    cfg = X.ExperimentConfig.from_dict(json.loads((args.run_dir / "config.json").read_text()))
+    cfg = experiments.ExperimentConfig.from_dict(
+        json.loads((args.run_dir / "config.json").read_text())
+    )
     env, gamma = cfg.env, cfg.ddpg.gamma
-    agent = X.load_policy(args.run_dir, "revo+a", args.updates, cfg)
+    agent = experiments.load_policy(args.run_dir, "revo+a", args.updates, cfg)
     batch = MethodBatch("revo+a", evaluation_paths(args.paths, 31_000, env), env)
 
     obs = batch.reset()

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from scipy.stats import ttest_ind
 
-from revo_lite import experiments as X
+from revo_lite import experiments
 from revo_lite.env.methods import evaluate, evaluation_paths
 
 FINAL_SEED = 777_000
@@ -28,12 +28,12 @@ def main() -> None:
     for spec in sys.argv[2:]:
         run, updates = spec.rsplit(":", 1)
         run, updates = Path(run), int(updates)
-        cfg = X.ExperimentConfig.from_dict(json.loads((run / "config.json").read_text()))
+        cfg = experiments.ExperimentConfig.from_dict(json.loads((run / "config.json").read_text()))
         method = run.name.split("_seed")[0]
         paths = evaluation_paths(n, FINAL_SEED, cfg.env)
         vod = evaluate(None, "vod", paths, cfg.env)
-        agent = X.load_policy(run, method, updates, cfg)
-        res = evaluate(X.policy_fn(agent), method, paths, cfg.env)
+        agent = experiments.load_policy(run, method, updates, cfg)
+        res = evaluate(experiments.policy_fn(agent), method, paths, cfg.env)
         ours, theirs = res["avg_speed"][res["success"]], vod["avg_speed"][vod["success"]]
         t = ttest_ind(ours, theirs, equal_var=False)
         print(

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from revo_lite import experiments as X
+from revo_lite import experiments
 from revo_lite.env.methods import evaluate, evaluation_paths
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -27,21 +27,21 @@ def main() -> None:
     for f in sorted(Path(sys.argv[1]).glob("*/*/ablation.json")):
         run = f.parent
         r = json.loads(f.read_text())
-        rows = X.read_metrics(run / "metrics.csv")
-        _, updates = X.best_checkpoint({r["seed"]: rows})
+        rows = experiments.read_metrics(run / "metrics.csv")
+        _, updates = experiments.best_checkpoint({r["seed"]: rows})
         if updates == r["best_updates"]:
             continue
-        cfg = X.ExperimentConfig.from_dict(json.loads((run / "config.json").read_text()))
+        cfg = experiments.ExperimentConfig.from_dict(json.loads((run / "config.json").read_text()))
         held = evaluation_paths(HELD_OUT_PATHS, HELD_OUT_SEED, cfg.env)
         vod = evaluate(None, "vod", held, cfg.env)
-        agent = X.load_policy(run, r["method"], updates, cfg)
-        res = evaluate(X.policy_fn(agent), r["method"], held, cfg.env)
+        agent = experiments.load_policy(run, r["method"], updates, cfg)
+        res = evaluate(experiments.policy_fn(agent), r["method"], held, cfg.env)
         vod_speed = float(np.mean(vod["avg_speed"][vod["success"]]))
         r["previous_pick"] = {"best_updates": r["best_updates"], "held_out": r["held_out"]}
         r["best_updates"] = updates
         r["best_on_selection"] = next(x for x in rows if x["updates"] == updates)
-        r["held_out"] = X.summarise(res, vod_speed)
-        X.write_json(f, r)
+        r["held_out"] = experiments.summarise(res, vod_speed)
+        experiments.write_json(f, r)
         old, new = r["previous_pick"]["held_out"], r["held_out"]
         print(
             f"{run}: {r['previous_pick']['best_updates']} -> {updates} updates; held-out "

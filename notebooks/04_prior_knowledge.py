@@ -40,8 +40,7 @@ import numpy as np
 from IPython.display import HTML
 from matplotlib.animation import FuncAnimation
 
-from revo_lite import experiments as X
-from revo_lite import make_env
+from revo_lite import experiments, make_env
 from revo_lite.env.methods import VODPolicy, evaluate, evaluation_paths
 from revo_lite.experiments import plots
 from revo_lite.experiments.report import learning_curves
@@ -71,7 +70,7 @@ print("tau_VOD at the start:", info["tau_vod"])
 # paths.
 
 # %%
-cfg = X.ExperimentConfig.quick()
+cfg = experiments.ExperimentConfig.quick()
 if QUICK:
     cfg = replace(
         cfg,
@@ -94,10 +93,12 @@ else:
 out = Path(RUN) if RUN else Path(tempfile.mkdtemp(prefix="revo_lite_lesson4_"))
 if not RUN:
     paths = evaluation_paths(cfg.eval_paths, cfg.eval_seed, cfg.env)
-    X.write_json(out / "config.json", {"config": cfg.to_dict(), "version": "", "git_commit": ""})
-    vod = X.vod_baseline(out, cfg, paths)
+    experiments.write_json(
+        out / "config.json", {"config": cfg.to_dict(), "version": "", "git_commit": ""}
+    )
+    vod = experiments.vod_baseline(out, cfg, paths)
     for method in cfg.methods:
-        X.train_run(
+        experiments.train_run(
             out / "runs" / f"{method}_seed0", method, 0, cfg, vod["avg_speed"], paths, progress=True
         )
 else:
@@ -117,9 +118,9 @@ plt.show()
 # ## 3. One path, two profiles (Fig. 4)
 
 # %%
-rows = X.read_metrics(out / "runs" / "revo+a_seed0" / "metrics.csv")
-best = X.best_checkpoint({0: rows})
-example = X.example_profiles(out, cfg, best)
+rows = experiments.read_metrics(out / "runs" / "revo+a_seed0" / "metrics.csv")
+best = experiments.best_checkpoint({0: rows})
+example = experiments.example_profiles(out, cfg, best)
 plots.example_profile_figure(example)
 plt.show()
 
@@ -131,10 +132,10 @@ plt.show()
 
 # %%
 if RUN and (out / "single_path.json").exists():
-    single = X.read_json(out / "single_path.json")
+    single = experiments.read_json(out / "single_path.json")
 else:
-    single = {m: X.single_path_experiment(cfg, m) for m in ("revo", "revo+f")}
-    single["vod"] = X.single_path_vod(cfg)
+    single = {m: experiments.single_path_experiment(cfg, m) for m in ("revo", "revo+f")}
+    single["vod"] = experiments.single_path_vod(cfg)
 plots.single_path_figure(single, cfg.single_path_episodes)
 plt.show()
 

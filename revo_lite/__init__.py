@@ -7,11 +7,16 @@ registers the Gymnasium environment ``revo_lite/VelocityControl-v0``.
 
 import gymnasium as _gym
 
-from revo_lite.env.environment import EnvConfig, VelocityControlEnv
-from revo_lite.env.methods import METHODS, evaluate, evaluation_paths, make_env
-from revo_lite.sim.params import VehicleParams
-
-__version__ = "0.1.0"
+from revo_lite.core.version import __version__
+from revo_lite.env import (
+    METHODS,
+    EnvConfig,
+    VelocityControlEnv,
+    evaluate,
+    evaluation_paths,
+    make_env,
+)
+from revo_lite.sim import VehicleParams
 
 
 def pretrained(method: str):

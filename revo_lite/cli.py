@@ -122,7 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_demo(args) -> None:
-    from revo_lite.core.files import run_lock
+    from revo_lite.experiments import run_lock
     from revo_lite.teaching.demo import run_demo
 
     if args.updates < 0 or (args.updates and args.updates % 4):
@@ -170,9 +170,7 @@ def experiment_config(args):
 
 
 def cmd_train(args) -> None:
-    from revo_lite.experiments import ExperimentConfig
-    from revo_lite.experiments.report import write_report
-    from revo_lite.experiments.runner import train_single
+    from revo_lite.experiments import ExperimentConfig, train_single, write_report
 
     cfg = experiment_config(args)
     if (
@@ -192,24 +190,17 @@ def cmd_train(args) -> None:
 
 
 def cmd_evaluate(args) -> None:
-    from revo_lite import experiments as X
-    from revo_lite.core.files import check_run_dir, run_lock
-    from revo_lite.experiments.runner import load_config, run_dir
+    from revo_lite import experiments
 
-    with run_lock(check_run_dir(args.run)) as out:
-        cfg = load_config(out)
+    with experiments.run_lock(experiments.check_run_dir(args.run)) as out:
+        cfg = experiments.load_config(out)
         if args.episodes:
             cfg = replace(cfg, final_episodes=args.episodes)
-        best = {}
-        for m in cfg.methods:
-            rows = {s: X.read_metrics(run_dir(out, m, s) / "metrics.csv") for s in cfg.seeds}
-            rows = {s: r for s, r in rows.items() if r}
-            if rows:
-                best[m] = X.best_checkpoint(rows)
+        best = experiments.best_checkpoints(out, cfg.methods, cfg.seeds)
         if not best:
             raise ValueError(f"{out} has no evaluated checkpoints yet")
-        result = X.final_evaluation(out, cfg, best)
-        X.write_json(out / "evaluation.json", result)
+        result = experiments.final_evaluation(out, cfg, best)
+        experiments.write_json(out / "evaluation.json", result)
     v = result["vod"]
     print(
         f"{result['episodes']} new episodes; VOD {v['avg_speed']:.2f} m/s, "
@@ -225,8 +216,7 @@ def cmd_evaluate(args) -> None:
 
 
 def cmd_reproduce(args) -> None:
-    from revo_lite.experiments import ExperimentConfig
-    from revo_lite.experiments.runner import reproduce
+    from revo_lite.experiments import ExperimentConfig, reproduce
 
     out = reproduce(
         Path(args.out),
@@ -239,8 +229,7 @@ def cmd_reproduce(args) -> None:
 
 
 def cmd_report(args) -> None:
-    from revo_lite.experiments.report import unfinished_note, write_report
-    from revo_lite.experiments.runner import load_config
+    from revo_lite.experiments import load_config, unfinished_note, write_report
 
     summary = write_report(Path(args.run))
     note = unfinished_note(args.run, load_config(args.run))

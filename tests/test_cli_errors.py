@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from revo_lite import experiments as X
+from revo_lite import experiments
 from revo_lite.cli import main
 
 TINY = ["--preset", "quick", "--updates", "200", "--eval-every", "100", "--eval-paths", "2"]
@@ -313,7 +313,7 @@ def test_resume_falls_back_to_the_previous_checkpoint(finished_run, run, capsys)
     # Training is deterministic: the redone checkpoint gives the same metrics row.
     metrics = f"{RUN}/metrics.csv"
     assert (run / metrics).read_text() == (finished_run / metrics).read_text()
-    assert X.read_metrics(run / metrics)[-1]["updates"] == 200
+    assert experiments.read_metrics(run / metrics)[-1]["updates"] == 200
 
 
 def test_when_no_checkpoint_loads_the_stated_remedy_works(finished_run, run, capsys):
@@ -371,7 +371,7 @@ def test_a_second_process_on_the_same_run_is_refused(run, capsys):
             sys.executable,
             "-c",
             "import sys, time\n"
-            "from revo_lite.core.files import run_lock\n"
+            "from revo_lite.experiments.rundir import run_lock\n"
             "with run_lock(sys.argv[1]):\n"
             "    print('locked', flush=True)\n"
             "    time.sleep(60)\n",
@@ -441,7 +441,7 @@ def test_json_files_are_strict_json(run):
     assert main(["evaluate", str(run), "--episodes", "1"]) == 0
     result = json.loads((run / "evaluation.json").read_text(), parse_constant=refuse)
     assert result["revo+a"]["p_value"] is None
-    X.write_json(run / "x.json", {"a": [math.nan, math.inf, 1.5]})
+    experiments.write_json(run / "x.json", {"a": [math.nan, math.inf, 1.5]})
     assert json.loads((run / "x.json").read_text(), parse_constant=refuse) == {
         "a": [None, None, 1.5]
     }

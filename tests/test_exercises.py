@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from revo_lite.teaching import exercises as E
+from revo_lite.teaching import exercises
 
 SOLUTIONS = Path(__file__).parents[1] / "notebooks" / "exercises" / "solutions.py"
 
@@ -54,7 +54,7 @@ CASES = [
     "name, solution, wrong", CASES, ids=[f"{c[0]}-{i}" for i, c in enumerate(CASES)]
 )
 def test_checker_accepts_the_solution_and_rejects_a_wrong_answer(name, solution, wrong, capsys):
-    checker = E.ALL_CHECKERS[name]
+    checker = exercises.ALL_CHECKERS[name]
     assert checker(solution) is True
     assert "[PASS]" in capsys.readouterr().out
     assert checker(wrong) is False
@@ -66,10 +66,10 @@ def test_a_stub_is_reported_as_not_implemented(capsys):
     def stub(*args):
         raise NotImplementedError
 
-    for checker in E.ALL_CHECKERS.values():
+    for checker in exercises.ALL_CHECKERS.values():
         assert checker(stub) is False
-    assert capsys.readouterr().out.count("not implemented") == len(E.ALL_CHECKERS)
+    assert capsys.readouterr().out.count("not implemented") == len(exercises.ALL_CHECKERS)
 
 
 def test_there_are_at_least_six_exercises():
-    assert len(E.ALL_CHECKERS) >= 6
+    assert len(exercises.ALL_CHECKERS) >= 6

@@ -6,7 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from revo_lite import experiments as X
+from revo_lite import experiments
 from revo_lite.cli import main
 from revo_lite.ddpg import DDPG
 from revo_lite.experiments.runner import reproduce
@@ -34,7 +34,7 @@ def test_tiny_training_run_through_the_cli(tmp_path, capsys):
     meta = json.loads((out / "config.json").read_text())
     assert meta["version"] and meta["git_commit"]
     metrics = out / "runs" / "revo+a_seed0" / "metrics.csv"
-    rows = X.read_metrics(metrics)
+    rows = experiments.read_metrics(metrics)
     assert [r["updates"] for r in rows] == [0, 100, 200]
     # The untrained REVO+A agent (outputs ~ +-3e-3) drives like VOD.
     assert rows[0]["norm_speed"] == pytest.approx(1.0, abs=0.01)
@@ -64,7 +64,7 @@ def test_resume_after_interruption_gives_the_same_metrics(tmp_path, monkeypatch)
     monkeypatch.setattr(DDPG, "save", save_then_die)
     assert train(tmp_path / "b") == 130
     monkeypatch.setattr(DDPG, "save", original)
-    partial = X.read_metrics(tmp_path / "b" / "runs" / "revo+a_seed0" / "metrics.csv")
+    partial = experiments.read_metrics(tmp_path / "b" / "runs" / "revo+a_seed0" / "metrics.csv")
     assert [r["updates"] for r in partial] == [0, 100]
     assert train(tmp_path / "b") == 2  # unfinished: needs --resume
     assert train(tmp_path / "b", "--resume") == 0
@@ -123,7 +123,7 @@ def test_best_checkpoint_prefers_fast_among_safe():
         ],
         1: [{"updates": 100, "norm_speed": 1.1, "failure_rate": 0.01}],
     }
-    assert X.best_checkpoint(rows) == (1, 100)
+    assert experiments.best_checkpoint(rows) == (1, 100)
 
 
 def test_best_checkpoint_counts_one_failure_in_100_as_1_percent():
@@ -136,12 +136,12 @@ def test_best_checkpoint_counts_one_failure_in_100_as_1_percent():
         ]
     }
     assert 1 - 99 / 100 > 0.01  # the float trap itself
-    assert X.best_checkpoint(rows) == (0, 5)
+    assert experiments.best_checkpoint(rows) == (0, 5)
 
 
 def test_tiny_reproduce_writes_every_result(tmp_path):
     cfg = replace(
-        X.ExperimentConfig.quick(),
+        experiments.ExperimentConfig.quick(),
         methods=("revo", "revo+a", "revo+f"),
         seeds=(0,),
         updates=100,
@@ -151,7 +151,7 @@ def test_tiny_reproduce_writes_every_result(tmp_path):
         vod_factor_paths=3,
         final_episodes=3,
         single_path_episodes=(1, 2),
-        ddpg=replace(X.ExperimentConfig.quick().ddpg, warmup_steps=64),
+        ddpg=replace(experiments.ExperimentConfig.quick().ddpg, warmup_steps=64),
     )
     out = reproduce(tmp_path / "r", cfg, jobs=2, progress=False)
     for name in (
@@ -170,7 +170,7 @@ def test_tiny_reproduce_writes_every_result(tmp_path):
         "fig9_single_path",
     ):
         assert (out / "figures" / f"{fig}.png").exists(), fig
-    final = X.read_json(out / "final.json")
+    final = experiments.read_json(out / "final.json")
     assert set(final) >= {"vod", "revo", "revo+a", "revo+f"}
     assert 0.0 <= final["revo+a"]["failure_rate"] <= 1.0
     summary = (out / "summary.md").read_text()

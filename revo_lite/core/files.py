@@ -1,43 +1,28 @@
-"""Run directories on disk: atomic writes, strict JSON, the metrics CSV, locks, config checks.
+"""Files of a run directory: atomic writes and checked reads (JSON, torch), one error type.
 
-Writing. Every file of a run directory is written through `atomic_write` (a temp file
+Writing. Every file revo_lite writes goes through `atomic_write` (a temp file
 ``.<name>-<random>.tmp`` in the same folder, then `os.replace`), so a killed process
 leaves either the old or the new file, never half of one. Temp files are created with
 mode 0666 minus the umask, like any file `open()` creates (`tempfile.mkstemp` would make
 them 0600, and the course folder unreadable to the group). A process killed while
-writing leaves its temp file behind; `run_lock` removes such files when the next process
-takes over the directory.
+writing leaves its temp file behind; `revo_lite.experiments.rundir.run_lock` removes such
+files when the next process takes over the directory.
 
 Reading. Files can still be damaged from outside (a full disk, a copy cut short, an
 editor). Every reader here checks what it reads and raises `RunFileError` - a
 `ValueError` naming the file and what to do about it - which the command line prints as
 its one-line error. Nothing else in the package needs to know how files break.
-
-Locking. `run_lock` takes an exclusive `fcntl.flock` on ``<run dir>/.lock`` (Linux and
-macOS; the lock goes away with the process, even after kill -9), so a second process
-writing the same run directory is refused instead of interleaving with the first. (On
-Windows there is no flock: there the directory is not locked.) flock is advisory and
-unreliable on some network file systems; run directories belong on a local disk.
 """
 
 from __future__ import annotations
 
-import contextlib
-import csv
-import io
 import json
 import math
 import os
 import secrets
-import subprocess
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path as FsPath
 from typing import IO
-
-try:
-    import fcntl
-except ImportError:  # Windows: no flock; run directories are then not locked
-    fcntl = None
 
 
 class RunFileError(ValueError):
@@ -150,73 +135,6 @@ def is_stale_temp_file(name: str) -> bool:
     return (name.startswith(".") and name.endswith(TEMP_SUFFIX)) or name.endswith(".tmp.png")
 
 
-def remove_stale_temp_files(root: FsPath) -> list[FsPath]:
-    """Delete the temp files that killed processes left under `root`; returns them.
-
-    Call only while holding `run_lock(root)`: then no other process is writing there.
-    Sub-folders with a lock of their own (e.g. the demo's REVO+A run) are left to it."""
-    removed = []
-    for folder, subdirs, files in os.walk(root):
-        subdirs[:] = [d for d in subdirs if not (FsPath(folder, d) / LOCK_NAME).exists()]
-        for name in files:
-            if is_stale_temp_file(name):
-                (FsPath(folder) / name).unlink(missing_ok=True)
-                removed.append(FsPath(folder) / name)
-    return removed
-
-
-# ---------------------------------------------------------------------------
-# Locking
-# ---------------------------------------------------------------------------
-
-LOCK_NAME = ".lock"
-_held: dict[str, list] = {}  # real path of a locked run dir -> [lock file, depth]
-
-
-@contextlib.contextmanager
-def run_lock(out: FsPath) -> Iterator[FsPath]:
-    """Hold the run directory `out` exclusively (creating it); refuse if another process does.
-
-    Re-entrant within a process (`train` writes its report under the lock it holds). On
-    first entry, removes the temp files of killed processes. The lock is an `fcntl.flock`
-    on ``out/.lock``: the kernel drops it when the holder exits, however it exits, so a
-    stale lock file never blocks anybody. Worker processes forked by the holder share it."""
-    out = ensure_dir(out)
-    key = os.path.realpath(out)
-    if key in _held:
-        _held[key][1] += 1
-        try:
-            yield out
-        finally:
-            _held[key][1] -= 1
-        return
-    try:
-        f = open(out / LOCK_NAME, "a+")  # held open for the whole block
-    except OSError as exc:
-        raise RunFileError(f"cannot write in {out}: {exc.strerror}") from None
-    try:
-        if fcntl is not None:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        f.seek(0)
-        holder = f.read().strip() or "unknown"
-        f.close()
-        raise RunFileError(
-            f"{out} is in use by another revo-lite process (pid {holder}); "
-            "wait for it to finish, or choose another --out"
-        ) from None
-    try:
-        f.truncate(0)
-        f.write(f"{os.getpid()}\n")
-        f.flush()
-        remove_stale_temp_files(out)
-        _held[key] = [f, 1]
-        yield out
-    finally:
-        _held.pop(key, None)
-        f.close()  # releases the flock
-
-
 # ---------------------------------------------------------------------------
 # JSON
 # ---------------------------------------------------------------------------
@@ -265,52 +183,6 @@ def read_json(path: FsPath, keys: tuple[str, ...] = ()):
 
 
 # ---------------------------------------------------------------------------
-# The metrics CSV
-# ---------------------------------------------------------------------------
-
-METRIC_FIELDS = ("updates", "avg_speed", "norm_speed", "failure_rate", "failures", "return")
-FLOAT_FIELDS = ("avg_speed", "norm_speed", "failure_rate", "return")
-
-
-def read_metrics(path: FsPath) -> list[dict]:
-    """The rows of a metrics.csv (numbers converted); [] if there is no such file."""
-    path = FsPath(path)
-    try:
-        text = path.read_bytes().decode()
-    except FileNotFoundError:
-        return []
-    except UnicodeDecodeError:
-        raise damaged(path, "not text") from None
-    # write_metrics ends every file with a newline: without it the last row was cut short.
-    if not text.endswith("\n"):
-        raise damaged(path, "its last line is incomplete" if text else "empty, not even a header")
-    reader = csv.DictReader(io.StringIO(text))
-    if tuple(reader.fieldnames or ()) != METRIC_FIELDS:
-        raise damaged(path, f"its first line is not the header {','.join(METRIC_FIELDS)}")
-    rows = []
-    for line, r in enumerate(reader, start=2):
-        try:
-            if None in r or None in r.values():  # too many or too few fields
-                raise ValueError
-            r["updates"] = int(r["updates"])
-            for k in FLOAT_FIELDS:
-                r[k] = float(r[k])
-        except ValueError:
-            raise damaged(path, f"line {line} is not a row of numbers") from None
-        rows.append(r)
-    return rows
-
-
-def write_metrics(path: FsPath, rows: list[dict]) -> None:
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=METRIC_FIELDS, lineterminator="\n")
-    writer.writeheader()
-    for r in rows:
-        writer.writerow({k: r[k] for k in METRIC_FIELDS})
-    atomic_write_text(path, buf.getvalue())
-
-
-# ---------------------------------------------------------------------------
 # Torch files
 # ---------------------------------------------------------------------------
 
@@ -338,103 +210,3 @@ def load_torch(path: FsPath, use: Callable | None = None):
         return use(value)
     except (KeyError, TypeError, ValueError, AttributeError, RuntimeError, IndexError):
         raise damaged(path, "not what this run saved there") from None
-
-
-# ---------------------------------------------------------------------------
-# Run directories
-# ---------------------------------------------------------------------------
-
-
-def git_commit() -> str:
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            capture_output=True,
-            text=True,
-            timeout=5,
-            cwd=FsPath(__file__).parent,
-        )
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
-
-def check_run_dir(out: FsPath) -> FsPath:
-    """`out` must be an existing run directory (for commands that read one)."""
-    out = FsPath(out)
-    if not out.exists():
-        raise RunFileError(f"{out} does not exist")
-    if not out.is_dir():
-        raise RunFileError(f"{out} is a file, not a run directory")
-    if not (out / "config.json").exists():
-        raise RunFileError(f"{out} is not a revo_lite run directory (no config.json)")
-    return out
-
-
-def read_run_meta(out: FsPath) -> dict:
-    """config.json of run directory `out`: {"config": dict, "version": str, "git_commit": str}."""
-    path = FsPath(out) / "config.json"
-    meta = read_json(path, keys=("config", "version", "git_commit"))
-    if not isinstance(meta["config"], dict):
-        raise damaged(path, "its config is not an object")
-    return meta
-
-
-def read_run_config(out: FsPath, parse: Callable[[dict], object]):
-    """`parse` (e.g. ExperimentConfig.from_dict) of the config in `out`/config.json; what
-    it cannot parse is a damaged config.json."""
-    path = FsPath(out) / "config.json"
-    config = read_run_meta(out)["config"]
-    try:
-        return parse(config)
-    except KeyError as exc:
-        raise damaged(path, f"its config has no {exc}") from None
-    except (TypeError, ValueError, AttributeError) as exc:
-        raise damaged(path, f"its config is wrong: {exc}") from None
-
-
-def _foreign_entries(out: FsPath) -> list[str]:
-    """What is in `out` besides our lock and temp files."""
-    return [p.name for p in out.iterdir() if p.name != LOCK_NAME and not is_stale_temp_file(p.name)]
-
-
-@contextlib.contextmanager
-def open_run_dir(
-    out: FsPath, config: dict, resume: bool, parse: Callable[[dict], object] | None = None
-) -> Iterator[FsPath]:
-    """Hold run directory `out` for writing: create it with config.json, or check that the
-    existing one holds the same config (and is finished, or `resume` is set). With `parse`,
-    a stored config that `parse` refuses is reported as damaged, not as different.
-
-    Everything is checked before anything is written; then the directory is locked
-    (`run_lock`) for the whole block."""
-    out = FsPath(out)
-    if out.exists() and not out.is_dir():
-        raise RunFileError(f"{out} is a file, not a folder; choose another --out")
-    if out.is_dir() and not (out / "config.json").exists() and _foreign_entries(out):
-        raise RunFileError(
-            f"{out} exists and is not a revo_lite run directory (no config.json); "
-            "choose another --out"
-        )
-    with run_lock(out):
-        if (out / "config.json").exists():
-            if parse is not None:
-                read_run_config(out, parse)
-            if read_run_meta(out)["config"] != config:
-                raise RunFileError(f"{out} holds a different configuration; choose another --out")
-            if not resume and not (out / "done").exists():
-                raise RunFileError(f"{out} holds an unfinished run; pass --resume to continue it")
-        else:
-            from revo_lite import __version__  # here: runfiles is imported by the package
-
-            meta = {"config": config, "version": __version__, "git_commit": git_commit()}
-            write_json(out / "config.json", meta)
-        yield out
-
-
-def prepare_dir(
-    out: FsPath, config: dict, resume: bool, parse: Callable[[dict], object] | None = None
-) -> None:
-    """`open_run_dir` without holding the lock afterwards (for scripts and notebooks)."""
-    with open_run_dir(out, config, resume, parse):
-        pass

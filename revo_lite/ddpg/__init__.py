@@ -1,4 +1,108 @@
-"""DDPG from scratch."""
+"""DDPG, from scratch: Deep Deterministic Policy Gradient (Lillicrap et al. 2015).
 
-from revo_lite.ddpg.agent import *  # noqa: F403
-from revo_lite.ddpg.agent import __all__  # noqa: F401
+Reference: T. P. Lillicrap, J. J. Hunt, A. Pritzel, N. Heess, T. Erez, Y. Tassa, D. Silver,
+D. Wierstra, "Continuous control with deep reinforcement learning", arXiv:1509.02971.
+
+Usage::
+
+    env = gymnasium.make("Pendulum-v1")
+    agent = DDPG.from_env(env, DDPGConfig.rl_zoo_pendulum(), seed=0)
+    history = train(env, agent, total_updates=10_000)   # 10k warm-up steps + 10k updates
+    print(evaluate(gymnasium.make("Pendulum-v1"), agent, n_episodes=10))
+    agent.save("ddpg.pt");  agent = DDPG.load("ddpg.pt")
+
+Read in this order: ``config.py`` (``DDPGConfig`` and presets), ``parts.py`` (networks,
+``ReplayBuffer``, ``OUNoise`` / ``GaussianNoise``, ``critic_target``, ``soft_update``,
+``TrainState``), ``agent.py`` (the agent: ``act``, ``update``, ``save`` / ``load``), then
+``training.py`` (``train``: Algorithm 1 as one loop; ``evaluate``). Everything is importable
+from here. This layer uses nothing of the vehicle: it learns on any Gymnasium env with a
+1-D Box observation and a Box action (lesson 03 trains it on Pendulum-v1).
+
+Algorithm 1 of the paper (the tags [1]..[15] are repeated in the code):
+
+    [1]  randomly initialise critic Q(s, a | theta_Q) and actor mu(s | theta_mu)
+    [2]  initialise target networks Q', mu' with theta_Q' <- theta_Q, theta_mu' <- theta_mu
+    [3]  initialise replay buffer R
+    [4]  for episode = 1..M:
+    [5]      initialise a random process N for action exploration
+    [6]      receive initial observation s_1
+    [7]      for t = 1..T:
+    [8]          select a_t = mu(s_t | theta_mu) + N_t   (current policy + exploration noise)
+    [9]          execute a_t, observe reward r_t and new state s_{t+1}
+    [10]         store transition (s_t, a_t, r_t, s_{t+1}) in R
+    [11]         sample a random minibatch of N transitions (s_i, a_i, r_i, s_{i+1}) from R
+    [12]         set y_i = r_i + gamma Q'(s_{i+1}, mu'(s_{i+1} | theta_mu') | theta_Q')
+    [13]         update the critic by minimising L = 1/N sum_i (y_i - Q(s_i, a_i | theta_Q))^2
+    [14]         update the actor with the sampled policy gradient
+                     grad_theta_mu J ~ 1/N sum_i grad_a Q(s, a | theta_Q)|_{s=s_i, a=mu(s_i)}
+                                                 grad_theta_mu mu(s | theta_mu)|_{s_i}
+    [15]         update the targets: theta_Q' <- tau theta_Q + (1 - tau) theta_Q'
+                                     theta_mu' <- tau theta_mu + (1 - tau) theta_mu'
+
+What this implementation adds, and why:
+
+* [12] uses y_i = r_i + gamma (1 - terminated_i) Q'(...): no bootstrap from a terminal state,
+  but *do* bootstrap through a time-limit truncation (gymnasium's ``truncated``), which
+  ends the episode without ending the task. The buffer stores ``terminated`` only.
+* [8] acts in unit space [-1, 1]^act_dim (tanh actor, noise, clipping) and maps affinely onto
+  the env's ``Box(low, high)``, so every action sent to the env is inside the action space.
+* A warm-up of ``config.warmup_steps`` env steps with uniform random actions (or a given
+  ``warmup_policy``, e.g. a prior controller) and no updates; then ``updates_per_step``
+  repetitions of [11]-[15] after every env step.
+* Optional TD3 remedies (Fujimoto et al. 2018), each a ``DDPGConfig`` field, all off in the
+  ``paper`` preset: ``twin_critics`` (clipped double Q in [12]), ``target_noise`` (target
+  policy smoothing in [12]) and ``policy_delay`` ([14]-[15] every k-th update);
+  ``DDPGConfig.with_td3()`` switches on all three. Why they matter for the vehicle:
+  docs/results.md, "Ablations".
+* Two more options, also off in the presets: ``noise_decay_updates`` anneals the
+  exploration noise in [8], and ``policy_average_tau`` keeps a Polyak average mu_avg of
+  the actor (one more soft update after [15]) that ``act(explore=False)`` uses; training
+  itself is bitwise unchanged by the average.
+* Each env episode is reset with a seed drawn from the agent's RNG. Together with one numpy
+  Generator for all randomness (noise, sampling, warm-up actions) and seeded initialisation,
+  this makes a run bitwise reproducible on CPU, and lets a checkpoint resume mid-episode: the
+  env is brought back by resetting with the episode's seed and replaying its actions
+  (this needs an env that is deterministic given its reset seed; ``train`` checks it).
+"""
+
+from revo_lite.ddpg.agent import DDPG
+from revo_lite.ddpg.config import DDPGConfig
+from revo_lite.ddpg.parts import (
+    Actor,
+    Batch,
+    Critic,
+    GaussianNoise,
+    OUNoise,
+    ReplayBuffer,
+    TrainState,
+    critic_target,
+    soft_update,
+)
+from revo_lite.ddpg.training import (
+    evaluate,
+    flush_denormals,
+    owed_updates,
+    schedule_updates,
+    select_action,
+    train,
+)
+
+__all__ = [
+    "Actor",
+    "Batch",
+    "Critic",
+    "DDPG",
+    "DDPGConfig",
+    "GaussianNoise",
+    "OUNoise",
+    "ReplayBuffer",
+    "TrainState",
+    "critic_target",
+    "evaluate",
+    "flush_denormals",
+    "owed_updates",
+    "schedule_updates",
+    "select_action",
+    "soft_update",
+    "train",
+]

@@ -1,66 +1,7 @@
-"""DDPG, from scratch: Deep Deterministic Policy Gradient (Lillicrap et al. 2015).
+"""The DDPG agent: actor, critic, their targets, optimisers, replay buffer and noise.
 
-Reference: T. P. Lillicrap, J. J. Hunt, A. Pritzel, N. Heess, T. Erez, Y. Tassa, D. Silver,
-D. Wierstra, "Continuous control with deep reinforcement learning", arXiv:1509.02971.
-
-Usage::
-
-    env = gymnasium.make("Pendulum-v1")
-    agent = DDPG.from_env(env, DDPGConfig.rl_zoo_pendulum(), seed=0)
-    history = train(env, agent, total_updates=10_000)   # 10k warm-up steps + 10k updates
-    print(evaluate(gymnasium.make("Pendulum-v1"), agent, n_episodes=10))
-    agent.save("ddpg.pt");  agent = DDPG.load("ddpg.pt")
-
-Read in this order: ``ddpg_config.py`` (``DDPGConfig`` and presets), ``ddpg_parts.py``
-(networks, ``ReplayBuffer``, ``OUNoise`` / ``GaussianNoise``, ``critic_target``,
-``soft_update``), this file (the agent: ``act``, ``update``, ``save`` / ``load``), then
-``ddpg_train.py`` (``train``, ``evaluate``, ``TrainState``). Everything is importable from here.
-
-Algorithm 1 of the paper (the tags [1]..[15] are repeated in the code):
-
-    [1]  randomly initialise critic Q(s, a | theta_Q) and actor mu(s | theta_mu)
-    [2]  initialise target networks Q', mu' with theta_Q' <- theta_Q, theta_mu' <- theta_mu
-    [3]  initialise replay buffer R
-    [4]  for episode = 1..M:
-    [5]      initialise a random process N for action exploration
-    [6]      receive initial observation s_1
-    [7]      for t = 1..T:
-    [8]          select a_t = mu(s_t | theta_mu) + N_t   (current policy + exploration noise)
-    [9]          execute a_t, observe reward r_t and new state s_{t+1}
-    [10]         store transition (s_t, a_t, r_t, s_{t+1}) in R
-    [11]         sample a random minibatch of N transitions (s_i, a_i, r_i, s_{i+1}) from R
-    [12]         set y_i = r_i + gamma Q'(s_{i+1}, mu'(s_{i+1} | theta_mu') | theta_Q')
-    [13]         update the critic by minimising L = 1/N sum_i (y_i - Q(s_i, a_i | theta_Q))^2
-    [14]         update the actor with the sampled policy gradient
-                     grad_theta_mu J ~ 1/N sum_i grad_a Q(s, a | theta_Q)|_{s=s_i, a=mu(s_i)}
-                                                 grad_theta_mu mu(s | theta_mu)|_{s_i}
-    [15]         update the targets: theta_Q' <- tau theta_Q + (1 - tau) theta_Q'
-                                     theta_mu' <- tau theta_mu + (1 - tau) theta_mu'
-
-What this implementation adds, and why:
-
-* [12] uses y_i = r_i + gamma (1 - terminated_i) Q'(...): no bootstrap from a terminal state,
-  but *do* bootstrap through a time-limit truncation (gymnasium's ``truncated``), which
-  ends the episode without ending the task. The buffer stores ``terminated`` only.
-* [8] acts in unit space [-1, 1]^act_dim (tanh actor, noise, clipping) and maps affinely onto
-  the env's ``Box(low, high)``, so every action sent to the env is inside the action space.
-* A warm-up of ``config.warmup_steps`` env steps with uniform random actions (or a given
-  ``warmup_policy``, e.g. a prior controller) and no updates; then ``updates_per_step``
-  repetitions of [11]-[15] after every env step.
-* Optional TD3 remedies (Fujimoto et al. 2018), each a ``DDPGConfig`` field, all off in the
-  ``paper`` preset: ``twin_critics`` (clipped double Q in [12]), ``target_noise`` (target
-  policy smoothing in [12]) and ``policy_delay`` ([14]-[15] every k-th update);
-  ``DDPGConfig.with_td3()`` switches on all three. Why they matter for the vehicle:
-  docs/results.md, "Ablations".
-* Two more options, also off in the presets: ``noise_decay_updates`` anneals the
-  exploration noise in [8], and ``policy_average_tau`` keeps a Polyak average mu_avg of
-  the actor (one more soft update after [15]) that ``act(explore=False)`` uses; training
-  itself is bitwise unchanged by the average.
-* Each env episode is reset with a seed drawn from the agent's RNG. Together with one numpy
-  Generator for all randomness (noise, sampling, warm-up actions) and seeded initialisation,
-  this makes a run bitwise reproducible on CPU, and lets a checkpoint resume mid-episode: the
-  env is brought back by resetting with the episode's seed and replaying its actions
-  (this needs an env that is deterministic given its reset seed; ``train`` checks it).
+Lines [1]-[3] of Algorithm 1 (see ``revo_lite.ddpg``) are in ``DDPG.__init__``, [8] in
+``act`` and [11]-[15] in ``update``; the loop around them is ``revo_lite.ddpg.training``.
 
 Checkpoints (``agent.save`` / ``DDPG.load``) hold *everything*: config, the four networks,
 both Adam states, the update count, the numpy RNG state, the OU state, the whole replay
@@ -69,22 +10,6 @@ still owed to the current env step, current observation, episode seed and action
 episode return so far, and the recorded history of returns and losses). So
 ``train(N)`` == ``train(N/2); save; load; train(N)`` bitwise. A 1e6-transition buffer with
 small observations is a few tens of MB on disk.
-
-Denormals: ``train`` flushes denormal floats to zero while it runs (``flush_denormals``,
-``torch.set_flush_denormal``; switched off again on return). Without it,
-critic weights fed only by dead ReLU units (whose one gradient is the weight decay) and
-Adam's first moments decay to denormal floats, on which the CPU is ~100x slower: with the
-paper preset on the vehicle env, 44 % of the critic's weights were denormal after 2,000
-updates and an update had slowed from 4 ms to 49 ms.
-
-Threads: ``train`` calls ``torch.set_num_threads(config.torch_threads)``, default 1 (a
-process-wide setting; ``None`` leaves torch's choice alone). Measured on the 2-core course
-machine (benchmarks/bench_ddpg_update.py), ms per update with 1 / 2 threads on an idle second
-core: quick 1.25 / 1.36, paper 3.3 / 2.8, rl_zoo_pendulum (batch 256) 7.2 / 5.2. But when the
-other core is busy (a second seed, a notebook, another user) 2 threads collapse to 100-160 ms
-per update, as torch's worker threads wait for a descheduled peer; 1 thread never did. So 1
-thread: at most ~30 % slower in the best case, never catastrophically slow, and two runs in
-parallel use both cores fully.
 """
 
 from __future__ import annotations
@@ -105,24 +30,10 @@ from revo_lite.ddpg.parts import (
     GaussianNoise,
     OUNoise,
     ReplayBuffer,
+    TrainState,
     critic_target,
     soft_update,
 )
-from revo_lite.ddpg.training import TrainState, evaluate, train  # the training loop
-
-__all__ = [
-    "Batch",
-    "DDPG",
-    "DDPGConfig",
-    "GaussianNoise",
-    "OUNoise",
-    "ReplayBuffer",
-    "TrainState",
-    "critic_target",
-    "evaluate",
-    "soft_update",
-    "train",
-]
 
 CHECKPOINT_FORMAT = "revo_lite.ddpg/1"
 _NETS = ("actor", "critic", "actor_targ", "critic_targ")

@@ -84,7 +84,9 @@ class DDPGConfig:
     warmup_steps: int = 0  # first env steps with random (or prior) actions and no updates
     updates_per_step: int = 2  # network updates after each env step once warm-up is over
     eval_every: int = 5000  # updates between two calls of train()'s callback
-    torch_threads: int | None = 1  # torch.set_num_threads() in train(); None: leave (see ddpg.py)
+    torch_threads: int | None = (
+        1  # torch.set_num_threads() in train(); None: leave (docs/benchmarks.md)
+    )
 
     def __post_init__(self) -> None:
         # Validate here so that a typo fails at construction, not an hour into training.

@@ -1,92 +1,40 @@
-"""The DDPG training loop (Algorithm 1 of Lillicrap et al. 2015, see ``revo_lite.ddpg``).
+"""The DDPG training loop: Algorithm 1 of Lillicrap et al. 2015 (listed in ``revo_lite.ddpg``).
 
 ``train`` runs env steps and network updates, synchronised: after a warm-up of
 ``config.warmup_steps`` env steps with random (or prior) actions, every env step is followed
-by ``config.updates_per_step`` updates. ``TrainState`` is everything the loop needs to
-continue exactly where it stopped; it lives in ``agent.train_state`` and is saved with the
-agent. ``evaluate`` runs the deterministic policy.
+by ``config.updates_per_step`` updates. The loop body is Algorithm 1's lines [7]-[15] in
+order; what is only there to stop and resume exactly (``TrainState``, saved with the agent)
+is marked *bookkeeping* and kept out of the algorithm's lines. ``select_action``,
+``schedule_updates`` and ``owed_updates`` are shared with the N-vehicle loop
+(``revo_lite.experiments.batch_train``). ``evaluate`` runs the deterministic policy.
+
+Two process-wide settings while ``train`` runs: denormal floats are flushed to zero
+(``flush_denormals``), and torch uses ``config.torch_threads`` threads (default 1). Both are
+about speed only; the measurements behind them are in docs/benchmarks.md ("DDPG update").
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from contextlib import contextmanager
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import gymnasium as gym
 import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-if TYPE_CHECKING:  # only for type hints: ddpg.py imports this module
-    from revo_lite.ddpg import DDPG
+from revo_lite.ddpg.agent import DDPG
+from revo_lite.ddpg.parts import TrainState
 
-
-@dataclass
-class TrainState:
-    """Where the training loop is: all it needs to continue exactly (saved in checkpoints)."""
-
-    env_steps: int = 0  # env steps taken so far, warm-up included
-    pending_updates: int = 0  # updates still owed to the last env step (> 0 only mid-step)
-    obs: np.ndarray | None = None  # current observation s_t; None before the first episode
-    episode_seed: int = 0  # seed of env.reset() for the current episode
-    episode_actions: list = field(default_factory=list)  # env actions of the current episode
-    episode_return: float = 0.0  # sum of rewards of the current episode so far
-    episode_returns: list = field(default_factory=list)  # returns of finished episodes
-    episode_lengths: list = field(default_factory=list)  # lengths of finished episodes
-    critic_losses: list = field(default_factory=list)  # critic loss of every update
-    actor_losses: list = field(default_factory=list)  # actor loss of every update
-
-    def history(self) -> dict[str, list]:
-        """The training curve: copies of the recorded lists."""
-        return {
-            "episode_returns": list(self.episode_returns),
-            "episode_lengths": list(self.episode_lengths),
-            "critic_loss": list(self.critic_losses),
-            "actor_loss": list(self.actor_losses),
-        }
-
-    def state_dict(self, act_dim: int, action_dtype: np.dtype) -> dict:
-        """Tensors and plain values only, so that ``torch.load(weights_only=True)`` can read it."""
-        actions = np.asarray(self.episode_actions, dtype=action_dtype).reshape(-1, act_dim)
-        return {
-            "env_steps": self.env_steps,
-            "pending_updates": self.pending_updates,
-            "obs": None if self.obs is None else torch.from_numpy(np.array(self.obs)),
-            "episode_seed": self.episode_seed,
-            "episode_actions": torch.from_numpy(actions),
-            "episode_return": self.episode_return,
-            "episode_returns": list(self.episode_returns),
-            "episode_lengths": list(self.episode_lengths),
-            "critic_losses": torch.tensor(self.critic_losses, dtype=torch.float64),
-            "actor_losses": torch.tensor(self.actor_losses, dtype=torch.float64),
-        }
-
-    @classmethod
-    def from_state_dict(cls, s: dict) -> TrainState:
-        return cls(
-            env_steps=s["env_steps"],
-            pending_updates=s["pending_updates"],
-            obs=None if s["obs"] is None else s["obs"].numpy(),
-            episode_seed=s["episode_seed"],
-            episode_actions=list(s["episode_actions"].numpy()),
-            episode_return=s["episode_return"],
-            episode_returns=list(s["episode_returns"]),
-            episode_lengths=list(s["episode_lengths"]),
-            critic_losses=s["critic_losses"].tolist(),
-            actor_losses=s["actor_losses"].tolist(),
-        )
+Callback = Callable[[DDPG, int], None]  # callback(agent, n_updates), every eval_every updates
 
 
 @contextmanager
 def flush_denormals():
     """Flush denormal floats (|x| < 1.2e-38) to zero inside the block, then restore IEEE.
 
-    Critic weights fed only by dead ReLU units (their one gradient is the L2 weight decay)
-    and Adam's first moments decay into that range, where x86 arithmetic is ~100x slower:
-    with the paper preset on the vehicle env, 44 % of the critic's weights were denormal
-    after 2000 updates and an update had slowed from 4 ms to 49 ms. The setting is
+    Critic weights fed only by dead ReLU units and Adam's first moments decay into that
+    range, where x86 arithmetic is about 100x slower (docs/benchmarks.md). The setting is
     process-wide, hence switched off again on the way out (other code, e.g. hypothesis,
     needs IEEE subnormals); it changes only values below 1.2e-38.
     """
@@ -118,12 +66,52 @@ def _replay_episode(env: gym.Env, st: TrainState) -> np.ndarray:
     return obs
 
 
+def select_action(agent: DDPG, obs: np.ndarray, warmup_policy=None) -> np.ndarray:
+    """[8] a_t = mu(s_t) + N_t; during the warm-up uniform random actions, or those of
+    ``warmup_policy`` (a prior controller), clipped to the action box. ``obs`` is one
+    observation (obs_dim,) or a batch (N, obs_dim)."""
+    if agent.train_state.env_steps >= agent.config.warmup_steps:
+        return agent.act(obs, explore=True)
+    batch_shape = np.shape(obs)[:-1]
+    if warmup_policy is None:
+        if not batch_shape:
+            return agent.random_action()
+        return np.stack([agent.random_action() for _ in range(batch_shape[0])])
+    action = np.clip(warmup_policy(obs), agent.action_low, agent.action_high)
+    return action.astype(agent.action_low.dtype).reshape(batch_shape + (-1,))
+
+
+def schedule_updates(agent: DDPG) -> None:
+    """After an env step: owe ``updates_per_step`` updates once the warm-up is over and the
+    buffer holds a minibatch (bookkeeping: the count survives a checkpoint mid-step)."""
+    cfg, st = agent.config, agent.train_state
+    if st.env_steps >= cfg.warmup_steps and len(agent.buffer) >= cfg.batch_size:
+        st.pending_updates = cfg.updates_per_step
+
+
+def owed_updates(
+    agent: DDPG, total_updates: int, callback: Callback | None = None, bar=None
+) -> None:
+    """[11]-[15] as often as the last env step still owes, never beyond ``total_updates``;
+    ``callback(agent, n_updates)`` after every ``eval_every``-th update."""
+    st = agent.train_state
+    while st.pending_updates > 0 and agent.n_updates < total_updates:
+        losses = agent.update()  # [11]-[15]
+        st.pending_updates -= 1
+        st.critic_losses.append(losses["critic_loss"])
+        st.actor_losses.append(losses["actor_loss"])
+        if bar is not None:
+            bar.update(1)
+        if callback is not None and agent.n_updates % agent.config.eval_every == 0:
+            callback(agent, agent.n_updates)
+
+
 def train(
     env: gym.Env,
     agent: DDPG,
     total_updates: int,
     *,
-    callback: Callable[[DDPG, int], None] | None = None,
+    callback: Callback | None = None,
     warmup_policy: Callable[[np.ndarray], np.ndarray] | None = None,
     progress: bool = False,
 ) -> dict[str, list]:
@@ -141,50 +129,31 @@ def train(
     """
     cfg, st = agent.config, agent.train_state
     if cfg.torch_threads is not None:
-        torch.set_num_threads(cfg.torch_threads)
-    with flush_denormals():  # see flush_denormals
-        # [4]-[6] put env in the loop's current state: a new episode, or the one we stopped in.
+        torch.set_num_threads(cfg.torch_threads)  # default 1: see docs/benchmarks.md
+    with flush_denormals():
+        # [4]-[6] a new episode; bookkeeping: or the episode a checkpoint stopped in
         obs = _start_episode(env, agent) if st.obs is None else _replay_episode(env, st)
         bar = tqdm(total=total_updates, initial=agent.n_updates, disable=not progress, desc="DDPG")
-
         while agent.n_updates < total_updates:  # [7] env steps (episodes restart inside)
-            if st.pending_updates == 0:  # (non-zero only if we stopped between a step's updates)
-                # [8] a_t = mu(s_t) + N_t; random or prior actions during warm-up
-                if st.env_steps < cfg.warmup_steps:
-                    if warmup_policy is None:
-                        action = agent.random_action()
-                    else:  # a prior controller; its actions, too, must stay inside the box
-                        action = np.clip(warmup_policy(obs), agent.action_low, agent.action_high)
-                        action = action.astype(agent.action_low.dtype)
-                else:
-                    action = agent.act(obs, explore=True)
-                # [9] execute a_t, observe r_t and s_{t+1}
-                next_obs, reward, terminated, truncated, _ = env.step(action)
+            if st.pending_updates == 0:  # bookkeeping: > 0 only if we stopped mid-step
+                action = select_action(agent, obs, warmup_policy)  # [8]
+                next_obs, reward, terminated, truncated, _ = env.step(action)  # [9]
                 # [10] store (s_t, a_t, r_t, s_{t+1}, terminated). Only `terminated` stops the
                 # bootstrap in [12]; a time-limit truncation keeps it (see critic_target).
                 agent.buffer.add(obs, agent.env_to_unit(action), reward, next_obs, terminated)
+                obs = next_obs
+                # bookkeeping: where the episode is, for the history and for resuming
                 st.env_steps += 1
                 st.episode_actions.append(action)
                 st.episode_return += float(reward)
-                obs = next_obs
-                if terminated or truncated:  # episode over: record it and start the next [4]-[6]
+                if terminated or truncated:  # episode over: record it, then [4]-[6] again
                     st.episode_returns.append(st.episode_return)
                     st.episode_lengths.append(len(st.episode_actions))
                     bar.set_postfix(episode_return=f"{st.episode_return:.1f}", refresh=False)
                     obs = _start_episode(env, agent)
                 st.obs = obs  # s_t, kept for checkpoints
-                if st.env_steps >= cfg.warmup_steps and len(agent.buffer) >= cfg.batch_size:
-                    st.pending_updates = cfg.updates_per_step  # synchronised with env steps
-
-            # [11]-[15], updates_per_step times per env step
-            while st.pending_updates > 0 and agent.n_updates < total_updates:
-                losses = agent.update()
-                st.pending_updates -= 1
-                st.critic_losses.append(losses["critic_loss"])
-                st.actor_losses.append(losses["actor_loss"])
-                bar.update(1)
-                if callback is not None and agent.n_updates % cfg.eval_every == 0:
-                    callback(agent, agent.n_updates)
+                schedule_updates(agent)
+            owed_updates(agent, total_updates, callback, bar)  # [11]-[15], updates_per_step times
         bar.close()
     return st.history()
 

@@ -1,6 +1,6 @@
 """DDPG on N vehicles at once: Algorithm 1 with N trajectories per env step.
 
-``revo_lite.ddpg.training.train`` steps one Gymnasium environment; this loop steps N
+``revo_lite.ddpg.train`` steps one Gymnasium environment; this loop steps N
 episodes of the same method together through the batch-first simulator
 (``revo_lite.env.methods.MethodBatch``), as the batched evaluation does. Everything else is
 the same agent, buffer and update: per step of the batch, [8]-[10] run for all N
@@ -29,11 +29,9 @@ from collections.abc import Callable
 import numpy as np
 import torch
 
-from revo_lite.ddpg import DDPG
-from revo_lite.ddpg.training import flush_denormals
-from revo_lite.env.environment import EnvConfig
-from revo_lite.env.methods import MethodBatch, check_method
-from revo_lite.sim.paths import random_path
+from revo_lite.ddpg import DDPG, flush_denormals, owed_updates, schedule_updates, select_action
+from revo_lite.env import EnvConfig, MethodBatch, check_method
+from revo_lite.sim import random_path
 
 
 def _paths(config: EnvConfig, n: int, seed: int) -> list:
@@ -121,15 +119,7 @@ def train_batched(
         obs = episodes.start() if st.obs is None else episodes.replay()
         while agent.n_updates < total_updates:
             if st.pending_updates == 0:
-                # [8] a_t = mu(s_t) + N_t for every vehicle; random or prior during warm-up
-                if st.env_steps < cfg.warmup_steps:
-                    if warmup_policy is None:
-                        action = np.stack([agent.random_action() for _ in range(n_envs)])
-                    else:
-                        action = np.clip(warmup_policy(obs), agent.action_low, agent.action_high)
-                        action = action.astype(agent.action_low.dtype).reshape(n_envs, -1)
-                else:
-                    action = agent.act(obs, explore=True)
+                action = select_action(agent, obs, warmup_policy)  # [8] for every vehicle
                 # [9] execute a_t on all N, observe r_t and s_{t+1}
                 next_obs, reward, terminated, stored, over = episodes.step(action)
                 # [10] store the N transitions of the vehicles that were still driving
@@ -137,23 +127,15 @@ def train_batched(
                     agent.buffer.add(
                         obs[i], agent.env_to_unit(action[i]), reward[i], next_obs[i], terminated[i]
                     )
+                obs = next_obs
+                # bookkeeping, as in `train`
                 st.env_steps += n_envs
                 st.episode_actions.append(action)
-                obs = next_obs
                 if over:  # the batch is done: record each vehicle's episode, start the next
                     st.episode_returns.extend(episodes.returns.tolist())
                     st.episode_lengths.extend(episodes.lengths.tolist())
                     obs = episodes.start()
                 st.obs = obs
-                if st.env_steps >= cfg.warmup_steps and len(agent.buffer) >= cfg.batch_size:
-                    st.pending_updates = cfg.updates_per_step
-
-            # [11]-[15], updates_per_step times per step of the batch
-            while st.pending_updates > 0 and agent.n_updates < total_updates:
-                losses = agent.update()
-                st.pending_updates -= 1
-                st.critic_losses.append(losses["critic_loss"])
-                st.actor_losses.append(losses["actor_loss"])
-                if callback is not None and agent.n_updates % cfg.eval_every == 0:
-                    callback(agent, agent.n_updates)
+                schedule_updates(agent)
+            owed_updates(agent, total_updates, callback)  # [11]-[15] per step of the batch
     return st.history()

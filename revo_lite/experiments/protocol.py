@@ -1,4 +1,4 @@
-"""The paper's experiments ("Experimental Results"), as functions that write a run directory.
+"""The paper's protocol: `ExperimentConfig` and step 1, training with periodic evaluation.
 
 Protocol (paper, "Experiment Protocol"):
 
@@ -13,19 +13,9 @@ Protocol (paper, "Experiment Protocol"):
    checkpoint of each method on 1000 new episodes against VOD, Welch t-test;
    (c) training on a single fixed path, REVO vs REVO+F profiles at chosen
    episodes (Fig. 9); (d) an example path with VOD's and REVO+A's profiles and
-   the limit curve (Fig. 4).
+   the limit curve (Fig. 4). These are in `revo_lite.experiments.further`.
 
-Layout of a run directory (all files written atomically: temp file + rename)::
-
-    config.json            ExperimentConfig + package version + git commit
-    .lock                  held by the process writing the directory (runfiles.run_lock)
-    vod_eval.json          VOD on the evaluation paths
-    runs/<method>_seed<s>/ metrics.csv, latest.pt (full resumable state) and
-                           previous.pt (the checkpoint before it),
-                           policies/policy_<updates>.pt (actor + critic weights)
-    vod_factors.json, final.json, single_path.json, example.json
-    figures/*.png, summary.md   (revo_lite.experiments.report)
-    done                   written last: the run is finished
+The layout of a run directory: `revo_lite.experiments.rundir`.
 
 A killed run loses at most the work since its last checkpoint: `train_run`
 resumes from latest.pt (from previous.pt if latest.pt is damaged) and drops
@@ -35,35 +25,32 @@ metrics rows newer than it; finished steps are skipped when re-run.
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import sys
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path as FsPath
 
-import gymnasium as gym
 import numpy as np
 from tqdm.auto import tqdm
 
-from revo_lite.core.files import (  # noqa: F401  (re-exported: the run-directory helpers)
+from revo_lite.core.files import (
     REMEDIES,
     RunFileError,
     atomic_torch_save,
     atomic_write_text,
-    load_torch,
-    open_run_dir,
-    prepare_dir,
     read_json,
-    read_metrics,
     write_json,
-    write_metrics,
 )
 from revo_lite.ddpg import DDPG, DDPGConfig, train
-from revo_lite.env.environment import EnvConfig
-from revo_lite.env.methods import check_method, evaluate, evaluation_paths, make_env
+from revo_lite.env import EnvConfig, check_method, evaluate, evaluation_paths, make_env
 from revo_lite.experiments.batch_train import train_batched
-from revo_lite.sim.paths import Path
-from revo_lite.vod import VODConfig, velocity_limit_curve
+from revo_lite.experiments.rundir import (
+    load_checkpoint,
+    read_metrics,
+    read_run_config,
+    save_checkpoint,
+    write_metrics,
+)
+from revo_lite.sim import Path, PathConfig, PursuitConfig, VehicleParams
+from revo_lite.vod import VODConfig
 
 LEARNERS = ("revo", "revo+a", "revo+f")
 SEED_MAX = 2**64 - 1  # numpy.random.default_rng and torch.Generator.manual_seed accept 0..2**64-1
@@ -166,10 +153,6 @@ class ExperimentConfig:
     @classmethod
     def from_dict(cls, d: dict) -> ExperimentConfig:
         """Inverse of `to_dict` (tuples restored; nested env config rebuilt)."""
-        from revo_lite.sim.params import VehicleParams
-        from revo_lite.sim.paths import PathConfig
-        from revo_lite.sim.pursuit import PursuitConfig
-
         d = dict(d)
         e = dict(d.pop("env"))
         env = EnvConfig(
@@ -304,204 +287,11 @@ def train_run(
     return rows
 
 
-CHECKPOINTS = ("latest.pt", "previous.pt")  # newest first
+def load_config(out: FsPath) -> ExperimentConfig:
+    """The ExperimentConfig in `out`/config.json (a RunFileError if it is not one)."""
+    return read_run_config(out, ExperimentConfig.from_dict)
 
 
-def save_checkpoint(agent: DDPG, run_dir: FsPath) -> None:
-    """Write latest.pt, keeping the checkpoint before it as previous.pt.
-
-    A file can be damaged after it was written (a disk error, a copy cut short); then the
-    run resumes from previous.pt. The old latest.pt becomes previous.pt through a hard
-    link made *before* the new latest.pt replaces it, so at every instant latest.pt is a
-    complete checkpoint (file systems without hard links get a copy instead)."""
-    latest, previous = FsPath(run_dir) / CHECKPOINTS[0], FsPath(run_dir) / CHECKPOINTS[1]
-    if latest.exists():
-        link = previous.with_name(f".{previous.name}-link.tmp")  # a temp file: see runfiles
-        link.unlink(missing_ok=True)
-        try:
-            os.link(latest, link)
-        except OSError:
-            shutil.copyfile(latest, link)
-        os.replace(link, previous)
-    agent.save(latest)
-
-
-def load_checkpoint(run_dir: FsPath) -> DDPG | None:
-    """The newest checkpoint of `run_dir` that loads; None if there is none yet.
-
-    A damaged latest.pt is renamed latest.pt.damaged (kept for inspection; the next
-    checkpoint must not turn it into previous.pt) and the run resumes from previous.pt,
-    with a warning on stderr. If no checkpoint loads, a RunFileError says what to do."""
-    damaged = []
-    for name in CHECKPOINTS:
-        path = FsPath(run_dir) / name
-        if not path.exists():
-            continue
-        try:
-            agent = DDPG.load(path)
-        except RunFileError as exc:
-            damaged.append((path, exc))
-            continue
-        for bad, exc in damaged:
-            os.replace(bad, bad.with_name(bad.name + ".damaged"))
-            print(
-                f"revo-lite: warning: {exc}; resuming from {path.name} "
-                f"({agent.n_updates} updates) instead, {bad.name} kept as {bad.name}.damaged",
-                file=sys.stderr,
-            )
-        return agent
-    if damaged:
-        problems = "; ".join(exc.problem for _, exc in damaged)
-        names = " and ".join(p.name for p, _ in damaged)
-        raise RunFileError(
-            f"no checkpoint in {run_dir} loads ({problems}); delete {names} and run again "
-            "with --resume to train this run from the start"
-        )
-    return None
-
-
-def load_policy(run_dir: FsPath, method: str, updates: int, cfg: ExperimentConfig) -> DDPG:
-    """A DDPG agent with the networks saved at `updates` (for evaluation only)."""
-    env = make_env(method, cfg.env)
-    agent = DDPG.from_env(env, replace(cfg.ddpg, buffer_size=cfg.ddpg.batch_size), seed=0)
-
-    def use(weights: dict) -> DDPG:
-        agent.policy_actor.load_state_dict(weights["actor"])
-        agent.critic.load_state_dict(weights["critic"])
-        return agent
-
-    return load_torch(FsPath(run_dir) / "policies" / f"policy_{updates:06d}.pt", use)
-
-
-# ---------------------------------------------------------------------------
-# 3. The further experiments
-# ---------------------------------------------------------------------------
-
-
-def vod_factor_experiment(cfg: ExperimentConfig) -> list[dict]:
-    """(a) Fig. 8: VOD with its velocity scaled by each factor, on the same paths."""
-    paths = evaluation_paths(cfg.vod_factor_paths, cfg.eval_seed + 1, cfg.env)
-    rows = []
-    for f in cfg.vod_factors:
-        env_cfg = replace(cfg.env, vod=replace(cfg.env.vod, speed_factor=f))
-        rows.append({"factor": f, **summarise(evaluate(None, "vod", paths, env_cfg))})
-    return rows
-
-
-def best_checkpoint(rows_by_seed: dict[int, list[dict]], max_failure: float = 0.01):
-    """(seed, updates) with the highest normalised speed among checkpoints failing on at most
-    `max_failure` of the evaluation paths (the least-failing ones if none qualifies)."""
-    cands = [(s, r) for s, rows in rows_by_seed.items() for r in rows]
-    lowest = min(r["failure_rate"] for _, r in cands)
-    # 1e-9 of slack: a rate is stored as 1 - successes / n, and 1 - 99/100 is
-    # 0.010000000000000009 in floats, which would exclude exactly 1 % from "<= 1 %".
-    bound = max(max_failure, lowest) + 1e-9
-    allowed = [(s, r) for s, r in cands if r["failure_rate"] <= bound]
-    s, r = max(allowed, key=lambda sr: (np.nan_to_num(sr[1]["norm_speed"]), -sr[1]["updates"]))
-    return s, r["updates"]
-
-
-def final_evaluation(out: FsPath, cfg: ExperimentConfig, best: dict) -> dict:
-    """(b) Best checkpoints on `final_episodes` new paths vs VOD, with Welch's t-test."""
-    from scipy.stats import ttest_ind
-
-    # Load every policy first: a damaged file fails before minutes of evaluation.
-    agents = {
-        method: load_policy(FsPath(out) / "runs" / f"{method}_seed{seed}", method, updates, cfg)
-        for method, (seed, updates) in best.items()
-    }
-    paths = evaluation_paths(cfg.final_episodes, cfg.final_seed, cfg.env)
-    vod = evaluate(None, "vod", paths, cfg.env)
-    vod_ok = vod["avg_speed"][vod["success"]]
-    result = {"episodes": cfg.final_episodes, "vod": summarise(vod)}
-    for method, (seed, updates) in best.items():
-        agent = agents[method]
-        res = evaluate(policy_fn(agent), method, paths, cfg.env)
-        ok = res["avg_speed"][res["success"]]
-        test = ttest_ind(ok, vod_ok, equal_var=False) if len(ok) > 1 else None
-        result[method] = {
-            "seed": seed,
-            "updates": updates,
-            **summarise(res, float(np.mean(vod_ok))),
-            "t_statistic": float(test.statistic) if test else float("nan"),
-            "p_value": float(test.pvalue) if test else float("nan"),
-        }
-    return result
-
-
-class FixedPath(gym.Wrapper):
-    """Every reset drives the same path (the paper's single-path experiment), and the
-    speed profile of every episode is recorded (distance [m], speed [m/s])."""
-
-    def __init__(self, env: gym.Env, path: Path) -> None:
-        super().__init__(env)
-        self.fixed_path = path
-        self.episodes: list[tuple[list[float], list[float]]] = []
-
-    def reset(self, *, seed=None, options=None):
-        obs, info = self.env.reset(seed=seed, options={"path": self.fixed_path})
-        self.episodes.append(([info["distance"]], [info["speed"]]))
-        return obs, info
-
-    def step(self, action):
-        obs, r, term, trunc, info = self.env.step(action)
-        self.episodes[-1][0].append(info["distance"])
-        self.episodes[-1][1].append(info["speed"])
-        return obs, r, term, trunc, info
-
-
-class _EnoughEpisodes(Exception):
-    """Raised by the single-path callback to end training once the last snapshot is driven."""
-
-
-def single_path_experiment(cfg: ExperimentConfig, method: str, seed: int = 0) -> dict:
-    """(c) Train on one fixed path; return the profiles of the chosen training episodes
-    (exploration on, as the paper's Fig. 9 shows the learning process)."""
-    path = evaluation_paths(1, cfg.single_path_seed, cfg.env)[0]
-    env = FixedPath(make_env(method, cfg.env), path)
-    wanted = max(cfg.single_path_episodes)
-    agent = DDPG.from_env(env, replace(cfg.ddpg, eval_every=cfg.ddpg.updates_per_step), seed=seed)
-
-    def stop_when_done(agent: DDPG, n_updates: int) -> None:
-        if len(env.episodes) > wanted:  # episode `wanted` is complete once the next began
-            raise _EnoughEpisodes
-
-    # An upper bound: every episode lasts at most episode_steps steps.
-    budget = (wanted + 1) * cfg.env.episode_steps * cfg.ddpg.updates_per_step
-    try:
-        train(env, agent, budget, callback=stop_when_done, warmup_policy=warmup_policy(method))
-    except _EnoughEpisodes:
-        pass
-    return {
-        str(k): {"distance": env.episodes[k - 1][0], "speed": env.episodes[k - 1][1]}
-        for k in cfg.single_path_episodes
-        if k <= len(env.episodes)
-    }
-
-
-def single_path_vod(cfg: ExperimentConfig) -> dict:
-    """VOD's profile on the single fixed path (the reference line of Fig. 9)."""
-    path = evaluation_paths(1, cfg.single_path_seed, cfg.env)[0]
-    res = evaluate(None, "vod", [path], cfg.env, record=True)
-    return {"distance": res["s_trace"][0].tolist(), "speed": res["speed_trace"][0].tolist()}
-
-
-def example_profiles(out: FsPath, cfg: ExperimentConfig, best_revo_a) -> dict:
-    """(d) Fig. 4: one evaluation path, VOD's and a trained REVO+A's profiles, limit curve."""
-    path = evaluation_paths(1, cfg.eval_seed, cfg.env)[0]
-    vod = evaluate(None, "vod", [path], cfg.env, record=True)
-    data = {
-        "path": path.points.tolist(),
-        "s": path.s.tolist(),
-        "v_limit": velocity_limit_curve(path.curvature, cfg.env.params).tolist(),
-        "v_limit_vod": velocity_limit_curve(
-            path.curvature, cfg.env.params, lateral_margin=cfg.env.vod.lateral_margin
-        ).tolist(),
-        "vod": {"s": vod["s_trace"][0].tolist(), "speed": vod["speed_trace"][0].tolist()},
-    }
-    if best_revo_a is not None:
-        seed, updates = best_revo_a
-        agent = load_policy(FsPath(out) / "runs" / f"revo+a_seed{seed}", "revo+a", updates, cfg)
-        res = evaluate(policy_fn(agent), "revo+a", [path], cfg.env, record=True)
-        data["revo+a"] = {"s": res["s_trace"][0].tolist(), "speed": res["speed_trace"][0].tolist()}
-    return data
+def eval_paths(cfg: ExperimentConfig) -> list[Path]:
+    """The fixed evaluation paths of every checkpoint."""
+    return evaluation_paths(cfg.eval_paths, cfg.eval_seed, cfg.env)

@@ -12,14 +12,21 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
-from revo_lite.core.files import check_run_dir, damaged, read_run_meta, run_lock
+from revo_lite.core.files import atomic_write_text, damaged, read_json
 from revo_lite.experiments import plots
-from revo_lite.experiments import protocol as X
+from revo_lite.experiments.protocol import ExperimentConfig, load_config
+from revo_lite.experiments.rundir import (
+    check_run_dir,
+    read_metrics,
+    read_run_meta,
+    run_dir,
+    run_lock,
+)
 
 
 def optional_json(path: FsPath, keys: tuple[str, ...] = ()):
     """read_json, or None if the file is not there (a step not done yet)."""
-    return X.read_json(path, keys) if path.exists() else None
+    return read_json(path, keys) if path.exists() else None
 
 
 def vod_factor_rows(out: FsPath) -> list[dict] | None:
@@ -33,27 +40,24 @@ def vod_factor_rows(out: FsPath) -> list[dict] | None:
     return rows
 
 
-def unfinished_note(out: FsPath, cfg: X.ExperimentConfig) -> str | None:
+def unfinished_note(out: FsPath, cfg: ExperimentConfig) -> str | None:
     """What is missing in a run that has no `done` marker yet; None if it is finished."""
     out = FsPath(out)
     if (out / "done").exists():
         return None
     runs = [(m, s) for m in cfg.methods for s in cfg.seeds]
-    done = sum((out / "runs" / f"{m}_seed{s}" / "done").exists() for m, s in runs)
+    done = sum((run_dir(out, m, s) / "done").exists() for m, s in runs)
     return (
         f"unfinished run: {done} of {len(runs)} trainings done; "
         "continue it with --resume (train or reproduce)"
     )
 
 
-def learning_curves(out: FsPath, cfg: X.ExperimentConfig, key: str) -> dict:
+def learning_curves(out: FsPath, cfg: ExperimentConfig, key: str) -> dict:
     """method -> (updates (C,), values (S, C)) over the seeds that have metrics."""
     curves = {}
     for method in cfg.methods:
-        per_seed = [
-            X.read_metrics(FsPath(out) / "runs" / f"{method}_seed{s}" / "metrics.csv")
-            for s in cfg.seeds
-        ]
+        per_seed = [read_metrics(run_dir(out, method, s) / "metrics.csv") for s in cfg.seeds]
         per_seed = [rows for rows in per_seed if rows]
         if not per_seed:
             continue
@@ -68,7 +72,7 @@ def fmt(x: float, spec: str = ".3f") -> str:
     return "n/a" if x is None or (isinstance(x, float) and np.isnan(x)) else format(x, spec)
 
 
-def summary_markdown(out: FsPath, cfg: X.ExperimentConfig) -> str:
+def summary_markdown(out: FsPath, cfg: ExperimentConfig) -> str:
     out = FsPath(out)
     meta = read_run_meta(out)
     note = unfinished_note(out, cfg)
@@ -150,8 +154,6 @@ def summary_markdown(out: FsPath, cfg: X.ExperimentConfig) -> str:
 
 def write_report(out: FsPath) -> FsPath:
     """figures/*.png and summary.md of `out`; returns the summary's path."""
-    from revo_lite.experiments.runner import load_config
-
     with run_lock(check_run_dir(out)) as out:
         # 1. Read and check every input; nothing is written if one of them is damaged.
         cfg = load_config(out)
@@ -192,5 +194,5 @@ def write_report(out: FsPath) -> FsPath:
                 figs / "fig9_single_path.png",
             )
         target = out / "summary.md"
-        X.atomic_write_text(target, summary)
+        atomic_write_text(target, summary)
     return target

@@ -14,35 +14,36 @@ from pathlib import Path as FsPath
 
 from tqdm.auto import tqdm
 
-from revo_lite.core.files import read_run_config
-from revo_lite.env.methods import evaluation_paths
-from revo_lite.experiments import protocol as X
+from revo_lite.core.files import atomic_write_text, write_json
+from revo_lite.experiments.further import (
+    example_profiles,
+    final_evaluation,
+    single_path_experiment,
+    single_path_vod,
+    vod_factor_experiment,
+)
+from revo_lite.experiments.protocol import (
+    ExperimentConfig,
+    eval_paths,
+    load_config,
+    train_run,
+    vod_baseline,
+)
+from revo_lite.experiments.report import write_report
+from revo_lite.experiments.rundir import best_checkpoints, open_run_dir, run_dir
 
 
-def load_config(out: FsPath) -> X.ExperimentConfig:
-    """The ExperimentConfig in `out`/config.json (a RunFileError if it is not one)."""
-    return read_run_config(out, X.ExperimentConfig.from_dict)
-
-
-def open_run(out: FsPath, cfg: X.ExperimentConfig, resume: bool):
-    """`out` held for writing the experiment `cfg` (runfiles.open_run_dir)."""
-    return X.open_run_dir(out, cfg.to_dict(), resume, parse=X.ExperimentConfig.from_dict)
-
-
-def eval_paths(cfg: X.ExperimentConfig):
-    return evaluation_paths(cfg.eval_paths, cfg.eval_seed, cfg.env)
-
-
-def run_dir(out: FsPath, method: str, seed: int) -> FsPath:
-    return FsPath(out) / "runs" / f"{method}_seed{seed}"
+def open_run(out: FsPath, cfg: ExperimentConfig, resume: bool):
+    """`out` held for writing the experiment `cfg` (`rundir.open_run_dir`)."""
+    return open_run_dir(out, cfg.to_dict(), resume, parse=ExperimentConfig.from_dict)
 
 
 def _train_task(out: str, method: str, seed: int, progress: bool, position: int) -> int:
     """One (method, seed) training, in a worker process: reads the config from disk."""
     cfg = load_config(out)
     paths = eval_paths(cfg)
-    vod = X.vod_baseline(out, cfg, paths)
-    X.train_run(
+    vod = vod_baseline(out, cfg, paths)
+    train_run(
         run_dir(out, method, seed),
         method,
         seed,
@@ -56,26 +57,26 @@ def _train_task(out: str, method: str, seed: int, progress: bool, position: int)
 
 
 def _single_path_task(out: str, method: str) -> tuple[str, dict]:
-    return method, X.single_path_experiment(load_config(out), method)
+    return method, single_path_experiment(load_config(out), method)
 
 
 def train_single(
-    out: FsPath, method: str, seed: int, cfg: X.ExperimentConfig, resume: bool, progress: bool
+    out: FsPath, method: str, seed: int, cfg: ExperimentConfig, resume: bool, progress: bool
 ) -> list[dict]:
     """`revo-lite train`: one method and seed in `out` (its own run directory)."""
     with open_run(out, cfg, resume):
         paths = eval_paths(cfg)
-        vod = X.vod_baseline(out, cfg, paths)
-        rows = X.train_run(
+        vod = vod_baseline(out, cfg, paths)
+        rows = train_run(
             run_dir(out, method, seed), method, seed, cfg, vod["avg_speed"], paths, progress
         )
-        X.atomic_write_text(FsPath(out) / "done", "train\n")
+        atomic_write_text(FsPath(out) / "done", "train\n")
     return rows
 
 
 def reproduce(
     out: FsPath,
-    cfg: X.ExperimentConfig,
+    cfg: ExperimentConfig,
     jobs: int | None = None,
     resume: bool = False,
     progress: bool = True,
@@ -87,12 +88,10 @@ def reproduce(
     return out
 
 
-def _reproduce(out: FsPath, cfg: X.ExperimentConfig, jobs: int | None, progress: bool) -> None:
+def _reproduce(out: FsPath, cfg: ExperimentConfig, jobs: int | None, progress: bool) -> None:
     """The steps of `reproduce`, in the run directory it holds."""
-    from revo_lite.experiments.report import write_report
-
     jobs = jobs or os.cpu_count() or 1
-    X.vod_baseline(out, cfg, eval_paths(cfg))  # once, before the workers need it
+    vod_baseline(out, cfg, eval_paths(cfg))  # once, before the workers need it
 
     tasks = [
         (m, s) for s in cfg.seeds for m in cfg.methods if not (run_dir(out, m, s) / "done").exists()
@@ -106,27 +105,22 @@ def _reproduce(out: FsPath, cfg: X.ExperimentConfig, jobs: int | None, progress:
 
     steps = tqdm(total=4, desc="further experiments", disable=not progress)
     if not (out / "vod_factors.json").exists():
-        X.write_json(out / "vod_factors.json", X.vod_factor_experiment(cfg))
+        write_json(out / "vod_factors.json", vod_factor_experiment(cfg))
     steps.update()
     if not (out / "single_path.json").exists():
         methods = [m for m in ("revo", "revo+f") if m in cfg.methods]
         with ProcessPoolExecutor(max_workers=min(jobs, max(1, len(methods)))) as pool:
             results = dict(pool.map(_single_path_task, [str(out)] * len(methods), methods))
-        results["vod"] = X.single_path_vod(cfg)
-        X.write_json(out / "single_path.json", results)
+        results["vod"] = single_path_vod(cfg)
+        write_json(out / "single_path.json", results)
     steps.update()
-    best = {
-        m: X.best_checkpoint(
-            {s: X.read_metrics(run_dir(out, m, s) / "metrics.csv") for s in cfg.seeds}
-        )
-        for m in cfg.methods
-    }
+    best = best_checkpoints(out, cfg.methods, cfg.seeds)
     if not (out / "final.json").exists():
-        X.write_json(out / "final.json", X.final_evaluation(out, cfg, best))
+        write_json(out / "final.json", final_evaluation(out, cfg, best))
     steps.update()
     if not (out / "example.json").exists():
-        X.write_json(out / "example.json", X.example_profiles(out, cfg, best.get("revo+a")))
+        write_json(out / "example.json", example_profiles(out, cfg, best.get("revo+a")))
     steps.update()
     steps.close()
-    X.atomic_write_text(out / "done", "reproduce\n")
+    atomic_write_text(out / "done", "reproduce\n")
     write_report(out)

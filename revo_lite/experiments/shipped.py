@@ -23,14 +23,16 @@ REVO is not shipped: its fastest checkpoints (1.03-1.06x VOD, 3 of 4 seeds) fail
 
 from __future__ import annotations
 
+import json
 from pathlib import Path as FsPath
 
 import numpy as np
 import torch
 
-from revo_lite.ddpg.parts import Actor
-from revo_lite.env.environment import EnvConfig
-from revo_lite.env.methods import check_method
+from revo_lite.core.files import atomic_torch_save, load_torch
+from revo_lite.ddpg import Actor
+from revo_lite.env import EnvConfig, check_method, make_env
+from revo_lite.experiments.protocol import ExperimentConfig
 
 FOLDER = FsPath(__file__).parent.parent / "shipped"
 FILES = {"revo+a": "revo_a_gamma95_seed0_55000.pt", "revo+f": "revo_f_gamma95_seed0_65000.pt"}
@@ -53,10 +55,6 @@ class PretrainedPolicy:
 def pretrained(method: str) -> PretrainedPolicy:
     """The shipped policy of `method` ("revo+a" or "revo+f"), or ValueError naming what is
     shipped."""
-    from revo_lite.core.files import load_torch
-    from revo_lite.env.methods import make_env
-    from revo_lite.experiments import ExperimentConfig
-
     check_method(method)
     if method not in FILES:
         raise ValueError(f"no pretrained policy for {method!r}; shipped: {', '.join(FILES)}")
@@ -75,10 +73,6 @@ def pretrained(method: str) -> PretrainedPolicy:
 def export(run_dir: FsPath, updates: int, target: FsPath, source: str | None = None) -> None:
     """Write the actor of checkpoint `updates` of `run_dir` (a training run directory
     with config.json) in the shipped format (how the files in shipped/ were made)."""
-    import json
-
-    from revo_lite.core.files import atomic_torch_save
-
     run_dir = FsPath(run_dir)
     config = json.loads((run_dir / "config.json").read_text())
     config = config.get("config", config)  # a `train` run dir wraps it, the ablations don't

@@ -1,1 +1,28 @@
-"""Layer 1: the simulated vehicle on a path."""
+"""Layer 1, the plant: a vehicle following a path (paper, "Problem Statement").
+
+Read in this order: `params` (the vehicle and every assumption), `paths` (arc length,
+curvature, look-ahead P_s, random paths), `roll` (load transfer, the one-DOF roll model)
+and `contact` (the same roll plane in pymunk), `vehicle` (the planar rigid body),
+`pursuit` (the steering), `drive` (the closed loop of N vehicles, failures by name).
+"""
+
+from revo_lite.sim.drive import DrivingSim, rollout
+from revo_lite.sim.params import G, VehicleParams
+from revo_lite.sim.paths import Path, PathConfig, curvature, random_path
+from revo_lite.sim.pursuit import PursuitConfig
+from revo_lite.sim.vehicle import FAILURES, ROLL_ENGINES, Vehicle
+
+__all__ = [
+    "FAILURES",
+    "G",
+    "ROLL_ENGINES",
+    "DrivingSim",
+    "Path",
+    "PathConfig",
+    "PursuitConfig",
+    "Vehicle",
+    "VehicleParams",
+    "curvature",
+    "random_path",
+    "rollout",
+]

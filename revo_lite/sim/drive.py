@@ -32,8 +32,8 @@ import math
 
 import numpy as np
 
-from revo_lite.sim import paths as P
 from revo_lite.sim.params import VehicleParams
+from revo_lite.sim.paths import Path, arc_length, interpolate_along, project, to_vehicle_frame
 from revo_lite.sim.pursuit import PursuitConfig, pure_pursuit_steer, rear_axle, rear_axle_course
 from revo_lite.sim.vehicle import FAILURES, Vehicle
 
@@ -55,7 +55,7 @@ def substeps(control_dt: float, internal_dt: float) -> int:
     return int(round(n_sub))
 
 
-def stack_paths(paths: list[P.Path], extension_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+def stack_paths(paths: list[Path], extension_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Stack paths of possibly different lengths into (B, P, 2) points and (B, P) arc lengths.
 
     Every path is extended by at least `extension_m` beyond its last point, and the
@@ -71,7 +71,7 @@ def stack_paths(paths: list[P.Path], extension_m: float = 0.0) -> tuple[np.ndarr
         pts[i, :k] = path.points
         if k < n_max:
             pts[i, k:] = path.points[-1] + step * np.arange(1, n_max - k + 1)[:, None]
-    return pts, P.arc_length(pts)
+    return pts, arc_length(pts)
 
 
 class DrivingSim:
@@ -79,7 +79,7 @@ class DrivingSim:
 
     def __init__(
         self,
-        paths: list[P.Path],
+        paths: list[Path],
         params: VehicleParams | None = None,
         roll_engine: str = "analytic",
         internal_dt: float = 0.02,
@@ -96,7 +96,7 @@ class DrivingSim:
         self.vehicle = Vehicle(self.params, self.n, roll_engine, internal_dt)
         self.set_paths(paths)
 
-    def set_paths(self, paths: list[P.Path]) -> None:
+    def set_paths(self, paths: list[Path]) -> None:
         if len(paths) != self.n:
             raise ValueError(f"expected {self.n} paths, got {len(paths)}")
         self.paths = list(paths)
@@ -129,17 +129,17 @@ class DrivingSim:
     def _project_com(self, hint):
         v = self.vehicle
         xy = np.stack([v.x, v.y], axis=-1)
-        return P.project(self.points, self.s, xy, hint, PROJECTION_WINDOW)
+        return project(self.points, self.s, xy, hint, PROJECTION_WINDOW)
 
     def steering(self) -> np.ndarray:
         """Pure-pursuit steering for the current state (B,) [rad]."""
         v, cfg = self.vehicle, self.pursuit
         rear = rear_axle(v.x, v.y, v.yaw, self.params)
-        s_rear, _, self.rear_hint = P.project(
+        s_rear, _, self.rear_hint = project(
             self.points, self.s, rear, self.rear_hint, PROJECTION_WINDOW
         )
         ld = cfg.lookahead(v.vx)
-        target = P.interpolate_along(self.points, self.s, (s_rear + ld)[:, None])[:, 0]
+        target = interpolate_along(self.points, self.s, (s_rear + ld)[:, None])[:, 0]
         if cfg.course_reference:
             course = rear_axle_course(v.yaw, v.vx, v.vy, v.yaw_rate, self.params)
         else:
@@ -179,8 +179,8 @@ class DrivingSim:
         """The paper's P_s for every vehicle, in its vehicle frame -> (B, n_points, 2)."""
         v = self.vehicle
         s_query = self.progress[:, None] + spacing_m * np.arange(n_points)
-        pts = P.interpolate_along(self.points, self.s, s_query)
-        return P.to_vehicle_frame(pts, np.stack([v.x, v.y], -1), v.yaw)
+        pts = interpolate_along(self.points, self.s, s_query)
+        return to_vehicle_frame(pts, np.stack([v.x, v.y], -1), v.yaw)
 
 
 def rollout(sim: DrivingSim, policy, steps: int = 100, speed0: float = 0.0) -> dict:

@@ -80,12 +80,12 @@ def vod_demo(out: FsPath, seed: int = 0, roll_engine: str = "analytic") -> list[
 
 def revo_a_demo(out: FsPath, updates: int = 2000, progress: bool = True) -> list[FsPath]:
     """A short REVO+A training against VOD, with the Fig. 4 and Fig. 5 style figures."""
-    from revo_lite import experiments as X
+    from revo_lite import experiments
     from revo_lite.experiments.plots import example_profile_figure, learning_curve_figure
     from revo_lite.experiments.runner import train_single
 
     cfg = replace(
-        X.ExperimentConfig.quick(),
+        experiments.ExperimentConfig.quick(),
         methods=("revo+a",),
         seeds=(0,),
         updates=updates,
@@ -101,7 +101,10 @@ def revo_a_demo(out: FsPath, updates: int = 2000, progress: bool = True) -> list
         out / "fig5_velocity.png",
     )
     last = (0, rows[-1]["updates"])
-    save(example_profile_figure(X.example_profiles(run, cfg, last)), out / "fig4_example.png")
+    save(
+        example_profile_figure(experiments.example_profiles(run, cfg, last)),
+        out / "fig4_example.png",
+    )
     return [out / "fig5_velocity.png", out / "fig4_example.png"]
 
 
