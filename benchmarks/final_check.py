@@ -21,8 +21,8 @@ from pathlib import Path
 
 from scipy.stats import ttest_ind
 
-from revo_lite import experiments as X
-from revo_lite.methods import evaluate, evaluation_paths
+from revo_lite import experiments
+from revo_lite.env.methods import evaluate, evaluation_paths
 
 FINAL_SEED = int(os.environ.get("FINAL_SEED", 777_000))
 
@@ -40,12 +40,12 @@ def main() -> None:
             else run.parents[1] / "config.json"
         )
         config = json.loads(saved.read_text())
-        cfg = X.ExperimentConfig.from_dict(config.get("config", config))
+        cfg = experiments.ExperimentConfig.from_dict(config.get("config", config))
         method = run.name.split("_seed")[0]
         paths = evaluation_paths(n, FINAL_SEED, cfg.env)
         vod = evaluate(None, "vod", paths, cfg.env)
-        agent = X.load_policy(run, method, updates, cfg)
-        res = evaluate(X.policy_fn(agent), method, paths, cfg.env)
+        agent = experiments.load_policy(run, method, updates, cfg)
+        res = evaluate(experiments.policy_fn(agent), method, paths, cfg.env)
         ours, theirs = res["avg_speed"][res["success"]], vod["avg_speed"][vod["success"]]
         t = ttest_ind(ours, theirs, equal_var=False)
         print(

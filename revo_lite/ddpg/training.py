@@ -1,0 +1,175 @@
+"""The DDPG training loop: Algorithm 1 of Lillicrap et al. 2015 (listed in ``revo_lite.ddpg``).
+
+``train`` runs env steps and network updates, synchronised: after a warm-up of
+``config.warmup_steps`` env steps with random (or prior) actions, every env step is followed
+by ``config.updates_per_step`` updates. The loop body is Algorithm 1's lines [7]-[15] in
+order; what is only there to stop and resume exactly (``TrainState``, saved with the agent)
+is marked *bookkeeping* and kept out of the algorithm's lines. ``select_action``,
+``schedule_updates`` and ``owed_updates`` are shared with the N-vehicle loop
+(``revo_lite.experiments.batch_train``). ``evaluate`` runs the deterministic policy.
+
+Two process-wide settings while ``train`` runs: denormal floats are flushed to zero
+(``flush_denormals``), and torch uses ``config.torch_threads`` threads (default 1). Both are
+about speed only; the measurements behind them are in docs/benchmarks.md ("DDPG update").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from contextlib import contextmanager
+
+import gymnasium as gym
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from revo_lite.ddpg.agent import DDPG
+from revo_lite.ddpg.parts import TrainState
+
+Callback = Callable[[DDPG, int], None]  # callback(agent, n_updates), every eval_every updates
+
+
+@contextmanager
+def flush_denormals():
+    """Flush denormal floats (|x| < 1.2e-38) to zero inside the block, then restore IEEE.
+
+    Critic weights fed only by dead ReLU units and Adam's first moments decay into that
+    range, where x86 arithmetic is about 100x slower (docs/benchmarks.md). The setting is
+    process-wide, hence switched off again on the way out (other code, e.g. hypothesis,
+    needs IEEE subnormals); it changes only values below 1.2e-38.
+    """
+    torch.set_flush_denormal(True)
+    try:
+        yield
+    finally:
+        torch.set_flush_denormal(False)
+
+
+def _start_episode(env: gym.Env, agent: DDPG) -> np.ndarray:
+    """[5] fresh noise process, [6] initial observation s_1 (env seeded from the agent's RNG)."""
+    st = agent.train_state
+    st.episode_seed = int(agent.rng.integers(2**31 - 1))
+    st.episode_actions, st.episode_return = [], 0.0
+    agent.noise.reset()
+    obs, _ = env.reset(seed=st.episode_seed)
+    st.obs = obs
+    return obs
+
+
+def _replay_episode(env: gym.Env, st: TrainState) -> np.ndarray:
+    """Bring a fresh ``env`` to the saved s_t: reset with the episode seed, replay its actions."""
+    obs, _ = env.reset(seed=st.episode_seed)
+    for action in st.episode_actions:
+        obs, *_ = env.step(action)
+    if not np.array_equal(obs, st.obs):
+        raise RuntimeError("env did not reproduce the saved observation: is it deterministic?")
+    return obs
+
+
+def select_action(agent: DDPG, obs: np.ndarray, warmup_policy=None) -> np.ndarray:
+    """[8] a_t = mu(s_t) + N_t; during the warm-up uniform random actions, or those of
+    ``warmup_policy`` (a prior controller), clipped to the action box. ``obs`` is one
+    observation (obs_dim,) or a batch (N, obs_dim)."""
+    if agent.train_state.env_steps >= agent.config.warmup_steps:
+        return agent.act(obs, explore=True)
+    batch_shape = np.shape(obs)[:-1]
+    if warmup_policy is None:
+        if not batch_shape:
+            return agent.random_action()
+        return np.stack([agent.random_action() for _ in range(batch_shape[0])])
+    action = np.clip(warmup_policy(obs), agent.action_low, agent.action_high)
+    return action.astype(agent.action_low.dtype).reshape(batch_shape + (-1,))
+
+
+def schedule_updates(agent: DDPG) -> None:
+    """After an env step: owe ``updates_per_step`` updates once the warm-up is over and the
+    buffer holds a minibatch (bookkeeping: the count survives a checkpoint mid-step)."""
+    cfg, st = agent.config, agent.train_state
+    if st.env_steps >= cfg.warmup_steps and len(agent.buffer) >= cfg.batch_size:
+        st.pending_updates = cfg.updates_per_step
+
+
+def owed_updates(
+    agent: DDPG, total_updates: int, callback: Callback | None = None, bar=None
+) -> None:
+    """[11]-[15] as often as the last env step still owes, never beyond ``total_updates``;
+    ``callback(agent, n_updates)`` after every ``eval_every``-th update."""
+    st = agent.train_state
+    while st.pending_updates > 0 and agent.n_updates < total_updates:
+        losses = agent.update()  # [11]-[15]
+        st.pending_updates -= 1
+        st.critic_losses.append(losses["critic_loss"])
+        st.actor_losses.append(losses["actor_loss"])
+        if bar is not None:
+            bar.update(1)
+        if callback is not None and agent.n_updates % agent.config.eval_every == 0:
+            callback(agent, agent.n_updates)
+
+
+def train(
+    env: gym.Env,
+    agent: DDPG,
+    total_updates: int,
+    *,
+    callback: Callback | None = None,
+    warmup_policy: Callable[[np.ndarray], np.ndarray] | None = None,
+    progress: bool = False,
+) -> dict[str, list]:
+    """Train ``agent`` on ``env`` until ``agent.n_updates == total_updates``; return the history.
+
+    ``total_updates`` is a *total*, not an increment: after ``DDPG.load`` the same call
+    continues an interrupted run where it stopped. Env steps = warmup_steps + updates /
+    updates_per_step. ``callback(agent, n_updates)`` runs every ``config.eval_every``
+    updates (to evaluate or ``agent.save``); it must not step ``env`` - use another env to
+    evaluate. ``warmup_policy(obs) -> action`` replaces the uniform random warm-up actions
+    (e.g. a prior controller); for exact resumes it must be deterministic.
+
+    Returns ``TrainState.history()``: episode returns and lengths (exploration on, warm-up
+    included) and the critic / actor loss of every update.
+    """
+    cfg, st = agent.config, agent.train_state
+    if cfg.torch_threads is not None:
+        torch.set_num_threads(cfg.torch_threads)  # default 1: see docs/benchmarks.md
+    with flush_denormals():
+        # [4]-[6] a new episode; bookkeeping: or the episode a checkpoint stopped in
+        obs = _start_episode(env, agent) if st.obs is None else _replay_episode(env, st)
+        bar = tqdm(total=total_updates, initial=agent.n_updates, disable=not progress, desc="DDPG")
+        while agent.n_updates < total_updates:  # [7] env steps (episodes restart inside)
+            if st.pending_updates == 0:  # bookkeeping: > 0 only if we stopped mid-step
+                action = select_action(agent, obs, warmup_policy)  # [8]
+                next_obs, reward, terminated, truncated, _ = env.step(action)  # [9]
+                # [10] store (s_t, a_t, r_t, s_{t+1}, terminated). Only `terminated` stops the
+                # bootstrap in [12]; a time-limit truncation keeps it (see critic_target).
+                agent.buffer.add(obs, agent.env_to_unit(action), reward, next_obs, terminated)
+                obs = next_obs
+                # bookkeeping: where the episode is, for the history and for resuming
+                st.env_steps += 1
+                st.episode_actions.append(action)
+                st.episode_return += float(reward)
+                if terminated or truncated:  # episode over: record it, then [4]-[6] again
+                    st.episode_returns.append(st.episode_return)
+                    st.episode_lengths.append(len(st.episode_actions))
+                    bar.set_postfix(episode_return=f"{st.episode_return:.1f}", refresh=False)
+                    obs = _start_episode(env, agent)
+                st.obs = obs  # s_t, kept for checkpoints
+                schedule_updates(agent)
+            owed_updates(agent, total_updates, callback, bar)  # [11]-[15], updates_per_step times
+        bar.close()
+    return st.history()
+
+
+def evaluate(env: gym.Env, agent: DDPG, n_episodes: int = 10, seed: int = 0) -> list[float]:
+    """Returns of ``n_episodes`` with the deterministic policy a = mu(s), env seeds seed + i.
+
+    Does not touch the agent's RNG, noise or training state (so it can run in a callback).
+    """
+    returns = []
+    for i in range(n_episodes):
+        obs, _ = env.reset(seed=seed + i)
+        episode_return, done = 0.0, False
+        while not done:
+            obs, reward, terminated, truncated, _ = env.step(agent.act(obs, explore=False))
+            episode_return += float(reward)
+            done = terminated or truncated
+        returns.append(episode_return)
+    return returns
