@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 import revo_lite
 
 
-# Measured at shipping on 1000 fresh paths (seed 777,000): REVO+A 1.037x VOD at 0.1 %
-# failures, REVO+F 1.021x at 0.2 % (VOD 0.6 %); on 100 other paths (seed 5, below): 1.035x
-# and 1.018x, no failure for either, nor for VOD. The bars leave room for the noise of 100
-# paths but would catch a policy that lost its edge or its safety.
+# Measured at shipping: REVO+A 1.039x VOD at 0.5 % failures on 1000 fresh paths (seed
+# 555,000; VOD 0.6 %), REVO+F 1.021x at 0.2 % (seed 777,000; VOD 0.6 %); on the 100 paths
+# below (seed 5): REVO+A 1.042x with 1 failure, REVO+F 1.018x with none, VOD none. The bars
+# leave room for the noise of 100 paths but would catch a policy that lost its edge or its
+# safety.
 @pytest.mark.parametrize("method, min_ratio", [("revo+a", 1.02), ("revo+f", 1.0)])
 def test_a_shipped_policy_keeps_its_edge_over_vod_on_fresh_paths(method, min_ratio):
     policy = revo_lite.pretrained(method)
@@ -44,3 +47,10 @@ def test_the_command_line_offers_every_preset():
 
     assert PRESETS == ExperimentConfig.PRESETS
     assert ExperimentConfig.preset_named("gamma95").ddpg.gamma == 0.95
+    # gamma95_avg is gamma95 plus the averaged evaluation actor, nothing else
+    averaged = ExperimentConfig.preset_named("gamma95_avg")
+    assert averaged.ddpg.policy_average_tau == 2e-4
+    assert replace(averaged.ddpg, policy_average_tau=0.0) == ExperimentConfig.gamma95().ddpg
+    assert replace(averaged, preset="gamma95", ddpg=ExperimentConfig.gamma95().ddpg) == (
+        ExperimentConfig.gamma95()
+    )

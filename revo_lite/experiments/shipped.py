@@ -8,17 +8,20 @@ Each file in ``revo_lite/shipped/`` holds the actor of one checkpoint and the
 ``ExperimentConfig`` it was trained with (so the policy runs on the environment it knows:
 for REVO+A the authority k matters). Only the actor is kept: acting needs nothing else.
 
-Shipped (docs/results.md, section 4.5, has how they were chosen and measured):
+Shipped policies are safe examples: the paper's best-checkpoint rule (fastest with <= 1 %
+failures on the protocol's 100 paths, over 5 seeds), kept only if it also fails on <= 1 %
+of the run's own 1000 new episodes (docs/results.md, sections 4.5 and 4.6):
 
-* ``"revo+a"``: preset ``gamma95``, seed 0, 55,000 updates - the paper's best-checkpoint
-  rule over 5 seeds (fastest with <= 1 % failures on the protocol's 100 paths).
-  On 1000 fresh paths (seed 777,000): 1.037x VOD's average speed at 0.1 % failures (VOD:
-  0.6 %), Welch p = 9e-12.
-* ``"revo+f"``: preset ``gamma95``, seed 0, 65,000 updates (the rule's pick of seed 0).
-  On the same 1000 paths: 1.021x VOD at 0.2 % failures, p = 3e-5.
+* ``"revo+a"``: `revo-lite reproduce --preset gamma95_avg`, seed 3, 65,000 updates. On the
+  run's 1000 new episodes 1.040x VOD's average speed at 0.7 % failures (VOD 0.9 %), Welch
+  p = 2e-14; on 1000 other fresh paths (seed 555,000) 1.039x at 0.5 % (VOD 0.6 %).
+* ``"revo+f"``: preset ``gamma95``, seed 0, 65,000 updates (the rule's pick of that seed),
+  1.021x VOD at 0.2 % failures on 1000 fresh paths (seed 777,000; VOD 0.6 %), p = 3e-5.
+  The `gamma95_avg` run's REVO+F pick (seed 1, 85,000: 1.045x) failed on 1.5 % of its
+  1000 new episodes, so it is not shipped.
 
-REVO is not shipped: its fastest checkpoints (1.03-1.06x VOD, 3 of 4 seeds) fail on
-1.1-2.8 % of the 1000 paths, so they are no safe example.
+REVO is not shipped: the `gamma95_avg` rule's pick (seed 0, 90,000 updates) drives 1.060x
+VOD but fails on 3.2 % of the 1000 episodes.
 """
 
 from __future__ import annotations
@@ -35,7 +38,10 @@ from revo_lite.env import EnvConfig, check_method, make_env
 from revo_lite.experiments.protocol import ExperimentConfig
 
 FOLDER = FsPath(__file__).parent.parent / "shipped"
-FILES = {"revo+a": "revo_a_gamma95_seed0_55000.pt", "revo+f": "revo_f_gamma95_seed0_65000.pt"}
+FILES = {
+    "revo+a": "revo_a_gamma95_avg_seed3_65000.pt",
+    "revo+f": "revo_f_gamma95_seed0_65000.pt",
+}
 
 
 class PretrainedPolicy:
@@ -71,10 +77,13 @@ def pretrained(method: str) -> PretrainedPolicy:
 
 
 def export(run_dir: FsPath, updates: int, target: FsPath, source: str | None = None) -> None:
-    """Write the actor of checkpoint `updates` of `run_dir` (a training run directory
-    with config.json) in the shipped format (how the files in shipped/ were made)."""
+    """Write the actor of checkpoint `updates` of `run_dir` in the shipped format (how the
+    files in shipped/ were made). `run_dir` is a training run directory with its own
+    config.json (`train`, the ablations) or OUT/runs/<method>_seed<s> of `reproduce`,
+    whose config is OUT/config.json."""
     run_dir = FsPath(run_dir)
-    config = json.loads((run_dir / "config.json").read_text())
+    own = run_dir / "config.json"
+    config = json.loads((own if own.exists() else run_dir.parents[1] / "config.json").read_text())
     config = config.get("config", config)  # a `train` run dir wraps it, the ablations don't
     weights = torch.load(run_dir / "policies" / f"policy_{updates:06d}.pt", weights_only=True)
     source = source or f"preset {config.get('preset')}, {run_dir.name}, {updates} updates"
