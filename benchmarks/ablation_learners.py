@@ -179,6 +179,16 @@ def _g90avganneal() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["gamma95_avg"][2](), noise_decay_updates=60_000, noise_sigma_final=0.02)
 
 
+@arm("gamma95_avg_p2", "gamma95_avg", "failure reward -2 instead of -1")
+def _g90avgp2() -> experiments.ExperimentConfig:
+    return _env(ARMS["gamma95_avg"][2](), reward_unstable=-2.0)
+
+
+@arm("gamma95_avg10k", "gamma95_avg", "a longer average: tau_avg 1e-4 (~10,000 updates)")
+def _g90avg10k() -> experiments.ExperimentConfig:
+    return _ddpg(ARMS["gamma95_avg"][2](), policy_average_tau=1e-4)
+
+
 @arm("sigma05", "authority2", "exploration noise std 0.05 instead of 0.1")
 def _a4() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), noise_sigma=0.05)
