@@ -16,13 +16,23 @@
 # %% [markdown]
 # # Lesson 1 — Vehicle dynamics: paths, pure pursuit, load transfer, roll
 #
+# **Prerequisites.** Newton's laws for a rigid body (force and moment balance), a first
+# course in vehicle dynamics or mechanics helps but is not needed; Python with numpy and
+# matplotlib. No reinforcement learning yet.
+#
 # **Learning goals.** After this lesson you can
 # 1. compute the curvature of a path from its points and generate random, drivable paths;
 # 2. explain how pure pursuit turns a path into a steering angle;
-# 3. derive longitudinal and lateral load transfer and the steady-state roll angle;
+# 3. derive longitudinal and lateral load transfer and the steady-state roll angle from
+#    moment balances;
 # 4. compare the hand-coded roll model with a contact simulation (pymunk) and with the
 #    closed-form tip-over threshold;
-# 5. name the four ways the vehicle can fail: roll, deviation, wheel lift-off, sliding.
+# 5. name the four checks that end an episode (roll, deviation, wheel lift-off, sliding),
+#    see the two that occur here (roll, and sliding on ice) and say why the other two
+#    rarely do.
+#
+# **Exercises** for this lesson: 1 (path curvature) and 4 (pure-pursuit steering) in
+# `notebooks/exercises/exercises.ipynb`.
 #
 # Everything here is the simulator of the paper *Deep Reinforcement Learning for Time
 # Optimal Velocity Control using Prior Knowledge* (Hartmann, Shiller, Azaria).
@@ -80,25 +90,42 @@ plt.show()
 # distance $L_d$ ahead on the path. The arc through the rear axle, tangent to the heading,
 # that reaches that point has curvature $\kappa = 2\sin\alpha / L_d$, where $\alpha$ is the
 # angle to the target, and a bicycle follows it with $\delta = \arctan(L\kappa)$.
-# With a speed-dependent look-ahead $L_d = L_0 + k_v v$ the tracking stays calm at speed.
+# revo_lite adds the steady-state steering an *understeering* vehicle needs on top of
+# that, $\delta = \arctan(L\kappa) + K_{us} v^2 \kappa$ (`PursuitConfig.understeer_feedforward`,
+# on by default; $K_{us}$ is the understeer gradient of section 3). With a speed-dependent
+# look-ahead $L_d = L_0 + k_v v$ (3 m + 0.45 s $\cdot v$) the tracking stays calm at speed:
+# below, the same path at 8, 12 and 16 m/s.
 
 # %%
-sim = DrivingSim([path], params)
-sim.reset(speed=8.0)
-xs, ys, dev = [], [], []
-for _ in range(60):
-    sim.step(np.clip(8.0 - sim.vehicle.vx, -1, 1))  # hold 8 m/s
-    xs.append(sim.vehicle.x[0])
-    ys.append(sim.vehicle.y[0])
-    dev.append(sim.deviation[0])
 fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
-ax1.plot(*path.points[:200].T, color="0.7", lw=6, label="path")
-ax1.plot(xs, ys, "C3", label="CoM at 8 m/s")
+ax1.plot(*path.points[:400].T, color="0.7", lw=6, label="path")
+for speed, color in [(8.0, "C3"), (12.0, "C2"), (16.0, "C0")]:
+    sim = DrivingSim([path], params)
+    sim.reset(speed=speed)
+    xs, ys, dev = [], [], []
+    for _ in range(60):  # 12 s, or until the vehicle fails
+        sim.step(np.clip(speed - sim.vehicle.vx, -1, 1))  # hold the speed
+        xs.append(sim.vehicle.x[0])
+        ys.append(sim.vehicle.y[0])
+        dev.append(sim.deviation[0])
+        if sim.failure[0]:
+            break
+    end = f", {sim.failure[0]} at {0.2 * len(dev):.1f} s" if sim.failure[0] else ""
+    ax1.plot(xs, ys, color, label=f"CoM at {speed:.0f} m/s")
+    t_s = np.arange(1, len(dev) + 1) * 0.2
+    ax2.plot(t_s, dev, color, label=f"{speed:.0f} m/s: max {max(np.abs(dev)):.2f} m{end}")
 ax1.set_aspect("equal")
+ax1.set(xlabel="x [m]", ylabel="y [m]", title="pure pursuit on the random path")
 ax1.legend()
-ax2.plot(np.arange(1, 61) * 0.2, dev)
 ax2.set(xlabel="time [s]", ylabel="deviation d_err [m]", title="tracking error (limit 2 m)")
+ax2.legend()
 plt.show()
+
+# %% [markdown]
+# The tracking error grows with speed but stays far below the 2 m limit at every speed
+# the vehicle survives; at 16 m/s it rolls over in the first sharp curve long before its
+# tracking error matters. That is why, in this task, speed is limited by roll, not by
+# steering.
 
 # %% [markdown]
 # ## 3. The planar vehicle
@@ -132,12 +159,27 @@ for v0, delta in [(5.0, 0.1), (10.0, 0.03), (15.0, 0.015), (20.0, 0.01)]:
 # %% [markdown]
 # ## 4. Load transfer and roll
 #
-# Accelerating moves load to the rear axle: $\Delta F_z = m a_x h / L$. Cornering moves
-# load to the outer wheels. The sprung body rolls on its suspension about a roll axis at
-# height $h_r$:
+# **Longitudinal load transfer.** Take moments about the front contact point of a car
+# accelerating at $a_x$ (mass $m$, centre of mass at height $h$, a distance $a$ behind the
+# front axle, wheelbase $L$): the inertial force $m a_x$ acts at height $h$, gravity at
+# $a$, so $F_{zr} L = m g a + m a_x h$. The rear axle carries
+# $\Delta F_z = m a_x h / L$ more than at rest, the front axle the same amount less.
+#
+# **Lateral load transfer.** The same balance about the outer contact line of a car in a
+# turn (track $t$, lateral acceleration $a_y$): for a rigid body
+# $\Delta F_z\, t = m a_y h$, i.e. each outer wheel pair gains $m a_y h / t$; the inner
+# wheels lift off when that equals their static load $m g/2$, at $a_y = g t / (2h)$.
+#
+# **Roll.** A real body rolls on its suspension about a roll axis at height $h_r$ (the
+# sprung mass $m_s$ with its centre of mass $h' = h_s - h_r$ above it). With a roll
+# stiffness $K_\phi$ and damping $c$ the moment balance about the roll axis is
 #
 # $$I\ddot\phi + c\dot\phi + K_\phi\phi = m_s h'(a_y\cos\phi + g\sin\phi),\qquad
 # \phi_{ss} = \frac{m_s h' a_y}{K_\phi - m_s g h'}$$
+#
+# where the steady roll $\phi_{ss}$ follows with $\ddot\phi = \dot\phi = 0$ and small
+# angles ($\cos\phi \approx 1$, $\sin\phi \approx \phi$): gravity's moment
+# $m_s g h' \phi$ helps the roll, so the effective stiffness is $K_\phi - m_s g h'$.
 #
 # and the outer wheels carry $\Delta F_z\, t = m a_y h + m_s g h' \phi$ more in steady
 # state. While the body is still rolling, the roll centre carries only
@@ -163,9 +205,11 @@ plt.plot(t, ra, label="hand-coded 1-DOF roll model")
 plt.plot(t, rb, "--", label="pymunk roll plane")
 plt.axhline(np.degrees(steady_roll_angle(params, 5.0)), color="k", lw=0.8, label="steady formula")
 plt.axhline(params.alpha_max_deg, color="C3", ls=":", label="4 deg limit")
+plt.ylim(0, 1.15 * params.alpha_max_deg)  # keep the limit line inside the frame
 plt.xlabel("time [s]")
 plt.ylabel("roll angle [deg]")
-plt.legend()
+plt.title("a 5 m/s^2 step of lateral acceleration")
+plt.legend(loc="lower right")
 plt.show()
 
 # %% [markdown]
@@ -216,7 +260,14 @@ plt.show()
 # Driving onto a 30 m radius arc at constant speed. In steady state the roll limit (4°)
 # is reached near $a_y \approx 6.5$ m/s², long before tip-over; with this abrupt entry
 # (no transition curve) the roll overshoot already fails at 5.6 m/s². On slippery ground
-# ($\mu = 0.3$, $\mu g$ = 2.9 m/s²) the tyres slide first.
+# ($\mu = 0.3$, $\mu g$ = 2.9 m/s²) the tyres slide first. The paper's $\mu = 5$ is not
+# a road surface (dry asphalt is about 1): the paper calls it "arbitrarily high", chosen so
+# that the tyres never slide and the task is about rollover.
+#
+# The two other checks rarely bind: wheel lift-off needs more lateral acceleration than
+# the roll limit allows (printed below), and a deviation of more than 2 m from the path
+# needs a tracking error that pure pursuit keeps far away at every speed the vehicle
+# survives (section 2: at most 0.55 m at 12 m/s).
 #
 # **Warning: know the model's range.** This is a linear-handling, load-transfer and roll
 # model, not a limit-handling model: no combined-slip reduction (a tyre gives its full
@@ -234,7 +285,16 @@ import dataclasses  # noqa: E402
 
 s = np.arange(0.0, 300.0)
 arc = Path(np.c_[30 * np.sin(s / 30), 30 * (1 - np.cos(s / 30))])
-for p, label in [(params, "dry, mu = 5"), (dataclasses.replace(params, mu=0.3), "icy, mu = 0.3")]:
+print(
+    f"roll limit (4 deg) at {params.alpha_max_rad / params.roll_gradient_rad_per_mps2:.2f} "
+    "m/s^2 (linear formula), "
+    f"inner wheels lift off at {liftoff_accel_suspended(params):.2f} m/s^2 (suspended)"
+)
+friction_cases = [
+    (params, "paper, mu = 5"),
+    (dataclasses.replace(params, mu=0.3), "icy, mu = 0.3"),
+]
+for p, label in friction_cases:
     for v in (10.0, 13.0, 16.0):
         sim = DrivingSim([arc], p)
         sim.reset(speed=v)
@@ -244,3 +304,34 @@ for p, label in [(params, "dry, mu = 5"), (dataclasses.replace(params, mu=0.3), 
             f"{label:14s} v = {v:4.1f} m/s (a_y = {v * v / 30:4.1f} m/s^2): "
             f"{sim.failure[0] or 'stable'}"
         )
+
+# %% [markdown]
+# ## Summary
+#
+# * A path is points; its curvature (Menger) and arc length drive everything else.
+# * Pure pursuit steers the rear axle onto an arc through a look-ahead point; its
+#   look-ahead grows with speed, and a feed-forward supplies the understeer.
+# * Load transfer follows from two moment balances; the roll model adds the suspension,
+#   whose step response overshoots its steady roll by about 25 %.
+# * The 4° roll limit (6.5 m/s² in steady state) binds long before tip-over; only on
+#   slippery ground do the tyres slide first.
+#
+# **Check yourself.**
+# 1. Why does the inner wheels' lift-off come *earlier* with a suspension than for a
+#    rigid body?
+# 2. A step of lateral acceleration that would give 3.3° of steady roll fails the 4° limit.
+#    Which number of the roll model explains it?
+# 3. What changes in the lateral load transfer if the centre of mass is 10 % higher?
+# 4. Why is $\mu = 5$ a modelling choice and not a road surface?
+#
+# **Further reading.** R. Rajamani, *Vehicle Dynamics and Control*, 2nd ed. 2012 (ch. 2-3:
+# the bicycle model, load transfer); T. D. Gillespie, *Fundamentals of Vehicle Dynamics*
+# 1992 (ch. 6-8: steady cornering, suspension, roll); J. M. Snider, *Automatic Steering
+# Methods for Autonomous Automobile Path Tracking*, CMU-RI-TR-09-08, 2009 (pure pursuit);
+# the module docstrings of `revo_lite/sim/` (every equation with its source).
+#
+# **Homework.** (a) Raise the centre of mass by 0.1 m (`dataclasses.replace(params, ...)`)
+# and redo sections 4-6: how far does the roll limit move? (b) Switch the understeer
+# feed-forward off (`PursuitConfig(understeer_feedforward=False)`) and measure the tracking
+# error at 16 m/s. (c) Find the lowest constant speed at which the 30 m arc of section 6
+# fails, to 0.1 m/s, and compare it with the steady-state prediction.
