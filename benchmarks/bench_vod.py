@@ -15,9 +15,10 @@ import time
 
 import numpy as np
 
-from revo_lite.sim.drive import DrivingSim, rollout
+from revo_lite.env import EnvConfig, evaluate
+from revo_lite.sim.drive import DrivingSim
 from revo_lite.sim.paths import random_path
-from revo_lite.vod import VODController
+from revo_lite.vod import VODConfig, VODController
 
 FACTORS = (1.00, 1.05, 1.10, 1.15, 1.20, 1.25)
 
@@ -58,7 +59,7 @@ def envelope(n_paths: int, seed: int) -> None:
     print(f"\nVOD scaled by a speed factor, {n_paths} random paths, 100 steps of 0.2 s")
     print(f"{'factor':>6s} {'failures':>9s} {'avg speed (ok) [m/s]':>21s}  reasons")
     for f in FACTORS:
-        res = rollout(DrivingSim(paths), VODController(speed_factor=f))
+        res = evaluate(None, "vod", paths, EnvConfig(vod=VODConfig(speed_factor=f)))
         ok = res["failure"] == ""
         reasons = {r: int(np.sum(res["failure"] == r)) for r in set(res["failure"]) if r}
         print(f"{f:6.2f} {1 - ok.mean():9.1%} {res['avg_speed'][ok].mean():21.2f}  {reasons}")

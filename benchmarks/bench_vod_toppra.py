@@ -43,7 +43,8 @@ import toppra.constraint
 
 from revo_lite.sim.params import VehicleParams
 from revo_lite.sim.paths import curvature, random_path
-from revo_lite.vod import optimal_velocity_profile, optimal_velocity_profile_batch
+from revo_lite.vod import optimal_velocity_profile
+from revo_lite.vod_batch import optimal_velocity_profile_batch
 
 PARAMS = VehicleParams()
 A_MAX = PARAMS.max_accel_mps2  # |a_t| <= a_max  [m/s^2]

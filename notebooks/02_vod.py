@@ -29,12 +29,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy.optimize import linprog
 
-from revo_lite import VehicleParams
+from revo_lite import EnvConfig, VehicleParams, evaluate
 from revo_lite.experiments.plots import velocity_profile_figure
-from revo_lite.sim.drive import DrivingSim, rollout
 from revo_lite.sim.paths import Path, random_path
 from revo_lite.vod import (
-    VODController,
+    VODConfig,
     limit_terms,
     optimal_velocity_profile,
     velocity_limit_curve,
@@ -135,19 +134,17 @@ plt.show()
 # even on a straight — the price of not knowing the path beyond $P_s$. revo_lite's VOD
 # also plans with 70 % of the lateral limits (a documented margin for roll overshoot and
 # tracking, see `VODConfig`).
+#
+# `evaluate(policy, method, paths, config)` drives one vehicle on each path at once for
+# one 20 s episode; for method "vod" the policy is VOD itself (None). Everything that
+# varies is a field of the `EnvConfig`: here the number of points in $P_s$.
 
 # %%
 n_paths = 20 if QUICK else 100
 rng = np.random.default_rng(0)
 paths = [random_path(rng) for _ in range(n_paths)]
-vod = VODController(params)
 for horizon in (25, 50):
-    sim = DrivingSim(paths, params)
-
-    def vod_with_horizon(speed, lookahead, sim=sim, horizon=horizon):
-        return vod(speed, sim.lookahead(horizon))  # a longer P_s than the default 25
-
-    res = rollout(sim, vod_with_horizon, steps=100)
+    res = evaluate(None, "vod", paths, EnvConfig(params=params, horizon_points=horizon))
     ok = res["failure"] == ""
     print(
         f"horizon {horizon:3d} points: average speed {res['avg_speed'][ok].mean():5.2f} m/s, "
@@ -168,7 +165,7 @@ for horizon in (25, 50):
 factors = (1.0, 1.05, 1.1, 1.15, 1.2, 1.25)
 rates = []
 for f in factors:
-    res = rollout(DrivingSim(paths, params), VODController(params, speed_factor=f))
+    res = evaluate(None, "vod", paths, EnvConfig(params=params, vod=VODConfig(speed_factor=f)))
     rates.append(np.mean(res["failure"] != ""))
 plt.plot(factors, 100 * np.array(rates), "o-", color="C3")
 plt.xlabel("VOD velocity factor")

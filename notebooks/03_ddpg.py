@@ -21,9 +21,34 @@
 # 3. explain why a time-limit truncation still bootstraps but a failure does not;
 # 4. train the agent on Pendulum-v1 and read its learning curve.
 #
-# All code is in `revo_lite/ddpg*.py` — about 900 readable lines, no RL framework.
+# All code is in `revo_lite/ddpg/` (four files, read in the order of its `__init__`), with
+# no RL framework.
+#
+# ## Algorithm 1 and where each line is
+#
+# The paper's Algorithm 1 (Lillicrap et al.'s DDPG). The tags [1]-[15] also stand in the
+# code, as comments, so `grep -n "\[12\]" revo_lite/ddpg/*.py` finds line 12.
+#
+# | tag | Algorithm 1 | file: function |
+# |---|---|---|
+# | [1] | initialise critic $Q(s,a\mid\theta^Q)$ and actor $\mu(s\mid\theta^\mu)$ | `agent.py`: `DDPG.__init__` (networks in `parts.py`: `Actor`, `Critic`) |
+# | [2] | targets $Q', \mu'$ with $\theta^{Q'} \leftarrow \theta^Q$, $\theta^{\mu'} \leftarrow \theta^\mu$ | `agent.py`: `DDPG.__init__` |
+# | [3] | initialise the replay buffer $R$ | `agent.py`: `DDPG.__init__` (`parts.py`: `ReplayBuffer`) |
+# | [4] | for episode = 1..M | `training.py`: `train` (a new episode in `_start_episode`) |
+# | [5] | a random process $\mathcal N$ for exploration | `training.py`: `_start_episode` (`parts.py`: `OUNoise`, `GaussianNoise`) |
+# | [6] | receive the initial observation $s_1$ | `training.py`: `_start_episode` |
+# | [7] | for t = 1..T | `training.py`: `train`, the `while` loop |
+# | [8] | $a_t = \mu(s_t\mid\theta^\mu) + \mathcal N_t$ | `training.py`: `select_action`, `agent.py`: `DDPG.act` |
+# | [9] | execute $a_t$, observe $r_t$, $s_{t+1}$ | `training.py`: `train` (`env.step`) |
+# | [10] | store $(s_t, a_t, r_t, s_{t+1})$ in $R$ | `training.py`: `train` (`ReplayBuffer.add`) |
+# | [11] | sample a minibatch of $N$ transitions | `agent.py`: `DDPG.update` (`ReplayBuffer.sample`) |
+# | [12] | $y_i = r_i + \gamma Q'(s_{i+1}, \mu'(s_{i+1}))$ | `agent.py`: `DDPG.update_from_batch` (`parts.py`: `critic_target`) |
+# | [13] | critic: minimise $L = \frac1N\sum_i (y_i - Q(s_i,a_i))^2$ | `agent.py`: `DDPG.update_from_batch` |
+# | [14] | actor: the sampled policy gradient | `agent.py`: `DDPG.update_from_batch` |
+# | [15] | targets: $\theta' \leftarrow \tau\theta + (1-\tau)\theta'$ | `agent.py`: `DDPG.update_from_batch` (`parts.py`: `soft_update`) |
 
 # %%
+import copy
 import os
 
 import gymnasium as gym
@@ -36,9 +61,7 @@ from revo_lite.ddpg import (
     DDPGConfig,
     OUNoise,
     ReplayBuffer,
-    critic_target,
     evaluate,
-    soft_update,
     train,
 )
 
@@ -84,32 +107,69 @@ plt.show()
 # then the targets follow slowly: $\theta' \leftarrow \tau\theta + (1-\tau)\theta'$.
 # A *truncated* episode (the 20 s time limit) did not end the task, so its last
 # transition keeps $d_i = 0$ and bootstraps.
+#
+# Below, lines [12]-[15] are written out with plain torch on a copy of the agent: the
+# target, the two losses, one Adam step each with the package's settings (learning rates,
+# the critic's weight decay, the fused Adam kernel), the soft updates. The package's
+# `DDPG.update_from_batch` then runs on the same minibatch, and the two agents' networks
+# are compared **bitwise**: the same operations on the same numbers in the same order give
+# the same floats, so any difference - an operation order, a missing `zero_grad`, a
+# forgotten $(1 - d_i)$ - would show. (A float tolerance would hide a small slip.)
 
 # %%
 env = gym.make("Pendulum-v1")
-agent = DDPG.from_env(env, DDPGConfig.quick(), seed=0)
+config = DDPGConfig.quick()
+# The by-hand version is plain DDPG: none of the package's optional extras are on.
+assert not (config.batch_norm or config.twin_critics or config.target_noise > 0)
+assert config.policy_delay == 1 and config.critic_warmup_updates == 0
+assert config.actor_action_l2 == 0 and config.policy_average_tau == 0
+agent = DDPG.from_env(env, config, seed=0)
 obs, _ = env.reset(seed=0)
 for _ in range(200):
     action = agent.random_action()
     next_obs, r, term, trunc, _ = env.step(action)
     agent.buffer.add(obs, agent.env_to_unit(action), r, next_obs, term)
     obs = next_obs if not (term or trunc) else env.reset()[0]
-batch = agent.buffer.sample(64, agent.rng)
-s, a, r, s2, d = (torch.as_tensor(x, dtype=torch.float32) for x in batch)
+batch = agent.buffer.sample(64, agent.rng)  # [11]
+mine = copy.deepcopy(agent)  # updated by hand; `agent` by the package
+s, a, r, s2, d = (torch.from_numpy(x) for x in batch)
+
+# [12] the critic target, no gradient through it
 with torch.no_grad():
-    y = critic_target(r, d, agent.critic_targ(s2, agent.actor_targ(s2)), agent.config.gamma)
-q = agent.critic(s, a)
+    y = r + config.gamma * (1.0 - d) * mine.critic_targ(s2, mine.actor_targ(s2))
+# [13] one Adam step on the critic loss
+critic_opt = torch.optim.Adam(
+    mine.critic.parameters(), lr=config.critic_lr, weight_decay=config.critic_weight_decay,
+    fused=True,
+)  # fmt: skip
+q = mine.critic(s, a)
 print("Q shape", tuple(q.shape), "target shape", tuple(y.shape), "(both [B]: no broadcasting)")
-critic_loss = ((y - q) ** 2).mean()
-actor_loss = -agent.critic(s, agent.actor(s)).mean()
-print(f"critic loss {critic_loss.item():.3f}, actor loss {actor_loss.item():.3f}")
-before = next(agent.critic_targ.parameters()).detach().clone()
-soft_update(agent.critic_targ, agent.critic, tau=0.5)
-after = next(agent.critic_targ.parameters())
-print(
-    "target moved half-way:",
-    torch.allclose(after, 0.5 * before + 0.5 * next(agent.critic.parameters())),
-)
+critic_loss = ((q - y) ** 2).mean()
+critic_opt.zero_grad()
+critic_loss.backward()
+critic_opt.step()
+# [14] one Adam step on the actor loss; the critic only passes the gradient through
+actor_opt = torch.optim.Adam(mine.actor.parameters(), lr=config.actor_lr, fused=True)
+mine.critic.requires_grad_(False)
+actor_loss = -mine.critic(s, mine.actor(s)).mean()
+actor_opt.zero_grad()
+actor_loss.backward()
+actor_opt.step()
+mine.critic.requires_grad_(True)
+# [15] the targets follow: theta' <- tau theta + (1 - tau) theta'
+with torch.no_grad():
+    for target, learned in ((mine.critic_targ, mine.critic), (mine.actor_targ, mine.actor)):
+        for p_targ, p in zip(target.parameters(), learned.parameters(), strict=True):
+            p_targ.mul_(1.0 - config.tau).add_(p, alpha=config.tau)
+
+losses = agent.update_from_batch(batch)  # the package, same minibatch
+print(f"critic loss {critic_loss.item():.4f} (package {losses['critic_loss']:.4f})")
+print(f"actor loss {actor_loss.item():.4f} (package {losses['actor_loss']:.4f})")
+for name in ("critic", "actor", "critic_targ", "actor_targ"):
+    ours, theirs = getattr(mine, name).parameters(), getattr(agent, name).parameters()
+    same = all(torch.equal(p, q) for p, q in zip(ours, theirs, strict=True))
+    print(f"{name:12s} bitwise equal after the update: {same}")
+    assert same
 
 # %% [markdown]
 # ## 4. Training on Pendulum-v1

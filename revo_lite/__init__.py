@@ -26,11 +26,13 @@ def pretrained(method: str):
     return load(method)
 
 
+# No max_episode_steps here: the environment truncates itself after EnvConfig.episode_steps,
+# the one owner of the episode length. A TimeLimit wrapper on top would be a second one, and
+# gym.make(ID, episode_steps=200) would end after its 100 steps.
 if "revo_lite/VelocityControl-v0" not in _gym.registry:
     _gym.register(
         id="revo_lite/VelocityControl-v0",
         entry_point="revo_lite.env.environment:VelocityControlEnv",
-        max_episode_steps=100,
     )
 
 __all__ = [

@@ -37,6 +37,13 @@ Shiller & Lu (1992) and Bobrow, Dubowsky & Gibson (1985). Three steps:
    profile over the look-ahead segment P_s (25 points, 1 m apart) from the current
    speed to v_end = 0 at the end of P_s, and command the throttle that realises
    the profile's initial acceleration, tau = a_0 / a_max.
+
+**Two forms of step 2.** `optimal_velocity_profile` below is the one to read: one loop
+backward, one forward, exactly the passes above. The controller runs the same passes for
+a whole batch of vehicles without a loop, `revo_lite.vod_batch.optimal_velocity_profile_batch`
+(running minima; one 1000-point profile in 60 us instead of 0.65 ms, docs/benchmarks.md).
+`tests/test_vod.py`
+(`test_batch_version_equals_the_readable_version`) checks that the two agree.
 """
 
 from __future__ import annotations
@@ -48,6 +55,7 @@ import numpy as np
 from revo_lite.core.checks import NON_NEGATIVE, POSITIVE, Range, check_fields
 from revo_lite.sim.params import G, VehicleParams
 from revo_lite.sim.paths import curvature as menger_curvature
+from revo_lite.vod_batch import optimal_velocity_profile_batch
 
 # ---------------------------------------------------------------------------
 # 1. Velocity limit curve
@@ -121,7 +129,8 @@ def optimal_velocity_profile(
     params: VehicleParams | None = None,
     return_feasible: bool = False,
 ):
-    """The time-optimal (maximal) velocity profile on N points [m/s].
+    """The time-optimal (maximal) velocity profile on N points [m/s] (the readable form;
+    the controller runs `revo_lite.vod_batch.optimal_velocity_profile_batch`, tested equal).
 
     v[0] = v_start; every later v[i] is the largest speed reachable from v_start
     with dv^2/ds in [-2 a_brake, 2 a_accel] that never exceeds v_limit and can
@@ -159,59 +168,6 @@ def optimal_velocity_profile(
         b[i + 1] = max(b[i + 1], b[i] - 2.0 * a_brake[i] * ds[i], 0.0)
     v = np.sqrt(b)
     return (v, bool(feasible)) if return_feasible else v
-
-
-def optimal_velocity_profile_batch(
-    v_limit: np.ndarray,
-    ds: np.ndarray,
-    v_start: np.ndarray,
-    v_end: float = 0.0,
-    a_accel: float | np.ndarray = 1.0,
-    a_brake: float | np.ndarray = 1.0,
-) -> np.ndarray:
-    """`optimal_velocity_profile` for B problems at once, without a loop over the points:
-    v_limit (B, N), ds (B, N-1), v_start (B,), a_accel / a_brake scalars or (B, N-1)
-    -> (B, N). Tested equal to the readable version. No input checks: callers validate.
-
-    Each pass of the readable version is a running minimum in disguise. With the
-    cumulative "budgets" S_a[i] = sum_{k<i} 2 a_accel,k ds_k and S_b likewise,
-
-        backward:  b_back[i] = min_{j >= i} (b_lim[j] + S_b[j]) - S_b[i]
-        forward:   b[i]      = min_{k <= j <= i} (c_j - S_a[j]) + S_a[i],   i >= k,
-
-    with c_j = b_back[j], except c_k = b[k] at the first point k where the profile is
-    under the backward curve (k = 0 and b[0] = v_start^2 when v_start is feasible).
-    Before k, an infeasible start brakes: b[i] = v_start^2 - S_b[i]. numpy evaluates a
-    running minimum (`np.minimum.accumulate`) in one call, whatever N is.
-    """
-    b_lim = v_limit**2
-    b_lim[:, -1] = np.minimum(b_lim[:, -1], v_end**2)
-    n_batch, n = b_lim.shape
-    zero = np.zeros((n_batch, 1))
-    s_a = np.concatenate([zero, np.cumsum(2.0 * a_accel * ds, axis=1)], axis=1)
-    s_b = np.concatenate([zero, np.cumsum(2.0 * a_brake * ds, axis=1)], axis=1)
-    # Backward pass: a running minimum from the end.
-    b_back = np.minimum.accumulate((b_lim + s_b)[:, ::-1], axis=1)[:, ::-1] - s_b
-    # Forward pass. k: where the profile first runs under the backward curve.
-    b0 = np.asarray(v_start, dtype=float) ** 2
-    braking = b0[:, None] - s_b
-    under = braking <= b_back
-    under[:, 0] = b0 <= b_back[:, 0] * (1 + 1e-12) + 1e-12  # the readable version's test
-    k = np.where(under.any(axis=1), under.argmax(axis=1), n)
-    rows = np.flatnonzero(k < n)
-    kr = k[rows]
-    b_k = np.where(
-        kr == 0,
-        b0[rows],  # feasible start: b[0] = v_start^2
-        np.minimum(b_back[rows, kr], braking[rows, kr - 1] + (s_a[rows, kr] - s_a[rows, kr - 1])),
-    )
-    before_k = np.arange(n)[None, :] < k[:, None]
-    c = b_back - s_a
-    c[before_k] = np.inf  # points before k do not count
-    c[rows, kr] = b_k - s_a[rows, kr]
-    b = np.minimum.accumulate(c, axis=1) + s_a
-    b[before_k] = braking[before_k]
-    return np.sqrt(np.maximum(b, 0.0))
 
 
 def _check_finite(x, name: str) -> np.ndarray:
@@ -275,7 +231,6 @@ class VODConfig:
     v_end_mps: float = 0.0  # speed at the end of P_s: stop there, as in the paper
     control_dt_s: float = 0.2  # control step; the commanded acceleration is averaged over it
     lateral_margin: float = 0.3  # safety margin on the lateral limits (see below; paper: 0)
-    friction_circle: bool = False  # beyond the paper: less a_long near the lateral limit
 
     def __post_init__(self) -> None:
         check_fields(
@@ -319,15 +274,10 @@ class VODController:
         return v_lim * self.config.speed_factor, ds
 
     def profile(self, speed: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """The optimal profile (B, K) over P_s from the current speed."""
+        """The optimal profile (B, K) over P_s from the current speed: the passes of
+        `optimal_velocity_profile`, for all B vehicles at once (`vod_batch`)."""
         v_lim, ds = self.limit_curve(points)
         a = self.params.max_accel_mps2
-        if self.config.friction_circle:
-            # a_long = a_max sqrt(1 - (a_lat / mu g)^2), a_lat taken at the limit speed:
-            # a conservative, LP-compatible approximation of the friction circle.
-            kappa = np.abs(menger_curvature(points))
-            a_lat = np.minimum(v_lim**2 * kappa, self.params.mu * G)
-            a = a * np.sqrt(np.clip(1 - (a_lat / (self.params.mu * G)) ** 2, 1e-4, 1))[:, :-1]
         return optimal_velocity_profile_batch(v_lim, ds, speed, self.config.v_end_mps, a, a)
 
     def __call__(self, speed, points):

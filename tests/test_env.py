@@ -40,12 +40,29 @@ def test_check_env_passes_with_warnings_as_errors():
 def test_registered_ids_and_spaces():
     for env_id in ("revo_lite/VelocityControl-v0", "revo_lite:revo_lite/VelocityControl-v0"):
         env = gym.make(env_id)
-        assert env.spec.max_episode_steps == 100
+        assert env.spec.max_episode_steps is None  # EnvConfig.episode_steps owns the length
         assert env.action_space == gym.spaces.Box(-1, 1, (1,), np.float32)
         assert env.observation_space.shape == (51,)
         assert np.all(np.isfinite(env.observation_space.low))
         assert np.all(np.isfinite(env.observation_space.high))
         assert env.metadata["render_fps"] == 5 and "rgb_array" in env.metadata["render_modes"]
+
+
+@pytest.mark.parametrize("episode_steps", [100, 200])
+def test_gym_make_with_episode_steps_runs_that_many_steps(episode_steps):
+    """EnvConfig.episode_steps is the one owner of the episode length: no TimeLimit of the
+    registration cuts gym.make(ID, episode_steps=200) at 100. A straight 1 km path at
+    tau = 0 (from 5 m/s, coasting) neither fails nor reaches its end in 40 s."""
+    env = gym.make(
+        "revo_lite/VelocityControl-v0", episode_steps=episode_steps, initial_speed_mps=5.0
+    )
+    straight = np.c_[np.arange(0.0, 1000.0), np.zeros(1000)]
+    env.reset(seed=0, options={"path": straight})
+    steps, truncated, terminated = 0, False, False
+    while not (terminated or truncated):
+        *_, terminated, truncated, info = env.step(np.zeros(1, np.float32))
+        steps += 1
+    assert (steps, terminated, truncated, info["path_end"]) == (episode_steps, False, True, False)
 
 
 def test_seeded_resets_are_reproducible():

@@ -176,3 +176,26 @@ def test_tiny_reproduce_writes_every_result(tmp_path):
     summary = (out / "summary.md").read_text()
     assert "Best checkpoints on 3 new episodes" in summary and "| 1.20 |" in summary
     assert np.isfinite(final["vod"]["avg_speed"])
+
+
+def test_configs_written_before_two_options_were_retired_still_load_and_resume(tmp_path):
+    """VODConfig.friction_circle and PursuitConfig.course_reference were deleted (untested,
+    off everywhere). A config.json that still names them at False (every run directory and
+    shipped policy written before) parses and is the same run; True cannot be honoured."""
+    from revo_lite.experiments.protocol import RETIRED_OPTIONS, ExperimentConfig
+    from revo_lite.experiments.rundir import RunFileError, prepare_dir
+
+    cfg = ExperimentConfig.quick()
+    old = cfg.to_dict()
+    for (section, name), value in RETIRED_OPTIONS.items():
+        old["env"][section][name] = value
+    assert ExperimentConfig.from_dict(old) == cfg
+    run = tmp_path / "run"
+    prepare_dir(run, old, resume=True, parse=ExperimentConfig.from_dict)  # written before
+    prepare_dir(run, cfg.to_dict(), resume=True, parse=ExperimentConfig.from_dict)  # resumed
+    other = replace(cfg, updates=cfg.updates * 2).to_dict()
+    with pytest.raises(RunFileError, match="different configuration"):
+        prepare_dir(run, other, resume=True, parse=ExperimentConfig.from_dict)
+    old["env"]["vod"]["friction_circle"] = True
+    with pytest.raises(ValueError, match="friction_circle was removed"):
+        ExperimentConfig.from_dict(old)

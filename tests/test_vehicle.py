@@ -243,23 +243,23 @@ def test_the_narrow_projection_window_finds_the_same_closest_points(monkeypatch)
     when vehicles fail (VOD scaled by 1.25 rolls over on most paths, at the highest speeds).
     (Not the whole path: a path that curls back can come closer than the local closest
     point, and the local one is the one that is meant.)"""
+    from revo_lite.env import EnvConfig, evaluate
     from revo_lite.sim import drive
-    from revo_lite.vod import VODController
+    from revo_lite.vod import VODConfig
 
     rng = np.random.default_rng(3)
     paths = [random_path(rng) for _ in range(20)]
+    cfg = EnvConfig(episode_steps=60, vod=VODConfig(speed_factor=1.25))
 
-    def run(window: int) -> DrivingSim:
+    def run(window: int) -> dict:
         monkeypatch.setattr(drive, "PROJECTION_WINDOW", window)
-        sim = DrivingSim(paths)
-        drive.rollout(sim, VODController(speed_factor=1.25), steps=60)
-        return sim
+        return evaluate(None, "vod", paths, cfg, record=True)
 
     narrow, full = run(16), run(80)
-    for name in ("x", "y", "yaw", "vx"):
-        assert np.array_equal(getattr(narrow.vehicle, name), getattr(full.vehicle, name))
-    assert np.array_equal(narrow.progress, full.progress)
-    assert list(narrow.failure) == list(full.failure)
+    assert (narrow["failure"] != "").sum() >= 10  # most of them fail, as meant
+    for name in ("x", "y", "speed", "s"):
+        np.testing.assert_array_equal(narrow[f"{name}_trace"], full[f"{name}_trace"])
+    assert list(narrow["failure"]) == list(full["failure"])
 
 
 # ---------------------------------------------------------------------------
@@ -308,13 +308,16 @@ def test_the_low_speed_blend_leaves_the_dynamic_tyres_untouched_from_3_mps(vx, v
 def test_a_vehicle_driven_on_past_its_path_end_records_no_failure():
     """DrivingSim's rule (issue 14, item 2): passing the end is `reached_end`, and a vehicle
     that keeps being stepped (here for 20 s, far beyond the 12 m extension) never fails."""
-    from revo_lite.sim.drive import rollout
-
     s = np.arange(0.0, 61.0)
     sim = DrivingSim([Path(np.c_[s, 0 * s]), random_path(np.random.default_rng(0))], P)
-    out = rollout(sim, lambda v, la: np.where(v < 6.0, 1.0, 0.0), steps=100)
-    assert out["path_end"].tolist() == [True, False] and out["failure"].tolist() == ["", ""]
-    assert out["steps"][0] < 100 and out["steps"][1] == 100
+    sim.reset()
+    ended_at = None
+    for k in range(100):  # 20 s at up to 6 m/s: the 60 m line ends, the random path does not
+        sim.step(np.where(sim.vehicle.vx < 6.0, 1.0, 0.0))
+        if ended_at is None and sim.reached_end[0]:
+            ended_at = k + 1
+    assert ended_at is not None and not sim.reached_end[1]
+    assert sim.failure.tolist() == ["", ""]
     for _ in range(100):  # and on, past the end
         assert sim.step(np.ones(2))[0] == ""
     assert sim.failure[0] == "" and abs(sim.deviation[0]) > P.d_max_m  # it did leave the line

@@ -14,9 +14,9 @@ from revo_lite.vod import (
     VODController,
     limit_terms,
     optimal_velocity_profile,
-    optimal_velocity_profile_batch,
     velocity_limit_curve,
 )
+from revo_lite.vod_batch import optimal_velocity_profile_batch
 
 P = VehicleParams()
 A = P.max_accel_mps2
@@ -262,16 +262,17 @@ def test_vod_drives_near_the_real_envelope():
     ~0 %, and ~50 % at 1.20: revo_lite's VOD sits closer to the envelope (see
     docs/results.md).
     """
-    from revo_lite.sim.drive import DrivingSim, rollout
+    from revo_lite.env import EnvConfig, evaluate
     from revo_lite.sim.paths import random_path
+    from revo_lite.vod import VODConfig
 
     rng = np.random.default_rng(11)
     paths = [random_path(rng) for _ in range(200)]
-    base = rollout(DrivingSim(paths, P), VODController(P))
+    base = evaluate(None, "vod", paths, EnvConfig(params=P))
     fail_base = np.mean(base["failure"] != "")
     assert fail_base <= 0.01
     assert np.all(base["avg_speed"] > 5.0)  # it does drive, not crawl
-    scaled = rollout(DrivingSim(paths, P), VODController(P, speed_factor=1.2))
+    scaled = evaluate(None, "vod", paths, EnvConfig(params=P, vod=VODConfig(speed_factor=1.2)))
     fail_scaled = np.mean(scaled["failure"] != "")
     assert fail_scaled >= 0.3
     ok = scaled["failure"] == ""

@@ -102,7 +102,7 @@ def make_env(
     overrides change fields of `config`."""
     check_method(method)
     cfg = make_config(config, **overrides)
-    env = gym.make(ENV_ID, config=cfg, max_episode_steps=cfg.episode_steps, render_mode=render_mode)
+    env = gym.make(ENV_ID, config=cfg, render_mode=render_mode)  # it truncates itself
     if method == "revo+a":
         env = REVOActionWrapper(env)
     elif method == "revo+f":
@@ -179,9 +179,21 @@ class MethodBatch:
         return np.clip(tau, -1.0, 1.0)
 
     def step(self, agent_action) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        failed = self.sim.step(self.throttle(agent_action)) != ""
+        self.tau = self.throttle(agent_action)  # what was executed, kept for `evaluate`'s traces
+        failed = self.sim.step(self.tau) != ""
         r = reward(self.sim.vehicle.vx, failed, self.config)
         return self._observe(), r, failed
+
+
+# The state traces `evaluate(record=True)` keeps: name -> what of the batch it reads.
+TRACES = {
+    "speed": lambda sim: sim.vehicle.vx,  # [m/s]
+    "s": lambda sim: sim.distance,  # progress along the path since the start [m]
+    "x": lambda sim: sim.vehicle.x,  # CoM position [m]
+    "y": lambda sim: sim.vehicle.y,
+    "roll": lambda sim: sim.vehicle.roll,  # [rad]
+    "loads": lambda sim: sim.vehicle.loads,  # wheel loads FL, FR, RL, RR (B, 4) [N]
+}
 
 
 def evaluate(
@@ -194,14 +206,21 @@ def evaluate(
     """Run `method` with `policy` (obs (B, obs_dim) -> actions (B, 1); None for "vod")
     on every path at once, without exploration, for one episode each.
 
+    This is the package's one closed loop outside the environment: the experiments, the
+    demo, lesson 02 and the benchmarks all drive the simulator through it. What varies is
+    set in `config` (e.g. ``horizon_points`` for a longer look-ahead, ``vod`` for a scaled
+    VOD, ``episode_steps`` for another length); a policy that reads speed and look-ahead
+    reads them from the observation (`revo_lite.env.environment.observe`).
+
     Returns per-episode arrays: ``avg_speed`` [m/s] (distance / elapsed time),
     ``distance`` [m], ``failure`` (name, "" for success), ``success`` (bool),
     ``return`` (sum of rewards), ``steps``, ``path_end`` (the episode ended at the end
-    of its path: a success, truncated like in the environment), and with
-    `record=True` the speed and progress along the path at every step,
-    ``speed_trace`` / ``s_trace`` (B, T+1). Episodes end exactly as in
-    `VelocityControlEnv` (failure, time limit or path end); paths sharper than the
-    vehicle's minimum turning radius raise ValueError, as there.
+    of its path: a success, truncated like in the environment). With `record=True` also
+    the state at every step, ``<name>_trace`` (B, T+1) for each name of `TRACES` (loads:
+    (B, T+1, 4)), and the executed throttle/brake ``tau_trace`` (B, T); NaN once an
+    episode has ended. Episodes end exactly as in `VelocityControlEnv` (failure, time
+    limit or path end); paths sharper than the vehicle's minimum turning radius raise
+    ValueError, as there.
     """
     check_method(method)
     if method != "vod" and policy is None:
@@ -214,16 +233,26 @@ def evaluate(
     steps = np.zeros(n, dtype=int)
     distance = np.zeros(n)
     total = np.zeros(n)
-    speeds, progress = [sim.vehicle.vx.copy()], [sim.distance.copy()]
+    traces = {name: [] for name in (*TRACES, "tau")}
+
+    def record_state(mask: np.ndarray) -> None:
+        for name, read in TRACES.items():
+            value = read(sim)
+            per_row = mask[:, None] if value.ndim == 2 else mask  # loads: (B, 4)
+            traces[name].append(np.where(per_row, value, np.nan))
+
+    if record:
+        record_state(alive)
     for _ in range(cfg.episode_steps):
         obs, r, failed = batch.step(None if method == "vod" else policy(obs))
+        if record:
+            traces["tau"].append(np.where(alive, batch.tau, np.nan))
         total[alive] += r[alive]
         distance[alive] = sim.distance[alive]
         steps[alive] += 1
         alive &= ~failed & ~sim.reached_end
         if record:
-            speeds.append(np.where(alive, sim.vehicle.vx, np.nan))
-            progress.append(np.where(alive, sim.distance, np.nan))
+            record_state(alive)
         if not alive.any():
             break
     out = {
@@ -236,6 +265,6 @@ def evaluate(
         "path_end": sim.reached_end.copy(),
     }
     if record:
-        out["speed_trace"] = np.array(speeds).T
-        out["s_trace"] = np.array(progress).T
+        # (T, B, ...) lists -> (B, T, ...) arrays
+        out.update({f"{k}_trace": np.swapaxes(np.array(v), 0, 1) for k, v in traces.items()})
     return out

@@ -131,22 +131,31 @@ def single_path_vod(cfg: ExperimentConfig) -> dict:
     return {"distance": res["s_trace"][0].tolist(), "speed": res["speed_trace"][0].tolist()}
 
 
-def example_profiles(out: FsPath, cfg: ExperimentConfig, best_revo_a) -> dict:
-    """(d) Fig. 4: one evaluation path, VOD's and a trained REVO+A's profiles, limit curve."""
-    path = evaluation_paths(1, cfg.eval_seed, cfg.env)[0]
-    vod = evaluate(None, "vod", [path], cfg.env, record=True)
+def example_profile_data(path: Path, env_config, revo_a_policy=None) -> dict:
+    """Fig. 4's data on one path: the limit curves, VOD's profile and, given a REVO+A
+    policy (obs -> agent actions), REVO+A's."""
+    vod = evaluate(None, "vod", [path], env_config, record=True)
     data = {
         "path": path.points.tolist(),
         "s": path.s.tolist(),
-        "v_limit": velocity_limit_curve(path.curvature, cfg.env.params).tolist(),
+        "v_limit": velocity_limit_curve(path.curvature, env_config.params).tolist(),
         "v_limit_vod": velocity_limit_curve(
-            path.curvature, cfg.env.params, lateral_margin=cfg.env.vod.lateral_margin
+            path.curvature, env_config.params, lateral_margin=env_config.vod.lateral_margin
         ).tolist(),
         "vod": {"s": vod["s_trace"][0].tolist(), "speed": vod["speed_trace"][0].tolist()},
     }
-    if best_revo_a is not None:
-        seed, updates = best_revo_a
-        agent = load_policy(run_dir(out, "revo+a", seed), "revo+a", updates, cfg)
-        res = evaluate(policy_fn(agent), "revo+a", [path], cfg.env, record=True)
+    if revo_a_policy is not None:
+        res = evaluate(revo_a_policy, "revo+a", [path], env_config, record=True)
         data["revo+a"] = {"s": res["s_trace"][0].tolist(), "speed": res["speed_trace"][0].tolist()}
     return data
+
+
+def example_profiles(out: FsPath, cfg: ExperimentConfig, best_revo_a) -> dict:
+    """(d) Fig. 4: the first evaluation path, VOD's and the best REVO+A checkpoint's
+    profiles (`best_revo_a` = (seed, updates), or None for VOD alone), limit curve."""
+    path = evaluation_paths(1, cfg.eval_seed, cfg.env)[0]
+    policy = None
+    if best_revo_a is not None:
+        seed, updates = best_revo_a
+        policy = policy_fn(load_policy(run_dir(out, "revo+a", seed), "revo+a", updates, cfg))
+    return example_profile_data(path, cfg.env, policy)

@@ -180,7 +180,11 @@ def vod_factor_figure(factors, failure_rates, n_paths: int):
     return fig
 
 
-def example_profile_figure(data: dict):
+def example_profile_figure(
+    data: dict,
+    path_title: str = "(a) an evaluation path",
+    profile_title: str = "(b) velocity profiles over the 20 s episode",
+):
     """Fig. 4: (a) an example random path, (b) VOD's and REVO+A's velocity profiles."""
     fig, (ax_p, ax_v) = plt.subplots(2, 1, figsize=(8, 7), constrained_layout=True)
     pts = np.asarray(data["path"])
@@ -189,7 +193,7 @@ def example_profile_figure(data: dict):
     ax_p.set_aspect("equal", adjustable="datalim")
     ax_p.set_xlabel("x [m]")
     ax_p.set_ylabel("y [m]")
-    ax_p.set_title("(a) an evaluation path")
+    ax_p.set_title(path_title)
     s = np.asarray(data["s"])
     ax_v.plot(s, data["v_limit"], color="0.5", lw=1, ls="--", label="velocity limit (no margin)")
     ax_v.plot(s, data["v_limit_vod"], color="0.3", lw=1, label="VOD's planning limit")
@@ -209,7 +213,7 @@ def example_profile_figure(data: dict):
     ax_v.set_ylim(0, 32)
     ax_v.set_xlabel("distance along the path [m]")
     ax_v.set_ylabel("speed [m/s]")
-    ax_v.set_title("(b) velocity profiles over the 20 s episode")
+    ax_v.set_title(profile_title)
     ax_v.legend(fontsize=8)
     return fig
 

@@ -56,6 +56,11 @@ LEARNERS = ("revo", "revo+a", "revo+f")
 SEED_MAX = 2**64 - 1  # numpy.random.default_rng and torch.Generator.manual_seed accept 0..2**64-1
 
 
+# Options that were deleted as untested and unused (both were off in every preset). Run
+# directories and shipped policies written before still name them, at these values.
+RETIRED_OPTIONS = {("vod", "friction_circle"): False, ("pursuit", "course_reference"): False}
+
+
 @dataclass(frozen=True)
 class ExperimentConfig:
     """One experiment: which methods, how long, how it is evaluated."""
@@ -167,9 +172,14 @@ class ExperimentConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> ExperimentConfig:
-        """Inverse of `to_dict` (tuples restored; nested env config rebuilt)."""
+        """Inverse of `to_dict` (tuples restored; nested env config rebuilt). Options that
+        were removed (`RETIRED_OPTIONS`) are accepted at the value every run had."""
         d = dict(d)
         e = dict(d.pop("env"))
+        e["pursuit"], e["vod"] = dict(e["pursuit"]), dict(e["vod"])
+        for (section, name), value in RETIRED_OPTIONS.items():
+            if e[section].pop(name, value) != value:
+                raise ValueError(f"env.{section}.{name} was removed; only {value} is supported")
         env = EnvConfig(
             params=VehicleParams(**e.pop("params")),
             path=PathConfig(**e.pop("path")),

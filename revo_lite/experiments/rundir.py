@@ -247,9 +247,12 @@ def open_run_dir(
         )
     with run_lock(out):
         if (out / "config.json").exists():
-            if parse is not None:
-                read_run_config(out, parse)
-            if read_run_meta(out)["config"] != config:
+            stored = read_run_meta(out)["config"]
+            # With `parse`, two configs are the same when they parse to the same object: a
+            # config.json written before an option was retired (`ExperimentConfig.from_dict`)
+            # still names the run it holds.
+            same = read_run_config(out, parse) == parse(config) if parse else stored == config
+            if not same:
                 raise RunFileError(f"{out} holds a different configuration; choose another --out")
             if not resume and not (out / "done").exists():
                 raise RunFileError(f"{out} holds an unfinished run; pass --resume to continue it")

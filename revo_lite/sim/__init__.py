@@ -6,7 +6,7 @@ and `contact` (the same roll plane in pymunk), `vehicle` (the planar rigid body)
 `pursuit` (the steering), `drive` (the closed loop of N vehicles, failures by name).
 """
 
-from revo_lite.sim.drive import DrivingSim, rollout
+from revo_lite.sim.drive import DrivingSim
 from revo_lite.sim.params import G, VehicleParams
 from revo_lite.sim.paths import Path, PathConfig, curvature, random_path
 from revo_lite.sim.pursuit import PursuitConfig
@@ -24,5 +24,4 @@ __all__ = [
     "VehicleParams",
     "curvature",
     "random_path",
-    "rollout",
 ]

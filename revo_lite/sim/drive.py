@@ -24,6 +24,10 @@ end of a control step without having failed is marked `reached_end`; from the
 next step on no failure is recorded for it (it may be driven on, e.g. by a
 batch in which other vehicles are still running). The extension covers two
 control steps at v_max, more than the CoM moves in the step that crosses the end.
+
+`DrivingSim.step` is one control step. The loop over them, with a velocity controller
+choosing tau, is `revo_lite.env.methods.evaluate` (one layer up: it also computes the
+observation, the reward and VOD's action, as the environment does).
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ import numpy as np
 
 from revo_lite.sim.params import VehicleParams
 from revo_lite.sim.paths import Path, arc_length, interpolate_along, project, to_vehicle_frame
-from revo_lite.sim.pursuit import PursuitConfig, pure_pursuit_steer, rear_axle, rear_axle_course
+from revo_lite.sim.pursuit import PursuitConfig, pure_pursuit_steer, rear_axle
 from revo_lite.sim.vehicle import FAILURES, Vehicle
 
 # Path points searched around the previous closest segment in each internal step (from 4
@@ -140,12 +144,8 @@ class DrivingSim:
         )
         ld = cfg.lookahead(v.vx)
         target = interpolate_along(self.points, self.s, (s_rear + ld)[:, None])[:, 0]
-        if cfg.course_reference:
-            course = rear_axle_course(v.yaw, v.vx, v.vy, v.yaw_rate, self.params)
-        else:
-            course = v.yaw
         return pure_pursuit_steer(
-            rear, course, target, v.vx, self.params, cfg.understeer_feedforward
+            rear, v.yaw, target, v.vx, self.params, cfg.understeer_feedforward
         )
 
     def step(self, tau: np.ndarray) -> np.ndarray:
@@ -181,31 +181,3 @@ class DrivingSim:
         s_query = self.progress[:, None] + spacing_m * np.arange(n_points)
         pts = interpolate_along(self.points, self.s, s_query)
         return to_vehicle_frame(pts, np.stack([v.x, v.y], -1), v.yaw)
-
-
-def rollout(sim: DrivingSim, policy, steps: int = 100, speed0: float = 0.0) -> dict:
-    """Drive every vehicle of `sim` from the start of its path with
-    `policy(speed (B,), lookahead (B, K, 2)) -> tau (B,)` for `steps` control steps.
-
-    Returns per-vehicle arrays: ``failure`` (name or ""), ``distance`` [m] and
-    ``avg_speed`` [m/s] up to the end (of `steps` or of the path) or the failure,
-    ``steps`` driven, ``path_end`` (bool).
-    """
-    sim.reset(speed=speed0)
-    survived = np.full(sim.n, steps)
-    distance = np.zeros(sim.n)
-    for k in range(steps):
-        alive = (sim.failure == "") & ~sim.reached_end
-        if not alive.any():
-            break
-        sim.step(policy(sim.vehicle.vx, sim.lookahead()))
-        distance[alive] = sim.distance[alive]
-        survived[alive & ((sim.failure != "") | sim.reached_end)] = k + 1
-    duration = survived * sim.control_dt
-    return {
-        "failure": sim.failure.copy(),
-        "distance": distance,
-        "avg_speed": distance / duration,
-        "steps": survived,
-        "path_end": sim.reached_end.copy(),
-    }

@@ -108,7 +108,7 @@ def interpolate_along(points: np.ndarray, s: np.ndarray, s_query: np.ndarray) ->
     flat = (s + offset).ravel()
     idx = np.searchsorted(flat, (s_query + offset).ravel(), side="right").reshape(s_query.shape)
     idx = idx - np.arange(n_batch)[:, None] * n_pts - 1
-    idx = np.minimum(np.maximum(idx, 0), n_pts - 2)  # np.clip, minus its Python overhead
+    idx = np.clip(idx, 0, n_pts - 2)
     rows = np.arange(n_batch)[:, None]
     s0, s1 = s[rows, idx], s[rows, idx + 1]
     w = ((s_query - s0) / (s1 - s0))[..., None]
@@ -134,9 +134,7 @@ def project(
     if hint is None:
         cand = np.broadcast_to(np.arange(n_pts - 1), (n_batch, n_pts - 1))
     else:
-        start = np.minimum(
-            np.maximum(np.asarray(hint) - window // 4, 0), max(0, n_pts - 1 - window)
-        )
+        start = np.clip(np.asarray(hint) - window // 4, 0, max(0, n_pts - 1 - window))
         cand = np.minimum(start[:, None] + np.arange(window), n_pts - 2)
     # Flat indices into the (B * n_pts, 2) points: a cheap 1-D gather of the candidates only.
     flat = cand + (n_pts * np.arange(n_batch))[:, None]
@@ -147,7 +145,7 @@ def project(
     rx, ry = xy[:, :1] - ax, xy[:, 1:] - ay  # from a to the query point
     seg_len2 = sx * sx + sy * sy
     # Foot of the perpendicular a + t (b - a), t clipped to the segment.
-    t = np.minimum(np.maximum((rx * sx + ry * sy) / seg_len2, 0.0), 1.0)
+    t = np.clip((rx * sx + ry * sy) / seg_len2, 0.0, 1.0)
     dx, dy = rx - t * sx, ry - t * sy
     dist2 = dx * dx + dy * dy
     # The closest segment of each row, as flat indices into the (B, W) arrays.

@@ -13,18 +13,13 @@ delta = atan(L kappa) (Snider eq. 6). The look-ahead grows with speed,
 L_d = L_0 + k_v v (Snider sec. 2.2.2), which trades tracking precision at low
 speed for stability at high speed.
 
-Two optional corrections for a vehicle with tyre slip (measured in
-`tests/test_pursuit.py`; only the feed-forward is on by default, because
-the course reference couples steering to the fast lateral-velocity dynamics
-and made tracking worse at high speed in our measurements):
+One correction for a vehicle with tyre slip, on by default
+(`understeer_feedforward`): the steady-state steering of an understeering vehicle
+needs K_us a_y more than the kinematic angle (Gillespie eq. 6-15):
 
-* `course_reference`: alpha is measured from the rear axle's velocity
-  direction instead of the body heading. At speed the rear tyres need a slip
-  angle, so the rear axle does not move where the body points; pure pursuit on
-  the body heading then runs wide.
-* `understeer_feedforward`: the steady-state steering of an understeering
-  vehicle needs K_us a_y more than the kinematic angle (Gillespie eq. 6-15):
-  delta = atan(L kappa) + K_us v^2 kappa.
+    delta = atan(L kappa) + K_us v^2 kappa                                   (2)
+
+alpha is measured from the body heading, as in the textbook law.
 """
 
 from __future__ import annotations
@@ -43,7 +38,6 @@ class PursuitConfig:
 
     lookahead_min_m: float = 3.0  # L_0: look-ahead at standstill [m]
     lookahead_gain_s: float = 0.45  # k_v: extra look-ahead per m/s of speed [s]
-    course_reference: bool = False  # measure alpha from the rear axle's velocity direction
     understeer_feedforward: bool = True  # add K_us v^2 kappa to the steering angle
 
     def __post_init__(self) -> None:
@@ -64,9 +58,8 @@ def pure_pursuit_steer(
 ) -> np.ndarray:
     """Steering angle [rad] toward `target_xy` (B, 2) from the rear axle at `rear_xy` (B, 2).
 
-    `course` is the direction of travel used for alpha (the rear axle's
-    velocity direction, or the body heading for the textbook law). The result
-    is clipped to the steering limit.
+    `course` is the direction of travel alpha is measured from (the body heading). The
+    result is clipped to the steering limit.
     """
     d = target_xy - rear_xy
     ld = np.hypot(d[:, 0], d[:, 1])
@@ -74,17 +67,11 @@ def pure_pursuit_steer(
     kappa = 2.0 * np.sin(alpha) / np.maximum(ld, 1e-6)  # eq. (1)
     steer = np.arctan(params.wheelbase_m * kappa)
     if understeer_feedforward:
-        steer = steer + params.understeer_gradient_rad_per_mps2 * speed**2 * kappa
-    return np.minimum(np.maximum(steer, -params.max_steer_rad), params.max_steer_rad)
+        steer = steer + params.understeer_gradient_rad_per_mps2 * speed**2 * kappa  # eq. (2)
+    return np.clip(steer, -params.max_steer_rad, params.max_steer_rad)
 
 
 def rear_axle(x, y, yaw, params: VehicleParams) -> np.ndarray:
     """Rear-axle position (B, 2): the CoM moved back by b along the heading."""
     b = params.cg_to_rear_m
     return np.stack([x - b * np.cos(yaw), y - b * np.sin(yaw)], axis=-1)
-
-
-def rear_axle_course(yaw, vx, vy, yaw_rate, params: VehicleParams) -> np.ndarray:
-    """Direction of the rear axle's velocity: psi + atan2(v_y - b r, v_x) [rad]."""
-    slip = np.arctan2(vy - params.cg_to_rear_m * yaw_rate, np.maximum(vx, 1e-3))
-    return yaw + slip

@@ -215,7 +215,7 @@ class AnalyticRoll:
         half = 0.5 * p.mass_kg * G
         # Beyond lift-off (|dF_z| > m g / 2) the 1-DOF model no longer holds: the loads
         # stop at (0, m g) so that tyres never get more grip than the weight provides.
-        transfer = np.minimum(np.maximum(moment / p.track_m, -half), half)  # = np.clip, faster
+        transfer = np.clip(moment / p.track_m, -half, half)
         return half - transfer, half + transfer
 
     @cached_property

@@ -193,13 +193,6 @@ class Vehicle:
     def roll_rate(self) -> np.ndarray:
         return self.roll_engine.roll_rate
 
-    @property
-    def load_transfer_ratio(self) -> np.ndarray:
-        """LTR = (F_right - F_left) / (F_right + F_left); |LTR| = 1 at lift-off."""
-        left = self.loads[:, 0] + self.loads[:, 2]
-        right = self.loads[:, 1] + self.loads[:, 3]
-        return (right - left) / np.maximum(right + left, 1e-9)
-
     # ------------------------------------------------------------------
     def tyre_forces(
         self, tau: np.ndarray, steer: np.ndarray
@@ -234,11 +227,8 @@ class Vehicle:
     def step(self, tau: np.ndarray, steer: np.ndarray) -> None:
         """Advance all vehicles by `dt` with throttle/brake tau in [-1, 1] and steering."""
         p = self.params
-        # np.minimum(np.maximum(.)) is np.clip without its ~4 us of Python overhead per call
-        # (this runs 10 times per control step).
-        tau = np.minimum(np.maximum(np.broadcast_to(tau, (self.n,)), -1.0), 1.0)
-        steer = np.broadcast_to(steer, (self.n,))
-        steer = np.minimum(np.maximum(steer, -p.max_steer_rad), p.max_steer_rad)
+        tau = np.clip(np.broadcast_to(tau, (self.n,)), -1.0, 1.0)
+        steer = np.clip(np.broadcast_to(steer, (self.n,)), -p.max_steer_rad, p.max_steer_rad)
         fx, fy, self.slip, self.saturated = self.tyre_forces(tau, steer)
         # Front wheels (0, 1) are steered: rotate their forces into the body frame.
         cd, sd = np.cos(steer)[:, None], np.sin(steer)[:, None]
@@ -266,7 +256,7 @@ class Vehicle:
         # Mean lateral acceleration over the step, (v_y' + v_x r) averaged: for the trapezoidal
         # rule the mean of f is the increment over dt, so this is second-order accurate too.
         ay_dyn = (vy - self.vy) / dt + self.vx * 0.5 * (r + self.yaw_rate)
-        vx = np.minimum(np.maximum(vx, 0.0), p.v_max_mps)
+        vx = np.clip(vx, 0.0, p.v_max_mps)
         # Lateral acceleration felt by the body (the step's mean).
         ay = ay_dyn
         # Blend into the kinematic bicycle at low speed (see module docstring). Skipped when
@@ -333,7 +323,7 @@ def low_speed_weight(vx: np.ndarray) -> np.ndarray:
     """Weight w of the dynamic model in the low-speed blend: 0 below KINEMATIC_BELOW_MPS,
     1 above DYNAMIC_ABOVE_MPS, linear in between (used by `tyre_forces` and `Vehicle.step`)."""
     w = (np.asarray(vx, float) - KINEMATIC_BELOW_MPS) / (DYNAMIC_ABOVE_MPS - KINEMATIC_BELOW_MPS)
-    return np.minimum(np.maximum(w, 0.0), 1.0)
+    return np.clip(w, 0.0, 1.0)
 
 
 def static_loads(params: VehicleParams) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""The quick demo (`make demo`, `revo-lite demo`): VOD, then a short REVO+A run.
+"""The quick demo (`make demo`, `revo-lite demo`): VOD, a short REVO+A run, a trained one.
 
 1. One random path driven by the VOD controller: ``vod_profile.png`` (the
    paper's Fig. 2 on the first 250 m: velocity limit curve and time-optimal
@@ -7,7 +7,15 @@
 2. A short REVO+A training (quick preset, about a minute on a laptop CPU),
    evaluated against VOD on fixed paths: ``fig5_velocity.png`` (average
    velocity / VOD's vs updates) and ``fig4_example.png`` (VOD's and REVO+A's
-   velocity profiles on one evaluation path).
+   velocity profiles on one evaluation path). It shows where learning *starts*: an
+   agent that outputs 0 drives exactly like VOD (ratio 1), and 2,000 updates are far too
+   few to get above it (the paper trains for 90,000).
+3. The REVO+A policy shipped with the package (`revo_lite.experiments.shipped`: 55,000
+   updates of the ``gamma95`` preset) against VOD on 50 fresh random paths, the speed
+   ratio and failure rates printed, and ``fig4_shipped.png``: VOD's and the trained
+   REVO+A's velocity along the first of those paths (the paper's Fig. 4).
+
+Every drive goes through the package's one closed loop, `revo_lite.env.methods.evaluate`.
 """
 
 from __future__ import annotations
@@ -17,38 +25,22 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
-from revo_lite.experiments.plots import drive_figure, save, velocity_profile_figure
-from revo_lite.sim.drive import DrivingSim
+from revo_lite.env import EnvConfig, evaluate, evaluation_paths
+from revo_lite.experiments.further import example_profile_data
+from revo_lite.experiments.plots import (
+    drive_figure,
+    example_profile_figure,
+    save,
+    velocity_profile_figure,
+)
+from revo_lite.experiments.protocol import summarise
 from revo_lite.sim.params import VehicleParams
 from revo_lite.sim.paths import Path, random_path
-from revo_lite.vod import (
-    VODConfig,
-    VODController,
-    optimal_velocity_profile,
-    velocity_limit_curve,
-)
+from revo_lite.vod import VODConfig, optimal_velocity_profile, velocity_limit_curve
 
-
-def drive(sim: DrivingSim, policy, steps: int = 100) -> dict[str, np.ndarray]:
-    """Run `policy(speed, lookahead) -> tau` on vehicle 0 for `steps` control steps."""
-    v = sim.vehicle
-    trace = {k: [] for k in ("t", "x", "y", "speed", "roll", "loads", "tau")}
-    for k in range(steps):
-        tau = float(np.atleast_1d(policy(v.vx, sim.lookahead()))[0])
-        for key, value in (
-            ("t", 0.2 * k),
-            ("x", v.x[0]),
-            ("y", v.y[0]),
-            ("speed", v.vx[0]),
-            ("roll", v.roll[0]),
-            ("loads", v.loads[0].copy()),
-            ("tau", tau),
-        ):
-            trace[key].append(value)
-        sim.step(tau)
-        if sim.failure[0]:
-            break
-    return {k: np.asarray(val) for k, val in trace.items()}
+# Part 3's paths: none of the protocol's sets (evaluation 10,000, final 20,000) nor the
+# shipped policies' check sets (555,000 and 777,000), so the trained policy never saw them.
+FRESH_PATHS_SEED = 31_000
 
 
 def vod_demo(out: FsPath, seed: int = 0, roll_engine: str = "analytic") -> list[FsPath]:
@@ -68,12 +60,14 @@ def vod_demo(out: FsPath, seed: int = 0, roll_engine: str = "analytic") -> list[
     )
 
     # The VOD controller driving the path for 20 s, as in the paper.
-    sim = DrivingSim([path], params, roll_engine=roll_engine)
-    sim.reset(speed=0.0)
-    trace = drive(sim, VODController(params))
-    status = sim.failure[0] or "no failure"
-    avg = sim.distance[0] / (0.2 * len(trace["t"]))
-    title = f"VOD on a random path (seed {seed}): {avg:.1f} m/s average, {status}"
+    cfg = EnvConfig(params=params, roll_engine=roll_engine)
+    res = evaluate(None, "vod", [path], cfg, record=True)
+    steps = res["steps"][0]  # the states before each executed step, and the tau chosen there
+    trace = {name: res[f"{name}_trace"][0, :steps] for name in ("x", "y", "speed", "roll")}
+    trace.update(t=cfg.control_dt_s * np.arange(steps), tau=res["tau_trace"][0, :steps])
+    trace["loads"] = res["loads_trace"][0, :steps]
+    status = res["failure"][0] or "no failure"
+    title = f"VOD on a random path (seed {seed}): {res['avg_speed'][0]:.1f} m/s average, {status}"
     save(drive_figure(path, trace, params, title=title), out / "vod_drive.png")
     return [out / "vod_profile.png", out / "vod_drive.png"]
 
@@ -81,7 +75,7 @@ def vod_demo(out: FsPath, seed: int = 0, roll_engine: str = "analytic") -> list[
 def revo_a_demo(out: FsPath, updates: int = 2000, progress: bool = True) -> list[FsPath]:
     """A short REVO+A training against VOD, with the Fig. 4 and Fig. 5 style figures."""
     from revo_lite import experiments
-    from revo_lite.experiments.plots import example_profile_figure, learning_curve_figure
+    from revo_lite.experiments.plots import learning_curve_figure
     from revo_lite.experiments.runner import train_single
 
     cfg = replace(
@@ -108,6 +102,31 @@ def revo_a_demo(out: FsPath, updates: int = 2000, progress: bool = True) -> list
     return [out / "fig5_velocity.png", out / "fig4_example.png"]
 
 
+def shipped_demo(out: FsPath, n_paths: int = 50) -> list[FsPath]:
+    """The shipped REVO+A policy against VOD on `n_paths` fresh random paths."""
+    from revo_lite.experiments.shipped import pretrained
+
+    policy = pretrained("revo+a")
+    cfg = policy.env_config  # the environment it was trained on (REVO+A's authority k)
+    paths = evaluation_paths(n_paths, FRESH_PATHS_SEED, cfg)
+    vod = summarise(evaluate(None, "vod", paths, cfg))
+    revo_a = summarise(evaluate(policy, "revo+a", paths, cfg), vod["avg_speed"])
+    print(f"\nThe shipped REVO+A policy against VOD on {n_paths} fresh random paths:")
+    print(f"  VOD    {vod['avg_speed']:5.2f} m/s, failures {vod['failure_rate']:.0%}")
+    print(
+        f"  REVO+A {revo_a['avg_speed']:5.2f} m/s = {revo_a['norm_speed']:.3f} x VOD, "
+        f"failures {revo_a['failure_rate']:.0%}"
+    )
+    print("  (average speed over the successful episodes; 1000 paths: docs/results.md)")
+    data = example_profile_data(paths[0], cfg, policy)
+    fig = example_profile_figure(
+        data, path_title="(a) the first of the fresh paths", profile_title="(b) VOD and the "
+        f"shipped REVO+A ({policy.source}) over the 20 s episode",
+    )  # fmt: skip
+    save(fig, out / "fig4_shipped.png")
+    return [out / "fig4_shipped.png"]
+
+
 def run_demo(
     out_dir: str = "runs/demo",
     seed: int = 0,
@@ -119,4 +138,4 @@ def run_demo(
     files = vod_demo(out, seed, roll_engine)
     if updates > 0:
         files += revo_a_demo(out, updates, progress)
-    return files
+    return files + shipped_demo(out)
