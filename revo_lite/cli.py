@@ -61,7 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     demo = sub.add_parser(
-        "demo", help="VOD on a random path, then a short REVO+A run (about a minute)"
+        "demo",
+        help="VOD on a random path, a short REVO+A run, the shipped REVO+A vs VOD (~2 min)",
     )
     demo.add_argument("--out", default="runs/demo", help="output directory (default runs/demo)")
     demo.add_argument("--seed", type=seed, default=0, help="seed of the random path")
@@ -75,7 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--updates",
         type=int,
         default=2000,
-        help="REVO+A training updates after the VOD part (0: VOD only)",
+        help="REVO+A training updates after the VOD part (0: no training; the VOD and the "
+        "shipped-policy parts always run)",
     )
     demo.add_argument("--quiet", action="store_true", help="no progress bars")
 

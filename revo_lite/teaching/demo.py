@@ -120,9 +120,10 @@ def shipped_demo(out: FsPath, n_paths: int = 50) -> list[FsPath]:
     print("  (average speed over the successful episodes; 1000 paths: docs/results.md)")
     data = example_profile_data(paths[0], cfg, policy)
     fig = example_profile_figure(
-        data, path_title="(a) the first of the fresh paths", profile_title="(b) VOD and the "
-        f"shipped REVO+A ({policy.source}) over the 20 s episode",
-    )  # fmt: skip
+        data,
+        path_title=f"(a) the first of the {n_paths} fresh paths",
+        profile_title="(b) VOD and the shipped, trained REVO+A over the 20 s episode",
+    )
     save(fig, out / "fig4_shipped.png")
     return [out / "fig4_shipped.png"]
 
