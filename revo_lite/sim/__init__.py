@@ -3,7 +3,8 @@
 Read in this order: `params` (the vehicle and every assumption), `paths` (arc length,
 curvature, look-ahead P_s, random paths), `roll` (load transfer, the one-DOF roll model)
 and `contact` (the same roll plane in pymunk), `vehicle` (the planar rigid body),
-`pursuit` (the steering), `drive` (the closed loop of N vehicles, failures by name).
+`pursuit` (the steering), `drive` (N vehicles on N paths, one control step at a time,
+failures by name; the loop over the steps is `revo_lite.env.evaluate`).
 """
 
 from revo_lite.sim.drive import DrivingSim
