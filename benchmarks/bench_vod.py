@@ -1,4 +1,4 @@
-"""VOD: time per control call, and the closed-loop envelope (the paper's Fig. 8 numbers).
+"""VOD: time per control call, and the closed-loop envelope (the paper's Fig. 7 numbers).
 
     python benchmarks/bench_vod.py [--paths 200] [--seed 2024]
 

@@ -20,7 +20,7 @@
 #    check it against a linear program;
 # 3. use it as a receding-horizon controller (VOD) and explain why stopping at the end of
 #    a 25 m horizon costs speed;
-# 4. reproduce the paper's Fig. 2 and Fig. 8 (scaled-up VOD fails).
+# 4. reproduce the paper's Fig. 2 and Fig. 7 (scaled-up VOD fails).
 
 # %%
 import os
@@ -156,7 +156,7 @@ for horizon in (25, 50):
 # 25-point horizon, whose stop-at-the-end requirement also keeps the speed down on gentle
 # curves. Prior knowledge and its assumptions come as a package.
 #
-# ## 5. Near optimality of VOD (the paper's Fig. 8)
+# ## 5. Near optimality of VOD (the paper's Fig. 7)
 #
 # Scale VOD's velocity limit up by a factor: if VOD were conservative, the vehicle would
 # still be fine. It is not: failures rise quickly.

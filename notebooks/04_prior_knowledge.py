@@ -21,7 +21,7 @@
 # 2. run the paper's protocol with the same calls `revo-lite reproduce` makes, and read
 #    its learning curves normalised by VOD (Fig. 5/6);
 # 3. compare velocity profiles on one path (Fig. 4) and watch learning on a single path
-#    (Fig. 9);
+#    (Fig. 8);
 # 4. animate the vehicle and measure where a trained learner beats VOD.
 #
 # ## 1. Three ways to use a prior controller
@@ -77,8 +77,8 @@ print("tau_VOD at the start:", info["tau_vod"])
 # 1. `vod_baseline`: VOD on the fixed evaluation paths (`eval_paths(cfg)`);
 # 2. `train_run` for every method and seed: a checkpoint and an evaluation without
 #    exploration every `eval_every` updates, as rows of `metrics.csv`;
-# 3. the further experiments: `vod_factor_experiment` (Fig. 8), `single_path_experiment`
-#    (Fig. 9), `best_checkpoints` and `final_evaluation` (the t-test),
+# 3. the further experiments: `vod_factor_experiment` (Fig. 7), `single_path_experiment`
+#    (Fig. 8), `best_checkpoints` and `final_evaluation` (the t-test),
 #    `example_profiles` (Fig. 4);
 # 4. `write_report`: figures and summary.md (`revo-lite report`).
 #
@@ -151,7 +151,7 @@ plots.example_profile_figure(experiments.read_json(out / "example.json"))
 plt.show()
 
 # %% [markdown]
-# ## 5. Learning on a single path (Fig. 9)
+# ## 5. Learning on a single path (Fig. 8)
 #
 # The paper trains REVO and REVO+F on one fixed path and looks at the training episodes
 # themselves (exploration on), against VOD's profile (red). Read each row left to right:

@@ -227,7 +227,7 @@ class VODConfig:
     a steeper rise than the paper's (3 % at 1.05, ~50 % at 1.20).
     """
 
-    speed_factor: float = 1.0  # scales the velocity limit (paper Fig. 8: 1.00-1.25)
+    speed_factor: float = 1.0  # scales the velocity limit (paper Fig. 7: 1.00-1.25)
     v_end_mps: float = 0.0  # speed at the end of P_s: stop there, as in the paper
     control_dt_s: float = 0.2  # control step; the commanded acceleration is averaged over it
     lateral_margin: float = 0.3  # safety margin on the lateral limits (see below; paper: 0)

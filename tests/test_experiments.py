@@ -166,8 +166,8 @@ def test_tiny_reproduce_writes_every_result(tmp_path):
         "fig4_example",
         "fig5_velocity",
         "fig6_failures",
-        "fig8_vod_factor",
-        "fig9_single_path",
+        "fig7_vod_factor",
+        "fig8_single_path",
     ):
         assert (out / "figures" / f"{fig}.png").exists(), fig
     final = experiments.read_json(out / "final.json")

@@ -5,7 +5,7 @@ Read in this order:
 * `protocol`: `ExperimentConfig` (with the presets) and step 1 of the protocol, training
   with a checkpoint and an evaluation every `eval_every` updates (`train_run`).
 * `batch_train`: the same training on N vehicles at once (`ExperimentConfig.n_envs`).
-* `further`: the further experiments (Fig. 4, 8, 9 and the final t-test).
+* `further`: the further experiments (Fig. 4, 7, 8 and the final t-test).
 * `rundir`: run directories - layout, locks, metrics.csv, checkpoints, the best-checkpoint
   rule.
 * `runner`: `train_single` (`revo-lite train`) and `reproduce` (everything, in parallel).

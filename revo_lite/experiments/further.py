@@ -1,7 +1,7 @@
 """Step 3 of the protocol, the further experiments (paper, "Experimental Results").
 
-(a) VOD scaled by 1.00-1.25 (Fig. 8), (b) the best checkpoints on new episodes against
-VOD with Welch's t-test, (c) training on a single fixed path (Fig. 9), (d) an example
+(a) VOD scaled by 1.00-1.25 (Fig. 7), (b) the best checkpoints on new episodes against
+VOD with Welch's t-test, (c) training on a single fixed path (Fig. 8), (d) an example
 path with VOD's and REVO+A's profiles and the limit curve (Fig. 4). Each is a function
 of the `ExperimentConfig` (and of the run directory for trained policies).
 """
@@ -37,7 +37,7 @@ def load_policy(run_dir: FsPath, method: str, updates: int, cfg: ExperimentConfi
 
 
 def vod_factor_experiment(cfg: ExperimentConfig) -> list[dict]:
-    """(a) Fig. 8: VOD with its velocity scaled by each factor, on the same paths."""
+    """(a) Fig. 7: VOD with its velocity scaled by each factor, on the same paths."""
     paths = evaluation_paths(cfg.vod_factor_paths, cfg.eval_seed + 1, cfg.env)
     rows = []
     for f in cfg.vod_factors:
@@ -101,7 +101,7 @@ class _EnoughEpisodes(Exception):
 
 def single_path_experiment(cfg: ExperimentConfig, method: str, seed: int = 0) -> dict:
     """(c) Train on one fixed path; return the profiles of the chosen training episodes
-    (exploration on, as the paper's Fig. 9 shows the learning process)."""
+    (exploration on, as the paper's Fig. 8 shows the learning process)."""
     path = evaluation_paths(1, cfg.single_path_seed, cfg.env)[0]
     env = FixedPath(make_env(method, cfg.env), path)
     wanted = max(cfg.single_path_episodes)
@@ -125,7 +125,7 @@ def single_path_experiment(cfg: ExperimentConfig, method: str, seed: int = 0) ->
 
 
 def single_path_vod(cfg: ExperimentConfig) -> dict:
-    """VOD's profile on the single fixed path (the reference line of Fig. 9)."""
+    """VOD's profile on the single fixed path (the reference line of Fig. 8)."""
     path = evaluation_paths(1, cfg.single_path_seed, cfg.env)[0]
     res = evaluate(None, "vod", [path], cfg.env, record=True)
     return {"distance": res["s_trace"][0].tolist(), "speed": res["speed_trace"][0].tolist()}

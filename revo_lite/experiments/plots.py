@@ -128,7 +128,7 @@ def velocity_profile_figure(
     return fig
 
 
-# --- the experiment figures (Fig. 4, 5, 6, 8, 9) ------------------------------------------
+# --- the experiment figures (Fig. 4, 5, 6, 7, 8) ------------------------------------------
 
 METHOD_STYLE = {  # one colour per method in every figure (VOD red as in the paper)
     "vod": {"color": "C3", "label": "VOD"},
@@ -170,7 +170,7 @@ def learning_curve_figure(curves: dict, key: str, ylabel: str, vod_level: float 
 
 
 def vod_factor_figure(factors, failure_rates, n_paths: int):
-    """Fig. 8: failure rate of VOD with its velocity scaled up."""
+    """Fig. 7: failure rate of VOD with its velocity scaled up."""
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     ax.plot(factors, 100 * np.asarray(failure_rates), "o-", color=METHOD_STYLE["vod"]["color"])
     ax.set_xlabel("VOD velocity factor")
@@ -219,7 +219,7 @@ def example_profile_figure(
 
 
 def single_path_figure(data: dict, episodes):
-    """Fig. 9: training snapshots on one path, REVO (top) and REVO+F (bottom) vs VOD."""
+    """Fig. 8: training snapshots on one path, REVO (top) and REVO+F (bottom) vs VOD."""
     methods = [m for m in ("revo", "revo+f") if m in data]
     fig, axes = plt.subplots(
         len(methods),

@@ -9,10 +9,10 @@ Protocol (paper, "Experiment Protocol"):
    same paths. Repeat for S seeds (paper: 5).
 2. Per checkpoint: average velocity over the *successful* episodes, normalised
    by VOD's on the same paths (the paper's y-axis); failure rate and reasons.
-3. Further experiments: (a) VOD scaled by 1.00-1.25 (Fig. 8); (b) the best
+3. Further experiments: (a) VOD scaled by 1.00-1.25 (Fig. 7); (b) the best
    checkpoint of each method on 1000 new episodes against VOD, Welch t-test;
    (c) training on a single fixed path, REVO vs REVO+F profiles at chosen
-   episodes (Fig. 9); (d) an example path with VOD's and REVO+A's profiles and
+   episodes (Fig. 8); (d) an example path with VOD's and REVO+A's profiles and
    the limit curve (Fig. 4). These are in `revo_lite.experiments.further`.
 
 The layout of a run directory: `revo_lite.experiments.rundir`.
@@ -74,11 +74,11 @@ class ExperimentConfig:
     eval_seed: int = 10_000  # seed of the fixed evaluation paths
     ddpg: DDPGConfig = field(default_factory=DDPGConfig.paper)  # the learner
     env: EnvConfig = field(default_factory=EnvConfig)  # the environment
-    vod_factors: tuple[float, ...] = (1.00, 1.05, 1.10, 1.15, 1.20, 1.25)  # Fig. 8
+    vod_factors: tuple[float, ...] = (1.00, 1.05, 1.10, 1.15, 1.20, 1.25)  # Fig. 7
     vod_factor_paths: int = 200  # paths per VOD factor (paper: 100)
     final_episodes: int = 1000  # new episodes for the best checkpoints (paper: 1000)
     final_seed: int = 20_000  # seed of those episodes
-    single_path_episodes: tuple[int, ...] = (5, 155, 205, 405)  # Fig. 9 snapshots
+    single_path_episodes: tuple[int, ...] = (5, 155, 205, 405)  # Fig. 8 snapshots
     single_path_seed: int = 7  # seed of the single fixed path
     # Vehicles driven at once while training (revo_lite.experiments.batch_train): 1 = one env, the
     # paper's schedule; N > 1 gives N transitions per step of the batch, so N times the

@@ -138,7 +138,7 @@ def summary_markdown(out: FsPath, cfg: ExperimentConfig) -> str:
     rows = vod_factor_rows(out)
     if rows is not None:
         lines += [
-            "## VOD scaled up (Fig. 8)",
+            "## VOD scaled up (Fig. 7)",
             "",
             "| factor | failure rate | avg speed [m/s] |",
             "|---|---|---|",
@@ -184,14 +184,14 @@ def write_report(out: FsPath) -> FsPath:
                     [r["failure_rate"] for r in factors],
                     cfg.vod_factor_paths,
                 ),
-                figs / "fig8_vod_factor.png",
+                figs / "fig7_vod_factor.png",
             )
         if example is not None:
             plots.save(plots.example_profile_figure(example), figs / "fig4_example.png")
         if single is not None:
             plots.save(
                 plots.single_path_figure(single, cfg.single_path_episodes),
-                figs / "fig9_single_path.png",
+                figs / "fig8_single_path.png",
             )
         target = out / "summary.md"
         atomic_write_text(target, summary)
