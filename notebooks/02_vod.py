@@ -45,8 +45,12 @@ params = VehicleParams()
 # %% [markdown]
 # ## 1. The velocity limit curve
 #
-# VOD assumes a rigid vehicle moving exactly on the path. At curvature $\kappa$ the lateral
-# acceleration is $a_y = v^2|\kappa|$, and each constraint caps the speed:
+# VOD assumes a *quasi-static* vehicle moving exactly on the path: every state is a steady
+# state. The body does roll - by its steady roll angle $G_\phi a_y$, with the suspension's
+# roll gradient $G_\phi$ of lesson 1 - but without the transient overshoot (about 25 %)
+# and without the tracking error of pure pursuit; the rollover row below is the rigid-body
+# tip-over of lesson 1. At curvature $\kappa$ the lateral acceleration is
+# $a_y = v^2|\kappa|$, and each constraint caps the speed:
 #
 # | constraint | condition | limit |
 # |---|---|---|
@@ -120,6 +124,15 @@ print("max |v_passes - v_LP| =", np.max(np.abs(np.sqrt(b_fwd) - np.sqrt(np.maxim
 
 # %% [markdown]
 # ## 3. The paper's Fig. 2
+#
+# How to read it (the paper's points B-E, sec. III): the optimal profile starts at rest
+# (the initial boundary condition) and accelerates as hard as it can until it meets the
+# backward pass of the first sharp curve (the paper's point B); from there it decelerates
+# so as never to cross the velocity limit curve in that curve (C); between curves it
+# rides the limit curve or accelerates again, and before the end (D) it decelerates to the
+# final boundary condition, a stop at the end point (E). The controller of section 4 uses
+# only the profile's first step: its action is the initial acceleration, normalised,
+# $\tau = a_0 / a_{max} \in [-1, 1]$.
 
 # %%
 fig = velocity_profile_figure(path, v_lim, np.sqrt(b_fwd), binding)
@@ -155,6 +168,13 @@ for horizon in (25, 50):
 # A longer horizon drives faster — and fails more: the 30 % margin was set for the paper's
 # 25-point horizon, whose stop-at-the-end requirement also keeps the speed down on gentle
 # curves. Prior knowledge and its assumptions come as a package.
+#
+# *70 % of the limits, and yet not conservative?* Both hold, and section 5 shows why. The
+# 70 % is not safety slack on top of the real limit: the quasi-static model over-estimates
+# what the real vehicle can do, because on a fast curve entry the body overshoots its
+# steady roll by about 25 % (lesson 1) and pure pursuit turns tighter than the path
+# (+13-15 % lateral acceleration). With the margin, the plan sits at the dynamic vehicle's
+# real limit - which is why scaling it up by a few percent already fails.
 #
 # ## 5. Near optimality of VOD (the paper's Fig. 7)
 #
