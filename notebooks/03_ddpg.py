@@ -83,15 +83,20 @@ print("stored rewards:", sorted(buf.sample(5, np.random.default_rng(0)).reward.t
 # ## 2. Exploration noise
 #
 # The paper uses an Ornstein–Uhlenbeck process, $x_{t+1} = x_t - \theta x_t + \sigma
-# \epsilon_t$: noise that wanders smoothly rather than jumping every step.
+# \epsilon_t$: noise that wanders smoothly rather than jumping every step. (This $\theta$
+# is the OU's mean-reversion rate, not the network weights $\theta_\mu, \theta_Q$ of
+# Algorithm 1.) Its $\sigma$ is the size of each *step*, not of the noise: the process's
+# stationary standard deviation is $\sigma / \sqrt{\theta(2 - \theta)}$ = 0.38 for
+# $\sigma = 0.2$, twice the Gaussian's below.
 
 # %%
 ou = OUNoise(1, np.random.default_rng(0), theta=0.15, sigma=0.2)
 trace = [ou.sample()[0] for _ in range(300)]
 gauss = np.random.default_rng(0).normal(0, 0.2, 300)
-plt.plot(trace, label="Ornstein-Uhlenbeck (theta 0.15, sigma 0.2)")
-plt.plot(gauss, alpha=0.5, label="Gaussian, sigma 0.2")
+plt.plot(trace, label=f"Ornstein-Uhlenbeck (theta 0.15, sigma 0.2): std {ou.stationary_std():.2f}")
+plt.plot(gauss, alpha=0.5, label="Gaussian: std 0.2")
 plt.xlabel("step")
+plt.ylabel("noise added to the unit action")
 plt.legend()
 plt.show()
 
@@ -176,7 +181,9 @@ for name in ("critic", "actor", "critic_targ", "actor_targ"):
 #
 # RL Zoo's reference DDPG settings (10k random warm-up steps, Gaussian noise 0.1, 400/300
 # networks) reach a return of about −150 after 20k steps; a random policy scores about
-# −1200. Quick mode trains a smaller agent for a few thousand steps only.
+# −1200. Quick mode trains a smaller agent for 2,000 steps only: that is a smoke run
+# (the code runs end to end), and its return stays near a random policy's; run the lesson
+# without `REVO_LITE_QUICK=1` to see DDPG learn.
 
 # %%
 if QUICK:
