@@ -14,7 +14,6 @@ VOD's on the same paths, failure rates, and Welch's t-test of the two speed samp
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 from pathlib import Path
@@ -23,6 +22,7 @@ from scipy.stats import ttest_ind
 
 from revo_lite import experiments
 from revo_lite.env.methods import evaluate, evaluation_paths
+from revo_lite.experiments.rundir import training_run_config
 
 FINAL_SEED = int(os.environ.get("FINAL_SEED", 777_000))
 
@@ -33,14 +33,7 @@ def main() -> None:
     for spec in sys.argv[2:]:
         run, updates = spec.rsplit(":", 1)
         run, updates = Path(run), int(updates)
-        # an ablation run holds its config; a reproduce run's is OUT/config.json, wrapped
-        saved = (
-            run / "config.json"
-            if (run / "config.json").exists()
-            else run.parents[1] / "config.json"
-        )
-        config = json.loads(saved.read_text())
-        cfg = experiments.ExperimentConfig.from_dict(config.get("config", config))
+        cfg = experiments.ExperimentConfig.from_dict(training_run_config(run))
         method = run.name.split("_seed")[0]
         paths = evaluation_paths(n, FINAL_SEED, cfg.env)
         vod = evaluate(None, "vod", paths, cfg.env)

@@ -24,6 +24,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import io
+import json
 import os
 import shutil
 import subprocess
@@ -207,6 +208,16 @@ def read_run_meta(out: FsPath) -> dict:
     if not isinstance(meta["config"], dict):
         raise damaged(path, "its config is not an object")
     return meta
+
+
+def training_run_config(run_dir: FsPath) -> dict:
+    """The config dict one training run was made with: its own config.json (`train`, the
+    ablations) or, for OUT/runs/<method>_seed<s> of `reproduce`, OUT/config.json; taken
+    out of the {"config": ...} envelope where `train` and `reproduce` wrap it."""
+    run_dir = FsPath(run_dir)
+    own = run_dir / "config.json"
+    saved = json.loads((own if own.exists() else run_dir.parents[1] / "config.json").read_text())
+    return saved.get("config", saved)
 
 
 def read_run_config(out: FsPath, parse: Callable[[dict], object]):

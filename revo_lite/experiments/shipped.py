@@ -26,7 +26,6 @@ VOD but fails on 3.2 % of the 1000 episodes.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path as FsPath
 
 import numpy as np
@@ -36,6 +35,7 @@ from revo_lite.core.files import atomic_torch_save, load_torch
 from revo_lite.ddpg import Actor
 from revo_lite.env import EnvConfig, check_method, make_env
 from revo_lite.experiments.protocol import ExperimentConfig
+from revo_lite.experiments.rundir import training_run_config
 
 FOLDER = FsPath(__file__).parent.parent / "shipped"
 FILES = {
@@ -82,9 +82,7 @@ def export(run_dir: FsPath, updates: int, target: FsPath, source: str | None = N
     config.json (`train`, the ablations) or OUT/runs/<method>_seed<s> of `reproduce`,
     whose config is OUT/config.json."""
     run_dir = FsPath(run_dir)
-    own = run_dir / "config.json"
-    config = json.loads((own if own.exists() else run_dir.parents[1] / "config.json").read_text())
-    config = config.get("config", config)  # a `train` run dir wraps it, the ablations don't
+    config = training_run_config(run_dir)
     weights = torch.load(run_dir / "policies" / f"policy_{updates:06d}.pt", weights_only=True)
     source = source or f"preset {config.get('preset')}, {run_dir.name}, {updates} updates"
     atomic_torch_save({"config": config, "actor": weights["actor"], "source": source}, target)
