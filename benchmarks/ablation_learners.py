@@ -189,6 +189,16 @@ def _g90avg10k() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["gamma95_avg"][2](), policy_average_tau=1e-4)
 
 
+@arm("gamma95_avg_n3", "gamma95_avg", "3-step returns (DDPGConfig.n_step = 3)")
+def _g90avg_n3() -> experiments.ExperimentConfig:
+    return _ddpg(ARMS["gamma95_avg"][2](), n_step=3)
+
+
+@arm("gamma95_avg_n5", "gamma95_avg", "5-step returns (DDPGConfig.n_step = 5, as D4PG)")
+def _g90avg_n5() -> experiments.ExperimentConfig:
+    return _ddpg(ARMS["gamma95_avg"][2](), n_step=5)
+
+
 @arm("sigma05", "authority2", "exploration noise std 0.05 instead of 0.1")
 def _a4() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), noise_sigma=0.05)

@@ -196,8 +196,11 @@ class DDPG:
     # ----------------------------------------------------------------------------- update
     def update(self) -> dict[str, float]:
         """One DDPG update, lines [11]-[15]. Returns the losses and the mean Q."""
-        # [11] sample a random minibatch of N transitions from R
-        return self.update_from_batch(self.buffer.sample(self.config.batch_size, self.rng))
+        # [11] sample a random minibatch of N transitions from R (n-step: see DDPGConfig.n_step)
+        cfg = self.config
+        return self.update_from_batch(
+            self.buffer.sample(cfg.batch_size, self.rng, cfg.n_step, cfg.gamma)
+        )
 
     def update_from_batch(self, b: Batch) -> dict[str, float]:
         """Lines [12]-[15] on a given minibatch (``update`` without the sampling)."""
@@ -220,7 +223,9 @@ class DDPG:
             next_q = self.critic_targ(next_obs, next_act)
             if cfg.twin_critics:  # TD3 clipped double Q: the smaller of the two estimates
                 next_q = torch.minimum(next_q, self.critic2_targ(next_obs, next_act))
-            y = critic_target(reward, terminated, next_q, cfg.gamma)
+            # one step: gamma; an n-step return: gamma^m of the m steps it sums
+            gamma = cfg.gamma if b.discount is None else torch.from_numpy(b.discount)
+            y = critic_target(reward, terminated, next_q, gamma)
 
         # [13] critic: minimise L = 1/N sum_i (y_i - Q(s_i, a_i))^2 (TD3: for both critics)
         q = self.critic(obs, act)

@@ -71,6 +71,17 @@ class DDPGConfig:
     # arXiv:1812.03201). The actor then starts on a critic that already knows the prior's
     # values, instead of following the gradient of a random critic. 0 = off.
     critic_warmup_updates: int = 0
+    # --- the critic's target ----------------------------------------------------------------
+    # n-step returns: y = r_t + gamma r_{t+1} + ... + gamma^(n-1) r_{t+n-1}
+    #                     + gamma^n (1 - terminated) Q'(s_{t+n}, mu'(s_{t+n})),
+    # cut short where the episode ended (Sutton & Barto 2018, Sec. 7.1). A reward - the
+    # speed now, a failure 2 s from now - reaches the value of the state that caused it in
+    # 1/n of the updates. The n - 1 later actions are the exploring ones that were taken,
+    # not mu's, and no correction is made, as in D4PG (Barth-Maron et al. 2018,
+    # arXiv:1804.08617) and Rainbow (Hessel et al. 2018): the target then leans towards the
+    # value of the noisy policy, which near a roll-over cliff is the more cautious one
+    # (Sutton & Barto's cliff walk: on-policy values keep a margin). 1 = off (DDPG).
+    n_step: int = 1
     # --- the policy that is evaluated ------------------------------------------------------
     # Polyak averaging of the actor: mu_avg <- tau_avg mu + (1 - tau_avg) mu_avg after every
     # actor step, and act(explore=False) - evaluations, checkpoints, shipped policies - uses
@@ -148,6 +159,7 @@ class DDPGConfig:
             "must be an int >= 0",
         )
         require(self.noise_sigma_final >= 0, "noise_sigma_final", "must be >= 0")
+        require(isinstance(self.n_step, int) and self.n_step >= 1, "n_step", "must be an int >= 1")
         require(0 <= self.policy_average_tau <= 1, "policy_average_tau", "must be in [0, 1]")
         require(self.warmup_steps >= 0, "warmup_steps", "must be >= 0")
         require(self.updates_per_step >= 1, "updates_per_step", "must be >= 1")

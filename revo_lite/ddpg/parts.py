@@ -21,9 +21,14 @@ from torch import nn
 
 
 def critic_target(
-    reward: torch.Tensor, terminated: torch.Tensor, next_q: torch.Tensor, gamma: float
+    reward: torch.Tensor,
+    terminated: torch.Tensor,
+    next_q: torch.Tensor,
+    gamma: float | torch.Tensor,
 ) -> torch.Tensor:
     """Bellman target  y = r + gamma * (1 - terminated) * Q'(s', mu'(s')).
+
+    ``gamma`` may be a tensor of the same shape: gamma^m per row for m-step returns.
 
     ``terminated`` is 1.0 only when the episode *ended by itself* (failure, goal): the value
     of s' is then 0. A time-limit *truncation* is not an end of the task, so it must keep
@@ -160,13 +165,20 @@ class Critic(nn.Module):
 
 
 class Batch(NamedTuple):
-    """A minibatch of transitions (s_i, a_i, r_i, s_{i+1}, terminated_i), float32 arrays."""
+    """A minibatch of transitions (s_i, a_i, r_i, s_{i+1}, terminated_i), float32 arrays.
+
+    With n-step returns (``ReplayBuffer.sample(..., n_step=n)``) ``reward`` is the
+    discounted sum of up to n rewards, ``next_obs`` the state after them and ``discount``
+    gamma^m for the m <= n steps summed; for one-step transitions ``discount`` is None
+    (the target then uses the config's gamma).
+    """
 
     obs: np.ndarray  # [B, obs_dim]
     act: np.ndarray  # [B, act_dim]  unit actions
     reward: np.ndarray  # [B]
     next_obs: np.ndarray  # [B, obs_dim]
     terminated: np.ndarray  # [B]  1.0 if s_{i+1} is terminal (NOT on time-limit truncation)
+    discount: np.ndarray | None = None  # [B]  gamma^m of an m-step return; None: one step
 
 
 class ReplayBuffer:
@@ -176,6 +188,8 @@ class ReplayBuffer:
     Sampling is uniform with replacement over the stored transitions.
     """
 
+    _STORED = ("obs", "act", "reward", "next_obs", "terminated", "episode_end")
+
     def __init__(self, obs_dim: int, act_dim: int, capacity: int) -> None:
         self.capacity = capacity
         self.obs = np.zeros((capacity, obs_dim), dtype=np.float32)
@@ -183,30 +197,77 @@ class ReplayBuffer:
         self.reward = np.zeros(capacity, dtype=np.float32)
         self.next_obs = np.zeros((capacity, obs_dim), dtype=np.float32)
         self.terminated = np.zeros(capacity, dtype=np.float32)
+        # 1.0 where an episode ended (terminated *or* truncated): an n-step return stops there
+        self.episode_end = np.zeros(capacity, dtype=np.float32)
         self.ptr = 0  # index of the next write
         self.size = 0  # number of valid transitions, <= capacity
 
     def __len__(self) -> int:
         return self.size
 
-    def add(self, obs, act, reward: float, next_obs, terminated: bool) -> None:
-        """Store (s, a, r, s', terminated); overwrite the oldest transition when full."""
+    def add(
+        self, obs, act, reward: float, next_obs, terminated: bool, truncated: bool = False
+    ) -> None:
+        """Store (s, a, r, s', terminated); overwrite the oldest transition when full.
+
+        ``truncated`` (a time limit) is stored only as the end of the episode, for n-step
+        returns; it never stops the bootstrap (see ``critic_target``).
+        """
         i = self.ptr
         self.obs[i] = obs
         self.act[i] = act
         self.reward[i] = reward
         self.next_obs[i] = next_obs
         self.terminated[i] = float(terminated)
+        self.episode_end[i] = float(terminated or truncated)
         self.ptr = (self.ptr + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
-    def sample(self, batch_size: int, rng: np.random.Generator) -> Batch:
-        """A minibatch of ``batch_size`` transitions drawn uniformly (with replacement)."""
+    def sample(
+        self, batch_size: int, rng: np.random.Generator, n_step: int = 1, gamma: float = 1.0
+    ) -> Batch:
+        """A minibatch of ``batch_size`` transitions drawn uniformly (with replacement).
+
+        ``n_step > 1``: each drawn s_t comes with the n-step return of the transitions that
+        followed it in the same episode (Sutton & Barto 2018, Sec. 7.1),
+
+            R_t = r_t + gamma r_{t+1} + ... + gamma^(m-1) r_{t+m-1},   s' = s_{t+m},
+
+        with m = n, or fewer where the episode ended (terminated or truncated) or the
+        newest stored transition is reached; ``discount`` = gamma^m. The transitions must
+        have been added in time order, one trajectory at a time (a single env).
+        """
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         idx = rng.integers(0, self.size, size=batch_size)
+        if n_step == 1:
+            return Batch(
+                self.obs[idx],
+                self.act[idx],
+                self.reward[idx],
+                self.next_obs[idx],
+                self.terminated[idx],
+            )
+        # how many transitions were stored after idx (ptr - 1 is the newest one)
+        newer = (self.ptr - 1 - idx) % self.capacity
+        ret = self.reward[idx].astype(np.float64)
+        discount = np.full(batch_size, gamma)
+        last = idx.copy()
+        going = self.episode_end[idx] == 0  # does the episode go on after step t + k - 1?
+        for k in range(1, n_step):
+            j = (idx + k) % self.capacity
+            going &= k <= newer
+            ret += np.where(going, gamma**k * self.reward[j], 0.0)
+            discount = np.where(going, gamma ** (k + 1), discount)
+            last = np.where(going, j, last)
+            going &= self.episode_end[j] == 0
         return Batch(
-            self.obs[idx], self.act[idx], self.reward[idx], self.next_obs[idx], self.terminated[idx]
+            self.obs[idx],
+            self.act[idx],
+            ret.astype(np.float32),
+            self.next_obs[last],
+            self.terminated[last],
+            discount.astype(np.float32),
         )
 
     def state_dict(self) -> dict:
@@ -215,15 +276,16 @@ class ReplayBuffer:
         return {
             "ptr": self.ptr,
             "size": n,
-            **{k: torch.from_numpy(getattr(self, k)[:n].copy()) for k in Batch._fields},
+            **{k: torch.from_numpy(getattr(self, k)[:n].copy()) for k in self._STORED},
         }
 
     def load_state_dict(self, state: dict) -> None:
         n = state["size"]
         if n > self.capacity:
             raise ValueError(f"checkpoint holds {n} transitions, capacity is {self.capacity}")
-        for k in Batch._fields:
-            getattr(self, k)[:n] = state[k].numpy()
+        for k in self._STORED:
+            if k in state:  # checkpoints from before n-step returns have no episode_end
+                getattr(self, k)[:n] = state[k].numpy()
         self.ptr, self.size = state["ptr"], n
 
 

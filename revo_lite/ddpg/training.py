@@ -139,8 +139,11 @@ def train(
                 action = select_action(agent, obs, warmup_policy)  # [8]
                 next_obs, reward, terminated, truncated, _ = env.step(action)  # [9]
                 # [10] store (s_t, a_t, r_t, s_{t+1}, terminated). Only `terminated` stops the
-                # bootstrap in [12]; a time-limit truncation keeps it (see critic_target).
-                agent.buffer.add(obs, agent.env_to_unit(action), reward, next_obs, terminated)
+                # bootstrap in [12]; a time-limit truncation keeps it (see critic_target) and
+                # only ends an n-step return.
+                agent.buffer.add(
+                    obs, agent.env_to_unit(action), reward, next_obs, terminated, truncated
+                )
                 obs = next_obs
                 # bookkeeping: where the episode is, for the history and for resuming
                 st.env_steps += 1

@@ -109,6 +109,8 @@ def train_batched(
     cfg, st = agent.config, agent.train_state
     if n_envs < 1:
         raise ValueError(f"n_envs must be >= 1, got {n_envs}")
+    if n_envs > 1 and cfg.n_step > 1:
+        raise ValueError("n-step returns need one trajectory at a time in the buffer: n_envs=1")
     if n_envs > 1 and cfg.noise == "ou":
         raise ValueError("OU noise is one process for one trajectory: use Gaussian noise")
     if cfg.torch_threads is not None:
