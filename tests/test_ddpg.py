@@ -124,7 +124,7 @@ def test_rl_zoo_preset():
 @pytest.mark.parametrize(
     "field, value",
     [("tau", 0.0), ("gamma", 1.5), ("noise", "pink"), ("batch_size", 0), ("hidden_sizes", [64]),
-     ("critic_action_layer", 3), ("buffer_size", 10), ("updates_per_step", 0)],
+     ("critic_action_layer", 3), ("buffer_size", 10), ("updates_per_step", 0), ("n_step", 0)],
 )  # fmt: skip
 def test_config_validation_names_the_field(field, value):
     with pytest.raises(ValueError, match=field):
@@ -213,6 +213,53 @@ def test_buffer_wraps_around_and_samples_stored_rows():
     assert np.all(np.abs(counts - 10_000) < 450), counts
 
 
+def n_step_reference(transitions, start, n, gamma):
+    """The n-step return of transitions[start] by walking the list: (R, s', terminated, g^m)."""
+    ret, discount = 0.0, 1.0
+    for k in range(n):
+        obs, reward, next_obs, terminated, truncated = transitions[start + k]
+        ret += discount * reward
+        discount *= gamma
+        if terminated or truncated or start + k + 1 == len(transitions):
+            break
+    return ret, next_obs, terminated, discount
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    capacity=st.integers(1, 12),
+    ends=st.lists(st.sampled_from(["", "terminated", "truncated"]), min_size=1, max_size=30),
+    n_step=st.integers(2, 5),
+)
+def test_n_step_returns_stop_at_episode_ends_and_at_the_newest_transition(capacity, ends, n_step):
+    """Every sampled row equals the return computed by walking the transitions in order."""
+    gamma = 0.9
+    buf, transitions = ReplayBuffer(1, 1, capacity), []
+    for i, end in enumerate(ends):
+        t = (float(i), float(i % 7) - 3.0, float(i) + 0.5, end == "terminated", end == "truncated")
+        buf.add([t[0]], [0.0], t[1], [t[2]], t[3], t[4])
+        transitions.append(t)
+    b = buf.sample(200, np.random.default_rng(0), n_step=n_step, gamma=gamma)
+    oldest = len(transitions) - len(buf)
+    for obs, ret, next_obs, terminated, discount in zip(
+        b.obs[:, 0], b.reward, b.next_obs[:, 0], b.terminated, b.discount, strict=True
+    ):
+        assert obs >= oldest  # only stored transitions are drawn
+        want = n_step_reference(transitions, int(obs), n_step, gamma)
+        assert ret == pytest.approx(want[0], rel=1e-6, abs=1e-6)
+        assert (next_obs, bool(terminated)) == (want[1], want[2])
+        assert discount == pytest.approx(want[3], rel=1e-6)
+
+
+def test_one_step_sampling_is_unchanged_by_the_n_step_code():
+    buf = ReplayBuffer(1, 1, 10)
+    for i in range(10):
+        buf.add([i], [0.0], float(i), [i + 1], i == 4)
+    b = buf.sample(32, np.random.default_rng(3))
+    assert b.discount is None  # the target then uses gamma itself, as plain DDPG
+    np.testing.assert_array_equal(b.obs[:, 0], np.random.default_rng(3).integers(0, 10, 32))
+
+
 @settings(max_examples=60, deadline=None)
 @given(capacity=st.integers(1, 20), n=st.integers(1, 60))
 def test_buffer_keeps_exactly_the_last_capacity_transitions(capacity, n):
@@ -296,13 +343,17 @@ def test_buffer_stores_terminated_not_truncated():
         np.testing.assert_array_equal(done, expected[: len(done)])
 
 
-def test_truncation_bootstraps_termination_does_not():
+@pytest.mark.parametrize("n_step", [1, 3])
+def test_truncation_bootstraps_termination_does_not(n_step):
     """Same rewards, same observations; only the kind of episode end differs (see ConstantEnv).
 
-    Q is measured where the critic has data: the mean over the stored (s, a) pairs.
+    Q is measured where the critic has data: the mean over the stored (s, a) pairs. The
+    observation cannot tell the time, so with 3-step returns a terminal episode's targets
+    are the plain returns (3 + 2 gamma + gamma^2) / 3 = 1.75 on average, not the one-step
+    fixed point 2.14; the truncated episode bootstraps to 5.0 either way.
     """
     gamma = 0.8
-    cfg = dataclasses.replace(TINY, gamma=gamma, tau=0.05, batch_size=128)
+    cfg = dataclasses.replace(TINY, gamma=gamma, tau=0.05, batch_size=128, n_step=n_step)
     q = {}
     for terminate in (False, True):
         env = constant_env(terminate)
@@ -317,7 +368,10 @@ def test_truncation_bootstraps_termination_does_not():
             q_data = agent.critic(obs, act)
         q[terminate] = q_data.mean().item()
     assert q[False] == pytest.approx(1 / (1 - gamma), rel=0.05)  # 5.0: bootstraps through
-    assert q[True] == pytest.approx(1 / (1 - 2 * gamma / 3), rel=0.05)  # 2.14: stops at the end
+    if n_step == 1:  # 2.14: stops at the end
+        assert q[True] == pytest.approx(1 / (1 - 2 * gamma / 3), rel=0.05)
+    else:  # 3-step returns reach the end from every step: the Monte Carlo mean, 1.75
+        assert q[True] == pytest.approx((3 + 2 * gamma + gamma**2) / 3, rel=0.05)
 
 
 # ------------------------------------------------------------ checkpoints, resume, determinism
