@@ -138,21 +138,37 @@ METHOD_STYLE = {  # one colour per method in every figure (VOD red as in the pap
 }
 
 
-def learning_curve_figure(curves: dict, key: str, ylabel: str, vod_level: float | None):
+def learning_curve_figure(
+    curves: dict,
+    key: str,
+    ylabel: str,
+    vod_level: float | None,
+    *,
+    failures: dict | None = None,
+    bounds: tuple[float | None, float | None] = (None, None),
+):
     """Fig. 5 / Fig. 6: `key` vs updates, mean over seeds with +-1 std bars.
 
-    `curves[method]` = (updates (C,), values (S, C)) for S seeds and C checkpoints.
+    `curves[method]` = (updates (C,), values (S, C)) for S seeds and C checkpoints. A
+    checkpoint where every seed failed every episode has no speed (NaN): it is marked with
+    an x on the bottom axis instead of leaving a silent gap. With `failures` (the failure
+    rates in the same layout) a speed point is drawn hollow where more than half of the
+    episodes failed: it is the speed of the few that survived, not of the policy. The
+    error bars are cut at `bounds` (e.g. a failure rate stays within 0-100 %).
     """
     fig, ax = plt.subplots(figsize=(8.5, 4.5), constrained_layout=True)
+    marked = {"x": False, "hollow": False}
     for method, (updates, values) in curves.items():
         style = METHOD_STYLE[method]
-        with warnings.catch_warnings():  # a checkpoint where every seed failed is NaN: a gap
+        with warnings.catch_warnings():  # a checkpoint where every seed failed is NaN
             warnings.simplefilter("ignore", RuntimeWarning)
             mean, std = np.nanmean(values, axis=0), np.nanstd(values, axis=0)
+        lo = mean - std if bounds[0] is None else np.maximum(mean - std, bounds[0])
+        hi = mean + std if bounds[1] is None else np.minimum(mean + std, bounds[1])
         ax.errorbar(
             updates,
             mean,
-            yerr=std,
+            yerr=[mean - lo, hi - mean],
             color=style["color"],
             label=style["label"],
             marker="o",
@@ -160,13 +176,58 @@ def learning_curve_figure(curves: dict, key: str, ylabel: str, vod_level: float 
             capsize=3,
             lw=1.5,
         )
+        if failures is not None and method in failures:
+            mostly_failed = (np.nanmean(failures[method][1], axis=0) > 0.5) & ~np.isnan(mean)
+            if mostly_failed.any():
+                ax.plot(
+                    updates[mostly_failed],
+                    mean[mostly_failed],
+                    "o",
+                    ms=7,
+                    mfc="white",
+                    mec=style["color"],
+                )
+                marked["hollow"] = True
+        none_left = np.isnan(mean)
+        if none_left.any():  # x data, y at the bottom of the axes: visible whatever the limits
+            ax.plot(
+                updates[none_left],
+                np.full(none_left.sum(), 0.02),
+                "x",
+                ms=8,
+                mew=2,
+                color=style["color"],
+                transform=ax.get_xaxis_transform(),
+                clip_on=False,
+            )
+            marked["x"] = True
     if vod_level is not None:
         ax.axhline(vod_level, color=METHOD_STYLE["vod"]["color"], lw=1.5, label="VOD")
+    # legend entries for the markings, in grey: they apply to every method's colour
+    if marked["hollow"]:
+        ax.plot([], [], "o", ms=7, mfc="white", mec="0.3", label="> 50 % failed: survivors only")
+    if marked["x"]:
+        ax.plot([], [], "x", ms=8, mew=2, color="0.3", label="every episode failed")
     ax.set_xlabel("policy updates")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))  # outside: never hides a curve
     return fig
+
+
+def training_figures(speed: dict, failures: dict, vod_failure_rate: float | None):
+    """Fig. 5 (velocity / VOD's) and Fig. 6 (failure rate in %) of one run, as a pair.
+
+    `speed` and `failures` are `experiments.learning_curves(out, cfg, key)` for the keys
+    "norm_speed" and "failure_rate"; `vod_failure_rate` is VOD's on the same paths (0-1).
+    """
+    fig5 = learning_curve_figure(
+        speed, "norm_speed", "average velocity / VOD's", 1.0, failures=failures
+    )
+    pct = {m: (u, 100 * v) for m, (u, v) in failures.items()}
+    vod_pct = None if vod_failure_rate is None else 100 * vod_failure_rate
+    fig6 = learning_curve_figure(pct, "failure_rate", "failure rate [%]", vod_pct, bounds=(0, 100))
+    return fig5, fig6
 
 
 def vod_factor_figure(factors, failure_rates, n_paths: int):
@@ -243,4 +304,9 @@ def single_path_figure(data: dict, episodes):
                 ax.set_xlabel("distance [m]")
             if col == 0:
                 ax.set_ylabel("speed [m/s]")
+    handles = [
+        plt.Line2D([], [], color=METHOD_STYLE[m]["color"], lw=1.5, label=METHOD_STYLE[m]["label"])
+        for m in ["vod", *methods]
+    ]
+    fig.legend(handles=handles, loc="outside upper center", ncol=len(handles), frameon=False)
     return fig

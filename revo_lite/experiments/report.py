@@ -167,16 +167,9 @@ def write_report(out: FsPath) -> FsPath:
         # 2. Write the figures, then the summary.
         figs = out / "figures"
         if speed:
-            plots.save(
-                plots.learning_curve_figure(speed, "norm_speed", "average velocity / VOD's", 1.0),
-                figs / "fig5_velocity.png",
-            )
-            pct = {m: (u, 100 * v) for m, (u, v) in fails.items()}
-            vod_pct = 100 * vod["failure_rate"] if vod else None
-            plots.save(
-                plots.learning_curve_figure(pct, "failure_rate", "failure rate [%]", vod_pct),
-                figs / "fig6_failures.png",
-            )
+            fig5, fig6 = plots.training_figures(speed, fails, vod and vod["failure_rate"])
+            plots.save(fig5, figs / "fig5_velocity.png")
+            plots.save(fig6, figs / "fig6_failures.png")
         if factors is not None:
             plots.save(
                 plots.vod_factor_figure(
