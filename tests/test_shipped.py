@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import revo_lite
+from revo_lite import experiments
 
 
 # Measured at shipping: REVO+A 1.039x VOD at 0.5 % failures on 1000 fresh paths (seed
@@ -54,3 +55,29 @@ def test_the_command_line_offers_every_preset():
     assert replace(averaged, preset="gamma95", ddpg=ExperimentConfig.gamma95().ddpg) == (
         ExperimentConfig.gamma95()
     )
+
+
+def test_the_shipped_full_run_holds_every_curve_and_its_rule_pick_is_the_shipped_policy():
+    out = experiments.shipped_results()
+    cfg = experiments.load_config(out)
+    assert (cfg.preset, cfg.seeds, cfg.updates) == ("gamma95_avg", (0, 1, 2, 3, 4), 90_000)
+    for key in ("norm_speed", "failure_rate"):
+        curves = experiments.learning_curves(out, cfg, key)
+        for updates, values in curves.values():
+            assert values.shape == (5, 19) and updates[-1] == 90_000
+    best = experiments.best_checkpoints(out, cfg.methods, cfg.seeds)
+    assert best["revo+a"] == (3, 65_000)  # the file behind pretrained("revo+a")
+    assert "seed3_65000" in experiments.shipped.FILES["revo+a"]
+
+
+def test_pip_installs_every_shipped_file():
+    """pyproject's package-data globs cover everything under revo_lite/shipped/."""
+    import tomllib
+    from pathlib import Path
+
+    root = Path(revo_lite.__file__).parent
+    data = tomllib.loads((root.parent / "pyproject.toml").read_text())
+    globs = data["tool"]["setuptools"]["package-data"]["revo_lite"]
+    covered = {p for g in globs for p in root.glob(g)}
+    files = {p for p in (root / "shipped").rglob("*") if p.is_file()}
+    assert files and files <= covered, sorted(str(p) for p in files - covered)

@@ -10,7 +10,8 @@ Read in this order:
   rule.
 * `runner`: `train_single` (`revo-lite train`) and `reproduce` (everything, in parallel).
 * `report`, `plots`: figures and summary.md from the saved results.
-* `shipped`: the trained policies shipped with the package (`revo_lite.pretrained`).
+* `shipped`: the trained policies shipped with the package (`revo_lite.pretrained`) and
+  the results of their full run (`shipped_results`).
 """
 
 from revo_lite.core.files import RunFileError, read_json, write_json
@@ -51,7 +52,7 @@ from revo_lite.experiments.rundir import (
     write_metrics,
 )
 from revo_lite.experiments.runner import open_run, reproduce, train_single
-from revo_lite.experiments.shipped import PretrainedPolicy, pretrained
+from revo_lite.experiments.shipped import PretrainedPolicy, pretrained, shipped_results
 
 __all__ = [
     "LEARNERS",
@@ -81,6 +82,7 @@ __all__ = [
     "run_dir",
     "run_lock",
     "save_checkpoint",
+    "shipped_results",
     "single_path_experiment",
     "single_path_vod",
     "summarise",

@@ -22,6 +22,14 @@ of the run's own 1000 new episodes (docs/results.md, sections 4.5 and 4.6):
 
 REVO is not shipped: the `gamma95_avg` rule's pick (seed 0, 90,000 updates) drives 1.060x
 VOD but fails on 3.2 % of the 1000 episodes.
+
+The results of the full run they come from are shipped too, without the checkpoints
+(``shipped_results()``: config.json, every metrics.csv, the further experiments'
+JSON files, summary.md), so that lesson 04 shows the paper's figures without training:
+
+    out = revo_lite.experiments.shipped_results()
+    cfg = revo_lite.experiments.load_config(out)
+    speed = revo_lite.experiments.learning_curves(out, cfg, "norm_speed")
 """
 
 from __future__ import annotations
@@ -42,6 +50,20 @@ FILES = {
     "revo+a": "revo_a_gamma95_avg_seed3_65000.pt",
     "revo+f": "revo_f_gamma95_seed0_65000.pt",
 }
+
+
+RESULTS = FOLDER / "results"
+SHIPPED_RUN = "gamma95_avg"  # `revo-lite reproduce --preset gamma95_avg --jobs 2`, at d79ed27
+
+
+def shipped_results(preset: str = SHIPPED_RUN) -> FsPath:
+    """The run directory of the full `reproduce` run shipped with the package (read-only:
+    copy it before writing a report into it)."""
+    folder = RESULTS / preset
+    if not (folder / "config.json").is_file():
+        shipped = sorted(p.name for p in RESULTS.iterdir() if (p / "config.json").is_file())
+        raise ValueError(f"no shipped results of preset {preset!r}; shipped: {', '.join(shipped)}")
+    return folder
 
 
 class PretrainedPolicy:
