@@ -72,8 +72,9 @@ def test_the_shipped_full_run_holds_every_curve_and_its_rule_pick_is_the_shipped
 
 def test_pip_installs_every_shipped_file():
     """pyproject's package-data globs cover everything under revo_lite/shipped/."""
-    import tomllib
     from pathlib import Path
+
+    import tomllib
 
     root = Path(revo_lite.__file__).parent
     data = tomllib.loads((root.parent / "pyproject.toml").read_text())
