@@ -12,19 +12,94 @@
 # ---
 
 # %% [markdown]
-# # Lesson 3 — DDPG from scratch
+# # Lesson 3 — Reinforcement learning and DDPG from scratch
+#
+# **Prerequisites.** Lessons 1-2 help (the vehicle task), but this lesson stands alone:
+# probability (expectations), the chain rule, gradient descent, and a first look at
+# PyTorch (tensors, `backward()`, an optimizer). No reinforcement learning yet.
 #
 # **Learning goals.** After this lesson you can
-# 1. name the parts of DDPG (Lillicrap et al. 2015): replay buffer, actor $\mu(s)$,
-#    critic $Q(s,a)$, their target copies, exploration noise;
-# 2. carry out one update by hand: the critic target, the two losses, the soft update;
-# 3. explain why a time-limit truncation still bootstraps but a failure does not;
-# 4. train the agent on Pendulum-v1 and read its learning curve.
+# 1. state a task as a Markov decision process: states, actions, rewards, discount;
+#    define the return and the action-value function $Q^\pi$;
+# 2. write the Bellman equation, and from it the critic's target and loss;
+# 3. derive the deterministic policy gradient, i.e. why the actor minimises
+#    $-Q(s, \mu(s))$;
+# 4. name the parts of DDPG (Lillicrap et al. 2015): replay buffer, actor, critic, their
+#    target copies, exploration noise, and carry out one full update by hand;
+# 5. show with a measurement why a time-limit truncation still bootstraps but a failure
+#    does not;
+# 6. train the agent on Pendulum-v1 and read its learning curve.
+#
+# **Exercises** for this lesson: 5 (the critic target, with terminated and truncated) and
+# 6 (the soft target update) in `notebooks/exercises/exercises.ipynb`.
 #
 # All code is in `revo_lite/ddpg/` (four files, read in the order of its `__init__`), with
-# no RL framework.
+# no RL framework. Set `REVO_LITE_QUICK=1` to run the lesson in well under a minute.
 #
-# ## Algorithm 1 and where each line is
+# ## 1. Reinforcement learning in one page
+#
+# **The task as an MDP.** At every step $t$ the agent sees a state $s_t$, chooses an
+# action $a_t$, and the environment answers with a reward $r_t = r(s_t, a_t)$ and the next
+# state $s_{t+1} \sim P(\cdot \mid s_t, a_t)$. "Markov" means that $s_t$ holds
+# everything about the past that matters for the future. The vehicle task of this package
+# (the paper's "Settings"):
+#
+# | | the vehicle task |
+# |---|---|
+# | state $s$ | speed $v$ and the next 25 path points, 1 m apart, in the vehicle frame (51 numbers) |
+# | action $a$ | throttle/brake $\tau \in [-1, 1]$ (steering is pure pursuit, not learned) |
+# | reward $r$ | $0.2\,v / v_{max}$ while stable; $-1$ on a failure (roll > 4°, sliding, lift-off, > 2 m off the path); $-0.2$ standing still |
+# | episode | 100 steps of 0.2 s on a new random path; a failure *terminates* it, the 20 s limit *truncates* it |
+#
+# **Return and value.** The agent wants a large *return*, the discounted sum of rewards
+# $G_t = r_t + \gamma r_{t+1} + \gamma^2 r_{t+2} + \dots$, with the discount
+# $\gamma \in [0, 1)$ (0.99 in the paper: rewards about $1/(1-\gamma) = 100$ steps ahead
+# still count). A deterministic policy $\mu$ maps states to actions. Its *action value*
+#
+# $$Q^\mu(s, a) = \mathbb E\,[\,G_t \mid s_t = s,\ a_t = a,\ \text{then } \mu\,]$$
+#
+# is the return expected from taking $a$ in $s$ and following $\mu$ afterwards.
+#
+# **The Bellman equation.** Split off the first reward: the rest of the return is, from
+# $s_{t+1}$ on, again a return of $\mu$. So
+#
+# $$Q^\mu(s, a) = \mathbb E_{s'}\,[\,r(s, a) + \gamma\, Q^\mu(s', \mu(s'))\,],$$
+#
+# and where $s'$ is terminal (a failure: nothing follows) the second term is 0. A critic
+# network $Q_\theta$ learns this by regression: for stored transitions $(s, a, r, s', d)$,
+# $d = 1$ if $s'$ is terminal, it minimises $(Q_\theta(s, a) - y)^2$ towards the *target*
+#
+# $$y = r + \gamma\,(1 - d)\,Q'(s', \mu'(s')),$$
+#
+# where $Q'$, $\mu'$ are slowly following copies of the networks (the *target networks*:
+# a target that moved with every step would chase itself).
+#
+# **From Q-learning to the deterministic policy gradient.** With a few discrete actions
+# the best policy is $\mu(s) = \arg\max_a Q(s, a)$, and Q-learning uses
+# $y = r + \gamma \max_{a'} Q(s', a')$. With a continuous action the $\arg\max$ is an
+# optimisation problem at every step. DDPG learns it instead: an *actor* network
+# $\mu_\phi(s)$ is trained so that $Q(s, \mu_\phi(s))$ is as large as possible, by
+# gradient ascent. By the chain rule,
+#
+# $$\nabla_\phi\, Q(s, \mu_\phi(s)) = \nabla_a Q(s, a)\big|_{a = \mu_\phi(s)}\;
+# \nabla_\phi\, \mu_\phi(s),$$
+#
+# and averaged over the visited states this is the *deterministic policy gradient*
+# (Silver et al. 2014): the critic says in which direction the action should move, the
+# actor's Jacobian turns that into a weight change. Minimising the loss
+# $L_\mu = -\frac1N \sum_i Q(s_i, \mu_\phi(s_i))$ with autograd computes exactly this
+# product, which is why the actor's loss is $-Q$. Because the actor is deterministic,
+# exploration comes from noise added to its action while acting, and because the target
+# uses $\mu'(s')$ rather than the action that was taken, old transitions from a replay
+# buffer stay usable (*off-policy* learning).
+#
+# **Terminated or truncated?** Gymnasium reports two kinds of episode end. *Terminated*:
+# the task itself ended (the vehicle rolled over); the value of what follows is 0, so
+# $d = 1$. *Truncated*: we stopped watching (the 20 s limit); the vehicle would have
+# driven on, and the observation does not even tell the time, so the target must keep
+# bootstrapping: $d = 0$. Section 6 measures what goes wrong otherwise.
+#
+# ## 2. Algorithm 1 and where each line is
 #
 # The paper's Algorithm 1 (Lillicrap et al.'s DDPG). The tags [1]-[15] also stand in the
 # code, as comments, so `grep -n "\[12\]" revo_lite/ddpg/*.py` finds line 12.
@@ -68,7 +143,7 @@ from revo_lite.ddpg import (
 QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
 
 # %% [markdown]
-# ## 1. The replay buffer
+# ## 3. The replay buffer
 #
 # A preallocated ring buffer of transitions $(s, a, r, s', \text{terminated})$. Minibatches
 # are sampled uniformly, which breaks the correlation of consecutive steps.
@@ -80,7 +155,7 @@ for i in range(7):  # 7 > capacity: the two oldest are overwritten
 print("stored rewards:", sorted(buf.sample(5, np.random.default_rng(0)).reward.tolist()))
 
 # %% [markdown]
-# ## 2. Exploration noise
+# ## 4. Exploration noise
 #
 # The paper uses an Ornstein–Uhlenbeck process, $x_{t+1} = x_t - \theta x_t + \sigma
 # \epsilon_t$: noise that wanders smoothly rather than jumping every step. (This $\theta$
@@ -101,7 +176,7 @@ plt.legend()
 plt.show()
 
 # %% [markdown]
-# ## 3. One update by hand
+# ## 5. One update by hand
 #
 # With a minibatch $(s_i, a_i, r_i, s'_i, d_i)$, $d_i$ = terminated:
 #
@@ -137,7 +212,7 @@ for _ in range(200):
     obs = next_obs if not (term or trunc) else env.reset()[0]
 batch = agent.buffer.sample(64, agent.rng)  # [11]
 mine = copy.deepcopy(agent)  # updated by hand; `agent` by the package
-s, a, r, s2, d = (torch.from_numpy(x) for x in batch)
+s, a, r, s2, d = (torch.from_numpy(x) for x in batch[:5])  # (s, a, r, s', terminated)
 
 # [12] the critic target, no gradient through it
 with torch.no_grad():
@@ -177,7 +252,91 @@ for name in ("critic", "actor", "critic_targ", "actor_targ"):
     assert same
 
 # %% [markdown]
-# ## 4. Training on Pendulum-v1
+# ## 6. Truncation is not termination: a measurement
+#
+# A toy task shows it. The reward is 1 at every step and the observation is always the
+# same (like the vehicle's, it cannot tell the time). Episodes last 3 steps, and end in
+# one of two ways:
+#
+# * by a **time limit** (truncated, $d = 0$): the task goes on, so
+#   $Q = 1 + \gamma Q$, i.e. $Q = 1 / (1 - \gamma)$ = 5 for $\gamma = 0.8$;
+# * by **termination** ($d = 1$ on every third transition): $Q = 1 + \gamma \cdot
+#   \tfrac23 Q$ on average, i.e. $Q = 1 / (1 - \tfrac23\gamma)$ = 2.14.
+#
+# The first case is the vehicle's 20 s limit. Storing it as terminated (a common bug: `done
+# = terminated or truncated`) makes the critic learn the second number: it believes the
+# world ends at random moments and undervalues everything. We train the package's DDPG on
+# both and record the critic's value every 100 updates.
+
+# %%
+import dataclasses  # noqa: E402
+
+from gymnasium.wrappers import TimeLimit  # noqa: E402
+
+
+class ConstantTask(gym.Env):
+    """Reward 1 per step, a constant observation; terminates after 3 steps if asked to."""
+
+    observation_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+    action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+    def __init__(self, terminate: bool) -> None:
+        self.terminate = terminate
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.t = 0
+        return np.zeros(1, np.float32), {}
+
+    def step(self, action):
+        self.t += 1
+        return np.zeros(1, np.float32), 1.0, self.terminate and self.t == 3, False, {}
+
+
+gamma = 0.8
+toy = dataclasses.replace(
+    DDPGConfig.quick(), hidden_sizes=(32, 32), batch_size=128, warmup_steps=64, gamma=gamma,
+    tau=0.05, eval_every=100,
+)  # fmt: skip
+
+
+def q_while_training(env_toy, updates):
+    """(updates, the critic's Q(s, mu(s)) of the one state) every 100 updates."""
+    learner, curve = DDPG.from_env(env_toy, toy, seed=0), []
+
+    def record(agent, n_updates):
+        with torch.no_grad():
+            obs = torch.zeros(1, 1)
+            curve.append((n_updates, agent.critic(obs, agent.actor(obs)).item()))
+
+    train(env_toy, learner, updates, callback=record)
+    return np.array(curve)
+
+
+updates = 800 if QUICK else 1500
+q_curves = {
+    "time limit: truncated, bootstraps": q_while_training(
+        TimeLimit(ConstantTask(False), max_episode_steps=3), updates
+    ),
+    "terminated: the value after it is 0": q_while_training(ConstantTask(True), updates),
+}
+fig, ax = plt.subplots(figsize=(7, 3.5), constrained_layout=True)
+for (label, curve), colour in zip(q_curves.items(), ("C0", "C3"), strict=True):
+    ax.plot(curve[:, 0], curve[:, 1], "o-", ms=3, color=colour, label=f"learned: {label}")
+ax.axhline(1 / (1 - gamma), color="C0", ls="--", label="closed form 1 / (1 - gamma) = 5")
+ax.axhline(
+    1 / (1 - 2 * gamma / 3), color="C3", ls="--", label="closed form 1 / (1 - 2 gamma / 3) = 2.14"
+)
+ax.set_xlabel("updates")
+ax.set_ylabel("critic's value Q(s, mu(s))")
+ax.set_ylim(0, 6)
+ax.legend(fontsize=8, loc="lower right")
+plt.show()
+for label, curve in q_curves.items():
+    print(f"{label:38s} Q after {int(curve[-1, 0])} updates: {curve[-1, 1]:.2f}")
+
+# %% [markdown]
+# ## 7. Training on Pendulum-v1
 #
 # RL Zoo's reference DDPG settings (10k random warm-up steps, Gaussian noise 0.1, 400/300
 # networks) reach a return of about −150 after 20k steps; a random policy scores about
@@ -206,3 +365,43 @@ plt.legend()
 plt.show()
 scores = evaluate(gym.make("Pendulum-v1"), agent, n_episodes=5)
 print(f"deterministic evaluation: {np.mean(scores):.0f} +- {np.std(scores):.0f}")
+
+# %% [markdown]
+# ## Summary
+#
+# * An MDP's return is the discounted sum of rewards; $Q^\mu(s, a)$ is its expectation,
+#   and the Bellman equation $Q = r + \gamma (1 - d) Q'$ turns learning it into
+#   regression on a target.
+# * DDPG is Q-learning for continuous actions: an actor replaces the $\arg\max$, trained
+#   along $\nabla_a Q \cdot \nabla_\phi \mu$ (the deterministic policy gradient), hence
+#   the loss $-Q(s, \mu(s))$.
+# * Replay buffer, target networks and exploration noise make this work off-policy; one
+#   update is four lines of math, and the package's update equals them bitwise.
+# * $d = 1$ only where the task ended; a time limit keeps bootstrapping (section 6:
+#   Q = 5, not 2.14).
+#
+# **Check yourself.**
+# 1. With $\gamma = 0.95$ instead of 0.99, about how many steps ahead does a reward still
+#    count? What does that mean for a vehicle that must brake 3 s before a curve?
+# 2. Why would a critic target built from the online networks ($Q$, $\mu$ instead of
+#    $Q'$, $\mu'$) be unstable?
+# 3. The actor's loss is $-Q(s, \mu(s))$. Why is the critic frozen while the actor takes
+#    its step, and what would go wrong if it were not?
+# 4. In the vehicle task, which episode ends are terminations and which truncations?
+#
+# **Further reading.** OpenAI Spinning Up, "Part 1: Key Concepts in RL" and "Deep
+# Deterministic Policy Gradient" (spinningup.openai.com); R. S. Sutton & A. G. Barto,
+# *Reinforcement Learning: An Introduction*, 2nd ed. 2018 (ch. 3: MDPs, ch. 6: TD
+# learning); D. Silver et al. 2014, *Deterministic Policy Gradient Algorithms* (ICML);
+# T. P. Lillicrap et al. 2015, *Continuous Control with Deep Reinforcement Learning*
+# (arXiv:1509.02971); S. Fujimoto et al. 2018, *Addressing Function Approximation Error
+# in Actor-Critic Methods* (TD3, arXiv:1802.09477); F. Pardo et al. 2018, *Time Limits in
+# Reinforcement Learning* (ICML): truncation vs termination.
+#
+# **Homework.** (a) *Silent-bug hunt*: copy `revo_lite/ddpg/agent.py`, plant one bug
+# (drop the $(1 - d)$, swap $\tau$ and $1 - \tau$ in the soft update, forget
+# `zero_grad`, give the critic a [B, 1] output against a [B] target) and run section 5's
+# bitwise comparison and section 7's training: which bugs does each catch? (b) Repeat
+# section 6 with $\gamma = 0.95$ and predict both numbers first. (c) Train Pendulum with
+# OU noise (`replace(config, noise="ou")`) and with Gaussian noise, 3 seeds each: is the
+# difference larger than the spread between seeds?

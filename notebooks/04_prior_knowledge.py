@@ -11,41 +11,66 @@
 #     display_name: Python 3
 #     language: python
 #     name: python3
-# ---
 
 # %% [markdown]
-# # Lesson 4 — Prior knowledge: REVO, REVO+A, REVO+F
+# # Lesson 4 — Prior knowledge: REVO, REVO+A, REVO+F against VOD
+#
+# **Prerequisites.** Lesson 2 (VOD: the velocity limit curve, the forward/backward passes)
+# and lesson 3 (DDPG: actor, critic, replay, the update). Python with numpy and
+# matplotlib.
 #
 # **Learning goals.** After this lesson you can
-# 1. write down the paper's three learners on the vehicle environment and build them;
-# 2. run the paper's protocol with the same calls `revo-lite reproduce` makes, and read
-#    its learning curves normalised by VOD (Fig. 5/6);
-# 3. compare velocity profiles on one path (Fig. 4) and watch learning on a single path
-#    (Fig. 8);
-# 4. animate the vehicle and measure where a trained learner beats VOD.
+# 1. state the vehicle task as an MDP and write down the paper's three learners and VOD
+#    with their equations;
+# 2. read the learning curves of the paper's protocol (Fig. 5 and 6), including the
+#    checkpoints where a curve's number means little;
+# 3. say what of the paper was reproduced here and what was not, with the numbers;
+# 4. explain with an equation *where* a trained learner beats VOD (straights vs curves)
+#    and see it on one path (Fig. 4) and in an animation of both driving;
+# 5. run a small training run yourself with the calls `revo-lite reproduce` makes.
 #
-# ## 1. Three ways to use a prior controller
+# **Exercise** for this lesson: 7 (the REVO+A action) in
+# `notebooks/exercises/exercises.ipynb`.
 #
-# VOD computes an action $\tau_{VOD}(s) \in [-1, 1]$ from the model (lesson 02). DDPG
-# learns an actor $\mu(s)$ with outputs in $[-1, 1]$ (lesson 03). The executed
-# throttle/brake $\tau$ is, for
+# The results shown are those of a full run of the paper's protocol (5 seeds x 3 methods x
+# 90,000 updates, `revo-lite reproduce --preset gamma95_avg`, 1 h 07 min on 2 cores),
+# shipped with the package: nothing here trains for long. Set `REVO_LITE_QUICK=1` to run
+# the lesson in well under a minute (fewer paths, a shorter animation, a smaller run).
 #
-# * **REVO** (no prior): $\tau = \mu(s)$, with the observation $s = \{v, P_s\}$;
-# * **REVO+A** (prior in the *action*): $\tau = \mathrm{clip}(\tau_{VOD} + k\,\mu(s), -1, 1)$
-#   with the authority $k$ = `EnvConfig.revo_a_authority` $= 2$. An actor that outputs 0
-#   drives exactly like VOD; with $k = 2$ the sum reaches every actuator value from every
-#   $\tau_{VOD}$ (with the paper's literal $k = 1$ the agent could not accelerate where VOD
-#   brakes fully);
-# * **REVO+F** (prior as a *feature*): $\tau = \mu(s, \tau_{VOD})$, the observation
+# ## 1. The task and the four controllers
+#
+# **The MDP.** One episode is 100 control steps of $\Delta t = 0.2$ s (20 s) on a new
+# random path, steered by pure pursuit (lesson 1).
+# * *State* $s = \{v, P_s\}$: the speed and the next 25 path points, 1 m apart, in the
+#   vehicle's frame (scaled: $v / v_{max}$ and coordinates / 24 m).
+# * *Action* $\tau \in [-1, 1]$: the throttle ($\tau > 0$) or brake ($\tau < 0$) as a
+#   fraction of the maximum wheel force.
+# * *Reward* $r = 0.2\, v / v_{max}$ per step while stable, $r = -1$ when the vehicle
+#   fails (roll beyond 4°, sliding, a wheel lifting off or more than 2 m off the path;
+#   the episode *terminates*), and $-0.2$ when it stands still. The 20 s limit
+#   *truncates* the episode (lesson 3: it still bootstraps).
+#
+# **The controllers.** VOD computes $\tau_{VOD}(s) \in [-1, 1]$ from the model (lesson 2):
+# the fastest profile under its planning limit over the look-ahead that can stop at its
+# end, executed as $\tau_{VOD} = a_0 / a_{max}$. DDPG learns an actor $\mu(s) \in [-1, 1]$
+# (lesson 3). The executed $\tau$ is, for
+#
+# * **VOD**: $\tau = \tau_{VOD}(s)$;
+# * **REVO** (no prior): $\tau = \mu(s)$;
+# * **REVO+A** (prior in the *action*): $\tau = \mathrm{clip}(\tau_{VOD}(s) + k\,\mu(s),
+#   -1, 1)$ with the authority $k$ = `EnvConfig.revo_a_authority` $= 2$. An actor that
+#   outputs 0 drives exactly like VOD. With $k = 2$ the sum reaches every actuator value
+#   from every $\tau_{VOD}$; with the paper's literal $k = 1$ the agent could not
+#   accelerate where VOD brakes fully (revo_lite's reading of the paper's unbounded sum);
+# * **REVO+F** (prior as a *feature*): $\tau = \mu(s, \tau_{VOD}(s))$, the observation
 #   extended by VOD's action, executed as it is.
 #
-# `make_env(method)` builds each stack as Gymnasium wrappers around one environment.
+# `make_env(method)` builds each as Gymnasium wrappers around one environment.
 
 # %%
 import os
-import tempfile
 from dataclasses import replace
-from pathlib import Path
+from tempfile import TemporaryDirectory
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -54,11 +79,10 @@ from matplotlib.animation import FuncAnimation
 
 import revo_lite
 from revo_lite import EnvConfig, evaluate, evaluation_paths, experiments, make_env
-from revo_lite.env import VODPolicy
 from revo_lite.experiments import plots
+from revo_lite.experiments.further import example_profile_data
 
 QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
-RUN = os.environ.get("REVO_LITE_RUN")  # a finished `revo-lite reproduce` folder, if any
 
 print("REVO+A authority k =", EnvConfig().revo_a_authority)
 for method in ("revo", "revo+a", "revo+f"):
@@ -69,10 +93,213 @@ obs, info = env.reset(seed=0)
 print("tau_VOD at the start:", info["tau_vod"])
 
 # %% [markdown]
-# ## 2. The protocol, as `revo-lite reproduce` runs it
+# ## 2. The paper's protocol, run in full (Fig. 5 and 6)
 #
-# `experiments.reproduce(out, cfg)` is exactly what the command does, step by step
-# (each writes its files into the run directory `out`):
+# Every 5,000 updates each learner's policy is saved and evaluated without exploration on
+# the same 100 random paths, VOD too. Each point is one checkpoint: the average velocity
+# over the *successful* episodes divided by VOD's on the same paths (Fig. 5), and the
+# share of episodes that failed (Fig. 6), mean and $\pm 1$ std over the 5 seeds.
+#
+# Read the two together. A speed point is only worth something if its failure rate
+# stays near VOD's line: where most episodes fail, the speed is that of the few that
+# survived (drawn **hollow**: REVO+F reads 0.98 at 5,000 updates while failing on 92 %
+# of the paths), and where every episode failed there is no speed at all (an **x** on the
+# bottom axis; none in this run). REVO+A starts at 1 with VOD's failure rate (its actor
+# starts near 0, so it *is* VOD); REVO and REVO+F start from a random actor and first
+# have to learn to drive at all.
+
+# %%
+run = experiments.shipped_results()  # the full run (read-only)
+cfg = experiments.load_config(run)
+print(f"preset {cfg.preset}: seeds {cfg.seeds}, {cfg.updates} updates, {cfg.eval_paths} paths")
+speed = experiments.learning_curves(run, cfg, "norm_speed")
+fails = experiments.learning_curves(run, cfg, "failure_rate")
+vod_eval = experiments.read_json(run / "vod_eval.json")
+fig5, fig6 = plots.training_figures(speed, fails, vod_eval["failure_rate"])
+fig5.axes[0].set_title("Fig. 5: average velocity during training, relative to VOD")
+fig6.axes[0].set_title("Fig. 6: failure rate during training")
+fig5.axes[0].set_ylim(0.85, 1.1)  # the interesting part; REVO and REVO+F start near 0
+plt.show()
+
+# %% [markdown]
+# (Fig. 5 is cut at 0.85: REVO and REVO+F start near 0 and climb through the cut by
+# 15,000 updates.)
+#
+# **Best checkpoints on 1000 new episodes.** The paper's rule picks, per method, the
+# fastest checkpoint over all seeds that fails on at most 1 % of the 100 paths, and
+# drives it on 1000 paths no checkpoint saw; a Welch t-test compares its speeds with
+# VOD's.
+
+# %%
+final = experiments.read_json(run / "final.json")
+vod_speed = final["vod"]["avg_speed"]
+print(f"{final['episodes']} new episodes")
+print(f"{'method':8s} {'pick':>16s} {'speed':>10s} {'vs VOD':>7s} {'failures':>9s}  p (Welch)")
+for method in ("vod", "revo", "revo+a", "revo+f"):
+    row = final[method]
+    pick = "-" if method == "vod" else f"seed {row['seed']}, {row['updates'] // 1000}k"
+    p = f"{row['p_value']:.0e}" if "p_value" in row else "-"
+    print(
+        f"{method:8s} {pick:>16s} {row['avg_speed']:7.2f} m/s {row['avg_speed'] / vod_speed:7.3f}"
+        f" {row['failure_rate']:9.1%}  {p}"
+    )
+
+# %% [markdown]
+# ## 3. What was reproduced, and what was not
+#
+# | the paper's finding | here |
+# |---|---|
+# | REVO+A is as good as VOD from the start | **reproduced**: 1.000 at 0 updates; its median over seeds stays $\ge$ 0.998 at every checkpoint |
+# | REVO needs ~40k updates to reach VOD | **reproduced**: REVO reaches VOD's speed at VOD's failure rate around 45-50k updates |
+# | REVO+F imitates VOD on a single path (Fig. 8) | **reproduced** (section 5 below) |
+# | VOD scaled up by 5-20 % fails more and more (Fig. 7) | **reproduced**, steeper than the paper's (lesson 2) |
+# | the learners end ~10 % faster than VOD with < 1 % failures | **not reproduced**: REVO+A 1.040x at 0.7 % failures (VOD 0.9 %); REVO+F 1.045x and REVO 1.060x, but at 1.5 % and 3.2 % failures |
+#
+# Why not the paper's 10 %? revo_lite's simulator leaves less room: a policy that sees
+# only what the agent sees reaches about 1.065-1.10x VOD at VOD's failure rate
+# (docs/results.md, section 4.1), so REVO+A captures a bit more than half of it. And the
+# paper's reward does not ask for < 1 % failures: a penalty of $-1$ plus the lost rest
+# of an episode costs less than what 2-3 % more speed earns over many episodes, so the
+# return prefers policies that fail on 2-4 % of the paths. The learners drift there
+# at the end of training (Fig. 6: mean failures 3-16 % at 90,000 updates), and only the
+# best-checkpoint rule keeps the picks safe. docs/results.md, section 4, has every remedy
+# that was tried, with its numbers.
+#
+# (The `paper` preset, Lillicrap's DDPG settings, is not the way to "the real numbers":
+# with them the actor saturates at full throttle or brake within a few thousand updates
+# here; docs/results.md, section 2.)
+#
+# ## 4. Where the learner wins: one path (Fig. 4) and an equation
+#
+# VOD plans to stop at the end of its $d = 24$ m look-ahead. Braking at $a_{max} = 6.5$
+# m/s$^2$ it could stop from $\sqrt{2\,a_{max}\,d} = 17.7$ m/s, and there it brakes
+# fully. But it keeps each action for $\Delta t = 0.2$ s before it plans again, and
+# covers $v\,\Delta t$ of the look-ahead meanwhile, so it only accelerates while
+# $$v^2 \le 2\,a_{max}\,(d - v\,\Delta t) \quad\Longrightarrow\quad
+# v \le -a_{max}\Delta t + \sqrt{(a_{max}\Delta t)^2 + 2\,a_{max}\,d} \approx 16.4
+# \text{ m/s},$$
+# the speed at which it cruises on every straight (the flat red stretches below). A learner that has seen many paths "knows" the road rarely ends: the random paths'
+# curvature can only grow at 0.002 1/m$^2$, so a curve beyond the look-ahead comes into
+# view in time to brake. So on straights it holds more speed than VOD, and in curves it
+# drives much like VOD, whose limit there comes from the roll model.
+#
+# Below: the shipped REVO+A (`revo_lite.pretrained("revo+a")`, the rule's pick of this
+# run) and VOD on the first evaluation path (the paper's Fig. 4), then both on new paths,
+# with every step grouped by the curvature under the vehicle.
+
+# %%
+trained = revo_lite.pretrained("revo+a")
+env_cfg = trained.env_config
+example = example_profile_data(
+    evaluation_paths(1, cfg.eval_seed, env_cfg)[0], env_cfg, trained
+)
+fig = plots.example_profile_figure(example)
+a_max, d, dt = 6.5, 24.0, env_cfg.control_dt_s
+v_cruise = -a_max * dt + np.sqrt((a_max * dt) ** 2 + 2 * a_max * d)
+ax = fig.axes[1]
+ax.axhline(v_cruise, ls=":", c="k", lw=0.8, label=f"VOD's cruise on a straight, {v_cruise:.1f} m/s")
+ax.legend(fontsize=8, loc="upper right")
+plt.show()
+
+# %%
+test_paths = evaluation_paths(30 if QUICK else 300, seed=123, config=env_cfg)
+ours = evaluate(trained, "revo+a", test_paths, env_cfg, record=True)
+vod = evaluate(None, "vod", test_paths, env_cfg, record=True)
+ratio = ours["avg_speed"][ours["success"]].mean() / vod["avg_speed"][vod["success"]].mean()
+print(
+    f"shipped REVO+A vs VOD on {len(test_paths)} new paths: {ratio:.3f}x the speed, "
+    f"failures {1 - ours['success'].mean():.1%} vs {1 - vod['success'].mean():.1%}"
+)
+
+
+def speed_by_curvature(res, paths, bins):
+    """Mean speed of every step of every successful episode, by |curvature| under the CoM."""
+    rows = []
+    for i in np.flatnonzero(res["success"]):
+        s, v = res["s_trace"][i], res["speed_trace"][i]
+        ok = np.isfinite(s)
+        rows.append(np.c_[np.interp(s[ok], paths[i].s, np.abs(paths[i].curvature)), v[ok]])
+    kv = np.concatenate(rows)
+    return [kv[(kv[:, 0] >= lo) & (kv[:, 0] < hi), 1].mean() for lo, hi, _ in bins]
+
+
+bins = [(0, 0.004, "straight"), (0.004, 0.02, "gentle"), (0.02, 0.05, "medium"), (0.05, 1, "sharp")]
+by_type = {name: speed_by_curvature(res, test_paths, bins) for name, res in (("VOD", vod), ("REVO+A", ours))}  # fmt: skip
+fig, ax = plt.subplots(figsize=(7, 3.5), constrained_layout=True)
+x = np.arange(len(bins))
+for j, (name, means) in enumerate(by_type.items()):
+    bars = ax.bar(x + 0.4 * j - 0.2, means, 0.4, label=name, color=["C3", "k"][j])
+    ax.bar_label(bars, fmt="%.1f", fontsize=8)
+ax.set_xticks(x, [f"{b[2]}\n|kappa| {b[0]}-{b[1]} 1/m" for b in bins], fontsize=8)
+ax.set_ylabel("mean speed [m/s]")
+ax.set_title("the gain is on straights and gentle curves, not in sharp ones")
+ax.legend()
+plt.show()
+
+# %% [markdown]
+# ## 5. Learning on a single path (Fig. 8)
+#
+# The paper trains REVO and REVO+F on one fixed path and looks at the training episodes
+# themselves (exploration on) at episodes 5, 155, 205 and 405, against VOD's profile
+# (red). Read each row left to right: at episode 5 both crawl and fail early; REVO+F sees
+# $\tau_{VOD}$ and by episode 155 copies VOD's profile closely (with the exploration
+# noise on top), while REVO by then drives the whole path but slower than VOD in the
+# curves, and by episode 405 overshoots VOD on the straights.
+
+# %%
+single = experiments.read_json(run / "single_path.json")
+plots.single_path_figure(single, cfg.single_path_episodes)
+plt.show()
+
+# %% [markdown]
+# ## 6. Watch them drive: REVO+A and VOD side by side
+#
+# Both vehicles start together on the same path; each frame is two control steps. The
+# learner pulls ahead on the straights and both slow down to about the same speed in the
+# curves. (`FuncAnimation` draws the frames with matplotlib, `to_jshtml` embeds them in
+# the notebook: no ffmpeg needed.)
+
+# %%
+path = test_paths[0]
+steps = 40 if QUICK else 100
+every = 2  # one frame per 0.4 s keeps the notebook small (each frame is a PNG in it)
+fig, (ax_map, ax_v) = plt.subplots(1, 2, figsize=(9, 3.6), dpi=55, constrained_layout=True)
+ax_map.plot(*path.points.T, color="0.7", lw=4)
+ax_map.set_aspect("equal", adjustable="datalim")
+ax_map.set_xlabel("x [m]")
+ax_map.set_ylabel("y [m]")
+ax_v.set_xlim(0, steps * env_cfg.control_dt_s)
+ax_v.set_ylim(0, 25)
+ax_v.set_xlabel("time [s]")
+ax_v.set_ylabel("speed [m/s]")
+t = np.arange(steps + 1) * env_cfg.control_dt_s
+drawn = {}
+for name, res, colour in (("VOD", vod, "C3"), ("REVO+A", ours, "k")):
+    (dot,) = ax_map.plot([], [], "o", ms=9, color=colour, label=name)
+    (line,) = ax_v.plot([], [], color=colour, lw=2, label=name)
+    drawn[name] = (res, dot, line)
+ax_map.legend(loc="upper left", fontsize=8)
+ax_v.legend(loc="lower right", fontsize=8)
+
+
+def frame(i):
+    for res, dot, line in drawn.values():
+        dot.set_data([res["x_trace"][0, i]], [res["y_trace"][0, i]])  # NaN once it ended
+        line.set_data(t[: i + 1], res["speed_trace"][0, : i + 1])
+    distance = {n: np.nanmax(r["s_trace"][0, : i + 1]) for n, (r, _, _) in drawn.items()}
+    ax_v.set_title(f"t = {t[i]:.1f} s: REVO+A {distance['REVO+A'] - distance['VOD']:+.1f} m ahead")
+    return [artist for _, dot, line in drawn.values() for artist in (dot, line)]
+
+
+anim = FuncAnimation(fig, frame, frames=range(0, steps + 1, every), interval=200)
+plt.close(fig)
+HTML(anim.to_jshtml(default_mode="once"))
+
+# %% [markdown]
+# ## 7. Run it yourself: the protocol's calls
+#
+# `revo-lite reproduce --preset gamma95_avg --jobs 2` is `experiments.reproduce(out, cfg)`,
+# and it runs, each step writing its files into the run directory `out`:
 #
 # 1. `vod_baseline`: VOD on the fixed evaluation paths (`eval_paths(cfg)`);
 # 2. `train_run` for every method and seed: a checkpoint and an evaluation without
@@ -82,197 +309,63 @@ print("tau_VOD at the start:", info["tau_vod"])
 #    `example_profiles` (Fig. 4);
 # 4. `write_report`: figures and summary.md (`revo-lite report`).
 #
-# Here the run is tiny (one seed, a few hundred updates), so the learners barely move
-# from where they start. Set `REVO_LITE_RUN` to a finished run's folder (e.g. after
-# `revo-lite reproduce --preset quick --out runs/quick`) and the same cells show it.
+# Below, step 2 alone: one REVO+A seed for a few thousand updates (a few hundred in quick
+# mode), in a temporary folder that is deleted afterwards. It is far too short to pass
+# VOD (the full run needs about 55,000 updates for that), but every row is a checkpoint
+# like those of Fig. 5.
 
 # %%
-cfg = experiments.ExperimentConfig.quick()
-if QUICK:
-    cfg = replace(
-        cfg,
-        seeds=(0,),
-        updates=300,
-        eval_every=100,
-        eval_paths=3,
-        ddpg=replace(cfg.ddpg, warmup_steps=100),
-        vod_factors=(1.0, 1.1, 1.2),
-        vod_factor_paths=5,
-        final_episodes=5,
-        single_path_episodes=(1, 2, 3, 4),
+small = replace(
+    experiments.ExperimentConfig.gamma95_avg(),
+    methods=("revo+a",),
+    seeds=(0,),
+    updates=400 if QUICK else 5000,
+    eval_every=200 if QUICK else 1000,
+    eval_paths=5 if QUICK else 30,
+    ddpg=replace(cfg.ddpg, warmup_steps=100 if QUICK else 500),
+)
+with TemporaryDirectory(prefix="revo_lite_lesson4_") as tmp:
+    rows = experiments.train_single(tmp, "revo+a", 0, small, resume=False, progress=False)
+for row in rows:
+    print(
+        f"{row['updates']:5d} updates: {row['norm_speed']:.3f}x VOD, "
+        f"{row['failure_rate']:.0%} failed"
     )
-else:
-    cfg = replace(cfg, seeds=(0,), updates=4000, eval_paths=20, final_episodes=100)
-if RUN:
-    out = Path(RUN)
-    cfg = experiments.load_config(out)
-else:
-    out = Path(tempfile.mkdtemp(prefix="revo_lite_lesson4_")) / "run"
-    experiments.reproduce(out, cfg, jobs=1, progress=not QUICK)
-print(open(out / "summary.md").read())
 
 # %% [markdown]
-# ## 3. Learning curves (Fig. 5 and 6)
+# ## Summary
 #
-# Each point is one checkpoint: the average velocity over the *successful* evaluation
-# episodes divided by VOD's on the same paths (top), and the share of episodes that
-# failed (bottom), mean and spread over the seeds. Read them together: a curve above 1 is
-# only worth something if its failure rate stays near VOD's line. REVO+A starts at 1 with
-# VOD's failure rate (its actor starts near 0, so it *is* VOD); REVO and REVO+F start
-# from a random actor and must first learn to drive at all, which shows as a low speed
-# ratio or many failures in the first checkpoints.
-
-# %%
-speed = experiments.learning_curves(out, cfg, "norm_speed")
-fails = experiments.learning_curves(out, cfg, "failure_rate")
-plots.learning_curve_figure(speed, "norm_speed", "average velocity / VOD's", 1.0)
-plt.show()
-vod_eval = experiments.read_json(out / "vod_eval.json")
-plots.learning_curve_figure(
-    {m: (u, 100 * v) for m, (u, v) in fails.items()},
-    "failure_rate",
-    "failure rate [%]",
-    100 * vod_eval["failure_rate"],
-)
-plt.show()
-
-# %% [markdown]
-# ## 4. One path, two profiles (Fig. 4)
+# * The three learners differ only in where VOD enters: nowhere (REVO), in the action
+#   (REVO+A: $\tau_{VOD} + k\mu$) or in the observation (REVO+F).
+# * Prior knowledge in the action makes learning safe: REVO+A is VOD at update 0 and
+#   never far below it; REVO and REVO+F must first learn to drive.
+# * The learners beat VOD's speed by 4-6 %, mostly on straights where VOD must be able
+#   to stop within its look-ahead; only REVO+A does so at VOD's failure rate. The
+#   paper's 10 % at < 1 % failures is not reproduced here.
+# * A speed curve means nothing without its failure curve: survivors-only speeds and
+#   all-failed checkpoints are marked in Fig. 5.
 #
-# The best REVO+A checkpoint (the fastest with at most 1 % failures) and VOD on the first
-# evaluation path, over the velocity limit curve (dashed: no margin; solid: the limit VOD
-# plans with, 30 % below the lateral limits). Where the two profiles coincide the learner
-# still drives VOD's action; where REVO+A's lies above, it has learned that it may go
-# faster than VOD plans, mostly on straights, where VOD brakes for the end of its 24 m
-# look-ahead.
-
-# %%
-plots.example_profile_figure(experiments.read_json(out / "example.json"))
-plt.show()
-
-# %% [markdown]
-# ## 5. Learning on a single path (Fig. 8)
+# **Check yourself.**
+# 1. Why does REVO+A with an actor that outputs 0 drive *exactly* like VOD, and why does
+#    this need $k \ge 2$ to leave every action reachable?
+# 2. VOD's look-ahead were 50 m instead of 24 m. At what speed would it cruise on a
+#    straight, and what would that do to the room above VOD?
+# 3. A checkpoint drives 1.06x VOD and fails on 3 % of the paths. Does the paper's reward
+#    prefer it to VOD? (Compare the lost return of a failure with 6 % more speed.)
+# 4. Why is REVO+F's speed at 5,000 updates (0.98) not evidence that it drives well?
 #
-# The paper trains REVO and REVO+F on one fixed path and looks at the training episodes
-# themselves (exploration on), against VOD's profile (red). Read each row left to right:
-# early episodes end early (a failure) or crawl; REVO+F sees $\tau_{VOD}$ and can copy it,
-# so its profiles approach VOD's in fewer episodes than REVO's, which must find the
-# braking points from the path alone.
-
-# %%
-single = experiments.read_json(out / "single_path.json")
-plots.single_path_figure(single, cfg.single_path_episodes)
-plt.show()
-
-# %% [markdown]
-# ## 6. Watch VOD drive
+# **Further reading.** Hartmann, Shiller, Azaria, *Deep Reinforcement Learning for Time
+# Optimal Velocity Control using Prior Knowledge* (the paper, `../shared/paper`);
+# Silver, Allen, Tenenbaum, Kaelbling 2018, *Residual Policy Learning*
+# (arXiv:1812.06298) and Johannink et al. 2019, *Residual Reinforcement Learning for Robot
+# Control* (arXiv:1812.03201): REVO+A's idea in robotics; Lillicrap et al. 2015
+# (arXiv:1509.02971); Shiller & Lu 1992 (VOD's time-optimal profiles); OpenAI Spinning
+# Up, "Deep Deterministic Policy Gradient"; docs/results.md of this package.
 #
-# `render_mode="rgb_array"` draws a frame with matplotlib (no display needed); a
-# `FuncAnimation` turns the frames into an animation (`to_jshtml`, no ffmpeg).
-
-# %%
-env = make_env("vod", render_mode="rgb_array")
-policy = VODPolicy(env)
-obs, _ = env.reset(seed=1)
-frames = []
-for _ in range(15 if QUICK else 100):
-    frames.append(env.render())
-    obs, r, term, trunc, _ = env.step(policy(obs))
-    if term or trunc:
-        break
-fig, ax = plt.subplots(figsize=(8, 6))
-ax.axis("off")
-image = ax.imshow(frames[0])
-anim = FuncAnimation(fig, lambda i: [image.set_data(frames[i])], frames=len(frames), interval=200)
-plt.close(fig)
-HTML(anim.to_jshtml())
-
-# %% [markdown]
-# ## 7. A trained REVO+A that beats VOD (shipped with the package)
-#
-# `revo_lite.pretrained("revo+a")` is a REVO+A policy trained for 55,000 updates with the
-# `gamma95` preset (the paper's protocol, small networks, discount $\gamma = 0.95$). On
-# 1000 fresh paths it drives about 4 % faster than VOD, at a failure rate no higher than
-# VOD's (docs/results.md, section 4.5, has the numbers); the cell below measures it on
-# new paths of its own.
-#
-# *Where* does it win? VOD plans to stop at the end of its 24 m look-ahead. Braking at
-# $a_{max} = 6.5$ m/s$^2$, that caps it on a straight at
-# $$v = \sqrt{2\,a_{max}\,d} = \sqrt{2 \cdot 6.5 \cdot 24} \approx 17.7 \text{ m/s}.$$
-# The learner has seen many paths and "knows" the road rarely ends: the random paths'
-# curvature can only grow at 0.002 1/m$^2$, so a curve beyond the look-ahead will come into
-# view in time. So on straights it holds more speed than VOD, and in curves it drives much
-# like VOD. The plot shows both along one path: the grey band is the path's |curvature|;
-# where it is near zero the learner's profile lies above VOD's, which stays under the
-# dotted cap, and where the band rises both slow down to about the same speed. The table
-# after it groups the speeds of all steps by the curvature under the vehicle: the gain is
-# in the "straight" column, not in the curves.
-
-# %%
-trained = revo_lite.pretrained("revo+a")
-env_cfg = trained.env_config
-test_paths = evaluation_paths(20 if QUICK else 200, seed=123, config=env_cfg)
-ours = evaluate(trained, "revo+a", test_paths, env_cfg, record=True)
-vod = evaluate(None, "vod", test_paths, env_cfg, record=True)
-ratio = ours["avg_speed"][ours["success"]].mean() / vod["avg_speed"][vod["success"]].mean()
-print(
-    f"trained REVO+A vs VOD on {len(test_paths)} new paths: {ratio:.3f}x the speed, "
-    f"failures {1 - ours['success'].mean():.1%} vs {1 - vod['success'].mean():.1%}"
-)
-trained_f = revo_lite.pretrained("revo+f")  # the shipped REVO+F, for comparison
-theirs = evaluate(trained_f, "revo+f", test_paths, trained_f.env_config)
-ratio_f = theirs["avg_speed"][theirs["success"]].mean() / vod["avg_speed"][vod["success"]].mean()
-print(f"trained REVO+F: {ratio_f:.3f}x VOD, failures {1 - theirs['success'].mean():.1%}")
-
-fig, ax = plt.subplots(figsize=(9, 3.5))
-ax.plot(vod["s_trace"][0], vod["speed_trace"][0], label="VOD")
-ax.plot(ours["s_trace"][0], ours["speed_trace"][0], label="REVO+A (trained)")
-kappa = np.abs(test_paths[0].curvature)
-ax2 = ax.twinx()
-ax2.fill_between(test_paths[0].s, kappa, color="grey", alpha=0.2)
-ax2.set_ylabel("|curvature| [1/m]")
-ax2.set_ylim(0, 4 * kappa.max())
-ax.axhline(17.7, ls=":", c="k", lw=0.8, label="VOD's cap sqrt(2 a_max 24 m)")
-ax.set_xlim(0, max(np.nanmax(vod["s_trace"][0]), np.nanmax(ours["s_trace"][0])))
-ax.set_xlabel("distance along the path [m]")
-ax.set_ylabel("speed [m/s]")
-ax.legend(loc="lower right")
-ax.set_title("one path: on the straight the learner holds more speed than VOD")
-plt.show()
-
-
-# %%
-# Speed by road type: curvature of the path under the vehicle, every step of every
-# successful episode.
-def speed_by_curvature(res, paths):
-    rows = []
-    for i in np.flatnonzero(res["success"]):
-        s, v = res["s_trace"][i], res["speed_trace"][i]
-        ok = np.isfinite(s)
-        k = np.interp(s[ok], paths[i].s, np.abs(paths[i].curvature))
-        rows.append(np.c_[k, v[ok]])
-    return np.concatenate(rows)
-
-
-bins = [(0, 0.004, "straight"), (0.004, 0.02, "gentle"), (0.02, 0.05, "medium"), (0.05, 1, "sharp")]
-for name, res in (("VOD", vod), ("REVO+A", ours)):
-    kv = speed_by_curvature(res, test_paths)
-    means = [kv[(kv[:, 0] >= lo) & (kv[:, 0] < hi), 1].mean() for lo, hi, _ in bins]
-    print(f"{name:7s}", "  ".join(f"{b[2]} {m:5.2f} m/s" for b, m in zip(bins, means, strict=True)))
-
-# %% [markdown]
-# ## 8. What to take away
-#
-# * REVO+A is as good as VOD at update 0 — it starts from prior knowledge.
-# * REVO starts from nothing and needs many updates (the paper: ~40k) to reach VOD;
-#   REVO+F gets there sooner on one path because it can copy $\tau_{VOD}$.
-# * In revo_lite's simulator VOD plans with a 30 % lateral margin and stops at the end of
-#   its look-ahead, so a learner has room to be faster — and room to fail. Compare the
-#   failure curves above.
-# * A trained REVO+A uses part of that room (a few per cent, mostly on straights: the
-#   ratio printed in section 7). The paper's +10 % is not reached here; docs/results.md,
-#   section 4, measures why.
-
-# %%
-res = evaluate(None, "vod", evaluation_paths(5, 0))
-print("VOD on 5 new paths:", np.round(res["avg_speed"], 2), "m/s")
+# **Homework.** (a) Run `revo-lite reproduce --preset quick --out runs/q` (2 seeds, a few
+# minutes) and interpret its summary.md: which of the claims in section 3 can 6,000
+# updates show, and which not? (b) Evaluate the shipped REVO+A with VOD's look-ahead
+# doubled (`EnvConfig(horizon_points=51)`, for VOD alone: the learner's observation would change): how much of its gain is left?
+# (c) Change the failure reward to $-5$ (`EnvConfig(reward_unstable=-5.0)`) in the small
+# run of section 7 and compare its failure rates; docs/results.md (section 4) has what
+# this did in the full protocol.

@@ -21,8 +21,8 @@ from contextlib import contextmanager
 import gymnasium as gym
 import numpy as np
 import torch
-from tqdm.auto import tqdm
 
+from revo_lite.core.progress import progress_bar
 from revo_lite.ddpg.agent import DDPG
 from revo_lite.ddpg.parts import TrainState
 
@@ -133,7 +133,9 @@ def train(
     with flush_denormals():
         # [4]-[6] a new episode; bookkeeping: or the episode a checkpoint stopped in
         obs = _start_episode(env, agent) if st.obs is None else _replay_episode(env, st)
-        bar = tqdm(total=total_updates, initial=agent.n_updates, disable=not progress, desc="DDPG")
+        bar = progress_bar(
+            total=total_updates, initial=agent.n_updates, disable=not progress, desc="DDPG"
+        )
         while agent.n_updates < total_updates:  # [7] env steps (episodes restart inside)
             if st.pending_updates == 0:  # bookkeeping: > 0 only if we stopped mid-step
                 action = select_action(agent, obs, warmup_policy)  # [8]

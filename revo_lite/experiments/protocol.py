@@ -29,7 +29,6 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path as FsPath
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from revo_lite.core.files import (
     REMEDIES,
@@ -39,6 +38,7 @@ from revo_lite.core.files import (
     read_json,
     write_json,
 )
+from revo_lite.core.progress import progress_bar
 from revo_lite.ddpg import DDPG, DDPGConfig, train
 from revo_lite.env import EnvConfig, check_method, evaluate, evaluation_paths, make_env
 from revo_lite.experiments.batch_train import train_batched
@@ -274,7 +274,7 @@ def train_run(
             f"{agent.n_updates} updates; {REMEDIES['metrics.csv']}"
         )
 
-    bar = tqdm(
+    bar = progress_bar(
         total=cfg.updates,
         initial=agent.n_updates,
         desc=f"{method:7s} seed {seed}",

@@ -12,9 +12,8 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path as FsPath
 
-from tqdm.auto import tqdm
-
 from revo_lite.core.files import atomic_write_text, write_json
+from revo_lite.core.progress import progress_bar
 from revo_lite.experiments.further import (
     example_profiles,
     final_evaluation,
@@ -100,10 +99,10 @@ def _reproduce(out: FsPath, cfg: ExperimentConfig, jobs: int | None, progress: b
         inner = progress and jobs == 1
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             futures = [pool.submit(_train_task, str(out), m, s, inner, 0) for m, s in tasks]
-            for fut in tqdm(futures, desc="training runs", disable=not progress or inner):
+            for fut in progress_bar(futures, desc="training runs", disable=not progress or inner):
                 fut.result()
 
-    steps = tqdm(total=4, desc="further experiments", disable=not progress)
+    steps = progress_bar(total=4, desc="further experiments", disable=not progress)
     if not (out / "vod_factors.json").exists():
         write_json(out / "vod_factors.json", vod_factor_experiment(cfg))
     steps.update()

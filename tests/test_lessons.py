@@ -1,0 +1,101 @@
+"""Every lesson executes in quick mode with the inline backend, shows its figures and warns
+about nothing; the exercises notebook executes with its unsolved stubs.
+
+This is how a student sees the notebooks (Jupyter's inline backend, progress bars on), so
+unlike a run under Agg it can tell whether a figure was really shown: each figure is a
+PNG output of the cell that made it. `make test` runs this instead of nbmake.
+"""
+
+from __future__ import annotations
+
+import functools
+import shutil
+import tempfile
+from pathlib import Path
+
+import nbformat
+import pytest
+from nbclient import NotebookClient
+
+NOTEBOOKS = Path(__file__).parents[1] / "notebooks"
+
+# The figures each lesson shows, in order (section numbers of the lesson).
+FIGURES = {
+    "01_vehicle_dynamics": [
+        "1 a random path and its curvature",
+        "2 pure-pursuit tracking at 8 and 16 m/s",
+        "4 load transfer",
+        "5 the roll step response",
+        "6 the roll models against pymunk",
+        "7 a drive: path, speed, roll, wheel loads",
+    ],
+    "02_vod": [
+        "Fig. 2: the velocity limit curve and the profile",
+        "the forward and backward passes",
+        "VOD driving one path",
+        "Fig. 7: VOD scaled up, with the paper's numbers",
+    ],
+    "03_ddpg": [
+        "2 Ornstein-Uhlenbeck vs Gaussian noise",
+        "5 terminated vs truncated: the critic's values",
+        "6 the Pendulum learning curve",
+    ],
+    "04_prior_knowledge": [
+        "Fig. 5",
+        "Fig. 6",
+        "Fig. 4 with VOD's cruise speed",
+        "speed by curvature",
+        "Fig. 8",
+    ],
+}
+
+
+@functools.cache
+def executed(notebook: Path) -> tuple[nbformat.NotebookNode, list[str]]:
+    """The notebook after running it as a student's kernel would (quick mode, the inline
+    backend, progress bars on), and what it left in its temporary-files folder."""
+    tmp = Path(tempfile.mkdtemp(prefix="revo_lite_test_lessons_"))
+    with pytest.MonkeyPatch.context() as env:
+        env.setenv("REVO_LITE_QUICK", "1")
+        env.setenv("MPLBACKEND", "module://matplotlib_inline.backend_inline")
+        env.setenv("TMPDIR", str(tmp))  # where the kernel's tempfile puts its folders
+        env.delenv("TQDM_DISABLE", raising=False)
+        nb = nbformat.read(notebook, as_version=4)
+        client = NotebookClient(
+            nb, timeout=600, resources={"metadata": {"path": str(notebook.parent)}}
+        )
+        client.execute()
+    # torch keeps its compiler cache in TMPDIR/torchinductor_<user>: one folder per user,
+    # reused by every run, not something a lesson leaves behind
+    left = sorted(p.name for p in tmp.iterdir() if not p.name.startswith("torchinductor_"))
+    shutil.rmtree(tmp)
+    return nb, left
+
+
+def outputs(nb):
+    return [out for cell in nb.cells if cell.cell_type == "code" for out in cell.outputs]
+
+
+@pytest.mark.parametrize("lesson", sorted(FIGURES))
+def test_a_lesson_shows_each_of_its_figures_and_no_warning(lesson):
+    nb, left_behind = executed(NOTEBOOKS / f"{lesson}.ipynb")
+    shown = [o for o in outputs(nb) if "image/png" in o.get("data", {})]
+    assert len(shown) == len(FIGURES[lesson]), (len(shown), FIGURES[lesson])
+    stderr = "".join(o.text for o in outputs(nb) if o.get("name") == "stderr")
+    assert "Warning" not in stderr, stderr
+    assert left_behind == []  # no temporary folders or files
+    size = len(nbformat.writes(nb))
+    assert size < 2_000_000, f"{lesson} is {size / 1e6:.1f} MB with its outputs"
+
+
+def test_lesson_4_animates_the_learner_and_vod_in_the_notebook():
+    nb, _ = executed(NOTEBOOKS / "04_prior_knowledge.ipynb")
+    html = [o["data"]["text/html"] for o in outputs(nb) if "text/html" in o.get("data", {})]
+    players = [h for h in html if "anim_step_forward" in h or "Animation(" in h]
+    assert len(players) == 1
+
+
+def test_the_exercises_notebook_executes_with_its_stubs():
+    nb, left_behind = executed(NOTEBOOKS / "exercises" / "exercises.ipynb")
+    assert left_behind == []
+    assert any(o.output_type == "stream" for o in outputs(nb))  # the checkers' verdicts
