@@ -29,12 +29,12 @@ demo: $(VENV)/.installed-run
 
 NOTEBOOKS := $(wildcard notebooks/*.ipynb notebooks/exercises/*.ipynb)
 
-# Unit tests plus every notebook executed in quick mode (nbmake).
+# Unit tests; every notebook is executed in quick mode by tests/test_lessons.py.
 test: $(VENV)/.installed-dev
-	REVO_LITE_QUICK=1 TQDM_DISABLE=1 $(PY) -m pytest -m "not slow" -q --nbmake tests notebooks
+	REVO_LITE_QUICK=1 TQDM_DISABLE=1 $(PY) -m pytest -m "not slow" -q tests
 
 test-all: $(VENV)/.installed-dev
-	REVO_LITE_QUICK=1 TQDM_DISABLE=1 $(PY) -m pytest -q --nbmake tests notebooks
+	REVO_LITE_QUICK=1 TQDM_DISABLE=1 $(PY) -m pytest -q tests
 
 # ruff (lint + format), notebooks stripped of outputs and in sync with their .py pairs.
 lint: $(VENV)/.installed-dev

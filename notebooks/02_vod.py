@@ -14,6 +14,10 @@
 # %% [markdown]
 # # Lesson 2 — VOD: the time-optimal velocity profile by direct computation
 #
+# **Prerequisites.** Lesson 1 (curvature, load transfer, the roll limit); kinematics with
+# constant acceleration ($v^2 = v_0^2 + 2 a s$); what a linear program is. Python with
+# numpy and matplotlib.
+#
 # **Learning goals.** After this lesson you can
 # 1. build the velocity limit curve from the vehicle's constraints and say which binds;
 # 2. compute the time-optimal profile with the forward/backward bang-bang passes, and
@@ -21,6 +25,13 @@
 # 3. use it as a receding-horizon controller (VOD) and explain why stopping at the end of
 #    a 25 m horizon costs speed;
 # 4. reproduce the paper's Fig. 2 and Fig. 7 (scaled-up VOD fails).
+#
+# **Exercises** for this lesson: 2 (the velocity limit curve) and 3 (VOD's backward pass)
+# in `notebooks/exercises/exercises.ipynb`.
+#
+# VOD is the paper's model-based baseline (after Shiller & Lu 1992; Velenis & Tsiotras
+# 2008); lessons 3-4 teach a learner to beat it. Set `REVO_LITE_QUICK=1` to run the
+# lesson in well under a minute.
 
 # %%
 import os
@@ -30,7 +41,7 @@ import numpy as np
 from scipy.optimize import linprog
 
 from revo_lite import EnvConfig, VehicleParams, evaluate
-from revo_lite.experiments.plots import velocity_profile_figure
+from revo_lite.experiments.plots import velocity_profile_figure, vod_factor_figure
 from revo_lite.sim.paths import Path, random_path
 from revo_lite.vod import (
     VODConfig,
@@ -96,13 +107,27 @@ b_fwd = np.empty_like(b_back)
 b_fwd[0] = 0.0
 for i in range(len(b_fwd) - 1):
     b_fwd[i + 1] = min(b_back[i + 1], b_fwd[i] + 2 * a * 1.0)
-plt.plot(path.s, v_lim, "k", label="limit curve")
-plt.plot(path.s, np.sqrt(b_back), "C0--", label="backward pass (max braking)")
-plt.plot(path.s, np.sqrt(b_fwd), "C3", lw=2, label="forward pass = optimal profile")
-plt.xlabel("s [m]")
-plt.ylabel("speed [m/s]")
-plt.ylim(0, 32)
-plt.legend()
+# Two panels, so that no curve hides another: (a) what braking alone allows, (b) what
+# accelerating from rest then keeps of it.
+fig, (ax_b, ax_f) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, constrained_layout=True)
+ax_b.plot(path.s, v_lim, "k", lw=1, label="limit curve $v_{lim}$")
+ax_b.plot(
+    path.s, np.sqrt(b_back), "C0", lw=2, label="backward pass: max braking to a stop at the end"
+)
+ax_b.fill_between(path.s, np.sqrt(b_back), v_lim, where=np.sqrt(b_back) < v_lim - 1e-9,
+                  color="C0", alpha=0.15, label="cut by braking for what comes")  # fmt: skip
+ax_b.set_ylabel("speed [m/s]")
+ax_b.set_title("(a) backward pass")
+ax_f.plot(path.s, np.sqrt(b_back), "C0", lw=1, ls="--", label="backward pass (from a)")
+ax_f.plot(path.s, np.sqrt(b_fwd), "C3", lw=2, label="forward pass = optimal profile")
+ax_f.fill_between(path.s, np.sqrt(b_fwd), np.sqrt(b_back), where=np.sqrt(b_fwd) < np.sqrt(b_back) - 1e-9,
+                  color="C3", alpha=0.15, label="cut by accelerating from rest")  # fmt: skip
+ax_f.set_xlabel("arc length s [m]")
+ax_f.set_ylabel("speed [m/s]")
+ax_f.set_title("(b) forward pass")
+for ax in (ax_b, ax_f):
+    ax.set_ylim(0, 32)
+    ax.legend(fontsize=8, loc="upper right")
 plt.show()
 assert np.allclose(np.sqrt(b_fwd), optimal_velocity_profile(v_lim, 1.0, 0.0))
 
@@ -144,7 +169,9 @@ plt.show()
 # Every 0.2 s VOD recomputes the profile over the look-ahead $P_s$ (25 points, 1 m apart)
 # from the current speed to **zero** at its end, and commands the profile's initial
 # acceleration. Stopping within 24 m caps the speed at $\sqrt{2 a \cdot 24}$ = 17.7 m/s
-# even on a straight — the price of not knowing the path beyond $P_s$. revo_lite's VOD
+# even on a straight - the price of not knowing the path beyond $P_s$. (It even cruises
+# a little below, at about 16.4 m/s: it holds each action for 0.2 s, during which the
+# vehicle eats into its look-ahead; lesson 4 derives the number.) revo_lite's VOD
 # also plans with 70 % of the lateral limits (a documented margin for roll overshoot and
 # tracking, see `VODConfig`).
 #
@@ -187,7 +214,48 @@ rates = []
 for f in factors:
     res = evaluate(None, "vod", paths, EnvConfig(params=params, vod=VODConfig(speed_factor=f)))
     rates.append(np.mean(res["failure"] != ""))
-plt.plot(factors, 100 * np.array(rates), "o-", color="C3")
-plt.xlabel("VOD velocity factor")
-plt.ylabel(f"failure rate [%] ({n_paths} paths)")
+vod_factor_figure(factors, rates, n_paths)
 plt.show()
+
+# %% [markdown]
+# revo_lite's VOD fails sooner than the paper's (its 1.05 already fails on several
+# percent of the paths, the paper's on 3 %): its limits come from the same vehicle model
+# the simulator uses, with one margin that puts the plan right at the dynamic vehicle's
+# limit, and every random path has several curves driven at that limit. The paper's
+# Unity vehicle and its VOD model are not available, so that gap cannot be matched.
+#
+# ## Summary
+#
+# * The velocity limit curve is the pointwise minimum of one speed limit per
+#   constraint; here the 4° roll limit binds, far below tip-over and sliding.
+# * The time-optimal profile under it is bang-bang: a backward pass (brake as hard as
+#   needed for everything ahead) and a forward pass (accelerate as hard as possible),
+#   and a linear program in $b = v^2$ finds the same profile.
+# * VOD is that profile, recomputed every 0.2 s over a 24 m look-ahead that ends at a
+#   stop; its action is the first step's acceleration, $\tau = a_0 / a_{max}$.
+# * The stop at the end of the look-ahead caps VOD on straights (about 16.4 m/s); its
+#   70 % lateral margin puts it at the real vehicle's limit in curves, so scaling it up
+#   fails quickly (Fig. 7).
+#
+# **Check yourself.**
+# 1. Why is the profile computed in $b = v^2$ rather than in $v$?
+# 2. At which curvature does the roll limit cut the speed to 10 m/s? (Use the table of
+#    section 1 and $G_\phi$ from lesson 1.)
+# 3. What does the backward pass do at a point where the path's curvature is zero?
+# 4. Why does a longer horizon make VOD faster *and* fail more often (section 4)?
+#
+# **Further reading.** Z. Shiller & H.-H. Lu 1992, *Computation of Path Constrained Time
+# Optimal Motions with Dynamic Singularities* (J. Dyn. Sys., Meas., Control): the
+# velocity limit curve and the bang-bang passes; E. Velenis & P. Tsiotras 2008,
+# *Minimum-Time Travel for a Vehicle with Acceleration Limits* (J. Optim. Theory Appl.);
+# H. Pham & Q.-C. Pham 2018, *A New Approach to Time-Optimal Path Parameterization Based
+# on Reachability Analysis* (TOPP-RA; `benchmarks/bench_vod_toppra.py` checks VOD against
+# it); T. D. Gillespie 1992, *Fundamentals of Vehicle Dynamics* (ch. 6, cornering).
+#
+# **Homework.** (a) *Margin sweep*: evaluate VOD with
+# `EnvConfig(vod=VODConfig(lateral_margin=m))` for m
+# from 0.1 to 0.4 on the same 100 paths and plot speed and failure rate against m: where
+# is the best safe margin? (b) *Horizon sweep*: 15, 25, 50 and 100 points; explain the
+# speeds with the cruise-speed formula of lesson 4. (c) Derive the cruise speed on a
+# straight of a VOD that would plan to end at 5 m/s instead of a stop, and say what
+# that would risk on the random paths (whose curvature grows at most 0.002 1/m$^2$).

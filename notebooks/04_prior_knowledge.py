@@ -190,9 +190,7 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 # %%
 trained = revo_lite.pretrained("revo+a")
 env_cfg = trained.env_config
-example = example_profile_data(
-    evaluation_paths(1, cfg.eval_seed, env_cfg)[0], env_cfg, trained
-)
+example = example_profile_data(evaluation_paths(1, cfg.eval_seed, env_cfg)[0], env_cfg, trained)
 fig = plots.example_profile_figure(example)
 a_max, d, dt = 6.5, 24.0, env_cfg.control_dt_s
 v_cruise = -a_max * dt + np.sqrt((a_max * dt) ** 2 + 2 * a_max * d)

@@ -3,7 +3,7 @@ about nothing; the exercises notebook executes with its unsolved stubs.
 
 This is how a student sees the notebooks (Jupyter's inline backend, progress bars on), so
 unlike a run under Agg it can tell whether a figure was really shown: each figure is a
-PNG output of the cell that made it. `make test` runs this instead of nbmake.
+PNG output of the cell that made it.
 """
 
 from __future__ import annotations
@@ -24,28 +24,26 @@ FIGURES = {
     "01_vehicle_dynamics": [
         "1 a random path and its curvature",
         "2 pure-pursuit tracking at 8 and 16 m/s",
-        "4 load transfer",
-        "5 the roll step response",
-        "6 the roll models against pymunk",
-        "7 a drive: path, speed, roll, wheel loads",
+        "4 load transfer and the roll step response",
+        "5 tip-over: pymunk contact vs the closed form",
     ],
     "02_vod": [
-        "Fig. 2: the velocity limit curve and the profile",
-        "the forward and backward passes",
-        "VOD driving one path",
-        "Fig. 7: VOD scaled up, with the paper's numbers",
+        "1 the velocity limit curve, one limit per constraint",
+        "2 (a) the backward pass, (b) the forward pass",
+        "3 Fig. 2: the path, the limit curve and the profile",
+        "5 Fig. 7: VOD scaled up, with the paper's numbers",
     ],
     "03_ddpg": [
-        "2 Ornstein-Uhlenbeck vs Gaussian noise",
-        "5 terminated vs truncated: the critic's values",
-        "6 the Pendulum learning curve",
+        "4 Ornstein-Uhlenbeck vs Gaussian noise",
+        "6 truncated vs terminated: the critic's values against the closed forms",
+        "7 the Pendulum learning curve",
     ],
     "04_prior_knowledge": [
-        "Fig. 5",
-        "Fig. 6",
-        "Fig. 4 with VOD's cruise speed",
-        "speed by curvature",
-        "Fig. 8",
+        "2 Fig. 5: velocity during training",
+        "2 Fig. 6: failures during training",
+        "4 Fig. 4: one path, VOD and REVO+A, VOD's cruise speed",
+        "4 speed by curvature",
+        "5 Fig. 8: learning on a single path",
     ],
 }
 

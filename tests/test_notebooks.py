@@ -1,6 +1,6 @@
 """Notebooks are stripped of outputs and in sync with their jupytext .py pairs.
 
-(`make test` also *executes* every notebook in quick mode through nbmake.)
+(`make test` also *executes* every notebook in quick mode: tests/test_lessons.py.)
 """
 
 import json

@@ -230,14 +230,32 @@ def training_figures(speed: dict, failures: dict, vod_failure_rate: float | None
     return fig5, fig6
 
 
+# The paper's numbers for Fig. 7, from its text ("when the velocity is scaled up by 5 %,
+# the vehicle fails on 3 % of the episodes, and scaling up by 20 % results in a failure
+# rate of nearly 50 %"); its other points are only in the figure.
+PAPER_VOD_FACTOR_FAILURES = ((1.05, 0.03), (1.20, 0.50))
+
+
 def vod_factor_figure(factors, failure_rates, n_paths: int):
-    """Fig. 7: failure rate of VOD with its velocity scaled up."""
+    """Fig. 7: failure rate of VOD with its velocity scaled up, with the paper's numbers."""
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
-    ax.plot(factors, 100 * np.asarray(failure_rates), "o-", color=METHOD_STYLE["vod"]["color"])
+    ax.plot(
+        factors,
+        100 * np.asarray(failure_rates),
+        "o-",
+        color=METHOD_STYLE["vod"]["color"],
+        label=f"revo_lite ({n_paths} paths)",
+    )
+    paper_f, paper_rate = zip(*PAPER_VOD_FACTOR_FAILURES, strict=True)
+    ax.plot(
+        paper_f, 100 * np.asarray(paper_rate), "s", ms=8, mfc="white", mec="k", mew=1.5,
+        label="the paper (its text: 3 % at 1.05, ~50 % at 1.20)",
+    )  # fmt: skip
     ax.set_xlabel("VOD velocity factor")
-    ax.set_ylabel(f"failure rate [%] ({n_paths} paths)")
+    ax.set_ylabel("failure rate [%]")
     ax.set_ylim(-3, 103)
     ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8)
     return fig
 
 
