@@ -66,8 +66,9 @@
 # $$Q^\mu(s, a) = \mathbb E_{s'}\,[\,r(s, a) + \gamma\, Q^\mu(s', \mu(s'))\,],$$
 #
 # and where $s'$ is terminal (a failure: nothing follows) the second term is 0. A critic
-# network $Q_\theta$ learns this by regression: for stored transitions $(s, a, r, s', d)$,
-# $d = 1$ if $s'$ is terminal, it minimises $(Q_\theta(s, a) - y)^2$ towards the *target*
+# network $Q(s, a \mid \theta^Q)$ (weights $\theta^Q$) learns this by regression: for
+# stored transitions $(s, a, r, s', d)$, $d = 1$ if $s'$ is terminal, it minimises
+# $(Q(s, a \mid \theta^Q) - y)^2$ towards the *target*
 #
 # $$y = r + \gamma\,(1 - d)\,Q'(s', \mu'(s')),$$
 #
@@ -78,16 +79,16 @@
 # the best policy is $\mu(s) = \arg\max_a Q(s, a)$, and Q-learning uses
 # $y = r + \gamma \max_{a'} Q(s', a')$. With a continuous action the $\arg\max$ is an
 # optimisation problem at every step. DDPG learns it instead: an *actor* network
-# $\mu_\phi(s)$ is trained so that $Q(s, \mu_\phi(s))$ is as large as possible, by
-# gradient ascent. By the chain rule,
+# $\mu(s \mid \theta^\mu)$ is trained so that $Q(s, \mu(s \mid \theta^\mu))$ is as large as
+# possible, by gradient ascent. By the chain rule,
 #
-# $$\nabla_\phi\, Q(s, \mu_\phi(s)) = \nabla_a Q(s, a)\big|_{a = \mu_\phi(s)}\;
-# \nabla_\phi\, \mu_\phi(s),$$
+# $$\nabla_{\theta^\mu} Q(s, \mu(s \mid \theta^\mu)) = \nabla_a Q(s, a)\big|_{a = \mu(s)}\;
+# \nabla_{\theta^\mu} \mu(s \mid \theta^\mu),$$
 #
 # and averaged over the visited states this is the *deterministic policy gradient*
 # (Silver et al. 2014): the critic says in which direction the action should move, the
 # actor's Jacobian turns that into a weight change. Minimising the loss
-# $L_\mu = -\frac1N \sum_i Q(s_i, \mu_\phi(s_i))$ with autograd computes exactly this
+# $L_\mu = -\frac1N \sum_i Q(s_i, \mu(s_i))$ with autograd computes exactly this
 # product, which is why the actor's loss is $-Q$. Because the actor is deterministic,
 # exploration comes from noise added to its action while acting, and because the target
 # uses $\mu'(s')$ rather than the action that was taken, old transitions from a replay
@@ -98,6 +99,12 @@
 # $d = 1$. *Truncated*: we stopped watching (the 20 s limit); the vehicle would have
 # driven on, and the observation does not even tell the time, so the target must keep
 # bootstrapping: $d = 0$. Section 6 measures what goes wrong otherwise.
+#
+# **Two letters, two meanings each.** In this lesson $\tau$ is DDPG's target-update rate
+# ($\theta' \leftarrow \tau\theta + (1 - \tau)\theta'$); the vehicle's throttle/brake, which
+# the paper also calls $\tau$, is simply the action $a$ here. And $\theta^Q, \theta^\mu$ are
+# network weights, while the Ornstein-Uhlenbeck noise of section 4 has its own rate
+# $\theta$.
 #
 # ## 2. Algorithm 1 and where each line is
 #
@@ -373,7 +380,7 @@ print(f"deterministic evaluation: {np.mean(scores):.0f} +- {np.std(scores):.0f}"
 #   and the Bellman equation $Q = r + \gamma (1 - d) Q'$ turns learning it into
 #   regression on a target.
 # * DDPG is Q-learning for continuous actions: an actor replaces the $\arg\max$, trained
-#   along $\nabla_a Q \cdot \nabla_\phi \mu$ (the deterministic policy gradient), hence
+#   along $\nabla_a Q \cdot \nabla_{\theta^\mu} \mu$ (the deterministic policy gradient), hence
 #   the loss $-Q(s, \mu(s))$.
 # * Replay buffer, target networks and exploration noise make this work off-policy; one
 #   update is four lines of math, and the package's update equals them bitwise.
