@@ -82,3 +82,9 @@ def test_pip_installs_every_shipped_file():
     covered = {p for g in globs for p in root.glob(g)}
     files = {p for p in (root / "shipped").rglob("*") if p.is_file()}
     assert files and files <= covered, sorted(str(p) for p in files - covered)
+
+
+def test_the_gamma95_avg_preset_is_still_the_config_of_the_shipped_run():
+    """Presets must not drift from the runs behind the shipped results."""
+    cfg = experiments.load_config(experiments.shipped_results())
+    assert cfg == experiments.ExperimentConfig.gamma95_avg()

@@ -106,6 +106,14 @@ class ExperimentConfig:
     def paper(cls) -> ExperimentConfig:
         return cls()
 
+    @staticmethod
+    def small_ddpg() -> DDPGConfig:
+        """The learner of the `quick` and `gamma95*` presets: DDPGConfig.quick() (64/64 nets,
+        Gaussian noise) with the paper's two updates per step, 500 prior-only warm-up steps
+        and actor lr 1e-4: with 1e-3 the REVO+A actor ran past the roll limit (55-70 %
+        failures at 6k updates, vs 0 % with 1e-4; one seed, 20 paths)."""
+        return replace(DDPGConfig.quick(), updates_per_step=2, warmup_steps=500, actor_lr=1e-4)
+
     @classmethod
     def quick(cls) -> ExperimentConfig:
         """The same story on a 2-core CPU in minutes: fewer updates, seeds, paths; small nets."""
@@ -115,10 +123,7 @@ class ExperimentConfig:
             updates=6_000,
             eval_every=1_000,
             eval_paths=30,
-            # DDPGConfig.quick() with the paper's two updates per step and actor lr 1e-4: with
-            # 1e-3 the REVO+A actor ran past the roll limit (55-70 % failures at 6k updates,
-            # vs 0 % with 1e-4; one seed, 20 paths).
-            ddpg=replace(DDPGConfig.quick(), updates_per_step=2, warmup_steps=500, actor_lr=1e-4),
+            ddpg=cls.small_ddpg(),
             vod_factor_paths=100,
             final_episodes=200,
             single_path_episodes=(2, 10, 20, 40),
@@ -141,8 +146,7 @@ class ExperimentConfig:
         1-3 % failures.
         The paper's 1.05-1.10x at < 1 % is not reached.
         """
-        quick = cls.quick().ddpg
-        return cls(preset="gamma95", ddpg=replace(quick, gamma=0.95))
+        return cls(preset="gamma95", ddpg=replace(cls.small_ddpg(), gamma=0.95))
 
     @classmethod
     def gamma95_avg(cls) -> ExperimentConfig:
