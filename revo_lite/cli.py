@@ -198,7 +198,9 @@ def cmd_evaluate(args) -> None:
         cfg = experiments.load_config(out)
         if args.episodes:
             cfg = replace(cfg, final_episodes=args.episodes)
-        best = experiments.best_checkpoints(out, cfg.methods, cfg.seeds)
+        best = experiments.best_checkpoints(
+            out, cfg.methods, cfg.seeds, experiments.selection_bound(out, cfg)
+        )
         if not best:
             raise ValueError(f"{out} has no evaluated checkpoints yet")
         result = experiments.final_evaluation(out, cfg, best)

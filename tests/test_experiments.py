@@ -139,6 +139,33 @@ def test_best_checkpoint_counts_one_failure_in_100_as_1_percent():
     assert experiments.best_checkpoint(rows) == (0, 5)
 
 
+def test_the_vod_rule_lets_a_pick_fail_as_often_as_vod_on_the_same_paths(tmp_path):
+    rows = {
+        0: [
+            {"updates": 0, "norm_speed": 1.0, "failure_rate": 0.01},
+            {"updates": 100, "norm_speed": 1.06, "failure_rate": 0.02},  # VOD's own rate
+            {"updates": 200, "norm_speed": 1.09, "failure_rate": 0.03},
+        ]
+    }
+    metrics = experiments.run_dir(tmp_path, "revo+a", 0) / "metrics.csv"
+    metrics.parent.mkdir(parents=True)
+    full = {"avg_speed": 12.0, "failures": "{}", "return": 8.0}
+    experiments.write_metrics(metrics, [{**full, **r} for r in rows[0]])
+    experiments.write_json(tmp_path / "vod_eval.json", {"failure_rate": 0.02, "avg_speed": 12.0})
+    cfg = replace(experiments.ExperimentConfig.quick(), methods=("revo+a",), seeds=(0,))
+    picks = {}
+    for rule in experiments.SELECTION_RULES:
+        ruled = replace(cfg, selection_rule=rule)
+        bound = experiments.selection_bound(tmp_path, ruled)
+        picks[rule] = experiments.best_checkpoints(tmp_path, ("revo+a",), (0,), bound)["revo+a"]
+    assert picks == {"absolute": (0, 0), "vod": (0, 100)}
+    # VOD safer than 1 %: the vod rule is the absolute one
+    experiments.write_json(tmp_path / "vod_eval.json", {"failure_rate": 0.0, "avg_speed": 12.0})
+    assert experiments.selection_bound(tmp_path, replace(cfg, selection_rule="vod")) == 0.01
+    with pytest.raises(ValueError, match="unknown selection_rule 'best'; valid: absolute, vod"):
+        replace(cfg, selection_rule="best")
+
+
 def test_tiny_reproduce_writes_every_result(tmp_path):
     cfg = replace(
         experiments.ExperimentConfig.quick(),

@@ -28,10 +28,12 @@ from revo_lite.experiments.further import (
 from revo_lite.experiments.protocol import (
     LEARNERS,
     SEED_MAX,
+    SELECTION_RULES,
     ExperimentConfig,
     eval_paths,
     load_config,
     policy_fn,
+    selection_bound,
     summarise,
     train_run,
     vod_baseline,
@@ -57,6 +59,7 @@ from revo_lite.experiments.shipped import PretrainedPolicy, pretrained, shipped_
 __all__ = [
     "LEARNERS",
     "SEED_MAX",
+    "SELECTION_RULES",
     "ExperimentConfig",
     "FixedPath",
     "PretrainedPolicy",
@@ -82,6 +85,7 @@ __all__ = [
     "run_dir",
     "run_lock",
     "save_checkpoint",
+    "selection_bound",
     "shipped_results",
     "single_path_experiment",
     "single_path_vod",

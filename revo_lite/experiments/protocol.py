@@ -53,6 +53,7 @@ from revo_lite.sim import Path, PathConfig, PursuitConfig, VehicleParams
 from revo_lite.vod import VODConfig
 
 LEARNERS = ("revo", "revo+a", "revo+f")
+SELECTION_RULES = ("absolute", "vod")  # ExperimentConfig.selection_rule
 SEED_MAX = 2**64 - 1  # numpy.random.default_rng and torch.Generator.manual_seed accept 0..2**64-1
 
 
@@ -84,6 +85,13 @@ class ExperimentConfig:
     # paper's schedule; N > 1 gives N transitions per step of the batch, so N times the
     # experience for the same number of updates (a remedy, see docs/results.md).
     n_envs: int = 1
+    # The best-checkpoint rule: the fastest checkpoint failing on at most ... of the
+    # evaluation paths. "absolute": 1 % (the learners issue's reading of the paper's "high
+    # velocity and low failure rates"). "vod": max(1 %, VOD's own failure rate on the same
+    # paths), so that a pick need not be *safer* than the baseline it is compared with (VOD
+    # fails on 2 of the paper preset's 100 paths). The final check on new episodes is the
+    # same for both.
+    selection_rule: str = "absolute"
 
     def __post_init__(self) -> None:
         for m in self.methods:
@@ -96,6 +104,9 @@ class ExperimentConfig:
             raise ValueError("updates must be a multiple of eval_every")
         if not self.seeds:
             raise ValueError("need at least one seed")
+        if self.selection_rule not in SELECTION_RULES:
+            valid = ", ".join(SELECTION_RULES)
+            raise ValueError(f"unknown selection_rule {self.selection_rule!r}; valid: {valid}")
         if not (isinstance(self.n_envs, int) and self.n_envs >= 1):
             raise ValueError(f"n_envs must be an int >= 1, got {self.n_envs!r}")
         for s in self.seeds:  # the range numpy's and torch's generators accept
@@ -314,6 +325,14 @@ def train_run(
     bar.close()
     atomic_write_text(run_dir / "done", f"{agent.n_updates}\n")
     return rows
+
+
+def selection_bound(out: FsPath, cfg: ExperimentConfig) -> float:
+    """The failure rate a best checkpoint may have under `cfg.selection_rule` (see there);
+    "vod" reads VOD's rate on the evaluation paths from `out`/vod_eval.json."""
+    if cfg.selection_rule == "absolute":
+        return 0.01
+    return max(0.01, read_json(FsPath(out) / "vod_eval.json")["failure_rate"])
 
 
 def load_config(out: FsPath) -> ExperimentConfig:

@@ -354,13 +354,16 @@ def best_checkpoint(rows_by_seed: dict[int, list[dict]], max_failure: float = 0.
     return s, r["updates"]
 
 
-def best_checkpoints(out: FsPath, methods, seeds) -> dict[str, tuple[int, int]]:
+def best_checkpoints(
+    out: FsPath, methods, seeds, max_failure: float = 0.01
+) -> dict[str, tuple[int, int]]:
     """method -> (seed, updates) of `best_checkpoint` over the runs of `out` that have
-    metrics (methods without any are left out)."""
+    metrics (methods without any are left out); `max_failure` as there (the protocol's:
+    `experiments.selection_bound`)."""
     best = {}
     for method in methods:
         rows = {s: read_metrics(run_dir(out, method, s) / "metrics.csv") for s in seeds}
         rows = {s: r for s, r in rows.items() if r}
         if rows:
-            best[method] = best_checkpoint(rows)
+            best[method] = best_checkpoint(rows, max_failure)
     return best

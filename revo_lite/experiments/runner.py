@@ -25,6 +25,7 @@ from revo_lite.experiments.protocol import (
     ExperimentConfig,
     eval_paths,
     load_config,
+    selection_bound,
     train_run,
     vod_baseline,
 )
@@ -113,7 +114,7 @@ def _reproduce(out: FsPath, cfg: ExperimentConfig, jobs: int | None, progress: b
         results["vod"] = single_path_vod(cfg)
         write_json(out / "single_path.json", results)
     steps.update()
-    best = best_checkpoints(out, cfg.methods, cfg.seeds)
+    best = best_checkpoints(out, cfg.methods, cfg.seeds, selection_bound(out, cfg))
     if not (out / "final.json").exists():
         write_json(out / "final.json", final_evaluation(out, cfg, best))
     steps.update()
