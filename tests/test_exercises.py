@@ -1,19 +1,26 @@
-"""Every exercise checker accepts the teacher's solution and rejects a wrong answer."""
+"""The exercise checkers pass the teacher's solutions, reject wrong answers with the hint of
+their mistake, and print a failing call that reproduces the failure."""
 
+import contextlib
 import importlib.util
+import io
 import math
+import re
 from pathlib import Path
 
+import jupytext
 import numpy as np
 import pytest
+import torch
 
+from revo_lite import VehicleParams
 from revo_lite.teaching import exercises
 
-SOLUTIONS = Path(__file__).parents[1] / "notebooks" / "exercises" / "solutions.py"
+EXERCISES_DIR = Path(__file__).parents[1] / "notebooks" / "exercises"
 
 
 def load_solutions():
-    spec = importlib.util.spec_from_file_location("solutions", SOLUTIONS)
+    spec = importlib.util.spec_from_file_location("solutions", EXERCISES_DIR / "solutions.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -21,45 +28,190 @@ def load_solutions():
 
 S = load_solutions()
 
-CASES = [
-    # (checker, solution, a plausible wrong answer a student might write)
-    ("curvature", S.curvature, lambda pts: np.abs(S.curvature(pts))),  # lost the sign
+
+# --- Wrong answers a student might write, one per known mistake ----------------------------
+
+
+def _zero_ends(points):
+    kappa = S.curvature(points)
+    kappa[0] = kappa[-1] = 0.0
+    return kappa
+
+
+def _v_lim(kappa, params, alpha_max, signed=False, cap=True, only_sliding=False):
+    a_lat = params.mu * 9.81
+    if not only_sliding:
+        a_lat = min(a_lat, params.tipover_accel_mps2, alpha_max / params.roll_gradient_rad_per_mps2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = np.sqrt(a_lat / (kappa if signed else np.abs(kappa)))
+    return np.minimum(v, params.v_max_mps) if cap else v
+
+
+def _backward(v_limit, ds, a_brake, factor=2.0, from_limit=False):
+    v = np.array(v_limit, dtype=float)
+    for i in range(len(v) - 2, -1, -1):
+        ahead = v_limit[i + 1] if from_limit else v[i + 1]
+        v[i] = min(v[i], math.sqrt(ahead**2 + factor * a_brake * ds[i]))
+    return v
+
+
+def _forward(v_limit, ds, a_brake):
+    v = np.array(v_limit, dtype=float)
+    for i in range(1, len(v)):
+        v[i] = min(v[i], math.sqrt(v[i - 1] ** 2 + 2 * a_brake * ds[i - 1]))
+    return v
+
+
+def _soft_swapped(target, net, tau):
+    with torch.no_grad():
+        for t, p in zip(target.parameters(), net.parameters(), strict=True):
+            t.mul_(tau).add_((1 - tau) * p)
+
+
+def _soft_copy(target, net, tau):
+    with torch.no_grad():
+        for t, p in zip(target.parameters(), net.parameters(), strict=True):
+            t.copy_(p)
+
+
+def _soft_rebinds(target, net, tau):
+    for t, p in zip(target.parameters(), net.parameters(), strict=True):
+        t = tau * p + (1 - tau) * t  # noqa: F841, PLW2901 - the mistake: rebinds a name
+
+
+def _soft_without_no_grad(target, net, tau):
+    for t, p in zip(target.parameters(), net.parameters(), strict=True):
+        t.mul_(1 - tau).add_(tau * p)
+
+
+WRONG = [
+    # (exercise, the mistake it makes, the wrong answer)
+    ("curvature", "unsigned", lambda p: np.abs(S.curvature(p))),
+    ("curvature", "sign_flipped", lambda p: -S.curvature(p)),
+    ("curvature", "factor_2", lambda p: S.curvature(p) / 2),
+    ("curvature", "ends", _zero_ends),
+    ("velocity_limit", "no_v_max", lambda k, p: _v_lim(k, p, p.alpha_max_rad, cap=False)),
+    ("velocity_limit", "signed", lambda k, p: _v_lim(k, p, p.alpha_max_rad, signed=True)),
+    ("velocity_limit", "degrees", lambda k, p: _v_lim(k, p, p.alpha_max_deg)),
+    ("velocity_limit", "only_sliding", lambda k, p: _v_lim(k, p, 0.0, only_sliding=True)),
+    ("backward_pass", "factor_2", lambda v, ds, a: _backward(v, ds, a, factor=1.0)),
+    ("backward_pass", "forward", _forward),
+    ("backward_pass", "limit_ahead", lambda v, ds, a: _backward(v, ds, a, from_limit=True)),
+    ("pure_pursuit", "factor_2", lambda al, ld, L: math.atan(L * math.sin(al) / ld)),
+    ("pure_pursuit", "arcsin", lambda al, ld, L: math.asin(2 * L * math.sin(al) / ld)),
+    ("pure_pursuit", "degrees", lambda al, ld, L: math.degrees(S.pure_pursuit(al, ld, L))),
     (
-        "velocity_limit",
-        S.velocity_limit,
-        lambda k, p: np.minimum(np.sqrt(p.mu * 9.81 / np.maximum(np.abs(k), 1e-12)), p.v_max_mps),
+        "critic_target",
+        "truncated_as_terminal",
+        lambda r, d, t, q, g: r + g * (1 - torch.clamp(d + t, max=1.0)) * q,
     ),
-    (
-        "backward_pass",
-        S.backward_pass,
-        lambda v, ds, a: np.minimum(
-            v, np.sqrt(v[-1] ** 2 + 2 * a * np.cumsum(ds[::-1])[::-1].tolist() + [0.0])
-        ),
-    ),  # ignores the limits further ahead
-    ("pure_pursuit", S.pure_pursuit, lambda al, ld, L: math.atan(L * math.sin(al) / ld)),
-    ("critic_target", S.critic_target, lambda r, d, q, g: r + g * q),  # bootstraps terminals
-    (
-        "soft_update",
-        S.soft_update,
-        lambda t, n, tau: [  # copies instead of blending
-            p.data.copy_(q.data) for p, q in zip(t.parameters(), n.parameters(), strict=True)
-        ],
-    ),
-    ("revo_a_action", S.revo_a_action, lambda t, a, k: t + k * a),  # forgot the clip
-    ("revo_a_action", S.revo_a_action, lambda t, a, k: max(-1, min(1, t + a))),  # forgot k
+    ("critic_target", "no_mask", lambda r, d, t, q, g: r + g * q),
+    ("critic_target", "mask_flipped", lambda r, d, t, q, g: r + g * d * q),
+    ("critic_target", "python_logic", lambda r, d, t, q, g: r + g * (1 - (d or t)) * q),
+    ("soft_update", "swapped", _soft_swapped),
+    ("soft_update", "hard_copy", _soft_copy),
+    ("soft_update", "unchanged", _soft_rebinds),
+    ("soft_update", "no_grad", _soft_without_no_grad),
+    ("revo_a_action", "no_clip", lambda t, a, k: t + k * a),
+    ("revo_a_action", "no_authority", lambda t, a, k: max(-1.0, min(1.0, t + a))),
+    ("revo_a_action", "clipped_correction", lambda t, a, k: t + max(-1.0, min(1.0, k * a))),
 ]
+WRONG_IDS = [f"{name}-{mistake}" for name, mistake, _ in WRONG]
 
 
-@pytest.mark.parametrize(
-    "name, solution, wrong", CASES, ids=[f"{c[0]}-{i}" for i, c in enumerate(CASES)]
-)
-def test_checker_accepts_the_solution_and_rejects_a_wrong_answer(name, solution, wrong, capsys):
-    checker = exercises.ALL_CHECKERS[name]
-    assert checker(solution) is True
-    assert "[PASS]" in capsys.readouterr().out
-    assert checker(wrong) is False
+def hint_of(name, mistake):
+    (hint,) = {m.hint for m in exercises.EXERCISES[name].mistakes if m.name == mistake}
+    return hint
+
+
+def parse_failure(out):
+    """The case index and the call line of a [FAIL] verdict."""
+    i = int(re.search(r"^\[FAIL\] .*, case (\d+):", out, re.M).group(1))
+    call = re.search(r"^  call: +(.*)$", out, re.M).group(1)
+    return i, call
+
+
+def same_input(a, b):
+    if isinstance(a, torch.nn.Module):
+        return all(torch.equal(p, q) for p, q in zip(a.parameters(), b.parameters(), strict=True))
+    if isinstance(a, torch.Tensor):
+        return a.dtype == b.dtype and torch.equal(a, b)
+    if isinstance(a, np.ndarray):
+        return a.dtype == b.dtype and np.array_equal(a, b)
+    return type(a) is type(b) and a == b
+
+
+# --- Tests --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", list(exercises.ALL_CHECKERS))
+def test_the_teachers_solution_passes_its_checker(name, capsys):
+    assert exercises.ALL_CHECKERS[name](getattr(S, name)) is True
+    assert capsys.readouterr().out.startswith("[PASS]")
+
+
+@pytest.mark.parametrize("name, mistake, wrong", WRONG, ids=WRONG_IDS)
+def test_a_wrong_answer_is_rejected_with_the_hint_for_its_mistake(name, mistake, wrong, capsys):
+    assert exercises.ALL_CHECKERS[name](wrong) is False
     out = capsys.readouterr().out
-    assert "[FAIL]" in out and ("expected" in out or "raised" in out)
+    assert out.startswith("[FAIL]")
+    assert f"  hint:     {hint_of(name, mistake)}\n" in out
+    assert out.count("hint:") == 1, "one mistake, one hint"
+    assert "..." not in out, "the verdict shortens nothing"
+
+
+def test_every_hint_is_exercised_by_a_wrong_answer():
+    declared = {(name, m.name) for name, ex in exercises.EXERCISES.items() for m in ex.mistakes}
+    assert declared == {(name, mistake) for name, mistake, _ in WRONG}
+    assert {name for name, _ in declared} == set(exercises.ALL_CHECKERS), "a hint per exercise"
+
+
+@pytest.mark.parametrize("name, mistake, wrong", WRONG, ids=WRONG_IDS)
+def test_the_printed_call_reproduces_the_failure(name, mistake, wrong, capsys):
+    ex = exercises.EXERCISES[name]
+    exercises.ALL_CHECKERS[name](wrong)
+    out = capsys.readouterr().out
+    i, call = parse_failure(out)
+
+    def capture(*args):
+        return args
+
+    # What the student pastes into a cell, with `capture` in place of their function:
+    namespace = {"np": np, "torch": torch, "VehicleParams": VehicleParams, "check": exercises}
+    args = eval(call, namespace | {call.split("(")[0]: capture})
+    assert all(same_input(a, b) for a, b in zip(args, exercises.case(name, i), strict=True))
+    raised = re.search(r"raised (\w+):", out)
+    if raised:
+        with pytest.raises(Exception) as error:
+            ex.call(wrong, args)
+        assert type(error.value).__name__ == raised.group(1)
+    else:
+        expected = np.asarray(ex.call(ex.reference, args), dtype=float)
+        got = np.asarray(ex.call(wrong, args), dtype=float)
+        assert not np.allclose(got, expected, rtol=ex.rtol, atol=ex.atol, equal_nan=True)
+
+
+def test_a_wrong_answer_no_mistake_explains_gets_the_generic_hint(capsys):
+    assert exercises.check_curvature(lambda p: np.ones(len(p))) is False
+    assert exercises.GENERIC_HINT in capsys.readouterr().out
+
+
+def test_a_missing_return_is_named(capsys):
+    def curvature(points):
+        S.curvature(points)
+
+    assert exercises.check_curvature(curvature) is False
+    assert "returned None" in capsys.readouterr().out
+
+
+def test_an_error_is_reported_with_its_message_and_the_call_to_reproduce_it(capsys):
+    def pure_pursuit(alpha, lookahead, wheelbase):
+        return 1 / 0
+
+    assert exercises.check_pure_pursuit(pure_pursuit) is False
+    out = capsys.readouterr().out
+    assert "raised ZeroDivisionError: division by zero" in out
+    assert "call:     pure_pursuit(0.3, 10.0, 3.0)" in out and exercises.TRACEBACK_HINT in out
 
 
 def test_a_stub_is_reported_as_not_implemented(capsys):
@@ -71,5 +223,46 @@ def test_a_stub_is_reported_as_not_implemented(capsys):
     assert capsys.readouterr().out.count("not implemented") == len(exercises.ALL_CHECKERS)
 
 
-def test_there_are_at_least_six_exercises():
-    assert len(exercises.ALL_CHECKERS) >= 6
+def test_a_case_is_the_same_for_the_same_name_index_and_seed():
+    for name, ex in exercises.EXERCISES.items():
+        i = len(ex.fixed_cases) + 2  # a random case
+        pairs = zip(exercises.case(name, i), exercises.case(name, i), strict=True)
+        assert all(same_input(a, b) for a, b in pairs)
+        pairs = zip(exercises.case(name, i), exercises.case(name, i, seed=1), strict=True)
+        assert not all(same_input(a, b) for a, b in pairs)
+
+
+def test_each_exercise_names_its_lesson():
+    lessons = {name: ex.lesson for name, ex in exercises.EXERCISES.items()}
+    assert lessons == {
+        "curvature": "Lesson 1",
+        "velocity_limit": "Lesson 2",
+        "backward_pass": "Lesson 2",
+        "pure_pursuit": "Lesson 1",
+        "critic_target": "Lesson 3",
+        "soft_update": "Lesson 3",
+        "revo_a_action": "Lesson 4",
+    }
+
+
+def run_notebook_cells(replace_stubs: bool) -> str:
+    """Execute exercises.py's code cells (optionally with the solutions in place of the stubs)
+    and return what they printed; an exception fails the test."""
+    namespace, out = {}, io.StringIO()
+    with contextlib.redirect_stdout(out):
+        for cell in jupytext.read(EXERCISES_DIR / "exercises.py").cells:
+            if cell.cell_type == "code":
+                exec(cell.source, namespace)
+                if replace_stubs and cell.source.startswith("def "):
+                    name = cell.source.split("(")[0].removeprefix("def ")
+                    namespace[name] = getattr(S, name)
+    return out.getvalue()
+
+
+def test_the_unsolved_notebook_runs_to_the_end_with_a_verdict_per_exercise():
+    out = run_notebook_cells(replace_stubs=False)
+    assert out.count("[FAIL]") == out.count("not implemented yet") == len(exercises.EXERCISES)
+
+
+def test_the_notebook_with_the_solutions_passes_every_check():
+    assert run_notebook_cells(replace_stubs=True).count("[PASS]") == len(exercises.EXERCISES)

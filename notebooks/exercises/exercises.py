@@ -16,35 +16,52 @@
 # %% [markdown]
 # # Exercises — write the pieces yourself
 #
-# Seven exercises, one function each. Replace `raise NotImplementedError` by your code
-# and run the cell below it: the checker calls your function on random inputs, compares
-# with revo_lite's reference and tells you what failed, on which input, expected vs got.
-# The equations are in the lessons (01-04).
+# Seven exercises, one function each, from the four lessons. Replace
+# `raise NotImplementedError` by your code and run the cell below it: the checker calls your
+# function on small inputs (a few hand-picked, then random ones), compares with revo_lite's
+# reference and prints one verdict.
+#
+# * `[PASS]`: every case agrees.
+# * `[FAIL]`: the first case that does not, with
+#   * `call:` the failing call, input in full: paste it into a new cell to reproduce and
+#     debug (`check.case("soft_update", 3)` rebuilds the input of case 3 of any exercise),
+#   * `expected:` / `got:` the reference's output and yours,
+#   * `hint:` what went wrong when your output is the one a common mistake gives (a flipped
+#     sign, degrees for radians, ...), else a general hint.
+#
+# | exercise | lesson |
+# |---|---|
+# | 1. curvature, 4. pure pursuit | [Lesson 1 — vehicle dynamics](../01_vehicle_dynamics.ipynb) |
+# | 2. velocity limit, 3. backward pass | [Lesson 2 — VOD](../02_vod.ipynb) |
+# | 5. critic target, 6. soft update | [Lesson 3 — DDPG](../03_ddpg.ipynb) |
+# | 7. REVO+A action | [Lesson 4 — prior knowledge](../04_prior_knowledge.ipynb) |
 
 # %%
-
+import numpy as np  # the verdicts' call lines use np, torch and VehicleParams too
+import torch
 
 from revo_lite import VehicleParams
 from revo_lite.teaching import exercises as check
 
 # %% [markdown]
-# ## 1. Curvature of a polyline (lesson 1)
+# ## 1. Curvature of a polyline ([Lesson 1](../01_vehicle_dynamics.ipynb))
 #
 # `points` has shape (N, 2). Return the signed Menger curvature at every point:
 # $\kappa_i = 2\,(a \times b)/(|a|\,|b|\,|c|)$ with $a = p_i - p_{i-1}$,
-# $b = p_{i+1} - p_i$, $c = p_{i+1} - p_{i-1}$; the two end points copy their neighbour.
+# $b = p_{i+1} - p_i$, $c = p_{i+1} - p_{i-1}$ and $a \times b = a_x b_y - a_y b_x$
+# ($\kappa > 0$ turning left); the two end points copy their neighbour.
 
 
 # %%
-def curvature(points):
+def curvature(points: np.ndarray) -> np.ndarray:
     raise NotImplementedError
 
 
-# %% tags=["raises-exception"]
-assert check.check_curvature(curvature)
+# %%
+check.check_curvature(curvature)
 
 # %% [markdown]
-# ## 2. The velocity limit curve (lesson 2)
+# ## 2. The velocity limit curve ([Lesson 2](../02_vod.ipynb))
 #
 # Return, per curvature, the smallest of $\sqrt{\mu g/|\kappa|}$, $\sqrt{g t/(2h|\kappa|)}$,
 # $\sqrt{\alpha_{max}/(G_\phi|\kappa|)}$ and $v_{max}$. Useful: `params.mu`,
@@ -53,75 +70,83 @@ assert check.check_curvature(curvature)
 
 
 # %%
-def velocity_limit(kappa, params: VehicleParams):
+def velocity_limit(kappa: np.ndarray, params: VehicleParams) -> np.ndarray:
     raise NotImplementedError
 
 
-# %% tags=["raises-exception"]
-assert check.check_velocity_limit(velocity_limit)
+# %%
+check.check_velocity_limit(velocity_limit)
 
 # %% [markdown]
-# ## 3. VOD's backward pass (lesson 2)
+# ## 3. VOD's backward pass ([Lesson 2](../02_vod.ipynb))
 #
 # From the last point backwards: $v_i = \min(v_{lim,i},\ \sqrt{v_{i+1}^2 + 2 a_{brk} ds_i})$,
 # starting with $v_{N-1} = v_{lim,N-1}$. `ds` holds the N-1 segment lengths.
 
 
 # %%
-def backward_pass(v_limit, ds, a_brake):
+def backward_pass(v_limit: np.ndarray, ds: np.ndarray, a_brake: float) -> np.ndarray:
     raise NotImplementedError
-
-
-# %% tags=["raises-exception"]
-assert check.check_backward_pass(backward_pass)
-
-# %% [markdown]
-# ## 4. Pure pursuit (lesson 1)
-#
-# Steering angle $\delta = \arctan(2 L \sin\alpha / L_d)$ for the angle $\alpha$ to the
-# target, the look-ahead distance $L_d$ and the wheelbase $L$.
 
 
 # %%
-def pure_pursuit(alpha, lookahead, wheelbase):
-    raise NotImplementedError
-
-
-# %% tags=["raises-exception"]
-assert check.check_pure_pursuit(pure_pursuit)
+check.check_backward_pass(backward_pass)
 
 # %% [markdown]
-# ## 5. The DDPG critic target (lesson 3)
+# ## 4. Pure pursuit ([Lesson 1](../01_vehicle_dynamics.ipynb))
 #
-# Torch tensors of shape (B,): $y = r + \gamma (1 - d) Q'$, where $d$ = 1.0 for a
-# *terminated* transition (failure). A time-limit truncation is not a termination.
+# Steering angle $\delta = \arctan(2 L \sin\alpha / L_d)$ [rad] for the angle $\alpha$ [rad]
+# to the target, the look-ahead distance $L_d$ and the wheelbase $L$.
 
 
 # %%
-def critic_target(reward, terminated, next_q, gamma):
+def pure_pursuit(alpha: float, lookahead: float, wheelbase: float) -> float:
     raise NotImplementedError
 
 
-# %% tags=["raises-exception"]
-assert check.check_critic_target(critic_target)
+# %%
+check.check_pure_pursuit(pure_pursuit)
 
 # %% [markdown]
-# ## 6. The soft target update (lesson 3)
+# ## 5. The DDPG critic target ([Lesson 3](../03_ddpg.ipynb))
+#
+# Torch tensors of shape (B,): $y = r + \gamma\,(1 - d)\,Q'$, where $d = 1$ says that the
+# next state $s'$ has no future. You get two flags (1.0 or 0.0 per row): `terminated`, the
+# episode ended by itself (the vehicle failed), and `truncated`, the time limit cut it.
+# Which of them is $d$?
+
+
+# %%
+def critic_target(
+    reward: torch.Tensor,
+    terminated: torch.Tensor,
+    truncated: torch.Tensor,
+    next_q: torch.Tensor,
+    gamma: float,
+) -> torch.Tensor:
+    raise NotImplementedError
+
+
+# %%
+check.check_critic_target(critic_target)
+
+# %% [markdown]
+# ## 6. The soft target update ([Lesson 3](../03_ddpg.ipynb))
 #
 # Update `target_net` in place: $\theta' \leftarrow \tau\theta + (1-\tau)\theta'$ for every
 # pair of parameters (hint: `torch.no_grad()`, `zip(target.parameters(), net.parameters())`).
 
 
 # %%
-def soft_update(target_net, net, tau):
+def soft_update(target_net: torch.nn.Module, net: torch.nn.Module, tau: float) -> None:
     raise NotImplementedError
 
 
-# %% tags=["raises-exception"]
-assert check.check_soft_update(soft_update)
+# %%
+check.check_soft_update(soft_update)
 
 # %% [markdown]
-# ## 7. The REVO+A action (lesson 4)
+# ## 7. The REVO+A action ([Lesson 4](../04_prior_knowledge.ipynb))
 #
 # REVO+A executes VOD's action plus $k$ times the agent's correction $a \in [-1, 1]$, kept
 # inside [-1, 1]. $k$ is the agent's *authority* (`EnvConfig.revo_a_authority`): $k = 1$ is
@@ -130,9 +155,9 @@ assert check.check_soft_update(soft_update)
 
 
 # %%
-def revo_a_action(tau_vod, a_agent, k):
+def revo_a_action(tau_vod: float, a_agent: float, k: float) -> float:
     raise NotImplementedError
 
 
-# %% tags=["raises-exception"]
-assert check.check_revo_a_action(revo_a_action)
+# %%
+check.check_revo_a_action(revo_a_action)

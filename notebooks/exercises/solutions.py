@@ -51,8 +51,9 @@ def pure_pursuit(alpha, lookahead, wheelbase):
     return math.atan(2 * wheelbase * math.sin(alpha) / lookahead)
 
 
-def critic_target(reward, terminated, next_q, gamma):
-    """y = r + gamma (1 - terminated) Q'(s', mu'(s'))."""
+def critic_target(reward, terminated, truncated, next_q, gamma):
+    """y = r + gamma (1 - terminated) Q'(s', mu'(s')): `truncated` (a time limit) does not
+    stop the bootstrap, so it is not used."""
     return reward + gamma * (1.0 - terminated) * next_q
 
 
