@@ -18,7 +18,7 @@ from pathlib import Path
 
 # = ExperimentConfig.PRESETS (tests check it), spelled out here so that `--help` stays fast:
 # importing revo_lite.experiments imports torch.
-PRESETS = ("paper", "quick", "gamma95", "gamma95_avg")
+PRESETS = ("paper", "quick", "gamma95", "gamma95_avg", "gamma95_avg_n3")
 
 
 def positive_int(text: str) -> int:
@@ -106,7 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--preset",
         choices=PRESETS,
         default="quick",
-        help="quick (minutes), paper, gamma95 or gamma95_avg (hours); default quick",
+        help="quick (minutes); paper or a gamma95* preset (hours, docs/results.md); default quick",
     )
     rp.add_argument(
         "--jobs",

@@ -55,6 +55,9 @@ def test_the_command_line_offers_every_preset():
     assert replace(averaged, preset="gamma95", ddpg=ExperimentConfig.gamma95().ddpg) == (
         ExperimentConfig.gamma95()
     )
+    # gamma95_avg_n3 is gamma95_avg plus 3-step returns, nothing else
+    n3 = ExperimentConfig.preset_named("gamma95_avg_n3")
+    assert replace(n3, preset="gamma95_avg", ddpg=replace(n3.ddpg, n_step=1)) == averaged
 
 
 def test_the_shipped_full_run_holds_every_curve_and_its_rule_pick_is_the_shipped_policy():

@@ -174,7 +174,21 @@ class ExperimentConfig:
         base = cls.gamma95()
         return replace(base, preset="gamma95_avg", ddpg=replace(base.ddpg, policy_average_tau=2e-4))
 
-    PRESETS = ("paper", "quick", "gamma95", "gamma95_avg")
+    @classmethod
+    def gamma95_avg_n3(cls) -> ExperimentConfig:
+        """`gamma95_avg` with 3-step returns in the critic's target (DDPGConfig.n_step = 3;
+        Sutton & Barto 2018, Sec. 7.1; as in D4PG, Barth-Maron et al. 2018, without an
+        off-policy correction).
+
+        Measured (REVO+A, 3 seeds, 100 selection paths; docs/results.md section 4.7): the
+        median over seeds reaches 1.02x VOD at 20k updates instead of 55k and stays at
+        VOD's failure rate (<= 3 %) at every checkpoint, against 7-11 % at three
+        checkpoints without; it plateaus lower (1.03-1.04x at 90k against 1.06x).
+        """
+        base = cls.gamma95_avg()
+        return replace(base, preset="gamma95_avg_n3", ddpg=replace(base.ddpg, n_step=3))
+
+    PRESETS = ("paper", "quick", "gamma95", "gamma95_avg", "gamma95_avg_n3")
 
     @classmethod
     def preset_named(cls, name: str) -> ExperimentConfig:
