@@ -32,7 +32,7 @@
 #    rarely do.
 #
 # **Exercises** for this lesson: 1 (path curvature) and 4 (pure-pursuit steering) in
-# `notebooks/exercises/exercises.ipynb`.
+# [`exercises/exercises.ipynb`](exercises/exercises.ipynb).
 #
 # Everything here is the simulator of the paper *Deep Reinforcement Learning for Time
 # Optimal Velocity Control using Prior Knowledge* (Hartmann, Shiller, Azaria).

@@ -27,7 +27,7 @@
 # 4. reproduce the paper's Fig. 2 and Fig. 7 (scaled-up VOD fails).
 #
 # **Exercises** for this lesson: 2 (the velocity limit curve) and 3 (VOD's backward pass)
-# in `notebooks/exercises/exercises.ipynb`.
+# in [`exercises/exercises.ipynb`](exercises/exercises.ipynb).
 #
 # VOD is the paper's model-based baseline (after Shiller & Lu 1992; Velenis & Tsiotras
 # 2008); lessons 3-4 teach a learner to beat it. Set `REVO_LITE_QUICK=1` to run the

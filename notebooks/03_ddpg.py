@@ -31,7 +31,7 @@
 # 6. train the agent on Pendulum-v1 and read its learning curve.
 #
 # **Exercises** for this lesson: 5 (the critic target, with terminated and truncated) and
-# 6 (the soft target update) in `notebooks/exercises/exercises.ipynb`.
+# 6 (the soft target update) in [`exercises/exercises.ipynb`](exercises/exercises.ipynb).
 #
 # All code is in `revo_lite/ddpg/` (four files, read in the order of its `__init__`), with
 # no RL framework. Set `REVO_LITE_QUICK=1` to run the lesson in well under a minute.

@@ -30,7 +30,7 @@
 # 5. run a small training run yourself with the calls `revo-lite reproduce` makes.
 #
 # **Exercise** for this lesson: 7 (the REVO+A action) in
-# `notebooks/exercises/exercises.ipynb`.
+# [`exercises/exercises.ipynb`](exercises/exercises.ipynb).
 #
 # The results shown are those of a full run of the paper's protocol (5 seeds x 3 methods x
 # 90,000 updates, `revo-lite reproduce --preset gamma95_avg`, 1 h 07 min on 2 cores),
