@@ -178,7 +178,8 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 # $$v^2 \le 2\,a_{max}\,(d - v\,\Delta t) \quad\Longrightarrow\quad
 # v \le -a_{max}\Delta t + \sqrt{(a_{max}\Delta t)^2 + 2\,a_{max}\,d} \approx 16.4
 # \text{ m/s},$$
-# the speed at which it cruises on every straight (the flat red stretches below). A learner that has seen many paths "knows" the road rarely ends: the random paths'
+# the speed at which it cruises on every straight (the flat red stretches below). A
+# learner that has seen many paths "knows" the road rarely ends: the random paths'
 # curvature can only grow at 0.002 1/m$^2$, so a curve beyond the look-ahead comes into
 # view in time to brake. So on straights it holds more speed than VOD, and in curves it
 # drives much like VOD, whose limit there comes from the roll model.
@@ -252,7 +253,7 @@ plt.show()
 # %% [markdown]
 # ## 6. Watch them drive: REVO+A and VOD side by side
 #
-# Both vehicles start together on the same path; each frame is two control steps. The
+# Both vehicles start together on the same path; each frame is four control steps. The
 # learner pulls ahead on the straights and both slow down to about the same speed in the
 # curves. (`FuncAnimation` draws the frames with matplotlib, `to_jshtml` embeds them in
 # the notebook: no ffmpeg needed.)
@@ -260,7 +261,7 @@ plt.show()
 # %%
 path = test_paths[0]
 steps = 40 if QUICK else 100
-every = 2  # one frame per 0.4 s keeps the notebook small (each frame is a PNG in it)
+every = 4  # one frame per 0.8 s keeps the notebook under 2 MB (each frame is a PNG in it)
 fig, (ax_map, ax_v) = plt.subplots(1, 2, figsize=(9, 3.6), dpi=55, constrained_layout=True)
 ax_map.plot(*path.points.T, color="0.7", lw=4)
 ax_map.set_aspect("equal", adjustable="datalim")
@@ -289,7 +290,7 @@ def frame(i):
     return [artist for _, dot, line in drawn.values() for artist in (dot, line)]
 
 
-anim = FuncAnimation(fig, frame, frames=range(0, steps + 1, every), interval=200)
+anim = FuncAnimation(fig, frame, frames=range(0, steps + 1, every), interval=300)
 plt.close(fig)
 HTML(anim.to_jshtml(default_mode="once"))
 
