@@ -366,6 +366,8 @@ history = train(env, agent, updates, progress=True)
 returns = history["episode_returns"]
 plt.plot(np.arange(1, len(returns) + 1) * 200, returns, "o-")
 plt.axvline(config.warmup_steps, color="k", ls=":", label="end of warm-up")
+plt.axhline(-150, color="C2", ls="--", label="RL Zoo's DDPG after 20k steps (about -150)")
+plt.title("quick mode: a smoke run, too short to learn" if QUICK else "RL Zoo's settings")
 plt.xlabel("environment steps")
 plt.ylabel("episode return")
 plt.legend()
