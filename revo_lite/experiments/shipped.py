@@ -14,7 +14,8 @@ of the run's own 1000 new episodes (docs/results.md, sections 4.5 and 4.6):
 
 * ``"revo+a"``: `revo-lite reproduce --preset gamma95_avg`, seed 3, 65,000 updates. On the
   run's 1000 new episodes 1.040x VOD's average speed at 0.7 % failures (VOD 0.9 %), Welch
-  p = 2e-14; on 1000 other fresh paths (seed 555,000) 1.039x at 0.5 % (VOD 0.6 %).
+  p = 2e-14; on 1000 other fresh paths (seed 555,000) 1.039x at 0.5 % (VOD 0.6 %), on a
+  third set (seed 606,000) 1.040x at 1.6 % (VOD 0.9 %): its failure rate is about 1 %.
 * ``"revo+f"``: preset ``gamma95``, seed 0, 65,000 updates (the rule's pick of that seed),
   1.021x VOD at 0.2 % failures on 1000 fresh paths (seed 777,000; VOD 0.6 %), p = 3e-5.
   The `gamma95_avg` run's REVO+F pick (seed 1, 85,000: 1.045x) failed on 1.5 % of its
