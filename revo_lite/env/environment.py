@@ -162,12 +162,16 @@ def observation_space(config: EnvConfig) -> gym.spaces.Box:
     return gym.spaces.Box(low, high, dtype=np.float32)
 
 
-def observe(sim: DrivingSim, config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
+def observe(
+    sim: DrivingSim, config: EnvConfig, rows: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """(scaled observations (B, obs_dim) float32, raw look-ahead points (B, K, 2)) of all
-    vehicles in `sim`. Shared by the environment and the batched evaluation."""
-    points = sim.lookahead(config.horizon_points, config.horizon_spacing_m)
-    speed = sim.vehicle.vx / config.params.v_max_mps
-    scaled = points.reshape(sim.n, -1) / config.horizon_length_m
+    vehicles in `sim`, or of the vehicles `rows` (indices). Shared by the environment,
+    the vector environment and the batched evaluation."""
+    points = sim.lookahead(config.horizon_points, config.horizon_spacing_m, rows)
+    vx = sim.vehicle.vx if rows is None else sim.vehicle.vx[rows]
+    speed = vx / config.params.v_max_mps
+    scaled = points.reshape(len(points), -1) / config.horizon_length_m
     obs = np.concatenate([speed[:, None], scaled], axis=1)
     space = observation_space(config)
     return np.clip(obs, space.low, space.high).astype(np.float32), points

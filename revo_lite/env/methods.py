@@ -132,37 +132,76 @@ def evaluation_paths(n: int, seed: int, config: EnvConfig | None = None) -> list
 class MethodBatch:
     """B episodes of one method at once, through the batch-first simulator.
 
-    The one closed loop that the batched evaluation and the batched training share:
-    ``reset(paths)`` puts a vehicle at the start of each path and returns the agent's
-    observations (B, obs_dim) (REVO+F: with tau_VOD appended); ``step(agent_action)``
-    turns the agent's actions (B, 1) into throttle/brake exactly as the method's
-    environment stack does (`revo_a_action`; None for VOD), advances one control step and
-    returns (next observations, rewards (B,), failed (B,)). Vehicles that failed or
-    reached their path's end keep being simulated; callers mask them out.
+    The one closed loop that the batched evaluation, the batched training and the vector
+    environment (`revo_lite.env.vector`) share: ``reset(paths)`` puts a vehicle at the
+    start of each path and returns the agent's observations (B, obs_dim) (REVO+F: with
+    tau_VOD appended); ``step(agent_action)`` turns the agent's actions (B, 1) into
+    throttle/brake exactly as the method's environment stack does (`revo_a_action`; None
+    for VOD), advances one control step and returns (next observations, rewards (B,),
+    failed (B,)). Vehicles that failed or reached their path's end keep being simulated;
+    callers mask them out, or restart them.
+
+    ``step`` is ``advance`` (the control step) then ``observe``; a caller that restarts
+    some episodes in between (`restart`: new paths for some rows, the other vehicles
+    untouched) calls the two itself, so that each state is observed once.
+    `compute_tau_vod` (default: every method but REVO, which does not use it) asks for
+    tau_VOD at every observation anyway (``self.tau_vod``), as the single environment
+    reports it in its info.
     """
 
-    def __init__(self, method: str, paths: list[Path], config: EnvConfig | None = None) -> None:
+    def __init__(
+        self,
+        method: str,
+        paths: list[Path],
+        config: EnvConfig | None = None,
+        compute_tau_vod: bool | None = None,
+    ) -> None:
         self.method = check_method(method)
         self.config = cfg = config or EnvConfig()
+        # REVO alone does not use VOD: by default its 25-point solves are skipped there.
+        self.compute_tau_vod = method != "revo" if compute_tau_vod is None else compute_tau_vod
+        if method != "revo" and not self.compute_tau_vod:
+            raise ValueError(f"method {method!r} needs tau_VOD")
         self.vod = VODController(cfg.params, cfg.vod)
         self.sim = DrivingSim(
             paths, cfg.params, cfg.roll_engine, cfg.internal_dt_s, cfg.control_dt_s, cfg.pursuit
         )
+        self.tau_vod = None
 
     def reset(self, paths: list[Path] | None = None) -> np.ndarray:
-        if paths is not None:
-            self.sim.set_paths(paths)
-        for path in self.sim.paths:
-            path.check_min_radius(self.config.params.min_turn_radius_m)
-        self.sim.reset(speed=self.config.initial_speed_mps)
-        return self._observe()
+        """Every vehicle at the start of its path (of `paths`, if given); observations."""
+        self.restart(self.sim.paths if paths is None else paths)
+        return self.observe()
 
-    def _observe(self) -> np.ndarray:
-        obs, points = observe(self.sim, self.config)
-        # REVO alone does not use VOD: skip its 25-point solves there.
-        self.tau_vod = self.vod(self.sim.vehicle.vx, points) if self.method != "revo" else None
+    def restart(self, paths: list[Path], rows: np.ndarray | None = None) -> None:
+        """Put the vehicles `rows` (indices; default all) at the start of `paths`, one path
+        each, the others untouched; ValueError for a path the vehicle cannot drive. Call
+        `observe` before the next `advance`."""
+        for path in paths:
+            path.check_min_radius(self.config.params.min_turn_radius_m)
+        if paths is not self.sim.paths:  # (`reset()` on the same paths: nothing to restack)
+            self.sim.set_paths(paths, rows)
+        self.sim.reset(speed=self.config.initial_speed_mps, rows=rows)
+
+    def observe(self, rows: np.ndarray | None = None) -> np.ndarray:
+        """The agent's observations (B, obs_dim) of the current state, all computed anew,
+        or only those of the vehicles `rows` (the others as last observed); a new array
+        either way. Updates ``self.tau_vod`` alike."""
+        obs, points = observe(self.sim, self.config, rows)
+        vx = self.sim.vehicle.vx if rows is None else self.sim.vehicle.vx[rows]
+        tau_vod = self.vod(vx, points) if self.compute_tau_vod else None
         if self.method == "revo+f":
-            obs = np.concatenate([obs, self.tau_vod[:, None].astype(np.float32)], axis=1)
+            obs = np.concatenate([obs, tau_vod[:, None].astype(np.float32)], axis=1)
+        if rows is not None:
+            obs_all = self.obs.copy()
+            obs_all[rows] = obs
+            obs = obs_all
+            if tau_vod is not None:
+                tau_all = self.tau_vod.copy()
+                tau_all[rows] = tau_vod
+                tau_vod = tau_all
+        # Never written into afterwards (rows are merged into a copy), so the caller may keep it.
+        self.obs, self.tau_vod = obs, tau_vod
         return obs
 
     def throttle(self, agent_action) -> np.ndarray:
@@ -178,11 +217,16 @@ class MethodBatch:
             raise ValueError("the policy returned NaN or inf")
         return np.clip(tau, -1.0, 1.0)
 
-    def step(self, agent_action) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def advance(self, agent_action) -> tuple[np.ndarray, np.ndarray]:
+        """One control step of every vehicle, without observing: (rewards (B,), the names
+        of the failures of this step (B,), "" where none)."""
         self.tau = self.throttle(agent_action)  # what was executed, kept for `evaluate`'s traces
-        failed = self.sim.step(self.tau) != ""
-        r = reward(self.sim.vehicle.vx, failed, self.config)
-        return self._observe(), r, failed
+        failure = self.sim.step(self.tau)
+        return reward(self.sim.vehicle.vx, failure != "", self.config), failure
+
+    def step(self, agent_action) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        r, failure = self.advance(agent_action)
+        return self.observe(), r, failure != ""
 
 
 # The state traces `evaluate(record=True)` keeps: name -> what of the batch it reads.

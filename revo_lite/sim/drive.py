@@ -59,16 +59,19 @@ def substeps(control_dt: float, internal_dt: float) -> int:
     return int(round(n_sub))
 
 
-def stack_paths(paths: list[Path], extension_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+def stack_paths(
+    paths: list[Path], extension_m: float = 0.0, min_points: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
     """Stack paths of possibly different lengths into (B, P, 2) points and (B, P) arc lengths.
 
     Every path is extended by at least `extension_m` beyond its last point, and the
-    shorter ones up to the common length, by continuing their last segment in a
-    straight line (the same extension `interpolate_along` uses beyond a path's end).
+    shorter ones up to the common length P (at least `min_points`), by continuing their
+    last segment in a straight line (the same extension `interpolate_along` uses beyond a
+    path's end).
     """
     steps = [p.points[-1] - p.points[-2] for p in paths]
     extra = [math.ceil(extension_m / float(np.hypot(*d))) for d in steps]
-    n_max = max(len(p) + k for p, k in zip(paths, extra, strict=True))
+    n_max = max(min_points, *(len(p) + k for p, k in zip(paths, extra, strict=True)))
     pts = np.empty((len(paths), n_max, 2))
     for i, (path, step) in enumerate(zip(paths, steps, strict=True)):
         k = len(path)
@@ -100,17 +103,65 @@ class DrivingSim:
         self.vehicle = Vehicle(self.params, self.n, roll_engine, internal_dt)
         self.set_paths(paths)
 
-    def set_paths(self, paths: list[Path]) -> None:
-        if len(paths) != self.n:
-            raise ValueError(f"expected {self.n} paths, got {len(paths)}")
-        self.paths = list(paths)
+    def set_paths(self, paths: list[Path], rows: np.ndarray | None = None) -> None:
+        """Give every vehicle a new path, or only the vehicles `rows` (indices), one path
+        each; the other rows keep theirs. Call `reset` (with the same rows) afterwards."""
         # Extended beyond each end (module docstring): two control steps at v_max.
         extension = 2.0 * self.params.v_max_mps * self.control_dt
-        self.points, self.s = stack_paths(self.paths, extension)
-        self.path_length = np.array([p.length_m for p in self.paths])  # own ends [m]
+        if rows is None:
+            if len(paths) != self.n:
+                raise ValueError(f"expected {self.n} paths, got {len(paths)}")
+            self.paths = list(paths)
+            self.points, self.s = stack_paths(self.paths, extension)
+            self.path_length = np.array([p.length_m for p in self.paths])  # own ends [m]
+            return
+        rows = np.asarray(rows, dtype=int)
+        if len(paths) != len(rows):
+            raise ValueError(f"expected {len(rows)} paths for {len(rows)} rows, got {len(paths)}")
+        for i, path in zip(rows.tolist(), paths, strict=True):
+            self.paths[i] = path
+        points, s = stack_paths(paths, extension, min_points=self.points.shape[1])
+        if points.shape[1] > self.points.shape[1]:  # a longer path: restack every row
+            self.points, self.s = stack_paths(self.paths, extension)
+        else:  # the common case (random paths all have the same number of points)
+            self.points[rows], self.s[rows] = points, s
+        self.path_length[rows] = [p.length_m for p in paths]
 
-    def reset(self, speed: np.ndarray | float = 0.0) -> None:
-        """Put every vehicle at its path's start, on the path, driving at `speed`."""
+    def reset(self, speed: np.ndarray | float = 0.0, rows: np.ndarray | None = None) -> None:
+        """Put every vehicle at its path's start, on the path, driving at `speed`; with
+        `rows` (indices) only those vehicles, while the others keep their state (a vector
+        environment resets its episodes one at a time)."""
+        n = self.n
+        if rows is None:
+            sel, mask = slice(None), None
+            self.hint = np.zeros(n, dtype=int)  # segment index hints for the projections
+            self.rear_hint = np.zeros(n, dtype=int)
+            self.distance = np.zeros(n)  # travelled along the path since the reset [m]
+            self.failure = np.full(n, "", dtype=object)  # first failure of each vehicle
+            self.reached_end = np.zeros(n, dtype=bool)  # passed its path's end, no failure
+            self.max_abs_deviation = np.zeros(n)
+            self.progress, self.deviation = np.zeros(n), np.zeros(n)
+            self._start_progress = np.zeros(n)
+            self.vehicle_time = 0.0
+        else:
+            sel = np.asarray(rows, dtype=int)
+            mask = np.zeros(n, dtype=bool)
+            mask[sel] = True
+            # Copies, not writes into the arrays of before: a caller may still hold those.
+            for name, value in (
+                ("hint", 0),
+                ("rear_hint", 0),
+                ("distance", 0.0),
+                ("failure", ""),
+                ("reached_end", False),
+                ("max_abs_deviation", 0.0),
+                ("progress", 0.0),
+                ("deviation", 0.0),
+                ("_start_progress", 0.0),
+            ):
+                array = getattr(self, name).copy()
+                array[sel] = value
+                setattr(self, name, array)
         start = self.points[:, 0]
         d = self.points[:, 1] - self.points[:, 0]
         yaw = np.arctan2(d[:, 1], d[:, 0])
@@ -118,16 +169,14 @@ class DrivingSim:
         b = self.params.cg_to_rear_m
         x = start[:, 0] + b * np.cos(yaw)
         y = start[:, 1] + b * np.sin(yaw)
-        self.vehicle.reset(x, y, yaw, speed)
-        self.hint = np.zeros(self.n, dtype=int)  # segment index hints for the projections
-        self.rear_hint = np.zeros(self.n, dtype=int)
-        self.distance = np.zeros(self.n)  # travelled along the path since the reset [m]
-        self.failure = np.full(self.n, "", dtype=object)  # first failure of each vehicle
-        self.reached_end = np.zeros(self.n, dtype=bool)  # passed its path's end, no failure
-        self.max_abs_deviation = np.zeros(self.n)
-        self.progress, self.deviation, self.hint = self._project_com(self.hint)
-        self._start_progress = self.progress.copy()
-        self.vehicle_time = 0.0
+        self.vehicle.reset(x, y, yaw, speed, mask)
+        v = self.vehicle
+        xy = np.stack([v.x[sel], v.y[sel]], axis=-1)
+        progress, deviation, hint = project(
+            self.points[sel], self.s[sel], xy, self.hint[sel], PROJECTION_WINDOW
+        )
+        self.progress[sel], self.deviation[sel], self.hint[sel] = progress, deviation, hint
+        self._start_progress[sel] = progress
 
     # ------------------------------------------------------------------
     def _project_com(self, hint):
@@ -175,9 +224,13 @@ class DrivingSim:
         return new_failure
 
     # ------------------------------------------------------------------
-    def lookahead(self, n_points: int = 25, spacing_m: float = 1.0) -> np.ndarray:
-        """The paper's P_s for every vehicle, in its vehicle frame -> (B, n_points, 2)."""
+    def lookahead(
+        self, n_points: int = 25, spacing_m: float = 1.0, rows: np.ndarray | None = None
+    ) -> np.ndarray:
+        """The paper's P_s for every vehicle (or the vehicles `rows`), in its vehicle frame
+        -> (B, n_points, 2)."""
         v = self.vehicle
-        s_query = self.progress[:, None] + spacing_m * np.arange(n_points)
-        pts = interpolate_along(self.points, self.s, s_query)
-        return to_vehicle_frame(pts, np.stack([v.x, v.y], -1), v.yaw)
+        sel = slice(None) if rows is None else np.asarray(rows, dtype=int)
+        s_query = self.progress[sel, None] + spacing_m * np.arange(n_points)
+        pts = interpolate_along(self.points[sel], self.s[sel], s_query)
+        return to_vehicle_frame(pts, np.stack([v.x[sel], v.y[sel]], -1), v.yaw[sel])
