@@ -29,10 +29,13 @@ def pretrained(method: str):
 # No max_episode_steps here: the environment truncates itself after EnvConfig.episode_steps,
 # the one owner of the episode length. A TimeLimit wrapper on top would be a second one, and
 # gym.make(ID, episode_steps=200) would end after its 100 steps.
+# The vector entry point is the native vector env on the batch-first simulator: gym.make_vec
+# builds it unless asked for vectorization_mode="sync" or "async" (revo_lite.env.vector).
 if "revo_lite/VelocityControl-v0" not in _gym.registry:
     _gym.register(
         id="revo_lite/VelocityControl-v0",
         entry_point="revo_lite.env.environment:VelocityControlEnv",
+        vector_entry_point="revo_lite.env.vector:VelocityControlVectorEnv",
     )
 
 __all__ = [

@@ -4,6 +4,8 @@
   `EnvConfig`, the observation and the reward.
 * `revo_lite.env.methods`: VOD / REVO / REVO+A / REVO+F (`make_env`), the batched
   evaluation on a fixed set of paths (`evaluate`, `evaluation_paths`).
+* `revo_lite.env.vector`: `VelocityControlVectorEnv`, the vector environment of every method
+  on the batch-first simulator (the vector entry point of ``revo_lite/VelocityControl-v0``).
 * `revo_lite.env.render`: rgb_array frames.
 """
 
@@ -21,6 +23,7 @@ from revo_lite.env.methods import (
     make_env,
     revo_a_action,
 )
+from revo_lite.env.vector import VelocityControlVectorEnv
 
 __all__ = [
     "ENV_ID",
@@ -31,6 +34,7 @@ __all__ = [
     "REVOFeatureWrapper",
     "VODPolicy",
     "VelocityControlEnv",
+    "VelocityControlVectorEnv",
     "check_method",
     "evaluate",
     "evaluation_paths",

@@ -195,6 +195,18 @@ def check_action(action, size: int = 1) -> np.ndarray:
     return np.clip(a.reshape(size), -1.0, 1.0)
 
 
+def episode_path(rng: np.random.Generator, options: dict | None, config: EnvConfig) -> Path:
+    """The path of a new episode: ``options["path"]`` (points or a `Path`; ValueError if the
+    vehicle cannot drive it) or else a random path drawn from `rng`. Shared by the
+    environment and the vector environment, so that both draw the same paths."""
+    options = options or {}
+    if "path" in options:
+        given = options["path"]
+        path = given if isinstance(given, Path) else Path(given)
+        return path.check_min_radius(config.params.min_turn_radius_m)  # drivable, or ValueError
+    return random_path(rng, config=config.path, min_turn_radius_m=config.params.min_turn_radius_m)
+
+
 class VelocityControlEnv(gym.Env):
     """One vehicle on one path; see the module docstring for spaces and reward."""
 
@@ -217,15 +229,7 @@ class VelocityControlEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         cfg = self.config
-        options = options or {}
-        if "path" in options:
-            given = options["path"]
-            path = given if isinstance(given, Path) else Path(given)
-            path.check_min_radius(cfg.params.min_turn_radius_m)  # drivable, or ValueError
-        else:
-            path = random_path(
-                self.np_random, config=cfg.path, min_turn_radius_m=cfg.params.min_turn_radius_m
-            )
+        path = episode_path(self.np_random, options, cfg)
         if self.sim is None:
             self.sim = DrivingSim(
                 [path],

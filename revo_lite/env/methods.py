@@ -66,6 +66,15 @@ class REVOActionWrapper(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
         return revo_a_action(np.array([env.tau_vod]), action, env.config.revo_a_authority)
 
 
+def feature_observation_space(box: gym.spaces.Box) -> gym.spaces.Box:
+    """REVO+F's observation space: `box` with tau_VOD in [-1, 1] appended."""
+    return gym.spaces.Box(
+        np.append(box.low, -1.0).astype(np.float32),
+        np.append(box.high, 1.0).astype(np.float32),
+        dtype=np.float32,
+    )
+
+
 class REVOFeatureWrapper(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     """REVO+F: the observation gains tau_VOD (in [-1, 1]) as its last entry (re-creatable
     from `env.spec`, like `REVOActionWrapper`)."""
@@ -73,12 +82,7 @@ class REVOFeatureWrapper(gym.ObservationWrapper, gym.utils.RecordConstructorArgs
     def __init__(self, env: gym.Env) -> None:
         gym.utils.RecordConstructorArgs.__init__(self)
         super().__init__(env)
-        box = env.observation_space
-        self.observation_space = gym.spaces.Box(
-            np.append(box.low, -1.0).astype(np.float32),
-            np.append(box.high, 1.0).astype(np.float32),
-            dtype=np.float32,
-        )
+        self.observation_space = feature_observation_space(env.observation_space)
 
     def observation(self, observation):
         tau_vod = np.float32(self.env.unwrapped.tau_vod)

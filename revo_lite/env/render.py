@@ -35,14 +35,16 @@ class EnvRenderer:
         c, s = np.cos(yaw), np.sin(yaw)
         return local @ np.array([[c, s], [-s, c]]) + np.array([x, y])
 
-    def draw(self, sim) -> np.ndarray:
+    def draw(self, sim, i: int = 0, time_s: float | None = None) -> np.ndarray:
+        """The frame of vehicle `i` of `sim`, titled with `time_s` (default: the sim's time)."""
         p = self.config.params
         v = sim.vehicle
-        x, y, yaw = float(v.x[0]), float(v.y[0]), float(v.yaw[0])
+        x, y, yaw = float(v.x[i]), float(v.y[i]), float(v.yaw[i])
         ax = self.ax
         ax.clear()
-        ax.plot(*sim.paths[0].points.T, color="0.6", lw=6, alpha=0.5)
-        points = sim.lookahead(self.config.horizon_points, self.config.horizon_spacing_m)[0]
+        ax.plot(*sim.paths[i].points.T, color="0.6", lw=6, alpha=0.5)
+        cfg = self.config
+        points = sim.lookahead(cfg.horizon_points, cfg.horizon_spacing_m, np.array([i]))[0]
         c, s = np.cos(yaw), np.sin(yaw)
         world = points @ np.array([[c, s], [-s, c]]) + np.array([x, y])
         ax.plot(*world.T, "o", ms=3, color="C0", label="look-ahead $P_s$")
@@ -52,18 +54,19 @@ class EnvRenderer:
         ax.set_aspect("equal")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        status = sim.failure[0] or "stable"
-        ax.set_title(f"t = {sim.vehicle_time:.1f} s   d_err = {sim.deviation[0]:+.2f} m   {status}")
+        status = sim.failure[i] or "stable"
+        t = sim.vehicle_time if time_s is None else time_s
+        ax.set_title(f"t = {t:.1f} s   d_err = {sim.deviation[i]:+.2f} m   {status}")
         ax.legend(loc="upper right", fontsize=8)
 
-        speed = float(v.vx[0])
+        speed = float(v.vx[i])
         self.ax_speed.clear()
         self.ax_speed.bar([0], [speed], color="C0")
         self.ax_speed.set_ylim(0, p.v_max_mps)
         self.ax_speed.set_xticks([])
         self.ax_speed.set_title(f"v\n{speed:.1f} m/s", fontsize=9)
 
-        roll = float(np.degrees(v.roll[0]))
+        roll = float(np.degrees(v.roll[i]))
         self.ax_roll.clear()
         ok = abs(roll) <= p.alpha_max_deg
         self.ax_roll.bar([0], [roll], color="C2" if ok else "C3")

@@ -207,7 +207,10 @@ class Vehicle:
         alpha_f = np.arctan2(self.vy + p.cg_to_front_m * self.yaw_rate, vx_safe) - steer
         alpha_r = np.arctan2(self.vy - p.cg_to_rear_m * self.yaw_rate, vx_safe)
         w = low_speed_weight(self.vx)
-        if not w.all():  # (w == 1 above 3 m/s: skip two multiplications in the common case)
+        # (w == 1 above 3 m/s: skip two multiplications in the common case. Not `w.all()`,
+        # which is True for any w > 0: that skipped the blend between 1 and 3 m/s whenever
+        # no vehicle of the batch was below 1 m/s, so a vehicle's slip depended on the others.)
+        if w.min() < 1.0:
             alpha_f, alpha_r = w * alpha_f, w * alpha_r
         fz = np.maximum(self.loads, 0.0)  # a lifted wheel carries and transmits nothing
         slip = np.empty((self.n, 2))
