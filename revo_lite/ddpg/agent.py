@@ -136,9 +136,13 @@ class DDPG:
         return sigma_now / cfg.noise_sigma
 
     @classmethod
-    def from_env(cls, env: gym.Env, config: DDPGConfig, seed: int) -> DDPG:
-        """An agent sized for ``env`` (1-D Box observations, Box actions with finite bounds)."""
-        obs_space, act_space = env.observation_space, env.action_space
+    def from_env(cls, env: gym.Env | gym.vector.VectorEnv, config: DDPGConfig, seed: int) -> DDPG:
+        """An agent sized for ``env`` (1-D Box observations, Box actions with finite bounds);
+        for a vector env, for one of its sub-environments."""
+        if isinstance(env, gym.vector.VectorEnv):
+            obs_space, act_space = env.single_observation_space, env.single_action_space
+        else:
+            obs_space, act_space = env.observation_space, env.action_space
         if not (isinstance(obs_space, gym.spaces.Box) and len(obs_space.shape) == 1):
             raise ValueError(f"need a 1-D Box observation space, got {obs_space}")
         if not isinstance(act_space, gym.spaces.Box):
