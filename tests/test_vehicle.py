@@ -321,3 +321,64 @@ def test_a_vehicle_driven_on_past_its_path_end_records_no_failure():
     for _ in range(100):  # and on, past the end
         assert sim.step(np.ones(2))[0] == ""
     assert sim.failure[0] == "" and abs(sim.deviation[0]) > P.d_max_m  # it did leave the line
+
+
+STATE = ("x", "y", "yaw", "vx", "vy", "yaw_rate", "steer", "ax", "ay", "loads", "slip", "roll")
+
+
+def test_the_low_speed_blend_applies_to_a_lone_vehicle_between_1_and_3_mps():
+    """slip = w(v_x) alpha also when no vehicle of the batch is below 1 m/s (a bug skipped
+    the blend then: `w.all()` is True for any w > 0)."""
+    veh = Vehicle(P, 1)
+    veh.reset(0.0, 0.0, 0.0, 2.0)
+    veh.vy[:], veh.yaw_rate[:] = 0.05, 0.1
+    _, _, slip, _ = veh.tyre_forces(np.array([0.0]), np.array([0.1]))
+    alpha_f = np.arctan2(0.05 + P.cg_to_front_m * 0.1, 2.0) - 0.1
+    assert slip[0, 0] == pytest.approx(0.5 * alpha_f, rel=1e-12)  # w(2 m/s) = 0.5
+
+
+@pytest.mark.parametrize("engine", ["analytic", "pymunk"])
+def test_a_vehicle_drives_the_same_alone_and_in_a_batch(engine):
+    """What vehicle i does depends on its own path and throttle only, not on the other
+    vehicles of the batch (the vector env's sub-envs equal single envs because of this):
+    random throttles from rest through the low-speed blend, to 1e-9."""
+    paths = [random_path(np.random.default_rng(i)) for i in range(3)]
+    batch = DrivingSim(paths, P, engine)
+    alone = [DrivingSim([p], P, engine) for p in paths]
+    for sim in (batch, *alone):
+        sim.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(15):
+        tau = rng.uniform(-0.3, 1.0, 3)
+        batch.step(tau)
+        for i, sim in enumerate(alone):
+            sim.step(tau[i : i + 1])
+            for name in STATE:
+                got, want = getattr(batch.vehicle, name)[i], getattr(sim.vehicle, name)[0]
+                np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12, err_msg=name)
+            assert batch.progress[i] == pytest.approx(sim.progress[0], rel=1e-9, abs=1e-12)
+
+
+def test_restarting_some_vehicles_leaves_the_others_bitwise_untouched():
+    paths = [random_path(np.random.default_rng(i)) for i in range(4)]
+    sim = DrivingSim(paths, P)
+    sim.reset(speed=5.0)
+    for _ in range(5):
+        sim.step(np.full(4, 0.5))
+    before = {name: np.copy(getattr(sim.vehicle, name)) for name in STATE}
+    progress, distance = sim.progress.copy(), sim.distance
+    new = [random_path(np.random.default_rng(10)), Path(np.c_[np.arange(30.0), np.zeros(30)])]
+    sim.set_paths(new, rows=np.array([1, 3]))
+    sim.reset(speed=2.0, rows=np.array([1, 3]))
+    keep = np.array([0, 2])
+    for name in STATE:
+        assert np.array_equal(getattr(sim.vehicle, name)[keep], before[name][keep]), name
+    assert np.array_equal(sim.progress[keep], progress[keep])
+    assert np.array_equal(sim.distance[keep], distance[keep]) and distance[1] > 0  # not in place
+    # the restarted ones are exactly where a fresh simulator of their paths puts them
+    fresh = DrivingSim(new, P)
+    fresh.reset(speed=2.0)
+    for name in ("x", "y", "yaw", "vx"):
+        assert np.array_equal(getattr(sim.vehicle, name)[[1, 3]], getattr(fresh.vehicle, name))
+    assert np.array_equal(sim.distance[[1, 3]], [0.0, 0.0]) and sim.paths[3] is new[1]
+    assert sim.path_length[3] == pytest.approx(29.0)
