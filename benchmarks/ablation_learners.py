@@ -118,7 +118,9 @@ def _cw() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), critic_warmup_updates=5000)
 
 
-@arm("n_envs8", "authority2", "8 vehicles per step of the batch (8x the transitions per update)")
+# (Recorded when n_envs gave updates_per_step updates per step of the batch: 8x the transitions
+# per update. Since issue 15 n_envs keeps updates_per_step per transition; see docs/results.md.)
+@arm("n_envs8", "authority2", "8 vehicles per step of the batch (2 updates per transition)")
 def _n8() -> experiments.ExperimentConfig:
     return replace(ARMS["authority2"][2](), n_envs=8)
 

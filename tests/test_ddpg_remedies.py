@@ -4,6 +4,7 @@ the critic's LayerNorm, and REVO+A's authority. Each is off in the paper preset.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import gymnasium as gym
 import numpy as np
@@ -265,8 +266,8 @@ def _batched(tmp_path=None, stop=None, total=120, resume_from=None):
 
 def test_batched_training_stores_n_transitions_per_step_and_resumes_bitwise(tmp_path):
     full, h_full = _batched(total=121)
-    # Warm-up: 64 transitions = 22 steps of 3 vehicles (66), then 1 update per step.
-    assert full.train_state.env_steps == 66 + 3 * 120
+    # Warm-up: 64 transitions = 22 steps of 3 vehicles (66), then up to 3 updates per step.
+    assert full.train_state.env_steps >= 66 + 3 * (121 // 3 - 1)
     # Only vehicles still driving add transitions: finished episodes' steps are all stored,
     # and nothing more than 3 per step.
     lengths = np.asarray(h_full["episode_lengths"])
@@ -280,6 +281,29 @@ def test_batched_training_stores_n_transitions_per_step_and_resumes_bitwise(tmp_
         np.testing.assert_array_equal(h_full[key], h_resumed[key])
     ours, theirs = full.actor.parameters(), resumed.actor.parameters()
     assert all(torch.equal(p, q) for p, q in zip(ours, theirs, strict=True))
+
+
+def test_batched_training_makes_updates_per_step_updates_per_stored_transition():
+    """N vehicles keep one env's ratio of updates to experience (issue 15): after each step
+    of the batch come exactly updates_per_step x (transitions it stored) updates."""
+    from revo_lite.experiments import warmup_policy
+    from revo_lite.experiments.batch_train import train_batched
+
+    cfg = EnvConfig(episode_steps=12)
+    agent = DDPG.from_env(make_env("revo+a", cfg), dataclasses.replace(TINY, updates_per_step=2), 4)
+    log = []
+    add, update = agent.buffer.add, agent.update
+    agent.buffer.add = lambda *args: (log.append("t"), add(*args))[1]
+    agent.update = lambda: (log.append("u"), update())[1]
+    train_batched(agent, "revo+a", cfg, 3, 100, warmup_policy=warmup_policy("revo+a"))
+    runs = [(kind, len(list(group))) for kind, group in itertools.groupby(log)]
+    # The warm-up: 22 steps of 3 vehicles (64 transitions), the last of which owes updates.
+    assert runs[0][0] == "t" and runs[0][1] <= 66 and runs[1] == ("u", 2 * 3)
+    steps = list(zip(runs[2::2], runs[3::2], strict=True))  # (stored, updates) of each step
+    assert len(steps) > 10
+    for (t, stored), (u, updates) in steps[:-1]:
+        assert (t, u) == ("t", "u") and 1 <= stored <= 3 and updates == 2 * stored
+    assert steps[-1][1][1] <= 2 * steps[-1][0][1] and agent.n_updates == 100  # cut at the total
 
 
 def test_batched_training_refuses_ou_noise():

@@ -81,12 +81,14 @@ def select_action(agent: DDPG, obs: np.ndarray, warmup_policy=None) -> np.ndarra
     return action.astype(agent.action_low.dtype).reshape(batch_shape + (-1,))
 
 
-def schedule_updates(agent: DDPG) -> None:
-    """After an env step: owe ``updates_per_step`` updates once the warm-up is over and the
-    buffer holds a minibatch (bookkeeping: the count survives a checkpoint mid-step)."""
+def schedule_updates(agent: DDPG, transitions: int = 1) -> None:
+    """After an env step that stored `transitions` transitions (one for one env, up to N for
+    N vehicles at once): owe ``updates_per_step`` updates per transition once the warm-up is
+    over and the buffer holds a minibatch (bookkeeping: the count survives a checkpoint
+    mid-step)."""
     cfg, st = agent.config, agent.train_state
     if st.env_steps >= cfg.warmup_steps and len(agent.buffer) >= cfg.batch_size:
-        st.pending_updates = cfg.updates_per_step
+        st.pending_updates = cfg.updates_per_step * transitions
 
 
 def owed_updates(

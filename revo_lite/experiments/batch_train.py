@@ -2,14 +2,28 @@
 
 ``revo_lite.ddpg.train`` steps one Gymnasium environment; this loop steps N
 episodes of the same method together through the batch-first simulator
-(``revo_lite.env.methods.MethodBatch``), as the batched evaluation does. Everything else is
-the same agent, buffer and update: per step of the batch, [8]-[10] run for all N
-vehicles (N transitions into the buffer) and then [11]-[15] run ``updates_per_step``
-times. So N vehicles give N times the experience per update, at little more cost per
-step (one vectorised simulator step for N vehicles costs ~1.2x one vehicle's at N = 8,
-`benchmarks/bench_simulator.py`). This is the "more env steps per update" remedy; with
-N = 1 it is the paper's schedule again (an episode at a time), but on different random
-paths than ``train`` draws.
+(``revo_lite.env.methods.MethodBatch``, the closed loop of the batched evaluation and of
+the vector env `revo_lite.env.vector`). Everything else is the same agent, buffer and
+update: per step of the batch, [8]-[10] run for all N vehicles (up to N transitions into
+the buffer) and then [11]-[15] run ``updates_per_step`` times *per stored transition*, so
+the ratio of updates to experience is the paper's whatever N (``updates_per_step`` means
+per env step of one vehicle). What N buys is speed: one vectorised simulator step for N
+vehicles costs little more than one vehicle's (~1.2x at N = 8,
+`benchmarks/bench_simulator.py`), so the env's share of a run shrinks by ~N.
+
+What changes for learning (the updates and their number do not):
+
+* **policy lag**: the N transitions of a step come from one policy, and the N x
+  ``updates_per_step`` updates that follow run before the next action; with one env the
+  policy changes between every two transitions. The data is up to N x ``updates_per_step``
+  updates older than it would be.
+* **batch diversity**: the buffer fills with N paths at a time instead of one; the same
+  number of transitions covers N times as many paths, each N times shorter in training time.
+* the random paths differ from those ``train`` draws (also at N = 1).
+
+(Before issue 15, ``updates_per_step`` ran once per step of the batch, i.e. N times the
+experience per update - the ``n_envs8`` arm of ``benchmarks/ablation_learners.py`` ran
+that schedule.)
 
 Episodes are synchronised: the N vehicles start together on N new random paths and
 drive until all of them have failed, reached their path's end, or run for
@@ -101,9 +115,10 @@ def train_batched(
     """Train ``agent`` on ``n_envs`` episodes of ``method`` at a time until
     ``agent.n_updates == total_updates`` (a total: resumes like ``train``).
 
-    ``warmup_steps`` counts transitions (n_envs per step of the batch);
-    ``updates_per_step`` updates follow each step of the batch. ``callback`` as in
-    ``train``. Returns ``TrainState.history()`` (one return and length per vehicle).
+    ``warmup_steps`` counts transitions (n_envs per step of the batch); each step of the
+    batch is followed by ``updates_per_step`` updates per transition it stored.
+    ``callback`` as in ``train``. Returns ``TrainState.history()`` (one return and length
+    per vehicle).
     """
     check_method(method)
     cfg, st = agent.config, agent.train_state
@@ -138,6 +153,6 @@ def train_batched(
                     st.episode_lengths.extend(episodes.lengths.tolist())
                     obs = episodes.start()
                 st.obs = obs
-                schedule_updates(agent)
-            owed_updates(agent, total_updates, callback)  # [11]-[15] per step of the batch
+                schedule_updates(agent, int(stored.sum()))
+            owed_updates(agent, total_updates, callback)  # [11]-[15], per stored transition
     return st.history()

@@ -82,8 +82,9 @@ class ExperimentConfig:
     single_path_episodes: tuple[int, ...] = (5, 155, 205, 405)  # Fig. 8 snapshots
     single_path_seed: int = 7  # seed of the single fixed path
     # Vehicles driven at once while training (revo_lite.experiments.batch_train): 1 = one env, the
-    # paper's schedule; N > 1 gives N transitions per step of the batch, so N times the
-    # experience for the same number of updates (a remedy, see docs/results.md).
+    # paper's schedule; N > 1 gives N transitions per step of the batch, each followed by
+    # ddpg.updates_per_step updates as with one env: the same learning per transition, faster
+    # (see batch_train for the policy lag this brings).
     n_envs: int = 1
     # The best-checkpoint rule: the fastest checkpoint failing on at most ... of the
     # evaluation paths. "absolute": 1 % (the learners issue's reading of the paper's "high
