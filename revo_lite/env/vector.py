@@ -161,9 +161,10 @@ class VelocityControlVectorEnv(gym.vector.VectorEnv):
             if seeds[i] is not None:  # as gym.Env.reset(seed=...): a new generator
                 self._rngs[i], self._seeds[i] = seeding.np_random(seeds[i])
         paths = [episode_path(self._rng(i), options, self.config) for i in rows.tolist()]
-        if self._batch is None:
+        if self._batch is None:  # the simulator is built once, on the first paths
             self._batch = MethodBatch(self._loop_method, paths, self.config, compute_tau_vod=True)
-        if mask is None:
+            obs = self._batch.reset()
+        elif mask is None:
             obs = self._batch.reset(paths)
         else:
             self._batch.restart(paths, rows)
