@@ -31,6 +31,14 @@ drive until all of them have failed, reached their path's end, or run for
 A failure is ``terminated`` (no bootstrap), the time limit and the path end are
 truncations (bootstrap), exactly as in ``VelocityControlEnv``.
 
+Why not through the vector env (`revo_lite.env.vector`, the same closed loop with
+per-vehicle autoreset, so no vehicle waits): resuming. Synchronised episodes come back
+exactly from one seed and the actions since the batch started; with autoreset every
+vehicle is somewhere else in its own episode, and a checkpoint would need each one's
+generator state and actions since its own start, replayed with staggered restarts. The
+waiting costs simulated vehicle-steps (up to half a batch's in the worst case, early
+failures), not updates.
+
 Exploration noise must be i.i.d. per vehicle (Gaussian): one OU process is one
 trajectory's. Resuming works as in ``train``: a checkpoint holds the seed of the current
 batch of paths and the actions taken so far, and the batch is replayed on resume.
