@@ -36,8 +36,8 @@ per-vehicle autoreset, so no vehicle waits): resuming. Synchronised episodes com
 exactly from one seed and the actions since the batch started; with autoreset every
 vehicle is somewhere else in its own episode, and a checkpoint would need each one's
 generator state and actions since its own start, replayed with staggered restarts. The
-waiting costs simulated vehicle-steps (up to half a batch's in the worst case, early
-failures), not updates.
+waiting costs simulated vehicle-steps that store nothing (many when vehicles fail early),
+not updates.
 
 Exploration noise must be i.i.d. per vehicle (Gaussian): one OU process is one
 trajectory's. Resuming works as in ``train``: a checkpoint holds the seed of the current
