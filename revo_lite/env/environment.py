@@ -162,12 +162,16 @@ def observation_space(config: EnvConfig) -> gym.spaces.Box:
     return gym.spaces.Box(low, high, dtype=np.float32)
 
 
-def observe(sim: DrivingSim, config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
+def observe(
+    sim: DrivingSim, config: EnvConfig, rows: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """(scaled observations (B, obs_dim) float32, raw look-ahead points (B, K, 2)) of all
-    vehicles in `sim`. Shared by the environment and the batched evaluation."""
-    points = sim.lookahead(config.horizon_points, config.horizon_spacing_m)
-    speed = sim.vehicle.vx / config.params.v_max_mps
-    scaled = points.reshape(sim.n, -1) / config.horizon_length_m
+    vehicles in `sim`, or of the vehicles `rows` (indices). Shared by the environment,
+    the vector environment and the batched evaluation."""
+    points = sim.lookahead(config.horizon_points, config.horizon_spacing_m, rows)
+    vx = sim.vehicle.vx if rows is None else sim.vehicle.vx[rows]
+    speed = vx / config.params.v_max_mps
+    scaled = points.reshape(len(points), -1) / config.horizon_length_m
     obs = np.concatenate([speed[:, None], scaled], axis=1)
     space = observation_space(config)
     return np.clip(obs, space.low, space.high).astype(np.float32), points
@@ -189,6 +193,18 @@ def check_action(action, size: int = 1) -> np.ndarray:
     if not np.all(np.isfinite(a)):
         raise ValueError(f"action must be finite, got {a.ravel()}")
     return np.clip(a.reshape(size), -1.0, 1.0)
+
+
+def episode_path(rng: np.random.Generator, options: dict | None, config: EnvConfig) -> Path:
+    """The path of a new episode: ``options["path"]`` (points or a `Path`; ValueError if the
+    vehicle cannot drive it) or else a random path drawn from `rng`. Shared by the
+    environment and the vector environment, so that both draw the same paths."""
+    options = options or {}
+    if "path" in options:
+        given = options["path"]
+        path = given if isinstance(given, Path) else Path(given)
+        return path.check_min_radius(config.params.min_turn_radius_m)  # drivable, or ValueError
+    return random_path(rng, config=config.path, min_turn_radius_m=config.params.min_turn_radius_m)
 
 
 class VelocityControlEnv(gym.Env):
@@ -213,15 +229,7 @@ class VelocityControlEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         cfg = self.config
-        options = options or {}
-        if "path" in options:
-            given = options["path"]
-            path = given if isinstance(given, Path) else Path(given)
-            path.check_min_radius(cfg.params.min_turn_radius_m)  # drivable, or ValueError
-        else:
-            path = random_path(
-                self.np_random, config=cfg.path, min_turn_radius_m=cfg.params.min_turn_radius_m
-            )
+        path = episode_path(self.np_random, options, cfg)
         if self.sim is None:
             self.sim = DrivingSim(
                 [path],
