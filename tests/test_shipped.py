@@ -11,11 +11,11 @@ import revo_lite
 from revo_lite import experiments
 
 
-# Measured at shipping: REVO+A 1.039x VOD at 0.5 % failures on 1000 fresh paths (seed
-# 555,000; VOD 0.6 %), REVO+F 1.021x at 0.2 % (seed 777,000; VOD 0.6 %); on the 100 paths
-# below (seed 5): REVO+A 1.042x with 1 failure, REVO+F 1.018x with none, VOD none. The bars
-# leave room for the noise of 100 paths but would catch a policy that lost its edge or its
-# safety.
+# Measured at shipping (the gamma95_avg_n3 run's picks): REVO+A 1.041x VOD at 0.1 %
+# failures on 1000 fresh paths (seed 606,000; VOD 0.9 %), REVO+F 1.022x at 0.4 %; on the
+# 100 paths below (seed 5): REVO+A 1.039x and REVO+F 1.021x, no failures, VOD none. The
+# bars leave room for the noise of 100 paths but would catch a policy that lost its edge or
+# its safety.
 @pytest.mark.parametrize("method, min_ratio", [("revo+a", 1.02), ("revo+f", 1.0)])
 def test_a_shipped_policy_keeps_its_edge_over_vod_on_fresh_paths(method, min_ratio):
     policy = revo_lite.pretrained(method)
@@ -60,17 +60,25 @@ def test_the_command_line_offers_every_preset():
     assert replace(n3, preset="gamma95_avg", ddpg=replace(n3.ddpg, n_step=1)) == averaged
 
 
-def test_the_shipped_full_run_holds_every_curve_and_its_rule_pick_is_the_shipped_policy():
-    out = experiments.shipped_results()
+@pytest.mark.parametrize("preset", ["gamma95_avg_n3", "gamma95_avg"])
+def test_a_shipped_full_run_holds_every_curve_of_5_seeds(preset):
+    out = experiments.shipped_results(preset)
     cfg = experiments.load_config(out)
-    assert (cfg.preset, cfg.seeds, cfg.updates) == ("gamma95_avg", (0, 1, 2, 3, 4), 90_000)
+    assert (cfg.preset, cfg.seeds, cfg.updates) == (preset, (0, 1, 2, 3, 4), 90_000)
     for key in ("norm_speed", "failure_rate"):
         curves = experiments.learning_curves(out, cfg, key)
+        assert set(curves) == {"revo", "revo+a", "revo+f"}
         for updates, values in curves.values():
             assert values.shape == (5, 19) and updates[-1] == 90_000
+
+
+def test_the_shipped_policies_are_the_rule_picks_of_the_shipped_run():
+    out = experiments.shipped_results()  # the default: the run the policies come from
+    cfg = experiments.load_config(out)
     best = experiments.best_checkpoints(out, cfg.methods, cfg.seeds)
-    assert best["revo+a"] == (3, 65_000)  # the file behind pretrained("revo+a")
-    assert "seed3_65000" in experiments.shipped.FILES["revo+a"]
+    for method, (seed, updates) in best.items():
+        if method in experiments.shipped.FILES:
+            assert f"{cfg.preset}_seed{seed}_{updates}" in experiments.shipped.FILES[method]
 
 
 def test_pip_installs_every_shipped_file():
@@ -87,7 +95,8 @@ def test_pip_installs_every_shipped_file():
     assert files and files <= covered, sorted(str(p) for p in files - covered)
 
 
-def test_the_gamma95_avg_preset_is_still_the_config_of_the_shipped_run():
+@pytest.mark.parametrize("preset", ["gamma95_avg_n3", "gamma95_avg"])
+def test_the_presets_are_still_the_configs_of_the_shipped_runs(preset):
     """Presets must not drift from the runs behind the shipped results."""
-    cfg = experiments.load_config(experiments.shipped_results())
-    assert cfg == experiments.ExperimentConfig.gamma95_avg()
+    cfg = experiments.load_config(experiments.shipped_results(preset))
+    assert cfg == experiments.ExperimentConfig.preset_named(preset)

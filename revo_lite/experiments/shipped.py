@@ -10,19 +10,19 @@ for REVO+A the authority k matters). Only the actor is kept: acting needs nothin
 
 Shipped policies are safe examples: the paper's best-checkpoint rule (fastest with <= 1 %
 failures on the protocol's 100 paths, over 5 seeds), kept only if it also fails on <= 1 %
-of the run's own 1000 new episodes (docs/results.md, sections 4.5 and 4.6):
+of the run's own 1000 new episodes. Both come from
+`revo-lite reproduce --preset gamma95_avg_n3` (docs/results.md, section 4.7):
 
-* ``"revo+a"``: `revo-lite reproduce --preset gamma95_avg`, seed 3, 65,000 updates. On the
-  run's 1000 new episodes 1.040x VOD's average speed at 0.7 % failures (VOD 0.9 %), Welch
-  p = 2e-14; on 1000 other fresh paths (seed 555,000) 1.039x at 0.5 % (VOD 0.6 %), on a
-  third set (seed 606,000) 1.040x at 1.6 % (VOD 0.9 %): its failure rate is about 1 %.
-* ``"revo+f"``: preset ``gamma95``, seed 0, 65,000 updates (the rule's pick of that seed),
-  1.021x VOD at 0.2 % failures on 1000 fresh paths (seed 777,000; VOD 0.6 %), p = 3e-5.
-  The `gamma95_avg` run's REVO+F pick (seed 1, 85,000: 1.045x) failed on 1.5 % of its
-  1000 new episodes, so it is not shipped.
+* ``"revo+a"``: seed 2, 70,000 updates. On the run's 1000 new episodes 1.042x VOD's
+  average speed at 0.2 % failures (VOD 0.9 %), Welch p = 2e-16; on 1000 fresh paths (seed
+  606,000, fixed before the run) 1.041x at 0.1 % (VOD 0.9 %); on 300 more (seed 909,000)
+  1.042x at 0.7 % (VOD 0.3 %).
+* ``"revo+f"``: seed 2, 60,000 updates: 1.023x at 0.3 % (p = 3.5e-5) on the run's 1000
+  episodes, 1.022x at 0.4 % on the fresh set (seed 606,000).
 
-REVO is not shipped: the `gamma95_avg` rule's pick (seed 0, 90,000 updates) drives 1.060x
-VOD but fails on 3.2 % of the 1000 episodes.
+REVO is not shipped: the rule's pick (seed 0, 90,000 updates) drives 1.043x VOD but fails
+on 1.1 % of the run's 1000 episodes (1.0 % on the fresh set). The policies shipped before
+(from the `gamma95_avg` run) are in the git history; their run's results stay shipped.
 
 The results of the full run they come from are shipped too, without the checkpoints
 (``shipped_results()``: config.json, every metrics.csv, the further experiments'
@@ -48,13 +48,13 @@ from revo_lite.experiments.rundir import training_run_config
 
 FOLDER = FsPath(__file__).parent.parent / "shipped"
 FILES = {
-    "revo+a": "revo_a_gamma95_avg_seed3_65000.pt",
-    "revo+f": "revo_f_gamma95_seed0_65000.pt",
+    "revo+a": "revo_a_gamma95_avg_n3_seed2_70000.pt",
+    "revo+f": "revo_f_gamma95_avg_n3_seed2_60000.pt",
 }
 
 
 RESULTS = FOLDER / "results"
-SHIPPED_RUN = "gamma95_avg"  # `revo-lite reproduce --preset gamma95_avg --jobs 2`, at d79ed27
+SHIPPED_RUN = "gamma95_avg_n3"  # `revo-lite reproduce --preset gamma95_avg_n3 --jobs 2`, at 6a5bd7b
 
 
 def shipped_results(preset: str = SHIPPED_RUN) -> FsPath:
