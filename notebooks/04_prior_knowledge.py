@@ -33,8 +33,10 @@
 # [`exercises/exercises.ipynb`](exercises/exercises.ipynb).
 #
 # The results shown are those of a full run of the paper's protocol (5 seeds x 3 methods x
-# 90,000 updates, `revo-lite reproduce --preset gamma95_avg`, 1 h 07 min on 2 cores),
-# shipped with the package: nothing here trains for long. Set `REVO_LITE_QUICK=1` to run
+# 90,000 updates, `revo-lite reproduce --preset gamma95_avg_n3`, 1 h 08 min on 2 cores),
+# shipped with the package: nothing here trains for long. (`gamma95_avg_n3`: the small
+# networks of the quick preset, discount 0.95, an averaged evaluation actor and 3-step
+# returns; docs/results.md, section 4, says why each.) Set `REVO_LITE_QUICK=1` to run
 # the lesson in well under a minute (fewer paths, a shorter animation, a smaller run).
 #
 # ## 1. The task and the four controllers
@@ -102,9 +104,9 @@ print("tau_VOD at the start:", info["tau_vod"])
 #
 # Read the two together. A speed point is only worth something if its failure rate
 # stays near VOD's line: where most episodes fail, the speed is that of the few that
-# survived (drawn **hollow**: REVO+F reads 0.98 at 5,000 updates while failing on 92 %
-# of the paths), and where every episode failed there is no speed at all (an **x** on the
-# bottom axis; none in this run). REVO+A starts at 1 with VOD's failure rate (its actor
+# survived (drawn **hollow**: REVO+F reads 0.98 at 5,000 updates while failing on 63 %
+# of the paths, REVO's 0.15 there is one seed's few survivors), and where every episode
+# failed there is no speed at all (an **x** on the bottom axis; none in this run). REVO+A starts at 1 with VOD's failure rate (its actor
 # starts near 0, so it *is* VOD); REVO and REVO+F start from a random actor and first
 # have to learn to drive at all.
 
@@ -123,7 +125,8 @@ plt.show()
 
 # %% [markdown]
 # (Fig. 5 is cut at 0.85: REVO and REVO+F start near 0 and climb through the cut by
-# 15,000 updates.)
+# 20,000 updates. REVO+F's dip and wide bars from 55k are one seed that fails on almost
+# every path until 80k; Fig. 6 shows it.)
 #
 # **Best checkpoints on 1000 new episodes.** The paper's rule picks, per method, the
 # fastest checkpoint over all seeds that fails on at most 1 % of the 100 paths, and
@@ -149,21 +152,23 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 #
 # | the paper's finding | here |
 # |---|---|
-# | REVO+A is as good as VOD from the start | **reproduced**: 1.000 at 0 updates; its median over seeds stays $\ge$ 0.998 at every checkpoint |
-# | REVO needs ~40k updates to reach VOD | **reproduced**: REVO reaches VOD's speed at VOD's failure rate around 45-50k updates |
+# | REVO+A is as good as VOD from the start | **reproduced**: 1.000 at 0 updates; its median over seeds stays $\ge$ 0.99 at every checkpoint, its median failure rate $\le$ 5 % |
+# | REVO needs ~40k updates to reach VOD | **in part**: REVO is at VOD's failure rate by 40k, but at 0.95-0.98 of its speed until 65k and at 0.99-1.00 from 75k (mean over seeds) |
 # | REVO+F imitates VOD on a single path (Fig. 8) | **reproduced** (section 5 below) |
 # | VOD scaled up by 5-20 % fails more and more (Fig. 7) | **reproduced**, steeper than the paper's (lesson 2) |
-# | the learners end ~10 % faster than VOD with < 1 % failures | **not reproduced**: REVO+A 1.040x at 0.7 % failures (VOD 0.9 %); REVO+F 1.045x and REVO 1.060x, but at 1.5 % and 3.2 % failures |
+# | the learners end ~10 % faster than VOD with < 1 % failures | **in part**: about 4 %, not 10 %: REVO+A 1.042x at 0.2 % failures, REVO+F 1.023x at 0.3 % (VOD 0.9 %); REVO 1.043x but at 1.1 % |
 #
 # Why not the paper's 10 %? revo_lite's simulator leaves less room: a policy that sees
 # only what the agent sees reaches about 1.065-1.10x VOD at VOD's failure rate
 # (docs/results.md, section 4.1), so REVO+A captures a bit more than half of it. And the
 # paper's reward does not ask for < 1 % failures: a penalty of $-1$ plus the lost rest
 # of an episode costs less than what 2-3 % more speed earns over many episodes, so the
-# return prefers policies that fail on 2-4 % of the paths. The learners drift there
-# at the end of training (Fig. 6: mean failures 3-16 % at 90,000 updates), and only the
-# best-checkpoint rule keeps the picks safe. docs/results.md, section 4, has every remedy
-# that was tried, with its numbers.
+# return prefers policies that fail on 2-4 % of the paths. Without n-step returns (the
+# `gamma95_avg` run, also shipped: `experiments.shipped_results("gamma95_avg")`) the
+# learners drift there at the end of training, with mean failures of 3-16 % at 90,000
+# updates; with them they stay near VOD's rate (Fig. 6), and the best-checkpoint rule
+# keeps the picks safe. docs/results.md, section 4, has every remedy that was tried, with
+# its numbers.
 #
 # (The `paper` preset, Lillicrap's DDPG settings, is not the way to "the real numbers":
 # with them the actor saturates at full throttle or brake within a few thousand updates
@@ -186,7 +191,12 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 #
 # Below: the shipped REVO+A (`revo_lite.pretrained("revo+a")`, the rule's pick of this
 # run) and VOD on the first evaluation path (the paper's Fig. 4), then both on new paths,
-# with every step grouped by the curvature under the vehicle.
+# with every step grouped by the curvature under the vehicle. Read the bars with the
+# cruise-speed cap in mind: on straights VOD is held at 16.4 m/s by its look-ahead, and
+# that is where the learner gains most; in curves VOD plans at its margin below the roll
+# limit, and what REVO+A gains there (a few per cent, varying with the path set) comes
+# from braking later into them and carrying more speed through, as in Fig. 4 at about
+# 220 m. Most of the distance is driven on straights and gentle curves.
 
 # %%
 trained = revo_lite.pretrained("revo+a")
@@ -226,13 +236,18 @@ bins = [(0, 0.004, "straight"), (0.004, 0.02, "gentle"), (0.02, 0.05, "medium"),
 by_type = {name: speed_by_curvature(res, test_paths, bins) for name, res in (("VOD", vod), ("REVO+A", ours))}  # fmt: skip
 fig, ax = plt.subplots(figsize=(7, 3.5), constrained_layout=True)
 x = np.arange(len(bins))
+gain = np.array(by_type["REVO+A"]) / np.array(by_type["VOD"]) - 1
 for j, (name, means) in enumerate(by_type.items()):
     bars = ax.bar(x + 0.4 * j - 0.2, means, 0.4, label=name, color=["C3", "k"][j])
-    ax.bar_label(bars, fmt="%.1f", fontsize=8)
+    labels = [
+        f"{m:.1f}" if name == "VOD" else f"{m:.1f} ({g:+.0%})"
+        for m, g in zip(means, gain, strict=True)
+    ]
+    ax.bar_label(bars, labels=labels, fontsize=8)
 ax.set_xticks(x, [f"{b[2]}\n|kappa| {b[0]}-{b[1]} 1/m" for b in bins], fontsize=8)
 ax.set_ylabel("mean speed [m/s]")
-ax.set_title("the gain is on straights and gentle curves, not in sharp ones")
-ax.legend()
+ax.set_title(f"mean speed by road type, {len(test_paths)} new paths (REVO+A's gain in brackets)")
+ax.legend(loc="upper right")
 plt.show()
 
 # %% [markdown]
@@ -297,7 +312,7 @@ HTML(anim.to_jshtml(default_mode="once"))
 # %% [markdown]
 # ## 7. Run it yourself: the protocol's calls
 #
-# `revo-lite reproduce --preset gamma95_avg --jobs 2` is `experiments.reproduce(out, cfg)`,
+# `revo-lite reproduce --preset gamma95_avg_n3 --jobs 2` is `experiments.reproduce(out, cfg)`,
 # and it runs, each step writing its files into the run directory `out`:
 #
 # 1. `vod_baseline`: VOD on the fixed evaluation paths (`eval_paths(cfg)`);
@@ -309,13 +324,13 @@ HTML(anim.to_jshtml(default_mode="once"))
 # 4. `write_report`: figures and summary.md (`revo-lite report`).
 #
 # Below, step 2 alone: one REVO+A seed for a few thousand updates (a few hundred in quick
-# mode), in a temporary folder that is deleted afterwards. It is far too short to pass
-# VOD (the full run needs about 55,000 updates for that), but every row is a checkpoint
-# like those of Fig. 5.
+# mode), in a temporary folder that is deleted afterwards. It is too short to pass VOD
+# (the full run's REVO+A needs about 20,000 updates for 1.02x), but every row is a
+# checkpoint like those of Fig. 5.
 
 # %%
 small = replace(
-    experiments.ExperimentConfig.gamma95_avg(),
+    experiments.ExperimentConfig.gamma95_avg_n3(),
     methods=("revo+a",),
     seeds=(0,),
     updates=400 if QUICK else 5000,
@@ -338,9 +353,9 @@ for row in rows:
 #   (REVO+A: $\tau_{VOD} + k\mu$) or in the observation (REVO+F).
 # * Prior knowledge in the action makes learning safe: REVO+A is VOD at update 0 and
 #   never far below it; REVO and REVO+F must first learn to drive.
-# * The learners beat VOD's speed by 4-6 %, mostly on straights where VOD must be able
-#   to stop within its look-ahead; only REVO+A does so at VOD's failure rate. The
-#   paper's 10 % at < 1 % failures is not reproduced here.
+# * The learners beat VOD's speed by about 4 %, mostly on straights where VOD must be
+#   able to stop within its look-ahead; REVO+A and REVO+F do so at fewer failures than
+#   VOD. The paper's 10 % is not reproduced here.
 # * A speed curve means nothing without its failure curve: survivors-only speeds and
 #   all-failed checkpoints are marked in Fig. 5.
 #
