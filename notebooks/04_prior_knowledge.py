@@ -125,8 +125,9 @@ plt.show()
 
 # %% [markdown]
 # (Fig. 5 is cut at 0.85: REVO and REVO+F start near 0 and climb through the cut by
-# 20,000 updates. REVO+F's dip and wide bars from 55k are one seed that fails on almost
-# every path until 80k; Fig. 6 shows it.)
+# 20,000 updates. One REVO+F seed fails on every path from 5k to 50k, so there its
+# mean is over the other four seeds, and on most paths until 80k: the dip and the wide
+# bars from 55k are its few survivors. Fig. 6 shows it.)
 #
 # **Best checkpoints on 1000 new episodes.** The paper's rule picks, per method, the
 # fastest checkpoint over all seeds that fails on at most 1 % of the 100 paths, and
