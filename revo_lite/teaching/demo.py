@@ -4,15 +4,18 @@
    paper's Fig. 2 on the first 250 m: velocity limit curve and time-optimal
    profile, binding constraints marked) and ``vod_drive.png`` (trajectory,
    speed and tau, roll angle, wheel loads of the 20 s drive).
-2. A short REVO+A training (quick preset, about a minute on a laptop CPU),
-   evaluated against VOD on fixed paths: ``fig5_velocity.png`` (average
-   velocity / VOD's vs updates) and ``fig4_example.png`` (VOD's and REVO+A's
-   velocity profiles on one evaluation path). It shows where learning *starts*: an
-   agent that outputs 0 drives exactly like VOD (ratio 1), and 2,000 updates are far too
-   few to get above it (the paper trains for 90,000).
-3. The REVO+A policy shipped with the package (`revo_lite.experiments.shipped`: 55,000
-   updates of the ``gamma95`` preset) against VOD on 50 fresh random paths, the speed
-   ratio and failure rates printed, and ``fig4_shipped.png``: VOD's and the trained
+2. A short REVO+A training (the ``gamma95_avg_n3`` learner on the quick preset's
+   schedule, well under a minute), evaluated against VOD on fixed paths:
+   ``fig5_velocity.png`` (average velocity / VOD's vs updates) and ``fig4_example.png``
+   (VOD's and REVO+A's velocity profiles on one evaluation path). It shows where learning
+   *starts*: an agent that outputs 0 drives exactly like VOD (ratio 1), and with prior
+   knowledge in the action it stays there, safe, while it learns; 2,000 updates are far
+   too few to get above it (the full run needs about 20,000 for 1.02x). With the quick
+   preset's own learner (no n-step returns, no averaged actor) the same 2,000 updates
+   swing down to 0.3x with 60 % failures at 1,500 updates (measured 2026-12-15).
+3. The REVO+A policy shipped with the package (`revo_lite.experiments.shipped`: 70,000
+   updates of the ``gamma95_avg_n3`` preset) against VOD on 50 fresh random paths, the
+   speed ratio and failure rates printed, and ``fig4_shipped.png``: VOD's and the trained
    REVO+A's velocity along the first of those paths (the paper's Fig. 4).
 
 Every drive goes through the package's one closed loop, `revo_lite.env.methods.evaluate`.
@@ -85,15 +88,18 @@ def revo_a_demo(out: FsPath, updates: int = 2000, progress: bool = True) -> list
         updates=updates,
         eval_every=updates // 4,
         eval_paths=10,
+        # the learner of the shipped run: it stays at VOD while it is young (see above)
+        ddpg=experiments.ExperimentConfig.gamma95_avg_n3().ddpg,
     )
     run = out / "revo_a"
     rows = train_single(run, "revo+a", 0, cfg, resume=True, progress=progress)
     updates_axis = np.array([r["updates"] for r in rows])
     curve = {"revo+a": (updates_axis, np.array([[r["norm_speed"] for r in rows]]))}
-    save(
-        learning_curve_figure(curve, "norm_speed", "average velocity / VOD's", 1.0),
-        out / "fig5_velocity.png",
-    )
+    fig5 = learning_curve_figure(curve, "norm_speed", "average velocity / VOD's", 1.0)
+    speeds = np.nan_to_num(curve["revo+a"][1], nan=0.0)
+    # a fixed scale around VOD, so that a drift of a few tenths of a per cent looks like one
+    fig5.axes[0].set_ylim(min(0.8, speeds.min() - 0.02), max(1.1, speeds.max() + 0.02))
+    save(fig5, out / "fig5_velocity.png")
     last = (0, rows[-1]["updates"])
     save(
         example_profile_figure(experiments.example_profiles(run, cfg, last)),
