@@ -116,6 +116,8 @@ cfg = experiments.load_config(run)
 print(f"preset {cfg.preset}: seeds {cfg.seeds}, {cfg.updates} updates, {cfg.eval_paths} paths")
 speed = experiments.learning_curves(run, cfg, "norm_speed")
 fails = experiments.learning_curves(run, cfg, "failure_rate")
+for method, (_, values) in speed.items():
+    print(f"{method}: {values.shape[0]} seeds x {values.shape[1]} checkpoints")
 vod_eval = experiments.read_json(run / "vod_eval.json")
 fig5, fig6 = plots.training_figures(speed, fails, vod_eval["failure_rate"])
 fig5.axes[0].set_title("Fig. 5: average velocity during training, relative to VOD")

@@ -86,8 +86,14 @@ def test_a_lesson_shows_each_of_its_figures_and_no_warning(lesson):
     assert size < 2_000_000, f"{lesson} is {size / 1e6:.1f} MB with its outputs"
 
 
-def test_lesson_4_animates_the_learner_and_vod_in_the_notebook():
+def test_lesson_4_reads_the_shipped_full_run_and_animates_the_learner_and_vod():
     nb, _ = executed(NOTEBOOKS / "04_prior_knowledge.ipynb")
+    stdout = "".join(o.text for o in outputs(nb) if o.get("name") == "stdout")
+    # the shipped run's rule pick of REVO+A, from its metrics and final.json
+    assert "seeds (0, 1, 2, 3, 4), 90000 updates" in stdout
+    assert "revo+a        seed 2, 70k" in stdout
+    for method in ("revo", "revo+a", "revo+f"):  # every metrics.csv is there
+        assert f"{method}: 5 seeds x 19 checkpoints" in stdout
     html = [o["data"]["text/html"] for o in outputs(nb) if "text/html" in o.get("data", {})]
     players = [h for h in html if "anim_step_forward" in h or "Animation(" in h]
     assert len(players) == 1
