@@ -145,7 +145,7 @@ def learning_curve_figure(
     vod_level: float | None,
     *,
     failures: dict | None = None,
-    bounds: tuple[float | None, float | None] = (None, None),
+    bounds: tuple[float, float] = (-np.inf, np.inf),
 ):
     """Fig. 5 / Fig. 6: `key` vs updates, mean over seeds with +-1 std bars.
 
@@ -163,8 +163,7 @@ def learning_curve_figure(
         with warnings.catch_warnings():  # a checkpoint where every seed failed is NaN
             warnings.simplefilter("ignore", RuntimeWarning)
             mean, std = np.nanmean(values, axis=0), np.nanstd(values, axis=0)
-        lo = mean - std if bounds[0] is None else np.maximum(mean - std, bounds[0])
-        hi = mean + std if bounds[1] is None else np.minimum(mean + std, bounds[1])
+        lo, hi = np.maximum(mean - std, bounds[0]), np.minimum(mean + std, bounds[1])
         ax.errorbar(
             updates,
             mean,

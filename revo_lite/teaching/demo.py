@@ -10,7 +10,9 @@
    (VOD's and REVO+A's velocity profiles on one evaluation path). It shows where learning
    *starts*: an agent that outputs 0 drives exactly like VOD (ratio 1), and with prior
    knowledge in the action it stays there, safe, while it learns; 2,000 updates are far
-   too few to get above it (the full run needs about 20,000 for 1.02x). With the quick
+   too few to get above it (the full run needs about 20,000 for 1.02x). (The evaluated
+   actor is this learner's average over about 5,000 updates, so after 2,000 it is still
+   about two-thirds the initial one: part of the calm is the average's lag.) With the quick
    preset's own learner (no n-step returns, no averaged actor) the same 2,000 updates
    swing down to 0.3x with 60 % failures at 1,500 updates (measured 2026-12-15).
 3. The REVO+A policy shipped with the package (`revo_lite.experiments.shipped`: 70,000
