@@ -201,6 +201,24 @@ def _g90avg_n5() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["gamma95_avg"][2](), n_step=5)
 
 
+@arm(
+    "gamma95_avg_roll",
+    "gamma95_avg",
+    "roll angle and rate in the observation (EnvConfig.observe_roll)",
+)
+def _g90avg_roll() -> experiments.ExperimentConfig:
+    return _env(ARMS["gamma95_avg"][2](), observe_roll=True)
+
+
+@arm(
+    "gamma95_avg_n3_roll",
+    "gamma95_avg_n3",
+    "roll angle and rate in the observation (EnvConfig.observe_roll)",
+)
+def _g90avg_n3_roll() -> experiments.ExperimentConfig:
+    return _env(ARMS["gamma95_avg_n3"][2](), observe_roll=True)
+
+
 @arm("sigma05", "authority2", "exploration noise std 0.05 instead of 0.1")
 def _a4() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), noise_sigma=0.05)

@@ -13,6 +13,19 @@ Reinforcement Learning" and "Settings" of the paper:
 
   with H = (K - 1) * spacing (24 m), clipped to the declared bounds
   [0, 1] x [-2, 2]^(2K) (the points lie within H + d_err of the vehicle).
+
+  Option ``EnvConfig.observe_roll`` (off by default and in the paper) appends the roll
+  state, in units of the roll limit alpha_max::
+
+      obs += [phi / alpha_max,  phi' dt / alpha_max]                      (+2)
+
+  (phi' dt: how far the roll moves in one control step dt at its current rate). Why:
+  the vehicle's roll is a second-order system (`revo_lite.sim.roll`), so {v, P_s} is
+  not a Markov state of the task - two vehicles with the same speed and look-ahead can be
+  one leaning 1 deg and one 3.5 deg and still swinging out of an S-bend, and only the
+  second rolls over. Without (phi, phi') the task is partially observable (Sutton &
+  Barto 2018, Sec. 17.3; Kaelbling, Littman & Cassandra 1998), and the failures near the
+  speed frontier are exactly such roll overshoots (docs/results.md, section 4).
 * **reward** (paper, "Settings")::
 
       r = -1              the state is not stable (episode terminates)
@@ -78,7 +91,8 @@ from revo_lite.sim.pursuit import PursuitConfig
 from revo_lite.sim.vehicle import ROLL_ENGINES
 from revo_lite.vod import VODConfig, VODController
 
-OBS_POINT_BOUND = 2.0  # |scaled point coordinate| <= this (clipped)
+OBS_POINT_BOUND = 2.0  # |scaled point coordinate| <= this (clipped); also the roll features'
+ROLL_FEATURES = 2  # phi / alpha_max and phi' dt / alpha_max, with EnvConfig.observe_roll
 
 
 @dataclass(frozen=True)
@@ -104,6 +118,9 @@ class EnvConfig:
     # [-1, 1] (revo_lite.env.methods.revo_a_action). 2 lets the sum reach every actuator value
     # from every tau_VOD: revo_lite's reading of the paper's unbounded tau_VOD + tau_REVO.
     revo_a_authority: float = 2.0
+    # Append the roll angle and rate to the observation (see the module docstring). Off in
+    # the paper, whose state is {v, P_s}.
+    observe_roll: bool = False
 
     def __post_init__(self) -> None:
         # Checked here, at construction, rather than where the simulator first trips over
@@ -135,6 +152,10 @@ class EnvConfig:
                 "revo_a_authority": Range(0.0, 2.0, low_open=True),
             },
         )
+        if not isinstance(self.observe_roll, bool):
+            raise ValueError(
+                f"EnvConfig.observe_roll must be True or False, got {self.observe_roll!r}"
+            )
         substeps(self.control_dt_s, self.internal_dt_s)  # a whole number of them, or ValueError
 
     @property
@@ -143,7 +164,7 @@ class EnvConfig:
 
     @property
     def obs_dim(self) -> int:
-        return 1 + 2 * self.horizon_points
+        return 1 + 2 * self.horizon_points + (ROLL_FEATURES if self.observe_roll else 0)
 
 
 def make_config(config: EnvConfig | None = None, **overrides) -> EnvConfig:
@@ -172,7 +193,13 @@ def observe(
     vx = sim.vehicle.vx if rows is None else sim.vehicle.vx[rows]
     speed = vx / config.params.v_max_mps
     scaled = points.reshape(len(points), -1) / config.horizon_length_m
-    obs = np.concatenate([speed[:, None], scaled], axis=1)
+    columns = [speed[:, None], scaled]
+    if config.observe_roll:
+        roll = sim.vehicle.roll if rows is None else sim.vehicle.roll[rows]
+        rate = sim.vehicle.roll_rate if rows is None else sim.vehicle.roll_rate[rows]
+        limit = config.params.alpha_max_rad
+        columns += [roll[:, None] / limit, rate[:, None] * config.control_dt_s / limit]
+    obs = np.concatenate(columns, axis=1)
     space = observation_space(config)
     return np.clip(obs, space.low, space.high).astype(np.float32), points
 
