@@ -378,3 +378,55 @@ def test_gentle_driving_on_any_custom_path_ends_cleanly_without_false_failures(
         assert info["distance"] >= path.length_m - env.config.params.cg_to_rear_m - 1e-6
     else:
         assert steps == 40
+
+
+def test_observe_roll_appends_the_roll_state_and_changes_nothing_else():
+    plain, rolled = VelocityControlEnv(), VelocityControlEnv(observe_roll=True)
+    assert rolled.observation_space.shape == (plain.observation_space.shape[0] + 2,)
+    rng = np.random.default_rng(3)
+    obs_p, _ = plain.reset(seed=5)
+    obs_r, _ = rolled.reset(seed=5)
+    limit_deg = np.degrees(rolled.config.params.alpha_max_rad)
+    rates = []
+    for _ in range(60):
+        action = rng.uniform(-0.2, 1.0, 1).astype(np.float32)
+        obs_p, r_p, term_p, trunc_p, _ = plain.step(action)
+        obs_r, r_r, term_r, trunc_r, info = rolled.step(action)
+        # Same dynamics, reward and ending: the option only adds two observed numbers.
+        np.testing.assert_array_equal(obs_r[:-2], obs_p)
+        assert (r_r, term_r, trunc_r) == (r_p, term_p, trunc_p)
+        assert rolled.observation_space.contains(obs_r)
+        assert obs_r[-2] == pytest.approx(info["roll_deg"] / limit_deg, rel=1e-5, abs=1e-7)
+        rate = rolled.sim.vehicle.roll_rate[0] * 0.2 / rolled.config.params.alpha_max_rad
+        assert obs_r[-1] == pytest.approx(rate, rel=1e-5, abs=1e-7)
+        rates.append(obs_r[-1])
+        if term_r or trunc_r:
+            break
+    assert np.ptp(rates) > 0.05  # the vehicle really rolled on this path
+
+
+def test_revo_f_with_observe_roll_keeps_tau_vod_last():
+    env = make_env("revo+f", observe_roll=True)
+    obs, info = env.reset(seed=2)
+    assert obs.shape == (1 + 2 * 25 + 2 + 1,)
+    assert obs[-1] == pytest.approx(info["tau_vod"])
+
+
+def test_batched_evaluation_with_observe_roll_equals_single_env_rollouts():
+    # A policy that reacts to the roll features (braking as the roll grows) sees the same
+    # observations in the batched evaluation as in the environment.
+    config = EnvConfig(observe_roll=True)
+
+    def policy(obs):
+        obs = np.atleast_2d(obs)
+        return np.clip(0.8 - 2.0 * np.abs(obs[:, -2:-1]) - obs[:, -1:], -1, 1)
+
+    paths = evaluation_paths(3, seed=4, config=config)
+    batch = evaluate(policy, "revo", paths, config)
+    env = make_env("revo", config=config)
+    for i, path in enumerate(paths):
+        _, rewards, infos, terminated, _ = rollout(
+            env, lambda o: policy(o)[0], options={"path": path}
+        )
+        assert batch["avg_speed"][i] == pytest.approx(infos[-1]["avg_speed"], rel=1e-12)
+        assert batch["return"][i] == pytest.approx(rewards.sum(), rel=1e-12)

@@ -85,20 +85,23 @@ def test_make_vec_prefers_the_native_env_and_passes_config_and_overrides():
 
 
 # ------------------------------------------------------ sub-env i == the single env, seed s + i
-@pytest.mark.parametrize("method", ["revo", "revo+a", "revo+f"])
-def test_sub_env_i_steps_exactly_like_a_single_env_seeded_s_plus_i(method):
+@pytest.mark.parametrize(
+    ("method", "observe_roll"),
+    [("revo", False), ("revo+a", False), ("revo+f", False), ("revo+f", True)],
+)
+def test_sub_env_i_steps_exactly_like_a_single_env_seeded_s_plus_i(method, observe_roll):
     """The issue's claim, written out: N single environments, env i reset with seed 7 + i
     and reset again (no seed) the step after an episode ends (NEXT_STEP), give sub-env i's
     observations, rewards, flags and info, episode after episode, to 1e-9."""
     n, steps = 3, 24
     rng = np.random.default_rng(1)
     acts = [actions(rng, n) for _ in range(steps)]
-    envs = native(n, method, **SHORT)
+    envs = native(n, method, observe_roll=observe_roll, **SHORT)
     got = [envs.reset(seed=7)]
     got += [envs.step(a) for a in acts]
     ends = 0
     for i in range(n):
-        env = make_env(method, **SHORT)
+        env = make_env(method, observe_roll=observe_roll, **SHORT)
         obs, info = env.reset(seed=7 + i)
         expected = [(obs, 0.0, False, False, info)]
         done = False
