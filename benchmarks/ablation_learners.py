@@ -210,6 +210,16 @@ def _g90avg_roll() -> experiments.ExperimentConfig:
     return _env(ARMS["gamma95_avg"][2](), observe_roll=True)
 
 
+@arm("gamma95_avg_roll_p5", "gamma95_avg_roll", "failure reward -5 instead of -1")
+def _g90avg_roll_p5() -> experiments.ExperimentConfig:
+    return _env(ARMS["gamma95_avg_roll"][2](), reward_unstable=-5.0)
+
+
+@arm("gamma95_avg_roll_p3", "gamma95_avg_roll", "failure reward -3 instead of -1")
+def _g90avg_roll_p3() -> experiments.ExperimentConfig:
+    return _env(ARMS["gamma95_avg_roll"][2](), reward_unstable=-3.0)
+
+
 @arm(
     "gamma95_avg_n3_roll",
     "gamma95_avg_n3",
