@@ -18,7 +18,7 @@ from pathlib import Path
 
 # = ExperimentConfig.PRESETS (tests check it), spelled out here so that `--help` stays fast:
 # importing revo_lite.experiments imports torch.
-PRESETS = ("paper", "quick", "gamma95", "gamma95_avg", "gamma95_avg_n3")
+PRESETS = ("paper", "quick", "gamma95", "gamma95_avg", "gamma95_avg_n3", "gamma95_avg_n3_roll")
 
 
 def positive_int(text: str) -> int:

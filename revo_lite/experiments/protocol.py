@@ -189,7 +189,20 @@ class ExperimentConfig:
         base = cls.gamma95_avg()
         return replace(base, preset="gamma95_avg_n3", ddpg=replace(base.ddpg, n_step=3))
 
-    PRESETS = ("paper", "quick", "gamma95", "gamma95_avg", "gamma95_avg_n3")
+    @classmethod
+    def gamma95_avg_n3_roll(cls) -> ExperimentConfig:
+        """`gamma95_avg_n3` with the roll angle and rate in the observation
+        (EnvConfig.observe_roll: without them the task is partially observable, and the
+        failures near the speed frontier are roll overshoots the agent cannot see).
+
+        Measured (REVO+A, 3 seeds, 300 held-out paths; docs/results.md section 4.8): best
+        checkpoints 0.989-1.055x VOD (median 1.049x) at 0.7-1.7 % failures (median 0.7 %),
+        against 0.993-1.042x (median 1.000x) without the roll features.
+        """
+        base = cls.gamma95_avg_n3()
+        return replace(base, preset="gamma95_avg_n3_roll", env=replace(base.env, observe_roll=True))
+
+    PRESETS = ("paper", "quick", "gamma95", "gamma95_avg", "gamma95_avg_n3", "gamma95_avg_n3_roll")
 
     @classmethod
     def preset_named(cls, name: str) -> ExperimentConfig:
