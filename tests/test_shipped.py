@@ -38,8 +38,15 @@ def test_a_method_without_a_shipped_policy_is_a_clear_error():
 
 def test_the_shipped_policy_acts_on_one_or_many_observations():
     policy = revo_lite.pretrained("revo+a")
-    obs = np.zeros((3, policy.env_config.obs_dim), np.float32)
+    obs = np.zeros((3, policy.obs_size), np.float32)
     assert policy(obs).shape == (3, 1) and np.all(np.abs(policy(obs)) <= 1)
+    assert policy(obs[0]).shape == (1,)
+
+
+def test_observations_of_another_environment_are_a_clear_error():
+    policy = revo_lite.pretrained("revo+a")
+    with pytest.raises(ValueError, match="evaluate it on its own environment"):
+        policy(np.zeros((3, policy.obs_size + 2), np.float32))
 
 
 def test_the_command_line_offers_every_preset():

@@ -72,10 +72,20 @@ class PretrainedPolicy:
 
     def __init__(self, method: str, actor: Actor, env_config: EnvConfig, source: str) -> None:
         self.method, self.actor, self.env_config, self.source = method, actor, env_config, source
+        self.obs_size = make_env(method, env_config).observation_space.shape[0]
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
+        obs = np.asarray(obs, np.float32)
+        if obs.shape[-1] != self.obs_size:
+            # The usual cause: evaluating with the default EnvConfig instead of the one the
+            # policy was trained on (e.g. one with observe_roll adds two numbers).
+            raise ValueError(
+                f"this {self.method} policy takes observations of {self.obs_size} numbers, got "
+                f"{obs.shape[-1]}; evaluate it on its own environment: "
+                "evaluate(policy, method, paths, policy.env_config)"
+            )
         with torch.no_grad():
-            return self.actor(torch.as_tensor(np.asarray(obs, np.float32))).numpy()
+            return self.actor(torch.as_tensor(obs)).numpy()
 
     def __repr__(self) -> str:
         return f"PretrainedPolicy({self.method!r}, {self.source})"
@@ -89,9 +99,9 @@ def pretrained(method: str) -> PretrainedPolicy:
         raise ValueError(f"no pretrained policy for {method!r}; shipped: {', '.join(FILES)}")
     saved = load_torch(FOLDER / FILES[method])
     cfg = ExperimentConfig.from_dict(saved["config"])
-    env = make_env(method, cfg.env)
+    obs_size = make_env(method, cfg.env).observation_space.shape[0]
     actor = Actor(
-        env.observation_space.shape[0], 1, cfg.ddpg.hidden_sizes, cfg.ddpg.batch_norm,
+        obs_size, 1, cfg.ddpg.hidden_sizes, cfg.ddpg.batch_norm,
         cfg.ddpg.final_layer_init, torch.Generator().manual_seed(0),
     )  # fmt: skip
     actor.load_state_dict(saved["actor"])
