@@ -65,6 +65,12 @@ def test_the_command_line_offers_every_preset():
     # gamma95_avg_n3 is gamma95_avg plus 3-step returns, nothing else
     n3 = ExperimentConfig.preset_named("gamma95_avg_n3")
     assert replace(n3, preset="gamma95_avg", ddpg=replace(n3.ddpg, n_step=1)) == averaged
+    # gamma95_avg_n3_roll is gamma95_avg_n3 plus the roll state in the observation, nothing else
+    rolled = ExperimentConfig.preset_named("gamma95_avg_n3_roll")
+    assert rolled.env.observe_roll and not n3.env.observe_roll
+    assert (
+        replace(rolled, preset="gamma95_avg_n3", env=replace(rolled.env, observe_roll=False)) == n3
+    )
 
 
 @pytest.mark.parametrize("preset", ["gamma95_avg_n3", "gamma95_avg"])
