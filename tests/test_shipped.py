@@ -11,15 +11,15 @@ import revo_lite
 from revo_lite import experiments
 
 
-# Measured at shipping (the gamma95_avg_n3 run's picks): REVO+A 1.041x VOD at 0.1 %
-# failures on 1000 fresh paths (seed 606,000; VOD 0.9 %), REVO+F 1.022x at 0.4 %; on the
-# 100 paths below (seed 5): REVO+A 1.039x and REVO+F 1.021x, no failures, VOD none. The
-# bars leave room for the noise of 100 paths but would catch a policy that lost its edge or
-# its safety.
-@pytest.mark.parametrize("method, min_ratio", [("revo+a", 1.02), ("revo+f", 1.0)])
+# Measured at shipping (the gamma95_avg_n3_roll run's picks): on 1000 fresh paths (seed
+# 707,000; VOD 1.0 %) REVO+A 1.076x VOD at 0.5 % failures, REVO 1.064x and REVO+F 1.055x at
+# 0.0 %; on the 100 paths below (seed 5): REVO+A 1.069x, REVO 1.058x, REVO+F 1.050x, no
+# failures, VOD none. The bars leave room for the noise of 100 paths but would catch a
+# policy that lost its edge or its safety.
+@pytest.mark.parametrize("method, min_ratio", [("revo+a", 1.04), ("revo", 1.03), ("revo+f", 1.02)])
 def test_a_shipped_policy_keeps_its_edge_over_vod_on_fresh_paths(method, min_ratio):
     policy = revo_lite.pretrained(method)
-    assert policy.env_config.revo_a_authority == 2.0
+    assert policy.env_config.revo_a_authority == 2.0 and policy.env_config.observe_roll
     paths = revo_lite.evaluation_paths(100, seed=5, config=policy.env_config)
     ours = revo_lite.evaluate(policy, method, paths, policy.env_config)
     vod = revo_lite.evaluate(None, "vod", paths, policy.env_config)
@@ -29,9 +29,9 @@ def test_a_shipped_policy_keeps_its_edge_over_vod_on_fresh_paths(method, min_rat
 
 
 def test_a_method_without_a_shipped_policy_is_a_clear_error():
-    shipped = "shipped: revo\\+a, revo\\+f"
-    with pytest.raises(ValueError, match=f"no pretrained policy for 'revo'; {shipped}"):
-        revo_lite.pretrained("revo")
+    shipped = "shipped: revo, revo\\+a, revo\\+f"
+    with pytest.raises(ValueError, match=f"no pretrained policy for 'vod'; {shipped}"):
+        revo_lite.pretrained("vod")
     with pytest.raises(ValueError, match="unknown method"):
         revo_lite.pretrained("sac")
 
@@ -73,7 +73,7 @@ def test_the_command_line_offers_every_preset():
     )
 
 
-@pytest.mark.parametrize("preset", ["gamma95_avg_n3", "gamma95_avg"])
+@pytest.mark.parametrize("preset", ["gamma95_avg_n3_roll", "gamma95_avg_n3", "gamma95_avg"])
 def test_a_shipped_full_run_holds_every_curve_of_5_seeds(preset):
     out = experiments.shipped_results(preset)
     cfg = experiments.load_config(out)
@@ -108,7 +108,7 @@ def test_pip_installs_every_shipped_file():
     assert files and files <= covered, sorted(str(p) for p in files - covered)
 
 
-@pytest.mark.parametrize("preset", ["gamma95_avg_n3", "gamma95_avg"])
+@pytest.mark.parametrize("preset", ["gamma95_avg_n3_roll", "gamma95_avg_n3", "gamma95_avg"])
 def test_the_presets_are_still_the_configs_of_the_shipped_runs(preset):
     """Presets must not drift from the runs behind the shipped results."""
     cfg = experiments.load_config(experiments.shipped_results(preset))

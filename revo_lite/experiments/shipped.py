@@ -1,7 +1,7 @@
 """Trained policies shipped with the package: watch a learner beat VOD without training.
 
     policy = revo_lite.pretrained("revo+a")
-    paths = revo_lite.evaluation_paths(300, seed=1)
+    paths = revo_lite.evaluation_paths(300, seed=1, config=policy.env_config)
     res = revo_lite.evaluate(policy, "revo+a", paths, policy.env_config)
 
 Each file in ``revo_lite/shipped/`` holds the actor of one checkpoint and the
@@ -10,19 +10,21 @@ for REVO+A the authority k matters). Only the actor is kept: acting needs nothin
 
 Shipped policies are safe examples: the paper's best-checkpoint rule (fastest with <= 1 %
 failures on the protocol's 100 paths, over 5 seeds), kept only if it also fails on <= 1 %
-of the run's own 1000 new episodes. Both come from
-`revo-lite reproduce --preset gamma95_avg_n3` (docs/results.md, section 4.7):
+of the run's own 1000 new episodes. All three come from
+`revo-lite reproduce --preset gamma95_avg_n3_roll` (docs/results.md, section 4.8), whose
+observation includes the roll state (`EnvConfig.observe_roll`): evaluate them on
+``policy.env_config``, not on the default EnvConfig.
 
-* ``"revo+a"``: seed 2, 70,000 updates. On the run's 1000 new episodes 1.042x VOD's
-  average speed at 0.2 % failures (VOD 0.9 %), Welch p = 2e-16; on 1000 fresh paths (seed
-  606,000, fixed before the run) 1.041x at 0.1 % (VOD 0.9 %); on 300 more (seed 909,000)
-  1.042x at 0.7 % (VOD 0.3 %).
-* ``"revo+f"``: seed 2, 60,000 updates: 1.023x at 0.3 % (p = 3.5e-5) on the run's 1000
-  episodes, 1.022x at 0.4 % on the fresh set (seed 606,000).
+* ``"revo+a"``: seed 3, 65,000 updates. On the run's 1000 new episodes 1.075x VOD's
+  average speed at 0.4 % failures (VOD 0.9 %), Welch p = 9e-46; on 1000 fresh paths (seed
+  707,000, fixed before the run) 1.076x at 0.5 % (VOD 1.0 %).
+* ``"revo+f"``: seed 1, 90,000 updates: 1.054x at 0.2 % (p = 1e-29) on the run's 1000
+  episodes, 1.055x at 0.0 % on the fresh set.
+* ``"revo"``: seed 3, 90,000 updates: 1.064x at 0.0 % (p = 7e-34), 1.064x at 0.0 % on the
+  fresh set.
 
-REVO is not shipped: the rule's pick (seed 0, 90,000 updates) drives 1.043x VOD but fails
-on 1.1 % of the run's 1000 episodes (1.0 % on the fresh set). The policies shipped before
-(from the `gamma95_avg` run) are in the git history; their run's results stay shipped.
+The policies shipped before (from the `gamma95_avg` and `gamma95_avg_n3` runs, without the
+roll state) are in the git history; their runs' results stay shipped.
 
 The results of the full run they come from are shipped too, without the checkpoints
 (``shipped_results()``: config.json, every metrics.csv, the further experiments'
@@ -48,13 +50,14 @@ from revo_lite.experiments.rundir import training_run_config
 
 FOLDER = FsPath(__file__).parent.parent / "shipped"
 FILES = {
-    "revo+a": "revo_a_gamma95_avg_n3_seed2_70000.pt",
-    "revo+f": "revo_f_gamma95_avg_n3_seed2_60000.pt",
+    "revo": "revo_gamma95_avg_n3_roll_seed3_90000.pt",
+    "revo+a": "revo_a_gamma95_avg_n3_roll_seed3_65000.pt",
+    "revo+f": "revo_f_gamma95_avg_n3_roll_seed1_90000.pt",
 }
 
 
 RESULTS = FOLDER / "results"
-SHIPPED_RUN = "gamma95_avg_n3"  # `revo-lite reproduce --preset gamma95_avg_n3 --jobs 2`, at 6a5bd7b
+SHIPPED_RUN = "gamma95_avg_n3_roll"  # `revo-lite reproduce --preset gamma95_avg_n3_roll --jobs 2`
 
 
 def shipped_results(preset: str = SHIPPED_RUN) -> FsPath:
@@ -92,8 +95,8 @@ class PretrainedPolicy:
 
 
 def pretrained(method: str) -> PretrainedPolicy:
-    """The shipped policy of `method` ("revo+a" or "revo+f"), or ValueError naming what is
-    shipped."""
+    """The shipped policy of `method` ("revo", "revo+a" or "revo+f"), or ValueError naming
+    what is shipped."""
     check_method(method)
     if method not in FILES:
         raise ValueError(f"no pretrained policy for {method!r}; shipped: {', '.join(FILES)}")
