@@ -33,10 +33,11 @@
 # [`exercises/exercises.ipynb`](exercises/exercises.ipynb).
 #
 # The results shown are those of a full run of the paper's protocol (5 seeds x 3 methods x
-# 90,000 updates, `revo-lite reproduce --preset gamma95_avg_n3`, 1 h 08 min on 2 cores),
-# shipped with the package: nothing here trains for long. (`gamma95_avg_n3`: the small
-# networks of the quick preset, discount 0.95, an averaged evaluation actor and 3-step
-# returns; docs/results.md, section 4, says why each.) Set `REVO_LITE_QUICK=1` to run
+# 90,000 updates, `revo-lite reproduce --preset gamma95_avg_n3_roll`, 1 h 08 min on 2
+# cores), shipped with the package: nothing here trains for long. (`gamma95_avg_n3_roll`:
+# the small networks of the quick preset, discount 0.95, an averaged evaluation actor,
+# 3-step returns, and the roll state in the observation; docs/results.md, section 4, says
+# why each.) Set `REVO_LITE_QUICK=1` to run
 # the lesson in well under a minute (fewer paths, a shorter animation, a smaller run).
 #
 # ## 1. The task and the four controllers
@@ -44,7 +45,12 @@
 # **The MDP.** One episode is 100 control steps of $\Delta t = 0.2$ s (20 s) on a new
 # random path, steered by pure pursuit (lesson 1).
 # * *State* $s = \{v, P_s\}$: the speed and the next 25 path points, 1 m apart, in the
-#   vehicle's frame (scaled: $v / v_{max}$ and coordinates / 24 m).
+#   vehicle's frame (scaled: $v / v_{max}$ and coordinates / 24 m). The run shown here
+#   adds the roll angle and rate, $\varphi / \alpha_{max}$ and
+#   $\dot\varphi\,\Delta t / \alpha_{max}$ (`EnvConfig(observe_roll=True)`): the body's
+#   roll is a spring-damper that keeps swinging after a bend (lesson 1), and without it
+#   two states with the same speed and look-ahead, one about to roll over and one not,
+#   look alike to the agent. The paper's state has no roll; VOD does not use it.
 # * *Action* $\tau \in [-1, 1]$: the throttle ($\tau > 0$) or brake ($\tau < 0$) as a
 #   fraction of the maximum wheel force.
 # * *Reward* $r = 0.2\, v / v_{max}$ per step while stable, $r = -1$ when the vehicle
@@ -88,7 +94,7 @@ QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
 
 print("REVO+A authority k =", EnvConfig().revo_a_authority)
 for method in ("revo", "revo+a", "revo+f"):
-    env = make_env(method)
+    env = make_env(method, observe_roll=True)  # as in the shipped run
     print(f"{method:7s} observation {env.observation_space.shape}, action {env.action_space}")
 env = make_env("revo+a")
 obs, info = env.reset(seed=0)
@@ -104,9 +110,10 @@ print("tau_VOD at the start:", info["tau_vod"])
 #
 # Read the two together. A speed point is only worth something if its failure rate
 # stays near VOD's line: where most episodes fail, the speed is that of the few that
-# survived (drawn **hollow**: REVO+F reads 0.98 at 5,000 updates while failing on 63 %
-# of the paths, REVO's 0.15 there is one seed's few survivors), and where every episode
-# failed there is no speed at all (an **x** on the bottom axis; none in this run). REVO+A starts at 1 with VOD's failure rate (its actor
+# survived (drawn **hollow**: REVO+F reads 0.98 at 5,000 updates while failing on 77 %
+# of the paths, REVO's 0.85 there is the one survivor of one seed), and where every
+# episode of every seed failed there is no speed at all (an **x** on the bottom axis;
+# none in this run). REVO+A starts at 1 with VOD's failure rate (its actor
 # starts near 0, so it *is* VOD); REVO and REVO+F start from a random actor and first
 # have to learn to drive at all.
 
@@ -126,10 +133,10 @@ fig5.axes[0].set_ylim(0.85, 1.1)  # the interesting part; REVO and REVO+F start 
 plt.show()
 
 # %% [markdown]
-# (Fig. 5 is cut at 0.85: REVO and REVO+F start near 0 and climb through the cut by
-# 20,000 updates. One REVO+F seed fails on every path from 5k to 50k, so there its
-# mean is over the other four seeds, and on most paths until 80k: the dip and the wide
-# bars from 55k are its few survivors. Fig. 6 shows it.)
+# (Fig. 5 is cut at 0.85: REVO and REVO+F start near 0. REVO's hollow points at 5k and
+# 10k are a few survivors; it reaches VOD's failure rate by 30,000 updates and VOD's
+# speed by about 55,000. Fig. 6 shows the failures: REVO+A and REVO+F end at 3-5 % on
+# these 100 paths, REVO at 0 %.)
 #
 # **Best checkpoints on 1000 new episodes.** The paper's rule picks, per method, the
 # fastest checkpoint over all seeds that fails on at most 1 % of the 100 paths, and
@@ -156,22 +163,23 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 # | the paper's finding | here |
 # |---|---|
 # | REVO+A is as good as VOD from the start | **reproduced**: 1.000 at 0 updates; its median over seeds stays $\ge$ 0.99 at every checkpoint, its median failure rate $\le$ 5 % |
-# | REVO needs ~40k updates to reach VOD | **in part**: REVO is at VOD's failure rate by 40k, but at 0.95-0.98 of its speed until 65k and at 0.99-1.00 from 75k (mean over seeds) |
+# | REVO needs ~40k updates to reach VOD | **roughly**: REVO is at VOD's failure rate by 30k, at 0.98 of its speed at 40k and at 1.00 by 50-55k (mean over seeds) |
 # | REVO+F imitates VOD on a single path (Fig. 8) | **reproduced** (section 5 below) |
 # | VOD scaled up by 5-20 % fails more and more (Fig. 7) | **reproduced**, steeper than the paper's (lesson 2) |
-# | the learners end ~10 % faster than VOD with < 1 % failures | **in part**: about 4 %, not 10 %: REVO+A 1.042x at 0.2 % failures, REVO+F 1.023x at 0.3 % (VOD 0.9 %); REVO 1.043x but at 1.1 % |
+# | the learners end ~10 % faster than VOD with < 1 % failures | **mostly**: 5-8 % faster, at fewer failures than VOD: REVO+A 1.075x at 0.4 %, REVO 1.064x at 0.0 %, REVO+F 1.054x at 0.2 % (VOD 0.9 %) |
 #
-# Why not the paper's 10 %? revo_lite's simulator leaves less room: a policy that sees
-# only what the agent sees reaches about 1.065-1.10x VOD at VOD's failure rate
-# (docs/results.md, section 4.1), so REVO+A captures a bit more than half of it. And the
-# paper's reward does not ask for < 1 % failures: a penalty of $-1$ plus the lost rest
-# of an episode costs less than what 2-3 % more speed earns over many episodes, so the
-# return prefers policies that fail on 2-4 % of the paths. Without n-step returns (the
-# `gamma95_avg` run, also shipped: `experiments.shipped_results("gamma95_avg")`) the
-# learners drift there at the end of training, with mean failures of 3-16 % at 90,000
-# updates; with them they stay near VOD's rate (Fig. 6), and the best-checkpoint rule
-# keeps the picks safe. docs/results.md, section 4, has every remedy that was tried, with
-# its numbers.
+# Why not quite the paper's 10 %? revo_lite's simulator leaves less room: a policy that
+# sees only the paper's state reaches about 1.065x VOD at VOD's failure rate
+# (docs/results.md, section 4.1); with the roll state a learner goes past that, and
+# checkpoints at 1.08x exist, but at 10-15 % failures. The paper's reward does not ask
+# for < 1 % failures: a penalty of $-1$ plus the lost rest of an episode costs less than
+# what 2-3 % more speed earns over many episodes, so the return prefers policies that
+# fail on a few per cent of the paths; the learners drift there late in training (Fig. 6),
+# and the best-checkpoint rule keeps the picks safe. What got the learners this far, one
+# change at a time with 3 seeds each: a shorter discount (0.95), an averaged evaluation
+# actor, 3-step returns, and the roll state; docs/results.md, section 4, has every remedy
+# that was tried, including those that did not help. (The earlier runs, without the roll
+# state, are shipped too: `experiments.shipped_results("gamma95_avg_n3")` reached 1.042x.)
 #
 # (The `paper` preset, Lillicrap's DDPG settings, is not the way to "the real numbers":
 # with them the actor saturates at full throttle or brake within a few thousand updates
@@ -189,17 +197,18 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 # the speed at which it cruises on every straight (the flat red stretches below). A
 # learner that has seen many paths "knows" the road rarely ends: the random paths'
 # curvature can only grow at 0.002 1/m$^2$, so a curve beyond the look-ahead comes into
-# view in time to brake. So on straights it holds more speed than VOD, and in curves it
-# drives much like VOD, whose limit there comes from the roll model.
+# view in time to brake. So on straights it holds more speed than VOD. In curves VOD
+# plans at one flat margin below the roll limit (lesson 2); the learner, which sees the
+# roll, finds where that margin is wider than needed, and gains there too.
 #
 # Below: the shipped REVO+A (`revo_lite.pretrained("revo+a")`, the rule's pick of this
 # run) and VOD on the first evaluation path (the paper's Fig. 4), then both on new paths,
 # with every step grouped by the curvature under the vehicle. Read the bars with the
 # cruise-speed cap in mind: on straights VOD is held at 16.4 m/s by its look-ahead, and
-# that is where the learner gains most; in curves VOD plans at its margin below the roll
-# limit, and what REVO+A gains there (a few per cent, varying with the path set) comes
-# from braking later into them and carrying more speed through, as in Fig. 4 at about
-# 220 m. Most of the distance is driven on straights and gentle curves.
+# that is where the learner gains most (about 10 %); in curves it gains less, and the
+# gain varies from path set to path set (the bars' brackets), by braking later into them and
+# carrying more speed through, as in Fig. 4 at about 220 m. Most of the distance is driven
+# on straights and gentle curves.
 
 # %%
 trained = revo_lite.pretrained("revo+a")
@@ -315,7 +324,7 @@ HTML(anim.to_jshtml(default_mode="once"))
 # %% [markdown]
 # ## 7. Run it yourself: the protocol's calls
 #
-# `revo-lite reproduce --preset gamma95_avg_n3 --jobs 2` is `experiments.reproduce(out, cfg)`,
+# `revo-lite reproduce --preset gamma95_avg_n3_roll --jobs 2` is `experiments.reproduce(out, cfg)`,
 # and it runs, each step writing its files into the run directory `out`:
 #
 # 1. `vod_baseline`: VOD on the fixed evaluation paths (`eval_paths(cfg)`);
@@ -333,7 +342,7 @@ HTML(anim.to_jshtml(default_mode="once"))
 
 # %%
 small = replace(
-    experiments.ExperimentConfig.gamma95_avg_n3(),
+    experiments.ExperimentConfig.gamma95_avg_n3_roll(),
     methods=("revo+a",),
     seeds=(0,),
     updates=400 if QUICK else 5000,
@@ -356,9 +365,9 @@ for row in rows:
 #   (REVO+A: $\tau_{VOD} + k\mu$) or in the observation (REVO+F).
 # * Prior knowledge in the action makes learning safe: REVO+A is VOD at update 0 and
 #   never far below it; REVO and REVO+F must first learn to drive.
-# * The learners beat VOD's speed by about 4 %, mostly on straights where VOD must be
-#   able to stop within its look-ahead; REVO+A and REVO+F do so at fewer failures than
-#   VOD. The paper's 10 % is not reproduced here.
+# * The learners beat VOD's speed by 5-8 %, mostly on straights where VOD must be able to
+#   stop within its look-ahead, at fewer failures than VOD. The paper's ~10 % is not quite
+#   reached here.
 # * A speed curve means nothing without its failure curve: survivors-only speeds and
 #   all-failed checkpoints are marked in Fig. 5.
 #
@@ -370,6 +379,9 @@ for row in rows:
 # 3. A checkpoint drives 1.06x VOD and fails on 3 % of the paths. Does the paper's reward
 #    prefer it to VOD? (Compare the lost return of a failure with 6 % more speed.)
 # 4. Why is REVO+F's speed at 5,000 updates (0.98) not evidence that it drives well?
+# 5. The roll state is not part of the paper's $s$. Why can a critic that sees it learn
+#    "brake now" after an S-bend, when one that does not can only learn "brake in every
+#    state that looks like this"?
 #
 # **Further reading.** Hartmann, Shiller, Azaria, *Deep Reinforcement Learning for Time
 # Optimal Velocity Control using Prior Knowledge* (the paper, `../shared/paper`);

@@ -91,7 +91,7 @@ def test_lesson_4_reads_the_shipped_full_run_and_animates_the_learner_and_vod():
     stdout = "".join(o.text for o in outputs(nb) if o.get("name") == "stdout")
     # the shipped run's rule pick of REVO+A, from its metrics and final.json
     assert "seeds (0, 1, 2, 3, 4), 90000 updates" in stdout
-    assert "revo+a        seed 2, 70k" in stdout
+    assert "revo+a        seed 3, 65k" in stdout
     for method in ("revo", "revo+a", "revo+f"):  # every metrics.csv is there
         assert f"{method}: 5 seeds x 19 checkpoints" in stdout
     html = [o["data"]["text/html"] for o in outputs(nb) if "text/html" in o.get("data", {})]
