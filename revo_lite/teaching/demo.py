@@ -15,8 +15,8 @@
    about two-thirds the initial one: part of the calm is the average's lag.) With the quick
    preset's own learner (no n-step returns, no averaged actor) the same 2,000 updates
    swing down to 0.3x with 60 % failures at 1,500 updates (measured 2026-12-15).
-3. The REVO+A policy shipped with the package (`revo_lite.experiments.shipped`: 70,000
-   updates of the ``gamma95_avg_n3`` preset) against VOD on 50 fresh random paths, the
+3. The REVO+A policy shipped with the package (`revo_lite.experiments.shipped`: 65,000
+   updates of the ``gamma95_avg_n3_roll`` preset) against VOD on 50 fresh random paths, the
    speed ratio and failure rates printed, and ``fig4_shipped.png``: VOD's and the trained
    REVO+A's velocity along the first of those paths (the paper's Fig. 4).
 
@@ -115,7 +115,7 @@ def shipped_demo(out: FsPath, n_paths: int = 50) -> list[FsPath]:
     from revo_lite.experiments.shipped import pretrained
 
     policy = pretrained("revo+a")
-    cfg = policy.env_config  # the environment it was trained on (REVO+A's authority k)
+    cfg = policy.env_config  # the environment it was trained on (authority k, roll state)
     paths = evaluation_paths(n_paths, FRESH_PATHS_SEED, cfg)
     vod = summarise(evaluate(None, "vod", paths, cfg))
     revo_a = summarise(evaluate(policy, "revo+a", paths, cfg), vod["avg_speed"])
