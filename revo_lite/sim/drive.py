@@ -39,6 +39,7 @@ import numpy as np
 from revo_lite.sim.params import VehicleParams
 from revo_lite.sim.paths import Path, arc_length, interpolate_along, project, to_vehicle_frame
 from revo_lite.sim.pursuit import PursuitConfig, pure_pursuit_steer, rear_axle
+from revo_lite.sim.single import SingleVehicle, step_single
 from revo_lite.sim.vehicle import FAILURES, Vehicle
 
 # Path points searched around the previous closest segment in each internal step (from 4
@@ -82,7 +83,12 @@ def stack_paths(
 
 
 class DrivingSim:
-    """N vehicles on N paths. `step(tau)` advances one control step of `control_dt`."""
+    """N vehicles on N paths. `step(tau)` advances one control step of `control_dt`.
+
+    One vehicle with the analytic roll engine is stepped on Python floats
+    (`revo_lite.sim.single`, the same equations, ~6x faster for N = 1); `scalar=False`
+    keeps it on the batch-first code.
+    """
 
     def __init__(
         self,
@@ -92,6 +98,7 @@ class DrivingSim:
         internal_dt: float = 0.02,
         control_dt: float = 0.2,
         pursuit: PursuitConfig | None = None,
+        scalar: bool = True,
     ) -> None:
         if not paths:
             raise ValueError("DrivingSim needs at least one path")
@@ -101,6 +108,8 @@ class DrivingSim:
         self.control_dt = control_dt
         self.pursuit = pursuit or PursuitConfig()
         self.vehicle = Vehicle(self.params, self.n, roll_engine, internal_dt)
+        one_analytic = self.n == 1 and roll_engine == "analytic"
+        self._single = SingleVehicle(self.vehicle) if scalar and one_analytic else None
         self.set_paths(paths)
 
     def set_paths(self, paths: list[Path], rows: np.ndarray | None = None) -> None:
@@ -108,6 +117,7 @@ class DrivingSim:
         each; the other rows keep theirs. Call `reset` (with the same rows) afterwards."""
         # Extended beyond each end (module docstring): two control steps at v_max.
         extension = 2.0 * self.params.v_max_mps * self.control_dt
+        self._path_lists = None  # the scalar form's copy of the path, rebuilt when needed
         if rows is None:
             if len(paths) != self.n:
                 raise ValueError(f"expected {self.n} paths, got {len(paths)}")
@@ -204,6 +214,17 @@ class DrivingSim:
         tau = np.broadcast_to(np.asarray(tau, float), (self.n,))
         if not np.all(np.isfinite(tau)):
             raise ValueError("tau contains NaN or inf")
+        if self._single is not None:  # one vehicle: the same loop on floats
+            new_failure = step_single(self, float(tau[0]), PROJECTION_WINDOW)
+        else:
+            new_failure = self._substeps(tau)
+        self.reached_end |= (self.progress >= self.path_length) & (self.failure == "")
+        self.distance = self.progress - self._start_progress
+        self.vehicle_time += self.control_dt
+        return new_failure
+
+    def _substeps(self, tau: np.ndarray) -> np.ndarray:
+        """The internal steps of one control step (batch form); the new failures' names."""
         new_failure = np.full(self.n, "", dtype=object)
         still_open = ~self.reached_end  # vehicles whose failures still count
         for _ in range(self.substeps):
@@ -218,9 +239,6 @@ class DrivingSim:
                 hit = flags[name] & (self.failure == "") & still_open
                 self.failure[hit] = name
                 new_failure[hit] = name
-        self.reached_end |= (self.progress >= self.path_length) & (self.failure == "")
-        self.distance = self.progress - self._start_progress
-        self.vehicle_time += self.control_dt
         return new_failure
 
     # ------------------------------------------------------------------
