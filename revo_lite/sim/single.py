@@ -65,7 +65,8 @@ class PathLists:
         for i in range(start, min(start + window, n_pts - 1)):
             rx, ry = qx - self.x[i], qy - self.y[i]
             sx, sy = self.dx[i], self.dy[i]
-            t = clip((rx * sx + ry * sy) / self.len2[i], 0.0, 1.0)
+            t = (rx * sx + ry * sy) / self.len2[i]
+            t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t  # clip(t, 0, 1), inlined: hot loop
             dx, dy = rx - t * sx, ry - t * sy
             d2 = dx * dx + dy * dy
             if d2 < best_d2:
