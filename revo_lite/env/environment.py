@@ -170,11 +170,12 @@ def observe(
     the vector environment and the batched evaluation."""
     points = sim.lookahead(config.horizon_points, config.horizon_spacing_m, rows)
     vx = sim.vehicle.vx if rows is None else sim.vehicle.vx[rows]
-    speed = vx / config.params.v_max_mps
+    # Clipped to the bounds of `observation_space` (not read off a new Box: building one
+    # every step cost ~35 us, a tenth of a single env step).
+    speed = np.clip(vx / config.params.v_max_mps, 0.0, 1.0)
     scaled = points.reshape(len(points), -1) / config.horizon_length_m
-    obs = np.concatenate([speed[:, None], scaled], axis=1)
-    space = observation_space(config)
-    return np.clip(obs, space.low, space.high).astype(np.float32), points
+    scaled = np.clip(scaled, -OBS_POINT_BOUND, OBS_POINT_BOUND)
+    return np.concatenate([speed[:, None], scaled], axis=1).astype(np.float32), points
 
 
 def reward(speed: np.ndarray, failed: np.ndarray, config: EnvConfig) -> np.ndarray:
