@@ -1,9 +1,10 @@
 """One single-vehicle env step against two paper-preset updates, before and after a change.
 
-    python benchmarks/bench_single_step.py [--before main] [--rounds 3] [--out FILE]
+    python benchmarks/bench_single_step.py [--before 65ee04f] [--rounds 3] [--out FILE]
 
-The code at git revision `--before` (exported with `git archive` into a temporary
-directory) and the working tree are timed alternately, each in a fresh child process of
+The code at git revision `--before` (default 65ee04f, the last commit before the scalar
+single-vehicle step of `revo_lite.sim.single`; exported with `git archive` into a
+temporary directory) and the working tree are timed alternately, each in a fresh child process of
 this script (`--child`), `--rounds` times; the table gives medians. Each child measures,
 with one torch thread:
 
@@ -42,10 +43,9 @@ def child() -> dict[str, float]:
     """The measurements of one child process (imports the revo_lite on its path)."""
     import numpy as np
     import torch
+    from bench_training_overhead import bare_updates  # (this directory is on sys.path)
 
     from revo_lite import experiments
-    from revo_lite.ddpg import DDPG
-    from revo_lite.ddpg.parts import Batch
     from revo_lite.env.methods import make_env
     from revo_lite.sim.drive import DrivingSim
     from revo_lite.sim.paths import random_path
@@ -64,25 +64,9 @@ def child() -> dict[str, float]:
             if terminated or truncated:
                 env.reset()
         out[f"env_step_ms {method}"] = (clock() - t0) / ENV_STEPS * 1e3
+    # (bench_training_overhead's bare updates: the paper preset on a fixed random minibatch)
     cfg = experiments.ExperimentConfig.paper()
-    env = make_env("revo+a", cfg.env)
-    agent = DDPG.from_env(env, cfg.ddpg, seed=0)
-    n, d = cfg.ddpg.batch_size, env.observation_space.shape[0]
-    rng = np.random.default_rng(0)
-    f32 = np.float32
-    batch = Batch(
-        rng.uniform(-1, 1, (n, d)).astype(f32),
-        rng.uniform(-1, 1, (n, 1)).astype(f32),
-        rng.normal(size=n).astype(f32),
-        rng.uniform(-1, 1, (n, d)).astype(f32),
-        np.zeros(n, f32),
-    )
-    for _ in range(10):  # warm-up: allocator, Adam state
-        agent.update_from_batch(batch)
-    t0 = clock()
-    for _ in range(UPDATES):
-        agent.update_from_batch(batch)
-    out["two_updates_ms"] = 2 * (clock() - t0) / UPDATES * 1e3
+    out["two_updates_ms"] = 2 * bare_updates(cfg, "revo+a", UPDATES, clock) / UPDATES * 1e3
     for n_vehicles, steps in ((1, 100), (100, 10)):
         rng = np.random.default_rng(0)
         sim = DrivingSim([random_path(rng) for _ in range(n_vehicles)])
@@ -114,7 +98,7 @@ def run_child(code_root: Path) -> dict[str, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--before", default="main", help="git revision to compare against")
+    parser.add_argument("--before", default="65ee04f", help="git revision to compare against")
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--out", type=Path, help="also write the table to this file")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)

@@ -56,8 +56,10 @@ class Timed:
         self.function = function
 
 
-def bare_updates(cfg: experiments.ExperimentConfig, method: str, updates: int) -> float:
-    """Seconds for `updates` updates on a fixed random minibatch."""
+def bare_updates(
+    cfg: experiments.ExperimentConfig, method: str, updates: int, clock=time.perf_counter
+) -> float:
+    """Seconds (of `clock`) for `updates` updates on a fixed random minibatch."""
     env = make_env(method, cfg.env)
     agent = DDPG.from_env(env, cfg.ddpg, seed=0)
     rng = np.random.default_rng(0)
@@ -70,10 +72,10 @@ def bare_updates(cfg: experiments.ExperimentConfig, method: str, updates: int) -
         rng.uniform(-1, 1, (n, d)).astype(f32),
         np.zeros(n, f32),
     )
-    t0 = time.perf_counter()
+    t0 = clock()
     for _ in range(updates):
         agent.update_from_batch(batch)
-    return time.perf_counter() - t0
+    return clock() - t0
 
 
 def training_run(cfg: experiments.ExperimentConfig, method: str) -> dict[str, float]:
