@@ -31,7 +31,12 @@ from bisect import bisect_right
 import numpy as np
 
 from revo_lite.sim.params import G, VehicleParams
-from revo_lite.sim.vehicle import DYNAMIC_ABOVE_MPS, FAILURES, KINEMATIC_BELOW_MPS
+from revo_lite.sim.vehicle import (
+    DYNAMIC_ABOVE_MPS,
+    FAILURES,
+    KINEMATIC_BELOW_MPS,
+    implicit_matrix,
+)
 
 
 def clip(value: float, low: float, high: float) -> float:
@@ -169,7 +174,8 @@ class SingleVehicle:
         # The linearly implicit trapezoidal step, (I - dt/2 J) d = dt f, by Cramer's rule.
         f_vy = sum_fy / p.mass_kg - vx0 * r0
         f_r = yaw_moment / p.yaw_inertia_kgm2
-        m11, m12, m21, m22 = self.implicit_matrix(cd, 0.5 * dt)
+        inv_v = 1.0 / max(vx0, 1e-3)
+        m11, m12, m21, m22 = implicit_matrix(p, self.axle_stiffness, vx0, inv_v, cd, 0.5 * dt)
         scale = dt / (m11 * m22 - m12 * m21)
         vy = vy0 + scale * (m22 * f_vy - m12 * f_r)
         r = r0 + scale * (m11 * f_r - m21 * f_vy)
@@ -190,22 +196,6 @@ class SingleVehicle:
         self.ay = ay
         self.roll_step(ay)
         self.update_loads()
-
-    def implicit_matrix(self, cos_steer: float, h: float) -> tuple[float, ...]:
-        """`Vehicle._implicit_matrix`: the entries of I - h J."""
-        p = self.params
-        cf_s, cr_s = self.axle_stiffness
-        inv_v = 1.0 / max(self.vx, 1e-3)
-        cf = (cf_s * cos_steer) * inv_v
-        cr = cr_s * inv_v
-        a, b, hm, hi = p.cg_to_front_m, p.cg_to_rear_m, h / p.mass_kg, h / p.yaw_inertia_kgm2
-        moment = a * cf - b * cr
-        return (
-            1.0 + hm * (cf + cr),
-            hm * moment + h * self.vx,
-            hi * moment,
-            1.0 + hi * (a * a * cf + b * b * cr),
-        )
 
     def roll_step(self, ay: float) -> None:
         """`AnalyticRoll.step`: the exact zero-order-hold step of the roll equation."""

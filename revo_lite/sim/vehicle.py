@@ -252,7 +252,10 @@ class Vehicle:
         # vehicle by Cramer's rule, J the linear bicycle's state matrix at the current v_x.
         f_vy = sum_fy / p.mass_kg - self.vx * self.yaw_rate
         f_r = yaw_moment / p.yaw_inertia_kgm2
-        m11, m12, m21, m22 = self._implicit_matrix(cd[:, 0], 0.5 * dt)
+        inv_v = 1.0 / np.maximum(self.vx, 1e-3)
+        m11, m12, m21, m22 = implicit_matrix(
+            p, self._axle_stiffness, self.vx, inv_v, cd[:, 0], 0.5 * dt
+        )
         scale = dt / (m11 * m22 - m12 * m21)  # dt / det, Cramer's rule
         vy = self.vy + scale * (m22 * f_vy - m12 * f_r)
         r = self.yaw_rate + scale * (m11 * f_r - m21 * f_vy)
@@ -283,30 +286,6 @@ class Vehicle:
         self.roll_engine.step(self.ay, dt)
         self._update_loads()
 
-    def _implicit_matrix(self, cos_steer: np.ndarray, h: float) -> tuple[np.ndarray, ...]:
-        """Entries (N,) of I - h J, J = d(v_y', r')/d(v_y, r) of the linear bicycle.
-
-        With axle stiffnesses C_f cos(delta), C_r and s = 1 / v_x (Rajamani 2012, sec. 2.3):
-        J = [[-(C_f + C_r) s / m,            -(a C_f - b C_r) s / m - v_x],
-             [-(a C_f - b C_r) s / I_z,      -(a^2 C_f + b^2 C_r) s / I_z]].
-        The stiffness is the fixed linear one also on the friction circle, where the true
-        derivative is smaller: the step is then a W-method (approximate Jacobian), first
-        order, and more damped than the explicit Euler step it replaces.
-        """
-        p = self.params
-        cf_s, cr_s = self._axle_stiffness
-        inv_v = 1.0 / np.maximum(self.vx, 1e-3)
-        cf = (cf_s * cos_steer) * inv_v  # C_f s
-        cr = cr_s * inv_v  # C_r s
-        a, b, hm, hi = p.cg_to_front_m, p.cg_to_rear_m, h / p.mass_kg, h / p.yaw_inertia_kgm2
-        moment = a * cf - b * cr
-        return (
-            1.0 + hm * (cf + cr),
-            hm * moment + h * self.vx,
-            hi * moment,
-            1.0 + hi * (a * a * cf + b * b * cr),
-        )
-
     # ------------------------------------------------------------------
     def failures(self) -> dict[str, np.ndarray]:
         """Instability flags (N,) that do not need the path: roll, lift_off, slide."""
@@ -320,6 +299,31 @@ class Vehicle:
             "lift_off": np.min(self.loads, axis=1) <= 0.0,
             "slide": sliding.any(axis=1),
         }
+
+
+def implicit_matrix(params: VehicleParams, axle_stiffness, vx, inv_v, cos_steer, h: float):
+    """Entries of I - h J, J = d(v_y', r')/d(v_y, r) of the linear bicycle, for arrays (N,)
+    or floats alike (arithmetic only: `revo_lite.sim.single` calls it on floats).
+
+    With axle stiffnesses C_f cos(delta), C_r and s = 1 / v_x (Rajamani 2012, sec. 2.3):
+    J = [[-(C_f + C_r) s / m,            -(a C_f - b C_r) s / m - v_x],
+         [-(a C_f - b C_r) s / I_z,      -(a^2 C_f + b^2 C_r) s / I_z]],
+    `inv_v` = 1 / max(v_x, 1e-3). The stiffness is the fixed linear one also on the friction
+    circle, where the true derivative is smaller: the step is then a W-method (approximate
+    Jacobian), first order, and more damped than the explicit Euler step it replaces.
+    """
+    p = params
+    cf_s, cr_s = axle_stiffness
+    cf = (cf_s * cos_steer) * inv_v  # C_f s
+    cr = cr_s * inv_v  # C_r s
+    a, b, hm, hi = p.cg_to_front_m, p.cg_to_rear_m, h / p.mass_kg, h / p.yaw_inertia_kgm2
+    moment = a * cf - b * cr
+    return (
+        1.0 + hm * (cf + cr),
+        hm * moment + h * vx,
+        hi * moment,
+        1.0 + hi * (a * a * cf + b * b * cr),
+    )
 
 
 def low_speed_weight(vx: np.ndarray) -> np.ndarray:
