@@ -67,7 +67,7 @@ def child() -> dict[str, float]:
     # (bench_training_overhead's bare updates: the paper preset on a fixed random minibatch)
     cfg = experiments.ExperimentConfig.paper()
     out["two_updates_ms"] = 2 * bare_updates(cfg, "revo+a", UPDATES, clock) / UPDATES * 1e3
-    for n_vehicles, steps in ((1, 100), (100, 10)):
+    for n_vehicles, steps in ((1, 100), (100, 30)):
         rng = np.random.default_rng(0)
         sim = DrivingSim([random_path(rng) for _ in range(n_vehicles)])
         sim.reset(speed=8.0)
