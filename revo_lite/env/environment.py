@@ -191,17 +191,18 @@ def observe(
     the vector environment and the batched evaluation."""
     points = sim.lookahead(config.horizon_points, config.horizon_spacing_m, rows)
     vx = sim.vehicle.vx if rows is None else sim.vehicle.vx[rows]
-    speed = vx / config.params.v_max_mps
-    scaled = points.reshape(len(points), -1) / config.horizon_length_m
-    columns = [speed[:, None], scaled]
+    # Clipped to the bounds of `observation_space` (not read off a new Box: building one
+    # every step cost ~35 us, a tenth of a single env step).
+    speed = np.clip(vx / config.params.v_max_mps, 0.0, 1.0)
+    parts = [points.reshape(len(points), -1) / config.horizon_length_m]
     if config.observe_roll:
         roll = sim.vehicle.roll if rows is None else sim.vehicle.roll[rows]
         rate = sim.vehicle.roll_rate if rows is None else sim.vehicle.roll_rate[rows]
         limit = config.params.alpha_max_rad
-        columns += [roll[:, None] / limit, rate[:, None] * config.control_dt_s / limit]
-    obs = np.concatenate(columns, axis=1)
-    space = observation_space(config)
-    return np.clip(obs, space.low, space.high).astype(np.float32), points
+        parts += [roll[:, None] / limit, rate[:, None] * config.control_dt_s / limit]
+    # Everything after the speed is bounded by +-OBS_POINT_BOUND (points and roll alike).
+    rest = np.clip(np.concatenate(parts, axis=1), -OBS_POINT_BOUND, OBS_POINT_BOUND)
+    return np.concatenate([speed[:, None], rest], axis=1).astype(np.float32), points
 
 
 def reward(speed: np.ndarray, failed: np.ndarray, config: EnvConfig) -> np.ndarray:
