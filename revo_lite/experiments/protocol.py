@@ -197,7 +197,10 @@ class ExperimentConfig:
 
         Measured (REVO+A, 3 seeds, 300 held-out paths; docs/results.md section 4.8): best
         checkpoints 0.989-1.055x VOD (median 1.049x) at 0.7-1.7 % failures (median 0.7 %),
-        against 0.993-1.042x (median 1.000x) without the roll features.
+        against 0.993-1.042x (median 1.000x) without the roll features. The full protocol
+        (5 seeds, `reproduce --jobs 2`, 1 h 08 min): best checkpoints on 1000 new episodes
+        REVO+A 1.075x at 0.4 %, REVO 1.064x at 0.0 %, REVO+F 1.054x at 0.2 % (VOD 0.9 %);
+        the same on a fresh set. The paper's state has no roll: this is revo_lite's option.
         """
         base = cls.gamma95_avg_n3()
         return replace(base, preset="gamma95_avg_n3_roll", env=replace(base.env, observe_roll=True))
