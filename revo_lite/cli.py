@@ -1,11 +1,13 @@
-"""The `revo-lite` command: demo, train, evaluate, reproduce, report.
+"""The `revo-lite` command: demo, train, evaluate, reproduce, sweep, report.
 
 Bad input prints one line on stderr and exits with code 2, never a traceback: a bad
 option (unknown method, negative updates, a seed out of range), an unusable folder (a
 file, read-only, used by another revo-lite process, holding another configuration), or a
 damaged file of a run directory (revo_lite.core.files raises `RunFileError`, naming the file
 and what to do). Options are all checked before anything is written, so a corrected
-command can simply be run again.
+command can simply be run again. A run of `reproduce` or `sweep` some of whose jobs
+failed (a worker died, ...) exits with code 1 after the others finished, with one line
+naming the failed ones; `--resume` continues.
 """
 
 from __future__ import annotations
@@ -108,19 +110,43 @@ def build_parser() -> argparse.ArgumentParser:
         default="quick",
         help="quick (minutes); paper or a gamma95* preset (hours, docs/results.md); default quick",
     )
-    rp.add_argument(
-        "--jobs",
-        type=positive_int,
-        default=os.cpu_count() or 1,
-        help="parallel worker processes (default: number of cores)",
-    )
     rp.add_argument("--out", required=True, help="output directory, e.g. runs/NAME")
-    rp.add_argument("--resume", action="store_true", help="continue an interrupted run")
-    rp.add_argument("--quiet", action="store_true", help="no progress bars")
+    add_backend_options(rp)
+
+    sw = sub.add_parser(
+        "sweep", help="settings x methods x seeds from a JSON (or YAML) file, and their table"
+    )
+    sw.add_argument("file", help="the sweep file (see revo_lite.experiments.sweep)")
+    sw.add_argument("--out", required=True, help="output directory, e.g. runs/NAME")
+    add_backend_options(sw)
 
     rep = sub.add_parser("report", help="figures and summary.md from saved results (no training)")
     rep.add_argument("run", help="a run directory")
     return parser
+
+
+def add_backend_options(parser: argparse.ArgumentParser) -> None:
+    """--backend, --jobs, --address, --resume, --quiet of `reproduce` and `sweep`."""
+    parser.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="where the training runs go: local worker processes (default) or Ray tasks "
+        '(needs pip install "revo-lite[ray]")',
+    )
+    parser.add_argument(
+        "--jobs",
+        type=positive_int,
+        help="parallel worker processes, or the CPUs of the Ray instance started here "
+        "(default: number of cores)",
+    )
+    parser.add_argument(
+        "--address",
+        help="with --backend ray: a running Ray cluster (auto, HOST:PORT or ray://HOST:PORT; "
+        "default: start a Ray instance on this machine)",
+    )
+    parser.add_argument("--resume", action="store_true", help="continue an interrupted run")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
 def cmd_demo(args) -> None:
@@ -220,16 +246,26 @@ def cmd_evaluate(args) -> None:
 
 
 def cmd_reproduce(args) -> None:
-    from revo_lite.experiments import ExperimentConfig, reproduce
+    from revo_lite.experiments import ExperimentConfig, make_backend, reproduce
 
+    backend = make_backend(args.backend, args.jobs, args.address)
     out = reproduce(
         Path(args.out),
         ExperimentConfig.preset_named(args.preset),
-        args.jobs,
-        args.resume,
+        resume=args.resume,
         progress=not args.quiet,
+        backend=backend,
     )
     print(f"figures in {out / 'figures'}, summary written to {out / 'summary.md'}")
+
+
+def cmd_sweep(args) -> None:
+    from revo_lite.experiments import load_sweep, make_backend, sweep
+
+    spec = load_sweep(Path(args.file))
+    backend = make_backend(args.backend, args.jobs, args.address)
+    out = sweep(Path(args.out), spec, backend, args.resume, progress=not args.quiet)
+    print(f"table written to {out / 'summary.md'}, figure to {out / 'figures' / 'sweep.png'}")
 
 
 def cmd_report(args) -> None:
@@ -245,24 +281,29 @@ COMMANDS = {
     "train": cmd_train,
     "evaluate": cmd_evaluate,
     "reproduce": cmd_reproduce,
+    "sweep": cmd_sweep,
     "report": cmd_report,
 }
 
 
-def error(command: str, message: str) -> int:
-    """Print the one-line error (a message from a library may hold newlines); exit code 2."""
+def error(command: str, message: str, code: int = 2) -> int:
+    """Print the one-line error (a message from a library may hold newlines); exit `code`."""
     print(f"revo-lite {command}: error: {' '.join(message.split())}", file=sys.stderr)
-    return 2
+    return code
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if getattr(args, "quiet", False):
         os.environ["TQDM_DISABLE"] = "1"
+    from revo_lite.experiments.backends import JobsFailed, MissingExtraError
+
     try:
         COMMANDS[args.command](args)
-    except ValueError as exc:  # every check of the input, RunFileError included
-        return error(args.command, str(exc))
+    except (ValueError, MissingExtraError) as exc:  # every check of the input, RunFileError
+        return error(args.command, str(exc))  # included, and an optional extra missing
+    except JobsFailed as exc:  # the other jobs finished: --resume does the rest
+        return error(args.command, str(exc), code=1)
     except OSError as exc:  # what the checks cannot foresee (a disk failing, ...)
         return error(args.command, f"{exc.filename or ''}: {exc.strerror or exc}")
     except KeyboardInterrupt:

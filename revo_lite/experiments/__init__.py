@@ -8,13 +8,28 @@ Read in this order:
 * `further`: the further experiments (Fig. 4, 7, 8 and the final t-test).
 * `rundir`: run directories - layout, locks, metrics.csv, checkpoints, the best-checkpoint
   rule.
+* `jobs`: the independent jobs (one training run each) that `reproduce` and `sweep`
+  hand out, and what a worker does with one.
+* `backends`: where jobs run - local worker processes, or Ray tasks on one machine or a
+  cluster (`run_jobs`: progress lines and failures, the same for both).
 * `runner`: `train_single` (`revo-lite train`) and `reproduce` (everything, in parallel).
+* `sweep`: settings x methods x seeds from a sweep file, and the table of their best
+  checkpoints (`revo-lite sweep`).
 * `report`, `plots`: figures and summary.md from the saved results.
 * `shipped`: the trained policies shipped with the package (`revo_lite.pretrained`) and
   the results of their full run (`shipped_results`).
 """
 
 from revo_lite.core.files import RunFileError, read_json, write_json
+from revo_lite.experiments.backends import (
+    BACKENDS,
+    JobsFailed,
+    LocalBackend,
+    MissingExtraError,
+    RayBackend,
+    make_backend,
+    run_jobs,
+)
 from revo_lite.experiments.batch_train import train_batched
 from revo_lite.experiments.further import (
     FixedPath,
@@ -25,6 +40,7 @@ from revo_lite.experiments.further import (
     single_path_vod,
     vod_factor_experiment,
 )
+from revo_lite.experiments.jobs import SinglePathJob, TrainJob, pending_train_jobs, run_job
 from revo_lite.experiments.protocol import (
     LEARNERS,
     SEED_MAX,
@@ -55,15 +71,24 @@ from revo_lite.experiments.rundir import (
 )
 from revo_lite.experiments.runner import open_run, reproduce, train_single
 from revo_lite.experiments.shipped import PretrainedPolicy, pretrained, shipped_results
+from revo_lite.experiments.sweep import SweepConfig, load_sweep, sweep, sweep_rows
 
 __all__ = [
+    "BACKENDS",
     "LEARNERS",
     "SEED_MAX",
     "SELECTION_RULES",
     "ExperimentConfig",
     "FixedPath",
+    "JobsFailed",
+    "LocalBackend",
+    "MissingExtraError",
     "PretrainedPolicy",
+    "RayBackend",
     "RunFileError",
+    "SinglePathJob",
+    "SweepConfig",
+    "TrainJob",
     "best_checkpoint",
     "best_checkpoints",
     "check_run_dir",
@@ -74,8 +99,11 @@ __all__ = [
     "load_checkpoint",
     "load_config",
     "load_policy",
+    "load_sweep",
+    "make_backend",
     "open_run",
     "open_run_dir",
+    "pending_train_jobs",
     "policy_fn",
     "prepare_dir",
     "pretrained",
@@ -83,6 +111,8 @@ __all__ = [
     "read_metrics",
     "reproduce",
     "run_dir",
+    "run_job",
+    "run_jobs",
     "run_lock",
     "save_checkpoint",
     "selection_bound",
@@ -90,6 +120,8 @@ __all__ = [
     "single_path_experiment",
     "single_path_vod",
     "summarise",
+    "sweep",
+    "sweep_rows",
     "train_batched",
     "train_run",
     "train_single",

@@ -327,3 +327,45 @@ def single_path_figure(data: dict, episodes):
     ]
     fig.legend(handles=handles, loc="outside upper center", ncol=len(handles), frameon=False)
     return fig
+
+
+def sweep_figure(rows: list[dict]):
+    """A sweep (`experiments.sweep.sweep_rows`): per setting, each method's best checkpoint
+    over all seeds (large marker) and each seed's own best (the bar: min to max), speed /
+    VOD's on the left; the failure rate of that best checkpoint and of the seeds' last
+    checkpoints (mean) on the right, with VOD's."""
+    settings = list(dict.fromkeys(r["setting"] for r in rows))
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    fig, (ax_v, ax_f) = plt.subplots(
+        1, 2, figsize=(max(8, 1.2 * len(settings) + 5), 4.5), constrained_layout=True
+    )
+    width = 0.8 / max(1, len(methods))
+    for j, method in enumerate(methods):
+        mine = {r["setting"]: r for r in rows if r["method"] == method}
+        x = np.array(
+            [i + (j - (len(methods) - 1) / 2) * width for i, s in enumerate(settings) if s in mine]
+        )
+        got = [mine[s] for s in settings if s in mine]
+        style = METHOD_STYLE.get(method, {})
+        best = np.array([r["best_norm_speed"] for r in got])
+        low = best - np.array([r["seed_best_min"] for r in got])
+        high = np.array([r["seed_best_max"] for r in got]) - best
+        color = style.get("color")
+        yerr = np.clip([low, high], 0, None)
+        ax_v.errorbar(x, best, yerr=yerr, fmt="o", ms=8, capsize=3, color=color, label=method)
+        best_fail = [100 * r["best_failure_rate"] for r in got]
+        ax_f.plot(x, best_fail, "o", ms=8, color=color, label=f"{method} best")
+        last_fail = [100 * r["last_failure_rate"] for r in got]
+        ax_f.plot(x, last_fail, "x", ms=8, color=color, label=f"{method} last (mean)")
+    vod = [100 * r["vod_failure_rate"] for r in rows if r["method"] == methods[0]] if rows else []
+    ax_f.plot(range(len(vod)), vod, "_", ms=20, mew=2, color="k", label="VOD")
+    ax_v.axhline(1.0, color="k", ls="--", lw=1, label="VOD")
+    for ax in (ax_v, ax_f):
+        ax.set_xticks(range(len(settings)), settings, rotation=20, ha="right", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    ax_v.set_ylabel("best checkpoint: average velocity / VOD's")
+    ax_f.set_ylabel("failure rate [%]")
+    ax_v.set_title("speed (bar: each seed's best, min to max)", fontsize=10)
+    ax_f.set_title("failures (o: best checkpoint, x: last checkpoints)", fontsize=10)
+    return fig

@@ -1,30 +1,30 @@
 """Orchestration of the experiments: one training run, or the whole paper (`reproduce`).
 
-`reproduce` runs every (method, seed) training in parallel worker processes
-(`--jobs`, default = cores), then the further experiments, then the report.
-Each step writes its own files and is skipped when they exist, so an
-interrupted `reproduce --resume` continues where it stopped.
+`reproduce` runs every (method, seed) training as an independent job
+(`revo_lite.experiments.jobs`) on a backend (`revo_lite.experiments.backends`: local
+worker processes, `--jobs`, default = cores; or Ray tasks), then the further experiments,
+then the report. Each step writes its own files and is skipped when they exist, so an
+interrupted `reproduce --resume` continues where it stopped, whichever backend ran it.
 """
 
 from __future__ import annotations
 
 import os
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path as FsPath
 
 from revo_lite.core.files import atomic_write_text, write_json
 from revo_lite.core.progress import progress_bar
+from revo_lite.experiments.backends import LocalBackend, run_jobs
 from revo_lite.experiments.further import (
     example_profiles,
     final_evaluation,
-    single_path_experiment,
     single_path_vod,
     vod_factor_experiment,
 )
+from revo_lite.experiments.jobs import SinglePathJob, pending_train_jobs
 from revo_lite.experiments.protocol import (
     ExperimentConfig,
     eval_paths,
-    load_config,
     selection_bound,
     train_run,
     vod_baseline,
@@ -36,28 +36,6 @@ from revo_lite.experiments.rundir import best_checkpoints, open_run_dir, run_dir
 def open_run(out: FsPath, cfg: ExperimentConfig, resume: bool):
     """`out` held for writing the experiment `cfg` (`rundir.open_run_dir`)."""
     return open_run_dir(out, cfg.to_dict(), resume, parse=ExperimentConfig.from_dict)
-
-
-def _train_task(out: str, method: str, seed: int, progress: bool, position: int) -> int:
-    """One (method, seed) training, in a worker process: reads the config from disk."""
-    cfg = load_config(out)
-    paths = eval_paths(cfg)
-    vod = vod_baseline(out, cfg, paths)
-    train_run(
-        run_dir(out, method, seed),
-        method,
-        seed,
-        cfg,
-        vod["avg_speed"],
-        paths,
-        progress=progress,
-        position=position,
-    )
-    return seed
-
-
-def _single_path_task(out: str, method: str) -> tuple[str, dict]:
-    return method, single_path_experiment(load_config(out), method)
 
 
 def train_single(
@@ -80,28 +58,26 @@ def reproduce(
     jobs: int | None = None,
     resume: bool = False,
     progress: bool = True,
+    backend=None,
 ) -> FsPath:
-    """Everything of the paper's "Experimental Results" into `out`, then the report."""
+    """Everything of the paper's "Experimental Results" into `out`, then the report.
+
+    The training runs and Fig. 8's two learners run on `backend` (default: `jobs` local
+    worker processes, `jobs` defaulting to the number of cores); the files do not depend
+    on which."""
     out = FsPath(out)
-    with open_run(out, cfg, resume):
-        _reproduce(out, cfg, jobs, progress)
+    if backend is None:
+        backend = LocalBackend(jobs or os.cpu_count() or 1)
+    with open_run(out, cfg, resume), backend.session():
+        _reproduce(out, cfg, backend, progress)
     return out
 
 
-def _reproduce(out: FsPath, cfg: ExperimentConfig, jobs: int | None, progress: bool) -> None:
+def _reproduce(out: FsPath, cfg: ExperimentConfig, backend, progress: bool) -> None:
     """The steps of `reproduce`, in the run directory it holds."""
-    jobs = jobs or os.cpu_count() or 1
     vod_baseline(out, cfg, eval_paths(cfg))  # once, before the workers need it
-
-    tasks = [
-        (m, s) for s in cfg.seeds for m in cfg.methods if not (run_dir(out, m, s) / "done").exists()
-    ]
-    if tasks:
-        inner = progress and jobs == 1
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = [pool.submit(_train_task, str(out), m, s, inner, 0) for m, s in tasks]
-            for fut in progress_bar(futures, desc="training runs", disable=not progress or inner):
-                fut.result()
+    inner = progress and backend.one_at_a_time
+    run_jobs(backend, pending_train_jobs(out, cfg, progress=inner), progress, "training runs")
 
     steps = progress_bar(total=4, desc="further experiments", disable=not progress)
     if not (out / "vod_factors.json").exists():
@@ -109,8 +85,8 @@ def _reproduce(out: FsPath, cfg: ExperimentConfig, jobs: int | None, progress: b
     steps.update()
     if not (out / "single_path.json").exists():
         methods = [m for m in ("revo", "revo+f") if m in cfg.methods]
-        with ProcessPoolExecutor(max_workers=min(jobs, max(1, len(methods)))) as pool:
-            results = dict(pool.map(_single_path_task, [str(out)] * len(methods), methods))
+        found = run_jobs(backend, [SinglePathJob(str(out), m) for m in methods], False)
+        results = dict(zip(methods, found, strict=True))
         results["vod"] = single_path_vod(cfg)
         write_json(out / "single_path.json", results)
     steps.update()

@@ -1,0 +1,201 @@
+"""Where the jobs of an experiment run: local worker processes (the default) or Ray.
+
+A backend has one duty: run `jobs.run_job` on each job description it is given and hand
+back, as each one finishes, the job with its result or its error. Everything else - which
+jobs there are, what they write, the progress lines, what a failure means - is the same
+for every backend and lives outside it (`revo_lite.experiments.jobs`, `run_jobs` below).
+
+* `LocalBackend(workers)`: a pool of `workers` processes on this machine
+  (`concurrent.futures.ProcessPoolExecutor`), `reproduce --jobs N`.
+* `RayBackend(address, cpus)`: one Ray task per job, declaring 1 CPU and no GPU
+  (Moritz et al. 2018, "Ray: A Distributed Framework for Emerging AI Applications"), on a
+  Ray instance started here with `cpus` CPUs, or on the running cluster at `address`
+  (`reproduce --backend ray [--address ADDR]`). Ray is an optional extra
+  (`pip install revo-lite[ray]`), imported only here and only when a RayBackend starts.
+
+Storage. A job reads its config from the run directory and writes its checkpoints and
+metrics.csv there (`TrainJob`), so every node must see the run directory at the same path
+(an NFS or other shared folder). The alternative, workers sending their files back to the
+driver, would lose a run's checkpoints with its node, and `--resume` after a failed node
+could only start that run again. What does travel back is small: a `JobReport`, and for
+Fig. 8 the single-path profiles, which the driver writes.
+
+Failures. A job that raises, or whose worker dies, does not stop the others: they run to
+the end and write their results; then `run_jobs` raises `JobsFailed`, naming each failed
+job, and `--resume` runs only what is unfinished, each training run from its last
+checkpoint. Ray itself retries a task whose worker *process* died (`max_retries`, Ray's
+default 3), which then also continues from the last checkpoint; an exception raised by the
+job's own code (a damaged file) is not retried.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+from revo_lite.core.progress import progress_bar
+from revo_lite.experiments.jobs import run_job
+
+BACKENDS = ("local", "ray")
+RAY_INSTALL = 'pip install "revo-lite[ray]" (or: pip install ray)'
+
+
+class MissingExtraError(ImportError):
+    """An optional dependency that the chosen option needs is not installed."""
+
+
+class JobsFailed(RuntimeError):
+    """Some jobs failed (the others finished and kept their results)."""
+
+
+def import_ray():
+    """The `ray` module, or a MissingExtraError saying how to install it."""
+    try:
+        import ray
+    except ImportError:
+        message = f"the Ray backend needs Ray, which is not installed: {RAY_INSTALL}"
+        raise MissingExtraError(message) from None
+    return ray
+
+
+@dataclass(frozen=True)
+class LocalBackend:
+    """`workers` processes on this machine."""
+
+    workers: int = os.cpu_count() or 1
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.workers, int) and self.workers >= 1):
+            raise ValueError(f"workers must be an int >= 1, got {self.workers!r}")
+
+    @property
+    def one_at_a_time(self) -> bool:
+        """Whether jobs run one after the other (then each may draw its own progress bar)."""
+        return self.workers == 1
+
+    @contextmanager
+    def session(self):
+        yield self  # nothing to start: each `run` makes its own pool
+
+    def run(self, jobs: Sequence) -> Iterator[tuple[object, object, BaseException | None]]:
+        """(job, (result, report), None) or (job, None, error), in the order jobs finish."""
+        with ProcessPoolExecutor(max_workers=min(self.workers, len(jobs))) as pool:
+            futures = {pool.submit(run_job, job): job for job in jobs}
+            for future in as_completed(futures):
+                error = future.exception()
+                yield futures[future], None if error else future.result(), error
+
+
+@dataclass(frozen=True)
+class RayBackend:
+    """One Ray task per job (1 CPU, no GPU) on a local Ray instance or a cluster.
+
+    `address`: None starts a Ray instance on this machine with `cpus` CPUs (None: all its
+    cores) and stops it afterwards; "auto" or "HOST:PORT" (or "ray://HOST:PORT") joins a
+    running cluster, whose CPUs then bound how many jobs run at once. `max_retries`: how
+    often Ray reruns a task whose worker process died (Ray's default is 3)."""
+
+    address: str | None = None
+    cpus: int | None = None
+    max_retries: int = 3
+
+    def __post_init__(self) -> None:
+        if self.cpus is not None and not (isinstance(self.cpus, int) and self.cpus >= 1):
+            raise ValueError(f"cpus must be an int >= 1, got {self.cpus!r}")
+        if self.address is not None and self.cpus is not None:
+            raise ValueError(
+                "the CPUs of a Ray cluster are its own: give an address or a number of CPUs "
+                "(for a Ray instance started here), not both"
+            )
+        if not (isinstance(self.max_retries, int) and self.max_retries >= 0):
+            raise ValueError(f"max_retries must be an int >= 0, got {self.max_retries!r}")
+
+    one_at_a_time = False  # worker output reaches the driver line by line: no inner bars
+
+    @contextmanager
+    def session(self):
+        """Ray running for the block: started (or joined) on entry, stopped on exit
+        (a cluster keeps running; only this driver leaves it)."""
+        ray = import_ray()
+        if ray.is_initialized():  # e.g. a notebook that called ray.init() itself
+            yield self
+            return
+        if self.address is None:
+            ray.init(num_cpus=self.cpus, num_gpus=0, include_dashboard=False,
+                     logging_level=logging.WARNING)  # fmt: skip
+        else:
+            ray.init(address=self.address, logging_level=logging.WARNING)
+        try:
+            yield self
+        finally:
+            ray.shutdown()
+
+    def run(self, jobs: Sequence) -> Iterator[tuple[object, object, BaseException | None]]:
+        """As `LocalBackend.run`, with one Ray task per job; call inside `session()`."""
+        ray = import_ray()
+        task = ray.remote(num_cpus=1, num_gpus=0, max_retries=self.max_retries)(run_job)
+        refs = {task.remote(job): job for job in jobs}
+        pending = list(refs)
+        while pending:
+            (ref,), pending = ray.wait(pending, num_returns=1)
+            try:
+                yield refs[ref], ray.get(ref), None
+            except ray.exceptions.RayTaskError as exc:  # the job's own exception
+                yield refs[ref], None, getattr(exc, "cause", None) or exc
+            except ray.exceptions.RayError as exc:  # a worker or node died, ...
+                yield refs[ref], None, exc
+
+
+def make_backend(name: str, workers: int | None = None, address: str | None = None):
+    """The backend of the command-line options --backend, --jobs and --address."""
+    if name not in BACKENDS:
+        raise ValueError(f"unknown backend {name!r}; valid: {', '.join(BACKENDS)}")
+    if name == "local":
+        if address is not None:
+            raise ValueError("--address is the address of a Ray cluster: use it with --backend ray")
+        return LocalBackend(workers or os.cpu_count() or 1)
+    if address is not None and workers is not None:
+        raise ValueError(
+            "--jobs sets the CPUs of a Ray instance started here; with --address the "
+            "cluster's own CPUs decide: leave out one of them"
+        )
+    import_ray()  # a missing Ray is reported before anything is written
+    return RayBackend(address=address, cpus=workers)
+
+
+def one_line(error: BaseException) -> str:
+    """The first line of an error's message (Ray's worker errors run over many lines)."""
+    text = str(error).strip() or type(error).__name__
+    return text.splitlines()[0]
+
+
+def run_jobs(backend, jobs: Sequence, progress: bool = True, desc: str = "runs") -> list:
+    """Run `jobs` on `backend` (inside its session); their results, in the order of `jobs`.
+
+    With `progress`: one line per finished job and a bar over all of them. If any job
+    failed, raises `JobsFailed` after every other job has finished."""
+    if not jobs:
+        return []
+    results, failed = {}, []
+    bar = progress_bar(total=len(jobs), desc=desc, disable=not progress or backend.one_at_a_time)
+    for job, outcome, error in backend.run(jobs):
+        if error is None:
+            results[job], report = outcome
+            line = f"{report.line} ({report.seconds:.0f} s on {report.host})"
+        else:
+            failed.append(f"{job.name}: {one_line(error)}")
+            line = f"{job.name}: FAILED: {one_line(error)}"
+        if progress:
+            bar.write(line)
+        bar.update()
+    bar.close()
+    if failed:
+        raise JobsFailed(
+            f"{len(failed)} of {len(jobs)} {desc} failed ({'; '.join(failed)}); the others are "
+            "finished and kept: run the same command with --resume to do the rest"
+        )
+    return [results[job] for job in jobs]
