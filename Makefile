@@ -20,8 +20,10 @@ $(VENV)/.installed-run: pyproject.toml
 	$(PY) -m pip install --quiet -e .
 	touch $@
 
+# The ray extra too, for tests/test_ray.py (about 10 s to install). The torch pin is repeated
+# so that no extra can pull another torch.
 $(VENV)/.installed-dev: $(VENV)/.installed-run
-	$(PY) -m pip install --quiet -e ".[dev]"
+	$(PY) -m pip install --quiet -e ".[dev,ray]" "$(TORCH_SPEC)"
 	touch $@
 
 demo: $(VENV)/.installed-run

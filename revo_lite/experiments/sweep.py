@@ -113,7 +113,7 @@ def setting_name(name: str | None, point: dict) -> str:
     parts = ([name] if name else []) + [
         f"{k.split('.')[-1]}={value_text(v)}" for k, v in point.items()
     ]
-    return re.sub(r"[^A-Za-z0-9._=+-]", "_", ",".join(parts)) or "base"
+    return re.sub(r"[^A-Za-z0-9._=+,-]", "_", ",".join(parts)) or "base"
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,149 @@
+"""`reproduce` and `sweep` on Ray give the local backend's files, and survive a dead worker.
+
+One local Ray instance with 2 CPUs serves the module (starting one takes seconds). The
+reference is the same tiny config run on 2 local worker processes. Skipped where Ray is
+not installed (`pip install "revo-lite[ray]"`; `make test` installs it).
+"""
+
+import os
+import signal
+import threading
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from revo_lite import experiments
+from revo_lite.experiments import LocalBackend, RayBackend, reproduce, sweep
+
+ray = pytest.importorskip("ray")
+pytestmark = pytest.mark.ray
+
+QUICK = experiments.ExperimentConfig.quick()
+TINY = replace(
+    QUICK,
+    methods=("revo+a", "revo+f"),  # revo+f: Fig. 8's single-path job runs on the backend too
+    seeds=(0,),
+    updates=300,
+    eval_every=100,
+    eval_paths=2,
+    vod_factors=(1.0,),
+    vod_factor_paths=2,
+    final_episodes=2,
+    single_path_episodes=(1, 2),
+    ddpg=replace(QUICK.ddpg, warmup_steps=64),
+)
+SWEEP = experiments.SweepConfig(
+    preset="quick",
+    methods=("revo+a",),
+    seeds=(0, 1),
+    base={"updates": 200, "eval_every": 100, "eval_paths": 2, "ddpg.warmup_steps": 64},
+    grid={"ddpg.gamma": [0.95, 0.99]},
+)
+
+
+def files(out: Path) -> dict[str, bytes]:
+    """Every file of a run directory but its lock (which holds the writer's pid)."""
+    return {
+        str(p.relative_to(out)): p.read_bytes()
+        for p in sorted(out.rglob("*"))
+        if p.is_file() and p.name != ".lock"
+    }
+
+
+@pytest.fixture(scope="module")
+def ray_instance():
+    """A local Ray instance with 2 CPUs for the whole module; backends made inside it join it."""
+    with RayBackend(cpus=2).session() as backend:
+        yield backend
+
+
+@pytest.fixture(scope="module")
+def local_run(tmp_path_factory):
+    return reproduce(tmp_path_factory.mktemp("local") / "run", TINY, jobs=2, progress=False)
+
+
+def test_reproduce_on_ray_writes_the_local_backends_files_byte_for_byte(
+    ray_instance, local_run, tmp_path
+):
+    out = reproduce(tmp_path / "run", TINY, backend=ray_instance, progress=False)
+    local, on_ray = files(local_run), files(out)
+    assert sorted(on_ray) == sorted(local)
+    assert "runs/revo+a_seed0/metrics.csv" in on_ray and "single_path.json" in on_ray
+    assert [name for name in local if on_ray[name] != local[name]] == []
+    assert len(experiments.read_metrics(out / "runs/revo+a_seed0/metrics.csv")) == 4
+
+
+def run_job_workers() -> list[int]:
+    """The pids of the Ray workers of *this* process's Ray instance that are running a job
+    (their title is ray::run_job while they do), found among this process's descendants."""
+    parent = {}
+    for entry in Path("/proc").iterdir():
+        try:
+            stat = (entry / "stat").read_text()
+            parent[int(entry.name)] = int(stat.rsplit(")", 1)[1].split()[1])
+        except (ValueError, OSError, IndexError):
+            continue
+
+    def ours(pid: int) -> bool:
+        while pid > 1:
+            pid = parent.get(pid, 0)
+            if pid == os.getpid():
+                return True
+        return False
+
+    found = []
+    for pid in parent:
+        try:
+            title = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")[0]
+        except OSError:
+            continue
+        if title.startswith(b"ray::run_job") and ours(pid):
+            found.append(pid)
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="finds the Ray workers through /proc")
+def test_a_killed_worker_fails_its_run_and_resume_completes_it_with_the_same_metrics(
+    ray_instance, local_run, tmp_path
+):
+    out = tmp_path / "run"
+    run = out / "runs" / "revo+a_seed0"
+    killed = []
+
+    def kill_after_the_first_checkpoint():
+        deadline = time.monotonic() + 300
+        # previous.pt appears when the checkpoint at 100 updates replaces the one at 0
+        while not (run / "previous.pt").exists() and time.monotonic() < deadline:
+            time.sleep(0.02)
+        for pid in run_job_workers():
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+
+    killer = threading.Thread(target=kill_after_the_first_checkpoint)
+    killer.start()
+    with pytest.raises(experiments.JobsFailed, match="revo\\+a seed 0.*--resume"):
+        # no retries: Ray would otherwise rerun the task itself (from the same checkpoint)
+        reproduce(out, TINY, backend=RayBackend(max_retries=0), progress=False)
+    killer.join()
+    assert killed, "no Ray worker was running a job"
+    # Killed mid-run: trained past its first checkpoint, not finished, nothing after it.
+    assert not (run / "done").exists() and not (out / "done").exists()
+    assert 2 <= len(experiments.read_metrics(run / "metrics.csv")) < 4
+
+    with pytest.raises(experiments.RunFileError, match="--resume"):
+        reproduce(out, TINY, backend=ray_instance, progress=False)
+    reproduce(out, TINY, backend=ray_instance, resume=True, progress=False)
+    for name in ("runs/revo+a_seed0/metrics.csv", "runs/revo+f_seed0/metrics.csv", "final.json"):
+        assert (out / name).read_bytes() == (local_run / name).read_bytes(), name
+
+
+def test_a_sweep_on_ray_gives_the_table_of_the_local_backend(ray_instance, tmp_path):
+    local = sweep(tmp_path / "local", SWEEP, LocalBackend(2), progress=False)
+    on_ray = sweep(tmp_path / "ray", SWEEP, ray_instance, progress=False)
+    table = (on_ray / "sweep.csv").read_text()
+    assert table == (local / "sweep.csv").read_text()
+    assert len(table.splitlines()) == 1 + 2  # header + one row per setting (one method)
+    assert (on_ray / "summary.md").read_text() == (local / "summary.md").read_text()
+    assert (on_ray / "figures" / "sweep.png").stat().st_size > 5000
