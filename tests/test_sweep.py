@@ -7,6 +7,7 @@ import csv
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -14,6 +15,7 @@ from revo_lite import experiments
 from revo_lite.cli import main
 from revo_lite.experiments import SweepConfig, load_sweep
 
+EXAMPLES = Path(__file__).parents[1] / "examples"
 TINY_BASE = {"updates": 200, "eval_every": 100, "eval_paths": 2, "ddpg.warmup_steps": 64}
 
 
@@ -61,6 +63,12 @@ def test_a_tiny_sweep_through_the_cli_writes_its_table_and_resumes(tmp_path, cap
     spec["grid"] = {"ddpg.gamma": [0.9]}
     assert main(["sweep", write(tmp_path / "other.json", spec), "--out", str(out)]) == 2
     assert "different configuration" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["sweep_gamma.json", "sweep_remedies.json"])
+def test_the_example_sweep_files_load(name):
+    spec = load_sweep(EXAMPLES / name)
+    assert len(spec.experiments()) == {"sweep_gamma.json": 2, "sweep_remedies.json": 4}[name]
 
 
 def test_settings_are_the_named_points_crossed_with_the_grid():
