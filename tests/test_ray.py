@@ -113,7 +113,7 @@ def test_a_killed_worker_fails_its_run_and_resume_completes_it_with_the_same_met
     killed = []
 
     def kill_after_the_first_checkpoint():
-        deadline = time.monotonic() + 300
+        deadline = time.monotonic() + 1800  # only against a hang
         # previous.pt appears when the checkpoint at 100 updates replaces the one at 0
         while not (run / "previous.pt").exists() and time.monotonic() < deadline:
             time.sleep(0.02)

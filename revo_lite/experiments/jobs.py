@@ -61,8 +61,8 @@ class TrainJob:
     def name(self) -> str:
         return f"{self.label + ': ' if self.label else ''}{self.method} seed {self.seed}"
 
-    def run(self) -> dict:
-        """Train (or continue) the run; returns its last metrics row."""
+    def run(self) -> list[dict]:
+        """Train (or continue) the run; returns its metrics rows."""
         cfg = visible_config(self.out)
         paths = eval_paths(cfg)
         vod = vod_baseline(self.out, cfg, paths)  # written by the driver, read here
@@ -75,10 +75,11 @@ class TrainJob:
             paths,
             progress=self.progress,
         )
-        return rows[-1]
+        return rows
 
     @staticmethod
-    def describe(last: dict) -> str:
+    def describe(rows: list[dict]) -> str:
+        last = rows[-1]
         return (
             f"{last['updates']} updates, {last['norm_speed']:.3f} x VOD, "
             f"{last['failure_rate']:.1%} failures"
@@ -92,12 +93,10 @@ class SinglePathJob:
 
     out: str
     method: str
-    label: str = ""
-    progress: bool = False
 
     @property
     def name(self) -> str:
-        return f"{self.label + ': ' if self.label else ''}{self.method} on a single path"
+        return f"{self.method} on the single path"
 
     def run(self) -> dict:
         return single_path_experiment(visible_config(self.out), self.method)

@@ -21,16 +21,15 @@ from revo_lite.experiments.further import (
     single_path_vod,
     vod_factor_experiment,
 )
-from revo_lite.experiments.jobs import SinglePathJob, pending_train_jobs
+from revo_lite.experiments.jobs import SinglePathJob, TrainJob, pending_train_jobs
 from revo_lite.experiments.protocol import (
     ExperimentConfig,
     eval_paths,
     selection_bound,
-    train_run,
     vod_baseline,
 )
 from revo_lite.experiments.report import write_report
-from revo_lite.experiments.rundir import best_checkpoints, open_run_dir, run_dir
+from revo_lite.experiments.rundir import best_checkpoints, open_run_dir
 
 
 def open_run(out: FsPath, cfg: ExperimentConfig, resume: bool):
@@ -43,11 +42,7 @@ def train_single(
 ) -> list[dict]:
     """`revo-lite train`: one method and seed in `out` (its own run directory)."""
     with open_run(out, cfg, resume):
-        paths = eval_paths(cfg)
-        vod = vod_baseline(out, cfg, paths)
-        rows = train_run(
-            run_dir(out, method, seed), method, seed, cfg, vod["avg_speed"], paths, progress
-        )
+        rows = TrainJob(str(out), method, seed, progress=progress).run()
         atomic_write_text(FsPath(out) / "done", "train\n")
     return rows
 
