@@ -1,3 +1,29 @@
+import json
 import os
 
+import pytest
+
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+# A tiny sweep (2 settings x 2 seeds, a few hundred updates), run once per session on local
+# processes: tests/test_sweep.py checks what it wrote, tests/test_ray.py runs it on Ray too.
+TINY_SWEEP = {
+    "preset": "quick",
+    "methods": ["revo+a"],
+    "seeds": [0, 1],
+    "base": {"updates": 200, "eval_every": 100, "eval_paths": 2, "ddpg.warmup_steps": 64},
+    "grid": {"ddpg.gamma": [0.95, 0.99]},
+}
+
+
+@pytest.fixture(scope="session")
+def tiny_sweep(tmp_path_factory):
+    """(the sweep file, the sweep directory) of TINY_SWEEP, run through the command line."""
+    from revo_lite.cli import main
+
+    folder = tmp_path_factory.mktemp("tiny_sweep")
+    file = folder / "sweep.json"
+    file.write_text(json.dumps(TINY_SWEEP))
+    out = folder / "sweep"
+    assert main(["sweep", str(file), "--out", str(out), "--jobs", "2", "--quiet"]) == 0
+    return file, out

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from revo_lite import experiments
-from revo_lite.experiments import LocalBackend, RayBackend, reproduce, sweep
+from revo_lite.experiments import RayBackend, reproduce, sweep
 
 ray = pytest.importorskip("ray")
 pytestmark = pytest.mark.ray
@@ -33,13 +33,6 @@ TINY = replace(
     final_episodes=2,
     single_path_episodes=(1, 2),
     ddpg=replace(QUICK.ddpg, warmup_steps=64),
-)
-SWEEP = experiments.SweepConfig(
-    preset="quick",
-    methods=("revo+a",),
-    seeds=(0, 1),
-    base={"updates": 200, "eval_every": 100, "eval_paths": 2, "ddpg.warmup_steps": 64},
-    grid={"ddpg.gamma": [0.95, 0.99]},
 )
 
 
@@ -139,11 +132,8 @@ def test_a_killed_worker_fails_its_run_and_resume_completes_it_with_the_same_met
         assert (out / name).read_bytes() == (local_run / name).read_bytes(), name
 
 
-def test_a_sweep_on_ray_gives_the_table_of_the_local_backend(ray_instance, tmp_path):
-    local = sweep(tmp_path / "local", SWEEP, LocalBackend(2), progress=False)
-    on_ray = sweep(tmp_path / "ray", SWEEP, ray_instance, progress=False)
-    table = (on_ray / "sweep.csv").read_text()
-    assert table == (local / "sweep.csv").read_text()
-    assert len(table.splitlines()) == 1 + 2  # header + one row per setting (one method)
-    assert (on_ray / "summary.md").read_text() == (local / "summary.md").read_text()
-    assert (on_ray / "figures" / "sweep.png").stat().st_size > 5000
+def test_a_sweep_on_ray_writes_the_files_of_the_local_backend(ray_instance, tiny_sweep, tmp_path):
+    file, local = tiny_sweep  # conftest.TINY_SWEEP, run on 2 local processes
+    on_ray = sweep(tmp_path / "sweep", experiments.load_sweep(file), ray_instance, progress=False)
+    assert len((on_ray / "sweep.csv").read_text().splitlines()) == 1 + 2  # a row per setting
+    assert files(on_ray) == files(local)  # the table, the figure, every run's files

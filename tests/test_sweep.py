@@ -5,6 +5,7 @@ The same sweep on Ray, and reproduce on Ray: tests/test_ray.py.
 
 import csv
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -16,7 +17,6 @@ from revo_lite.cli import main
 from revo_lite.experiments import SweepConfig, load_sweep
 
 EXAMPLES = Path(__file__).parents[1] / "examples"
-TINY_BASE = {"updates": 200, "eval_every": 100, "eval_paths": 2, "ddpg.warmup_steps": 64}
 
 
 def write(path, data) -> str:
@@ -24,17 +24,8 @@ def write(path, data) -> str:
     return str(path)
 
 
-def test_a_tiny_sweep_through_the_cli_writes_its_table_and_resumes(tmp_path, capsys):
-    spec = {
-        "preset": "quick",
-        "methods": ["revo+a"],
-        "seeds": [0, 1],
-        "base": TINY_BASE,
-        "grid": {"ddpg.gamma": [0.95, 0.99]},
-    }
-    file, out = write(tmp_path / "sweep.json", spec), tmp_path / "sweep"
-    assert main(["sweep", file, "--out", str(out), "--jobs", "2", "--quiet"]) == 0
-    assert "table written" in capsys.readouterr().out
+def test_a_tiny_sweep_through_the_cli_writes_its_table_and_resumes(tiny_sweep, tmp_path, capsys):
+    file, out = tiny_sweep  # conftest.TINY_SWEEP: gamma 0.95 and 0.99, seeds 0 and 1
     rows = list(csv.DictReader((out / "sweep.csv").read_text().splitlines()))
     assert [(r["setting"], r["method"], r["seeds"]) for r in rows] == [
         ("gamma=0.95", "revo+a", "2"),
@@ -56,12 +47,17 @@ def test_a_tiny_sweep_through_the_cli_writes_its_table_and_resumes(tmp_path, cap
     assert (out / "figures" / "sweep.png").stat().st_size > 5000
     # A finished sweep is skipped when run again; the table is written again, the same.
     table = (out / "sweep.csv").read_text()
-    assert main(["sweep", file, "--out", str(out), "--jobs", "2", "--quiet"]) == 0
-    assert (out / "sweep.csv").read_text() == table
-    assert main(["report", str(out / "settings" / "gamma=0.95")]) == 0
+    trained = out / "settings" / "gamma=0.99" / "runs" / "revo+a_seed0" / "latest.pt"
+    stamp = trained.stat().st_mtime_ns
+    assert main(["sweep", str(file), "--out", str(out), "--jobs", "2", "--quiet"]) == 0
+    assert "table written" in capsys.readouterr().out
+    assert (out / "sweep.csv").read_text() == table and trained.stat().st_mtime_ns == stamp
+    setting = shutil.copytree(out / "settings" / "gamma=0.95", tmp_path / "setting")
+    assert main(["report", str(setting)]) == 0  # (on a copy: test_ray compares the sweep)
+    assert (setting / "figures" / "fig5_velocity.png").exists()
     # Another sweep file is another sweep: refused in the same folder.
-    spec["grid"] = {"ddpg.gamma": [0.9]}
-    assert main(["sweep", write(tmp_path / "other.json", spec), "--out", str(out)]) == 2
+    spec = {**json.loads(file.read_text()), "grid": {"ddpg.gamma": [0.9]}}
+    assert main(["sweep", write(file.with_name("other.json"), spec), "--out", str(out)]) == 2
     assert "different configuration" in capsys.readouterr().err
 
 
