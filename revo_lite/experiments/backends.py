@@ -124,14 +124,14 @@ class RayBackend:
         if ray.is_initialized():  # e.g. a notebook that called ray.init() itself
             yield self
             return
-        if self.address is None:
-            ray.init(num_cpus=self.cpus, num_gpus=0, include_dashboard=False,
-                     logging_level=logging.WARNING)  # fmt: skip
-        else:
-            ray.init(address=self.address, logging_level=logging.WARNING)
         try:
+            if self.address is None:
+                ray.init(num_cpus=self.cpus, num_gpus=0, include_dashboard=False,
+                         logging_level=logging.WARNING)  # fmt: skip
+            else:
+                ray.init(address=self.address, logging_level=logging.WARNING)
             yield self
-        finally:
+        finally:  # also after a failed start: it stops the processes already started
             ray.shutdown()
 
     def run(self, jobs: Sequence) -> Iterator[tuple[object, object, BaseException | None]]:
