@@ -49,11 +49,11 @@ format: $(VENV)/.installed-dev
 	$(VENV)/bin/ruff check --fix .
 	$(VENV)/bin/ruff format .
 
-# Every benchmark script (about 30 min on 2 cores); the raw output goes to
+# Every benchmark script (about 40 min on 2 cores); the raw output goes to
 # benchmarks/results.txt, the curated tables to docs/benchmarks.md. The torch pin is
 # repeated so that installing stable-baselines3 cannot pull another (CUDA) torch.
 bench: $(VENV)/.installed-dev
-	$(PY) -m pip install --quiet -e ".[bench]" "$(TORCH_SPEC)"
+	$(PY) -m pip install --quiet -e ".[bench,ray]" "$(TORCH_SPEC)"
 	$(PY) benchmarks/machine.py | tee benchmarks/results.txt
 	set -o pipefail; for f in benchmarks/bench_*.py; do \
 		echo "== $$f" | tee -a benchmarks/results.txt; \

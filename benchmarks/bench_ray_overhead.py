@@ -1,15 +1,16 @@
 """What Ray costs on one machine: `reproduce` on local processes vs a local Ray instance.
 
-    python benchmarks/bench_ray_overhead.py OUT [--rounds 2] [--jobs 2] [--updates N]
+    python benchmarks/bench_ray_overhead.py [OUT] [--rounds 2] [--jobs 2] [--updates N]
 
 Runs the same `reproduce` (the quick preset; with --updates, shortened to N updates with a
 checkpoint every N/2, every other setting the quick preset's) on `--jobs` local worker
 processes and on a Ray instance started for the run with as many CPUs, alternating, in
-`--rounds` rounds, into OUT/<backend>_<round>. Each Ray run includes starting and stopping
-its instance, as `revo-lite reproduce --backend ray` does; that part alone is timed too
-(an empty session). Prints each wall time, the medians and their ratio, and checks that
-every run wrote the same metrics.csv files as the first local one (it exits 1 if not).
-Needs the ray extra (`pip install "revo-lite[ray]"`).
+`--rounds` rounds, into OUT/<backend>_<round> (default: a temporary folder, removed
+after). Each Ray run includes starting and stopping its instance, as `revo-lite reproduce
+--backend ray` does; that part alone is timed too (an empty session). Prints each wall
+time, the medians and their ratio, and checks that every run wrote the same metrics.csv
+files as the first local one (it exits 1 if not). Needs the ray extra (`pip install
+"revo-lite[ray]"`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
+import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -39,11 +41,20 @@ def metrics(out: Path) -> dict[str, bytes]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("out", type=Path)
+    ap.add_argument("out", type=Path, nargs="?")
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--updates", type=int, help="shorten the quick preset's 6,000 updates")
     args = ap.parse_args()
+    if args.out is None:
+        with tempfile.TemporaryDirectory() as folder:
+            args.out = Path(folder)
+            measure(args)
+    else:
+        measure(args)
+
+
+def measure(args) -> None:
     cfg = config(args.updates)
     print(
         f"reproduce, preset quick, {cfg.updates} updates (checkpoint every {cfg.eval_every}), "
