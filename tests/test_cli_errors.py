@@ -24,6 +24,7 @@ from revo_lite.cli import main
 
 TINY = ["--preset", "quick", "--updates", "200", "--eval-every", "100", "--eval-paths", "2"]
 RUN = "runs/revo+a_seed0"  # the training run inside a `train` run directory
+EXAMPLE_SWEEP = Path(__file__).parents[1] / "examples" / "sweep_gamma.json"
 UMASK = 0o002  # a course folder shared with a group: files rw-rw-r--
 
 
@@ -245,6 +246,7 @@ def test_unwritable_outputs_of_evaluate_and_report(run, capsys):
 WRITERS = {
     "train": lambda out: train_argv(out),
     "reproduce": lambda out: ["reproduce", "--out", str(out), "--quiet"],
+    "sweep": lambda out: ["sweep", str(EXAMPLE_SWEEP), "--out", str(out), "--quiet"],
     "demo": lambda out: ["demo", "--out", str(out), "--updates", "0", "--quiet"],
 }
 

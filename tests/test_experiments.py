@@ -109,7 +109,7 @@ def test_bad_directories_exit_2_with_one_line(tmp_path, capsys):
 
 
 def test_help_on_every_command():
-    for cmd in ("train", "evaluate", "reproduce", "report", "demo"):
+    for cmd in ("train", "evaluate", "reproduce", "sweep", "report", "demo"):
         with pytest.raises(SystemExit) as exc:
             main([cmd, "--help"])
         assert exc.value.code == 0
