@@ -296,13 +296,13 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if getattr(args, "quiet", False):
         os.environ["TQDM_DISABLE"] = "1"
-    from revo_lite.experiments.backends import JobsFailed, MissingExtraError
+    from revo_lite.experiments.backends import BackendUnavailable, JobsFailed, MissingExtraError
 
     try:
         COMMANDS[args.command](args)
     except (ValueError, MissingExtraError) as exc:  # every check of the input, RunFileError
         return error(args.command, str(exc))  # included, and an optional extra missing
-    except JobsFailed as exc:  # the other jobs finished: --resume does the rest
+    except (JobsFailed, BackendUnavailable) as exc:  # not the input's fault: try --resume
         return error(args.command, str(exc), code=1)
     except OSError as exc:  # what the checks cannot foresee (a disk failing, ...)
         return error(args.command, f"{exc.filename or ''}: {exc.strerror or exc}")

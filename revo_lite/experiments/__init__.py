@@ -23,6 +23,7 @@ Read in this order:
 from revo_lite.core.files import RunFileError, read_json, write_json
 from revo_lite.experiments.backends import (
     BACKENDS,
+    BackendUnavailable,
     JobsFailed,
     LocalBackend,
     MissingExtraError,
@@ -75,6 +76,7 @@ from revo_lite.experiments.sweep import SweepConfig, load_sweep, sweep, sweep_ro
 
 __all__ = [
     "BACKENDS",
+    "BackendUnavailable",
     "LEARNERS",
     "SEED_MAX",
     "SELECTION_RULES",

@@ -52,6 +52,10 @@ class JobsFailed(RuntimeError):
     """Some jobs failed (the others finished and kept their results)."""
 
 
+class BackendUnavailable(RuntimeError):
+    """The backend could not start (e.g. Ray's processes did not come up in time)."""
+
+
 def import_ray():
     """The `ray` module, or a MissingExtraError saying how to install it."""
     try:
@@ -125,11 +129,18 @@ class RayBackend:
             yield self
             return
         try:
-            if self.address is None:
-                ray.init(num_cpus=self.cpus, num_gpus=0, include_dashboard=False,
-                         logging_level=logging.WARNING)  # fmt: skip
-            else:
-                ray.init(address=self.address, logging_level=logging.WARNING)
+            try:
+                if self.address is None:
+                    ray.init(num_cpus=self.cpus, num_gpus=0, include_dashboard=False,
+                             logging_level=logging.WARNING)  # fmt: skip
+                else:
+                    ray.init(address=self.address, logging_level=logging.WARNING)
+            except Exception as exc:  # Ray raises plain Exceptions here (a raylet too slow)
+                where = self.address or "a Ray instance on this machine"
+                raise BackendUnavailable(
+                    f"Ray did not start ({where}: {one_line(exc)}); nothing was trained: "
+                    "run the same command again (with --resume if the folder exists)"
+                ) from exc
             yield self
         finally:  # also after a failed start: it stops the processes already started
             ray.shutdown()
