@@ -46,15 +46,18 @@ def files(out: Path) -> dict[str, bytes]:
 
 
 @pytest.fixture(scope="module")
-def ray_instance():
-    """A local Ray instance with 2 CPUs for the whole module; backends made inside it join it."""
-    with RayBackend(cpus=2).session() as backend:
-        yield backend
+def local_run(tmp_path_factory):
+    return reproduce(tmp_path_factory.mktemp("local") / "run", TINY, jobs=2, progress=False)
 
 
 @pytest.fixture(scope="module")
-def local_run(tmp_path_factory):
-    return reproduce(tmp_path_factory.mktemp("local") / "run", TINY, jobs=2, progress=False)
+def ray_instance(local_run, tiny_sweep):
+    """A local Ray instance with 2 CPUs for the whole module; backends made inside it join it.
+
+    Started after the local runs: those fork worker processes, and forking a process whose
+    Ray threads are running is not safe."""
+    with RayBackend(cpus=2).session() as backend:
+        yield backend
 
 
 def test_reproduce_on_ray_writes_the_local_backends_files_byte_for_byte(
