@@ -20,8 +20,10 @@ $(VENV)/.installed-run: pyproject.toml
 	$(PY) -m pip install --quiet -e .
 	touch $@
 
+# The ray extra too, for tests/test_ray.py (about 10 s to install). The torch pin is repeated
+# so that no extra can pull another torch.
 $(VENV)/.installed-dev: $(VENV)/.installed-run
-	$(PY) -m pip install --quiet -e ".[dev]"
+	$(PY) -m pip install --quiet -e ".[dev,ray]" "$(TORCH_SPEC)"
 	touch $@
 
 demo: $(VENV)/.installed-run
@@ -47,11 +49,11 @@ format: $(VENV)/.installed-dev
 	$(VENV)/bin/ruff check --fix .
 	$(VENV)/bin/ruff format .
 
-# Every benchmark script (about 30 min on 2 cores); the raw output goes to
+# Every benchmark script (about 40 min on 2 cores); the raw output goes to
 # benchmarks/results.txt, the curated tables to docs/benchmarks.md. The torch pin is
 # repeated so that installing stable-baselines3 cannot pull another (CUDA) torch.
 bench: $(VENV)/.installed-dev
-	$(PY) -m pip install --quiet -e ".[bench]" "$(TORCH_SPEC)"
+	$(PY) -m pip install --quiet -e ".[bench,ray]" "$(TORCH_SPEC)"
 	$(PY) benchmarks/machine.py | tee benchmarks/results.txt
 	set -o pipefail; for f in benchmarks/bench_*.py; do \
 		echo "== $$f" | tee -a benchmarks/results.txt; \
