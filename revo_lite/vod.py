@@ -81,7 +81,8 @@ def limit_terms(
     if not 0.0 <= lateral_margin < 1.0:
         raise ValueError(f"lateral_margin must lie in [0, 1), got {lateral_margin}")
     scale = 1.0 - lateral_margin
-    with np.errstate(divide="ignore"):
+    # 1/kappa of a straight (0) or of a denormal kappa (overflow) is an unbounded radius
+    with np.errstate(divide="ignore", over="ignore"):
         inv_k = np.where(kappa > 0, 1.0 / kappa, np.inf)
         inv_kv = np.where(kv > 0, 1.0 / np.maximum(kv, 1e-300), np.inf)
     a_roll_limit = params.alpha_max_rad / params.roll_gradient_rad_per_mps2
