@@ -32,6 +32,7 @@ import torch
 from revo_lite import experiments
 from revo_lite.ddpg import DDPG
 from revo_lite.ddpg.parts import Batch
+from revo_lite.ddpg.training import flush_denormals
 from revo_lite.env.environment import VelocityControlEnv
 from revo_lite.env.methods import evaluation_paths, make_env
 from revo_lite.experiments import protocol  # where train_run looks up evaluate
@@ -72,10 +73,13 @@ def bare_updates(
         rng.uniform(-1, 1, (n, d)).astype(f32),
         np.zeros(n, f32),
     )
-    t0 = clock()
-    for _ in range(updates):
-        agent.update_from_batch(batch)
-    return clock() - t0
+    # As inside `train` (ddpg.training.flush_denormals): without it the fixed minibatch's
+    # weights decay into denormals and the "bare" math runs 3-5x slower than in a run.
+    with flush_denormals():
+        t0 = clock()
+        for _ in range(updates):
+            agent.update_from_batch(batch)
+        return clock() - t0
 
 
 def training_run(cfg: experiments.ExperimentConfig, method: str) -> dict[str, float]:
