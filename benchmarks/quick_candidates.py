@@ -38,6 +38,11 @@ CANDIDATES = {
     # state; selection on 100 paths instead of 30 (30 paths pass a 3 % policy ~40 % of the time)
     "n3_roll_20k": lambda: _candidate(ExperimentConfig.gamma95_avg_n3_roll(), 20_000, 2_500, 100),
     "n3_roll_30k": lambda: _candidate(ExperimentConfig.gamma95_avg_n3_roll(), 30_000, 2_500, 100),
+    # selection on 300 paths: the smallest of 100/200/300/400 on which VOD itself passes the
+    # <= 1 % rule (it rolls on 2/3/3/3 of them), so a pick need not be safer than VOD
+    "n3_roll_25k_sel300": lambda: _candidate(
+        ExperimentConfig.gamma95_avg_n3_roll(), 25_000, 2_500, 300
+    ),
 }
 
 
