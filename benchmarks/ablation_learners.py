@@ -34,8 +34,9 @@ HELD_OUT_PATHS = 300
 
 
 def _base() -> experiments.ExperimentConfig:
-    """The quick preset's learner on the paper's protocol, shortened to 30k updates."""
-    quick = experiments.ExperimentConfig.quick()
+    """The smoke preset's learner (the quick preset's, when these arms were run) on the
+    paper's protocol, shortened to 30k updates."""
+    quick = experiments.ExperimentConfig.smoke()
     return replace(
         experiments.ExperimentConfig.paper(),
         preset="ablation",

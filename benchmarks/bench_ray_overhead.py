@@ -2,8 +2,9 @@
 
     python benchmarks/bench_ray_overhead.py [OUT] [--rounds 2] [--jobs 2] [--updates N]
 
-Runs the same `reproduce` (the quick preset; with --updates, shortened to N updates with a
-checkpoint every N/2, every other setting the quick preset's) on `--jobs` local worker
+Runs the same `reproduce` (the smoke preset, the quick one until 2026-12-15; with
+--updates, shortened to N updates with a checkpoint every N/2, every other setting the
+smoke preset's) on `--jobs` local worker
 processes and on a Ray instance started for the run with as many CPUs, alternating, in
 `--rounds` rounds, into OUT/<backend>_<round> (default: a temporary folder, removed
 after). Each Ray run includes starting and stopping its instance, as `revo-lite reproduce
@@ -27,7 +28,7 @@ from revo_lite import experiments
 
 
 def config(updates: int | None) -> experiments.ExperimentConfig:
-    cfg = experiments.ExperimentConfig.quick()
+    cfg = experiments.ExperimentConfig.smoke()
     if updates is None:
         return cfg
     if updates % 2:
@@ -44,7 +45,7 @@ def main() -> None:
     ap.add_argument("out", type=Path, nargs="?")
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--updates", type=int, help="shorten the quick preset's 6,000 updates")
+    ap.add_argument("--updates", type=int, help="shorten the smoke preset's 6,000 updates")
     args = ap.parse_args()
     if args.out is None:
         with tempfile.TemporaryDirectory() as folder:
@@ -57,7 +58,7 @@ def main() -> None:
 def measure(args) -> None:
     cfg = config(args.updates)
     print(
-        f"reproduce, preset quick, {cfg.updates} updates (checkpoint every {cfg.eval_every}), "
+        f"reproduce, preset smoke, {cfg.updates} updates (checkpoint every {cfg.eval_every}), "
         f"{len(cfg.methods)} methods x {len(cfg.seeds)} seeds, {args.jobs} workers / Ray CPUs",
         flush=True,
     )

@@ -20,7 +20,9 @@ from pathlib import Path
 
 # = ExperimentConfig.PRESETS (tests check it), spelled out here so that `--help` stays fast:
 # importing revo_lite.experiments imports torch.
-PRESETS = ("paper", "quick", "gamma95", "gamma95_avg", "gamma95_avg_n3", "gamma95_avg_n3_roll")
+PRESETS = (
+    "paper", "quick", "smoke", "gamma95", "gamma95_avg", "gamma95_avg_n3", "gamma95_avg_n3_roll",
+)  # fmt: skip
 
 
 def positive_int(text: str) -> int:
@@ -108,7 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--preset",
         choices=PRESETS,
         default="quick",
-        help="quick (minutes); paper or a gamma95* preset (hours, docs/results.md); default quick",
+        help="quick (< 10 min), smoke (2 min); paper or a gamma95* preset (1+ h); default quick",
     )
     rp.add_argument("--out", required=True, help="output directory, e.g. runs/NAME")
     add_backend_options(rp)
@@ -172,7 +174,7 @@ def experiment_config(args):
 
     Checked here, before anything is written, with messages that name the options. Without
     --eval-every, checkpoints come at the preset's interval, or at the largest interval
-    below it that divides --updates (--updates 1200 with the quick preset: every 600)."""
+    below it that divides --updates (--updates 1200 with the smoke preset: every 600)."""
     from revo_lite.experiments import ExperimentConfig
 
     cfg = ExperimentConfig.preset_named(args.preset)

@@ -8,7 +8,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 # A tiny sweep (2 settings x 2 seeds, a few hundred updates), run once per session on local
 # processes: tests/test_sweep.py checks what it wrote, tests/test_ray.py runs it on Ray too.
 TINY_SWEEP = {
-    "preset": "quick",
+    "preset": "smoke",
     "methods": ["revo+a"],
     "seeds": [0, 1],
     "base": {"updates": 200, "eval_every": 100, "eval_paths": 2, "ddpg.warmup_steps": 64},

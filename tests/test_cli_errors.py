@@ -22,7 +22,7 @@ import torch
 from revo_lite import experiments
 from revo_lite.cli import main
 
-TINY = ["--preset", "quick", "--updates", "200", "--eval-every", "100", "--eval-paths", "2"]
+TINY = ["--preset", "smoke", "--updates", "200", "--eval-every", "100", "--eval-paths", "2"]
 RUN = "runs/revo+a_seed0"  # the training run inside a `train` run directory
 EXAMPLE_SWEEP = Path(__file__).parents[1] / "examples" / "sweep_gamma.json"
 UMASK = 0o002  # a course folder shared with a group: files rw-rw-r--
@@ -414,7 +414,7 @@ def test_bad_seeds_fail_before_anything_is_written(seed, tmp_path, capsys):
 
 
 def test_updates_alone_gets_a_checkpoint_interval_that_divides_it(tmp_path, capsys):
-    """--updates 1200 with the quick preset (checkpoint every 1000) is not an error."""
+    """--updates 1200 with the smoke preset (checkpoint every 1000) is not an error."""
     from revo_lite.cli import build_parser, experiment_config
 
     args = build_parser().parse_args(train_argv(tmp_path / "r"))

@@ -194,6 +194,35 @@ def test_targets_track_the_online_networks_during_updates():
             torch.testing.assert_close(p_t, TINY.tau * p + (1 - TINY.tau) * b, rtol=0, atol=1e-6)
 
 
+def test_update_tracks_every_target_bitwise_as_soft_update_also_after_load(tmp_path):
+    """DDPG.update keeps its (target, online) tensor pairs from construction. They must stay
+    the live tensors (also of an agent loaded from a checkpoint) and give bitwise what the
+    per-tensor formula theta' <- theta' (1 - tau) + tau theta gives, for the TD3 twin and
+    the averaged actor too."""
+    cfg = dataclasses.replace(TINY, twin_critics=True, policy_average_tau=0.05)
+    agent = DDPG(3, -np.ones(1), np.ones(1), cfg, seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        obs, act, next_obs = rng.normal(size=3), rng.uniform(-1, 1, 1), rng.normal(size=3)
+        agent.buffer.add(obs, act, rng.normal(), next_obs, False)
+    agent.update()
+    agent.save(tmp_path / "agent.pt")
+    pairs = {
+        "critic_targ": ("critic", cfg.tau),
+        "critic2_targ": ("critic2", cfg.tau),
+        "actor_targ": ("actor", cfg.tau),
+        "actor_avg": ("actor", cfg.policy_average_tau),
+    }
+    for a in (agent, DDPG.load(tmp_path / "agent.pt")):
+        before = {t: [p.clone() for p in getattr(a, t).parameters()] for t in pairs}
+        a.update()
+        for target, (online, tau) in pairs.items():
+            online_params = getattr(a, online).parameters()
+            params = zip(getattr(a, target).parameters(), online_params, strict=True)
+            for p_t, (p_new, p) in zip(before[target], params, strict=True):
+                assert torch.equal(p_new, p_t.mul_(1.0 - tau).add_(p, alpha=tau)), target
+
+
 # ---------------------------------------------------------------------------- replay buffer
 def test_buffer_wraps_around_and_samples_stored_rows():
     buf = ReplayBuffer(obs_dim=2, act_dim=1, capacity=5)

@@ -13,7 +13,7 @@ from revo_lite.experiments.runner import reproduce
 
 TINY = [
     "--preset",
-    "quick",
+    "smoke",
     "--updates",
     "200",
     "--eval-every",
@@ -152,7 +152,7 @@ def test_the_vod_rule_lets_a_pick_fail_as_often_as_vod_on_the_same_paths(tmp_pat
     full = {"avg_speed": 12.0, "failures": "{}", "return": 8.0}
     experiments.write_metrics(metrics, [{**full, **r} for r in rows[0]])
     experiments.write_json(tmp_path / "vod_eval.json", {"failure_rate": 0.02, "avg_speed": 12.0})
-    cfg = replace(experiments.ExperimentConfig.quick(), methods=("revo+a",), seeds=(0,))
+    cfg = replace(experiments.ExperimentConfig.smoke(), methods=("revo+a",), seeds=(0,))
     picks = {}
     for rule in experiments.SELECTION_RULES:
         ruled = replace(cfg, selection_rule=rule)
@@ -168,7 +168,7 @@ def test_the_vod_rule_lets_a_pick_fail_as_often_as_vod_on_the_same_paths(tmp_pat
 
 def test_tiny_reproduce_writes_every_result(tmp_path):
     cfg = replace(
-        experiments.ExperimentConfig.quick(),
+        experiments.ExperimentConfig.smoke(),
         methods=("revo", "revo+a", "revo+f"),
         seeds=(0,),
         updates=100,
@@ -178,7 +178,7 @@ def test_tiny_reproduce_writes_every_result(tmp_path):
         vod_factor_paths=3,
         final_episodes=3,
         single_path_episodes=(1, 2),
-        ddpg=replace(experiments.ExperimentConfig.quick().ddpg, warmup_steps=64),
+        ddpg=replace(experiments.ExperimentConfig.smoke().ddpg, warmup_steps=64),
     )
     out = reproduce(tmp_path / "r", cfg, jobs=2, progress=False)
     for name in (
@@ -212,7 +212,7 @@ def test_configs_written_before_two_options_were_retired_still_load_and_resume(t
     from revo_lite.experiments.protocol import RETIRED_OPTIONS, ExperimentConfig
     from revo_lite.experiments.rundir import RunFileError, prepare_dir
 
-    cfg = ExperimentConfig.quick()
+    cfg = ExperimentConfig.smoke()
     old = cfg.to_dict()
     for (section, name), value in RETIRED_OPTIONS.items():
         old["env"][section][name] = value

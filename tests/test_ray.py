@@ -20,7 +20,7 @@ from revo_lite.experiments import RayBackend, reproduce, sweep
 ray = pytest.importorskip("ray")
 pytestmark = pytest.mark.ray
 
-QUICK = experiments.ExperimentConfig.quick()
+QUICK = experiments.ExperimentConfig.smoke()
 TINY = replace(
     QUICK,
     methods=("revo+a", "revo+f"),  # revo+f: Fig. 8's single-path job runs on the backend too

@@ -87,7 +87,7 @@ def test_settings_are_the_named_points_crossed_with_the_grid():
     assert (td3.ddpg.twin_critics, td3.ddpg.policy_delay, td3.ddpg.gamma) == (True, 2, 0.99)
     assert td3.ddpg.hidden_sizes == (32, 32) and td3.updates == 2000
     plain = found["plain,gamma=0.95,hidden_sizes=32x32"]
-    assert not plain.ddpg.twin_critics and plain.ddpg.actor_lr == 1e-4  # the quick preset's
+    assert not plain.ddpg.twin_critics and plain.ddpg.actor_lr == 1e-4  # the smoke preset's
     assert SweepConfig.from_dict(spec.to_dict()) == spec
     assert [name for name, _ in SweepConfig().experiments()] == ["base"]
 
@@ -121,7 +121,7 @@ def test_a_bad_sweep_file_is_refused_with_one_line_naming_it(data, message, tmp_
 
 
 def test_yaml_sweep_files_need_pyyaml_and_say_so(tmp_path, monkeypatch):
-    file = write(tmp_path / "s.yaml", "preset: quick\ngrid:\n  ddpg.gamma: [0.95, 0.99]\n")
+    file = write(tmp_path / "s.yaml", "preset: smoke\ngrid:\n  ddpg.gamma: [0.95, 0.99]\n")
     pytest.importorskip("yaml")
     assert len(load_sweep(file).experiments()) == 2
     monkeypatch.setitem(sys.modules, "yaml", None)  # as if PyYAML were not installed

@@ -32,7 +32,8 @@ from revo_lite.ddpg.parts import (
     ReplayBuffer,
     TrainState,
     critic_target,
-    soft_update,
+    polyak_update,
+    tracked_tensors,
 )
 
 CHECKPOINT_FORMAT = "revo_lite.ddpg/1"
@@ -91,6 +92,14 @@ class DDPG:
             self.actor_avg = copy.deepcopy(self.actor).requires_grad_(False)
         for name in self._net_names():
             getattr(self, name).eval()  # batch norm uses running stats except inside update()
+        # [15]'s (target, online) tensor pairs, collected once (see parts.soft_update)
+        self._tracking = {"critic_targ": tracked_tensors(self.critic_targ, self.critic)}
+        self._tracking["actor_targ"] = tracked_tensors(self.actor_targ, self.actor)
+        if cfg.twin_critics:
+            self._tracking["critic2_targ"] = tracked_tensors(self.critic2_targ, self.critic2)
+        if cfg.policy_average_tau > 0:
+            self._tracking["actor_avg"] = tracked_tensors(self.actor_avg, self.actor)
+        self._critic_params = list(self.critic.parameters())  # frozen during [14]
 
         # fused=True: the whole Adam step in one C++ kernel (CPU support since torch 2.4); it
         # made the update ~15 % faster here. weight_decay adds c * theta to the gradient, the
@@ -252,7 +261,8 @@ class DDPG:
             # form exactly grad_a Q * grad_theta mu. The critic is frozen meanwhile: it only
             # passes the gradient through (and we save computing its weight gradients).
             # TD3 also uses only the first critic here.
-            self.critic.requires_grad_(False)
+            for p in self._critic_params:
+                p.requires_grad_(False)
             mu = self.actor(obs)
             actor_loss = -self.critic(obs, mu).mean()
             if cfg.actor_action_l2 > 0:  # stay near a = 0 (for REVO+A: near VOD) unless Q pays
@@ -260,18 +270,20 @@ class DDPG:
             self.actor_opt.zero_grad(set_to_none=True)
             actor_loss.backward()
             self.actor_opt.step()
-            self.critic.requires_grad_(True)
+            for p in self._critic_params:
+                p.requires_grad_(True)
             self.last_actor_loss = actor_loss.item()
 
         # [15] slowly track the learned networks: theta' <- tau theta + (1 - tau) theta'
+        track = self._tracking  # soft_update(target, online, tau) on pairs collected once
         if actor_turn or warm:
-            soft_update(self.critic_targ, self.critic, cfg.tau)
+            polyak_update(*track["critic_targ"], cfg.tau)
             if cfg.twin_critics:
-                soft_update(self.critic2_targ, self.critic2, cfg.tau)
+                polyak_update(*track["critic2_targ"], cfg.tau)
         if actor_turn:
-            soft_update(self.actor_targ, self.actor, cfg.tau)
+            polyak_update(*track["actor_targ"], cfg.tau)
             if cfg.policy_average_tau > 0:  # the evaluated policy: a slow average of mu
-                soft_update(self.actor_avg, self.actor, cfg.policy_average_tau)
+                polyak_update(*track["actor_avg"], cfg.policy_average_tau)
 
         if cfg.batch_norm:
             for net in learners:

@@ -46,18 +46,40 @@ def critic_target(
     return reward + gamma * (1.0 - terminated) * next_q
 
 
+def tracked_tensors(target_net: nn.Module, net: nn.Module) -> tuple[list, list]:
+    """The tensors a target network tracks, paired with its online network's: all parameters
+    and the floating-point buffers (batch norm's running mean / var)."""
+    targets, sources = list(target_net.parameters()), list(net.parameters())
+    for b_targ, b in zip(target_net.buffers(), net.buffers(), strict=True):
+        if b_targ.is_floating_point():
+            targets.append(b_targ)
+            sources.append(b)
+    if len(targets) != len(sources):
+        raise ValueError(f"{len(targets)} target tensors for {len(sources)} tensors")
+    return targets, sources
+
+
 @torch.no_grad()
+def polyak_update(targets: list, sources: list, tau: float) -> None:
+    """theta' <- tau * theta + (1 - tau) * theta' for each pair of `tracked_tensors`.
+
+    The same two operations per tensor as ``p_targ.mul_(1 - tau).add_(p, alpha=tau)``, so
+    bitwise the same numbers, in one call for all tensors: torch's multi-tensor `_foreach`
+    ops, which torch.optim uses too.
+    """
+    torch._foreach_mul_(targets, 1.0 - tau)
+    torch._foreach_add_(targets, sources, alpha=tau)
+
+
 def soft_update(target_net: nn.Module, net: nn.Module, tau: float) -> None:
     """Polyak averaging, in place:  theta' <- tau * theta + (1 - tau) * theta'.
 
     Floating-point buffers (batch-norm running mean / var) are averaged the same way, so a
-    target network with batch norm follows its online network too.
+    target network with batch norm follows its online network too. (DDPG.update keeps the
+    `tracked_tensors` of its networks and calls `polyak_update` directly: walking a
+    module's parameters three times per update cost as much as a 64/64 net's forward pass.)
     """
-    for p_targ, p in zip(target_net.parameters(), net.parameters(), strict=True):
-        p_targ.mul_(1.0 - tau).add_(p, alpha=tau)
-    for b_targ, b in zip(target_net.buffers(), net.buffers(), strict=True):
-        if b_targ.is_floating_point():
-            b_targ.mul_(1.0 - tau).add_(b, alpha=tau)
+    polyak_update(*tracked_tensors(target_net, net), tau)
 
 
 # --------------------------------------------------------------------------------- networks

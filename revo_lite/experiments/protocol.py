@@ -120,17 +120,21 @@ class ExperimentConfig:
 
     @staticmethod
     def small_ddpg() -> DDPGConfig:
-        """The learner of the `quick` and `gamma95*` presets: DDPGConfig.quick() (64/64 nets,
-        Gaussian noise) with the paper's two updates per step, 500 prior-only warm-up steps
-        and actor lr 1e-4: with 1e-3 the REVO+A actor ran past the roll limit (55-70 %
-        failures at 6k updates, vs 0 % with 1e-4; one seed, 20 paths)."""
+        """The learner of the `smoke` preset and the base of the `gamma95*` presets (and so of
+        `quick`): DDPGConfig.quick() (64/64 nets, Gaussian noise) with the paper's two
+        updates per step, 500 prior-only warm-up steps and actor lr 1e-4: with 1e-3 the
+        REVO+A actor ran past the roll limit (55-70 % failures at 6k updates, vs 0 % with
+        1e-4; one seed, 20 paths)."""
         return replace(DDPGConfig.quick(), updates_per_step=2, warmup_steps=500, actor_lr=1e-4)
 
     @classmethod
-    def quick(cls) -> ExperimentConfig:
-        """The same story on a 2-core CPU in minutes: fewer updates, seeds, paths; small nets."""
+    def smoke(cls) -> ExperimentConfig:
+        """The whole pipeline on a 2-core CPU in about 2 minutes: 6,000 updates, 2 seeds,
+        checkpoints every 1,000 on 30 paths, the small DDPG. Far too short for a learner to
+        beat VOD (docs/results.md section 1); for trying the commands, the figures and
+        exercises. It was the `quick` preset until 2026-12-15."""
         return cls(
-            preset="quick",
+            preset="smoke",
             seeds=(0, 1),
             updates=6_000,
             eval_every=1_000,
@@ -139,6 +143,29 @@ class ExperimentConfig:
             vod_factor_paths=100,
             final_episodes=200,
             single_path_episodes=(2, 10, 20, 40),
+        )
+
+    @classmethod
+    def quick(cls) -> ExperimentConfig:
+        """The paper's story on a 2-core CPU in under 10 minutes: the `gamma95_avg_n3_roll`
+        learner and environment for 25,000 updates, 2 seeds, checkpoints every 2,500.
+
+        Checkpoints are selected on 300 paths of the protocol's set, not 100: on the first
+        100, VOD itself rolls on 2, and the young REVO+A fails exactly where VOD does, so
+        the <= 1 % rule there asks a pick to be safer than VOD; on 300 (VOD: 3 failures)
+        it asks it to be as safe. Measured (docs/results.md section 4.9, 7.8 min with
+        `--jobs 2`): REVO+A's pick 1.023x VOD at 1.0 % failures on the 200 new episodes
+        (VOD 0.5 %); on a fresh set of 1000 paths 1.023x at 1.4 % (VOD 0.4 %).
+        """
+        learner = cls.gamma95_avg_n3_roll()
+        return replace(
+            cls.smoke(),
+            preset="quick",
+            updates=25_000,
+            eval_every=2_500,
+            eval_paths=300,
+            ddpg=learner.ddpg,
+            env=learner.env,
         )
 
     @classmethod
@@ -205,7 +232,10 @@ class ExperimentConfig:
         base = cls.gamma95_avg_n3()
         return replace(base, preset="gamma95_avg_n3_roll", env=replace(base.env, observe_roll=True))
 
-    PRESETS = ("paper", "quick", "gamma95", "gamma95_avg", "gamma95_avg_n3", "gamma95_avg_n3_roll")
+    PRESETS = (
+        "paper", "quick", "smoke",
+        "gamma95", "gamma95_avg", "gamma95_avg_n3", "gamma95_avg_n3_roll",
+    )  # fmt: skip
 
     @classmethod
     def preset_named(cls, name: str) -> ExperimentConfig:

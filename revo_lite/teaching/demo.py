@@ -84,7 +84,7 @@ def revo_a_demo(out: FsPath, updates: int = 2000, progress: bool = True) -> list
     from revo_lite.experiments.runner import train_single
 
     cfg = replace(
-        experiments.ExperimentConfig.quick(),
+        experiments.ExperimentConfig.smoke(),
         methods=("revo+a",),
         seeds=(0,),
         updates=updates,
