@@ -35,7 +35,7 @@
 # The results shown are those of a full run of the paper's protocol (5 seeds x 3 methods x
 # 90,000 updates, `revo-lite reproduce --preset gamma95_avg_n3_roll`, 1 h 08 min on 2
 # cores), shipped with the package: nothing here trains for long. (`gamma95_avg_n3_roll`:
-# the small networks of the quick preset, discount 0.95, an averaged evaluation actor,
+# the small networks of the smoke preset, discount 0.95, an averaged evaluation actor,
 # 3-step returns, and the roll state in the observation; docs/results.md, section 4, says
 # why each.) Set `REVO_LITE_QUICK=1` to run
 # the lesson in well under a minute (fewer paths, a shorter animation, a smaller run).
@@ -391,9 +391,11 @@ for row in rows:
 # (arXiv:1509.02971); Shiller & Lu 1992 (VOD's time-optimal profiles); OpenAI Spinning
 # Up, "Deep Deterministic Policy Gradient"; docs/results.md of this package.
 #
-# **Homework.** (a) Run `revo-lite reproduce --preset quick --out runs/q` (2 seeds, a few
-# minutes) and interpret its summary.md: which of the claims in section 3 can 6,000
-# updates show, and which not? (b) Evaluate the shipped REVO+A with VOD's look-ahead
+# **Homework.** (a) Run `revo-lite reproduce --preset quick --out runs/q` (this lesson's
+# learner for 25,000 updates, 2 seeds, about 5 minutes on 2 cores) and interpret its
+# summary.md: which of the claims in section 3 can 25,000 updates show, and which not?
+# (docs/results.md, section 1, has one run of it.) Then `--preset smoke` (6,000 updates,
+# the small DDPG without the remedies, 2 minutes): what is missing there? (b) Evaluate the shipped REVO+A with VOD's look-ahead
 # doubled (`EnvConfig(horizon_points=51)`, for VOD alone: the learner's observation would change): how much of its gain is left?
 # (c) Change the failure reward to $-5$ (`EnvConfig(reward_unstable=-5.0)`) in the small
 # run of section 7 and compare its failure rates; docs/results.md (section 4) has what

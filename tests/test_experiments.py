@@ -139,6 +139,26 @@ def test_best_checkpoint_counts_one_failure_in_100_as_1_percent():
     assert experiments.best_checkpoint(rows) == (0, 5)
 
 
+def test_vod_itself_passes_the_quick_presets_checkpoint_rule_but_not_on_100_paths():
+    """Why `quick` selects on 300 paths: on the protocol's first 100 VOD rolls on 2 (so the
+    <= 1 % rule asks a REVO+A pick, built on VOD, to be safer than VOD), on 300 on 3."""
+    from revo_lite.env import evaluate, evaluation_paths
+
+    cfg = experiments.ExperimentConfig.quick()
+    paths = evaluation_paths(cfg.eval_paths, cfg.eval_seed, cfg.env)
+    failed = ~evaluate(None, "vod", paths, cfg.env)["success"]
+    assert (cfg.eval_paths, failed[:100].sum(), failed.sum()) == (300, 2, 3)
+    # a faster checkpoint failing where VOD fails, against a slower one that never fails
+    for rate, pick in ((failed.mean(), 100), (failed[:100].mean(), 0)):
+        rows = {
+            0: [
+                {"updates": 0, "norm_speed": 0.99, "failure_rate": 0.0},
+                {"updates": 100, "norm_speed": 1.02, "failure_rate": float(rate)},
+            ]
+        }
+        assert experiments.best_checkpoint(rows) == (0, pick), rate
+
+
 def test_the_vod_rule_lets_a_pick_fail_as_often_as_vod_on_the_same_paths(tmp_path):
     rows = {
         0: [
