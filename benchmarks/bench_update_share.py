@@ -9,7 +9,9 @@ quick preset: an evaluation of 300 paths every 2,500 updates), in this process, 
 `DDPG.update` and the checkpoint evaluations timed inside it. Prints the run's wall time
 and the share of it spent in the updates (the network math plus minibatch sampling),
 with and without the evaluations. Issue 15's target: with the best n_envs, a quick-preset
-training run spends >= 80 % of its time in the update math.
+training run spends >= 80 % of its time in the update math. (The quick preset's 3-step
+returns need one trajectory at a time in the buffer, so for it only n_envs = 1 runs;
+`--preset smoke` shows what n_envs does without them.)
 """
 
 from __future__ import annotations
@@ -66,7 +68,11 @@ def main() -> None:
     for method in args.methods:
         for n in args.n_envs:
             cfg = replace(base, updates=args.updates, eval_every=every, n_envs=n)
-            r = timed_run(cfg, method)
+            try:
+                r = timed_run(cfg, method)
+            except ValueError as err:  # e.g. n-step returns (quick) need n_envs = 1
+                print(f"| {method} | {n} | not possible: {err} | | | | | |", flush=True)
+                continue
             rest = r["total"] - r["update"] - r["eval"]
             print(f"| {method} | {n} | {r['total']:.1f} | {r['update']:.1f} | {r['eval']:.1f} "
                   f"| {rest:.1f} | {r['update'] / r['total']:.0%} "

@@ -6,7 +6,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from revo_lite import VehicleParams
-from revo_lite.sim.paths import Path, PathConfig, path_from_curvature, random_path
+from revo_lite.sim.paths import (
+    Path,
+    PathConfig,
+    path_from_curvature,
+    random_path,
+    rate_limited,
+)
 
 
 @given(
@@ -163,3 +169,50 @@ def test_random_path_keeps_its_promises_or_refuses_the_config_with_a_value_error
     except ValueError:
         return  # refused up front, with a message: allowed
     check_random_path(cfg, seed)
+
+
+def rate_limited_loop(targets, step):
+    """The recursion of `rate_limited`, element by element (its definition)."""
+    kappa = [float(targets[0])]
+    for target in targets[1:].tolist():
+        kappa.append(kappa[-1] + min(max(target - kappa[-1], -step), step))
+    return np.array(kappa)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.sampled_from([0.0, 1 / 3, -1 / 7, 0.05, -0.2, 1e-3, 0.11111]),
+            st.integers(1, 60),
+        ),
+        min_size=1,
+        max_size=8,
+    ),
+    st.sampled_from([1e-4, 2.5e-3, 0.01, 0.05, 0.5]),
+)
+def test_rate_limited_is_bitwise_the_element_by_element_recursion(runs, step):
+    """Run by run (a running sum on ramps, then a fixed point) is the same arithmetic as
+    kappa_i = kappa_{i-1} + clip(T_i - kappa_{i-1}, -step, step): equal to the last bit,
+    for ramps that end inside a run, run past its end, or go up and down."""
+    targets = np.concatenate([np.full(n, value) for value, n in runs])
+    assert rate_limited(targets, step).tobytes() == rate_limited_loop(targets, step).tobytes()
+
+
+def test_random_paths_curvature_ramps_are_bitwise_the_recursion():
+    """On the random paths' own targets (the default PathConfig, 300 m)."""
+    import revo_lite.sim.paths as paths
+
+    seen = []
+    real = paths.rate_limited
+    try:
+        paths.rate_limited = lambda targets, step: (
+            seen.append((targets, step)) or real(targets, step)
+        )
+        for seed in range(20):
+            random_path(np.random.default_rng(seed), 300.0)
+    finally:
+        paths.rate_limited = real
+    assert len(seen) == 20
+    for targets, step in seen:
+        assert real(targets, step).tobytes() == rate_limited_loop(targets, step).tobytes()

@@ -324,12 +324,44 @@ def random_curvature_profile(
         targets[i:j] = k
         i = j
     # Rate-limit the piecewise-constant targets: kappa follows them with bounded slope.
-    # (A plain loop over Python floats: numpy scalar arithmetic is ~10x slower per element.)
-    step = config.curvature_rate_per_m2 * ds
-    kappa = [float(targets[0])]
-    for target in targets[1:].tolist():
-        kappa.append(kappa[-1] + min(max(target - kappa[-1], -step), step))
-    return np.array(kappa)
+    return rate_limited(targets, config.curvature_rate_per_m2 * ds)
+
+
+def rate_limited(targets: np.ndarray, step: float) -> np.ndarray:
+    """kappa_0 = target_0,  kappa_i = kappa_{i-1} + clip(target_i - kappa_{i-1}, -step, step).
+
+    Computed run by run of a constant target T (a path has a few dozen, each hundreds of
+    samples long), with the same floating-point operations in the same order as the
+    element-by-element loop, so bitwise its numbers (tests/test_paths.py): while
+    |T - kappa| > step the recursion adds +-step, a running sum (np.add.accumulate sums
+    sequentially, like the loop); from the first sample within one step of T it adds
+    T - kappa until that no longer changes kappa.
+    """
+    kappa = np.empty(len(targets))
+    kappa[0] = x = float(targets[0])
+    changes = (np.flatnonzero(targets[1:] != targets[:-1]) + 1).tolist()
+    for start, end in zip([1, *changes], [*changes, len(targets)], strict=True):
+        if start == end:  # one sample: nothing follows it
+            continue
+        t, i = float(targets[start]), start
+        if abs(t - x) > step:  # the ramp: as many steps of +-step as the loop would take
+            s = math.copysign(step, t - x)
+            ramp = np.add.accumulate(np.concatenate([[x], np.full(end - start, s)]))
+            before = ramp[:-1]  # kappa before each step
+            ramping = (t - before > step) if s > 0 else (t - before < -step)
+            taken = end - start if ramping.all() else int(np.argmin(ramping))
+            kappa[start : start + taken] = ramp[1 : taken + 1]
+            i, x = start + taken, float(ramp[taken])
+        while i < end:  # within one step of T: x + (T - x) reaches T (or a neighbour)
+            x_new = x + (t - x)
+            kappa[i] = x_new
+            i += 1
+            if x_new == x:
+                kappa[i:end] = x
+                break
+            x = x_new
+        x = float(kappa[end - 1])
+    return kappa
 
 
 def path_from_curvature(kappa: np.ndarray, ds: float) -> np.ndarray:
