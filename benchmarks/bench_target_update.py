@@ -20,8 +20,8 @@ import copy
 import statistics
 import time
 
-import numpy as np
 import torch
+from bench_training_overhead import random_batch  # (a sibling script: benchmarks/ is on sys.path)
 
 from revo_lite import experiments
 from revo_lite.ddpg import DDPG
@@ -80,16 +80,7 @@ def main() -> None:
         agents = {"before": DDPG.from_env(env, cfg.ddpg, seed=0)}
         # (a deep copy's tracking lists name the copy's tensors: deepcopy keeps identities)
         agents["after"] = copy.deepcopy(agents["before"])
-        rng = np.random.default_rng(0)
-        n, d = cfg.ddpg.batch_size, env.observation_space.shape[0]
-        f32 = np.float32
-        batch = Batch(
-            rng.uniform(-1, 1, (n, d)).astype(f32),
-            rng.uniform(-1, 1, (n, 1)).astype(f32),
-            rng.normal(size=n).astype(f32),
-            rng.uniform(-1, 1, (n, d)).astype(f32),
-            np.zeros(n, f32),
-        )
+        batch = random_batch(cfg.ddpg.batch_size, env.observation_space.shape[0])
         times = {"before": [], "after": []}
         with flush_denormals():
             for _ in range(args.rounds):

@@ -57,22 +57,26 @@ class Timed:
         self.function = function
 
 
+def random_batch(n: int, obs_dim: int, seed: int = 0) -> Batch:
+    """A fixed minibatch of n random transitions (one action), for timing the update math."""
+    rng = np.random.default_rng(seed)
+    f32 = np.float32
+    return Batch(
+        rng.uniform(-1, 1, (n, obs_dim)).astype(f32),
+        rng.uniform(-1, 1, (n, 1)).astype(f32),
+        rng.normal(size=n).astype(f32),
+        rng.uniform(-1, 1, (n, obs_dim)).astype(f32),
+        np.zeros(n, f32),
+    )
+
+
 def bare_updates(
     cfg: experiments.ExperimentConfig, method: str, updates: int, clock=time.perf_counter
 ) -> float:
     """Seconds (of `clock`) for `updates` updates on a fixed random minibatch."""
     env = make_env(method, cfg.env)
     agent = DDPG.from_env(env, cfg.ddpg, seed=0)
-    rng = np.random.default_rng(0)
-    n, d = cfg.ddpg.batch_size, env.observation_space.shape[0]
-    f32 = np.float32
-    batch = Batch(
-        rng.uniform(-1, 1, (n, d)).astype(f32),
-        rng.uniform(-1, 1, (n, 1)).astype(f32),
-        rng.normal(size=n).astype(f32),
-        rng.uniform(-1, 1, (n, d)).astype(f32),
-        np.zeros(n, f32),
-    )
+    batch = random_batch(cfg.ddpg.batch_size, env.observation_space.shape[0])
     # As inside `train` (ddpg.training.flush_denormals): without it the fixed minibatch's
     # weights decay into denormals and the "bare" math runs 3-5x slower than in a run.
     with flush_denormals():

@@ -6,7 +6,8 @@
 For each n_envs and method: one `experiments.train_run` of the preset, shortened to
 `--updates` updates with the preset's own checkpoint interval and evaluation paths (the
 quick preset: an evaluation of 300 paths every 2,500 updates), in this process, with
-`DDPG.update` and the checkpoint evaluations timed inside it. Prints the run's wall time
+`DDPG.update` and the checkpoint evaluations timed inside it
+(`bench_training_overhead.training_run`). Prints the run's wall time
 and the share of it spent in the updates (the network math plus minibatch sampling),
 with and without the evaluations. Issue 15's target: with the best n_envs, a quick-preset
 training run spends >= 80 % of its time in the update math. (The quick preset's 3-step
@@ -17,37 +18,12 @@ returns need one trajectory at a time in the buffer, so for it only n_envs = 1 r
 from __future__ import annotations
 
 import argparse
-import tempfile
-import time
 from dataclasses import replace
-from pathlib import Path
 
 import torch
-from bench_training_overhead import Timed  # (a sibling script: benchmarks/ is on sys.path)
+from bench_training_overhead import training_run  # (a sibling script: benchmarks/ is on sys.path)
 
 from revo_lite import experiments
-from revo_lite.ddpg import DDPG
-from revo_lite.env.methods import evaluation_paths
-from revo_lite.experiments import protocol  # where train_run looks up evaluate
-
-
-def timed_run(cfg: experiments.ExperimentConfig, method: str) -> dict[str, float]:
-    """Seconds of one train_run: total, in DDPG.update and in the checkpoint evaluations."""
-    paths = evaluation_paths(cfg.eval_paths, cfg.eval_seed, cfg.env)
-    vod = experiments.summarise(protocol.evaluate(None, "vod", paths, cfg.env))
-    timers = {"update": (DDPG, "update"), "eval": (protocol, "evaluate")}
-    wrapped = {k: Timed(getattr(owner, name)) for k, (owner, name) in timers.items()}
-    for k, (owner, name) in timers.items():
-        setattr(owner, name, wrapped[k].function)
-    try:
-        with tempfile.TemporaryDirectory() as tmp:
-            t0 = time.perf_counter()
-            experiments.train_run(Path(tmp) / "run", method, 0, cfg, vod["avg_speed"], paths)
-            total = time.perf_counter() - t0
-    finally:
-        for k, (owner, name) in timers.items():
-            setattr(owner, name, wrapped[k].fn)
-    return {"total": total, **{k: w.seconds for k, w in wrapped.items()}}
 
 
 def main() -> None:
@@ -69,7 +45,7 @@ def main() -> None:
         for n in args.n_envs:
             cfg = replace(base, updates=args.updates, eval_every=every, n_envs=n)
             try:
-                r = timed_run(cfg, method)
+                r = training_run(cfg, method)
             except ValueError as err:  # e.g. n-step returns (quick) need n_envs = 1
                 print(f"| {method} | {n} | not possible: {err} | | | | | |", flush=True)
                 continue
