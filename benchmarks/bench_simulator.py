@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from revo_lite.sim.drive import DrivingSim
-from revo_lite.sim.paths import random_path
+from revo_lite.sim.random_paths import random_path
 
 
 def control_steps_per_second(n: int, engine: str, steps: int) -> tuple[float, int]:

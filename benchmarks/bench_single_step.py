@@ -47,8 +47,8 @@ def child() -> dict[str, float]:
 
     from revo_lite import experiments
     from revo_lite.env.methods import make_env
+    from revo_lite.sim import random_path  # (where old and new code both have it)
     from revo_lite.sim.drive import DrivingSim
-    from revo_lite.sim.paths import random_path
 
     torch.set_num_threads(1)
     torch.set_flush_denormal(True)  # as train() does

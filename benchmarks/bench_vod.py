@@ -17,7 +17,7 @@ import numpy as np
 
 from revo_lite.env import EnvConfig, evaluate
 from revo_lite.sim.drive import DrivingSim
-from revo_lite.sim.paths import random_path
+from revo_lite.sim.random_paths import random_path
 from revo_lite.vod import VODConfig, VODController
 
 FACTORS = (1.00, 1.05, 1.10, 1.15, 1.20, 1.25)

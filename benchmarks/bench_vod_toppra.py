@@ -42,7 +42,8 @@ import toppra.algorithm
 import toppra.constraint
 
 from revo_lite.sim.params import VehicleParams
-from revo_lite.sim.paths import curvature, random_path
+from revo_lite.sim.paths import curvature
+from revo_lite.sim.random_paths import random_path
 from revo_lite.vod import optimal_velocity_profile
 from revo_lite.vod_batch import optimal_velocity_profile_batch
 

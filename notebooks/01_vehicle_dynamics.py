@@ -48,7 +48,8 @@ from revo_lite import VehicleParams
 from revo_lite.sim.contact import LEFT_WHEEL, RollPlane
 from revo_lite.sim.drive import DrivingSim
 from revo_lite.sim.params import G
-from revo_lite.sim.paths import Path, random_path
+from revo_lite.sim.paths import Path
+from revo_lite.sim.random_paths import random_path
 from revo_lite.sim.roll import AnalyticRoll, liftoff_accel_suspended, steady_roll_angle
 from revo_lite.sim.vehicle import Vehicle
 

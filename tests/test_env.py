@@ -13,7 +13,7 @@ import revo_lite
 from revo_lite import EnvConfig, evaluate, evaluation_paths, make_env
 from revo_lite.env.environment import VelocityControlEnv, reward
 from revo_lite.env.methods import VODPolicy
-from revo_lite.sim.paths import PathConfig, random_path
+from revo_lite.sim.random_paths import PathConfig, random_path
 
 
 def rollout(env, policy, seed=0, options=None):

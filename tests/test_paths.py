@@ -6,13 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from revo_lite import VehicleParams
-from revo_lite.sim.paths import (
-    Path,
-    PathConfig,
-    path_from_curvature,
-    random_path,
-    rate_limited,
-)
+from revo_lite.sim.paths import Path
+from revo_lite.sim.random_paths import PathConfig, path_from_curvature, random_path, rate_limited
 
 
 @given(
@@ -201,7 +196,7 @@ def test_rate_limited_is_bitwise_the_element_by_element_recursion(runs, step):
 
 def test_random_paths_curvature_ramps_are_bitwise_the_recursion():
     """On the random paths' own targets (the default PathConfig, 300 m)."""
-    import revo_lite.sim.paths as paths
+    import revo_lite.sim.random_paths as paths
 
     seen = []
     real = paths.rate_limited

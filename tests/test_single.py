@@ -9,7 +9,8 @@ import pytest
 
 from revo_lite.sim.drive import PROJECTION_WINDOW, DrivingSim
 from revo_lite.sim.params import VehicleParams
-from revo_lite.sim.paths import Path, project, random_path
+from revo_lite.sim.paths import Path, project
+from revo_lite.sim.random_paths import random_path
 from revo_lite.sim.single import PathLists
 
 P = VehicleParams()

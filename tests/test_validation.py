@@ -11,8 +11,9 @@ from gymnasium.utils.env_checker import check_env
 from revo_lite import EnvConfig, VehicleParams, make_env
 from revo_lite.core.checks import POSITIVE, Range
 from revo_lite.env.environment import check_action
-from revo_lite.sim.paths import Path, PathConfig, random_path
+from revo_lite.sim.paths import Path
 from revo_lite.sim.pursuit import PursuitConfig
+from revo_lite.sim.random_paths import PathConfig, random_path
 from revo_lite.sim.vehicle import Vehicle
 
 BAD_REALS = [True, False, 1 + 0j, "3200", None, math.nan, math.inf, -math.inf, [1.0]]

@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 from revo_lite import VehicleParams
 from revo_lite.sim.drive import DrivingSim
 from revo_lite.sim.params import G
-from revo_lite.sim.paths import Path, random_path
+from revo_lite.sim.paths import Path
+from revo_lite.sim.random_paths import random_path
 from revo_lite.sim.vehicle import Vehicle, static_loads
 
 P = VehicleParams()

@@ -263,7 +263,7 @@ def test_vod_drives_near_the_real_envelope():
     docs/results.md).
     """
     from revo_lite.env import EnvConfig, evaluate
-    from revo_lite.sim.paths import random_path
+    from revo_lite.sim.random_paths import random_path
     from revo_lite.vod import VODConfig
 
     rng = np.random.default_rng(11)

@@ -86,8 +86,9 @@ from revo_lite.core.checks import (
 )
 from revo_lite.sim.drive import DrivingSim, substeps
 from revo_lite.sim.params import VehicleParams
-from revo_lite.sim.paths import Path, PathConfig, random_path
+from revo_lite.sim.paths import Path
 from revo_lite.sim.pursuit import PursuitConfig
+from revo_lite.sim.random_paths import PathConfig, random_path
 from revo_lite.sim.vehicle import ROLL_ENGINES
 from revo_lite.vod import VODConfig, VODController
 

@@ -27,7 +27,8 @@ import numpy as np
 
 from revo_lite.env.environment import EnvConfig, make_config, observe, reward
 from revo_lite.sim.drive import DrivingSim
-from revo_lite.sim.paths import Path, random_path
+from revo_lite.sim.paths import Path
+from revo_lite.sim.random_paths import random_path
 from revo_lite.vod import VODController
 
 METHODS = ("vod", "revo", "revo+a", "revo+f")

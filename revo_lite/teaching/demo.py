@@ -40,7 +40,8 @@ from revo_lite.experiments.plots import (
 )
 from revo_lite.experiments.protocol import summarise
 from revo_lite.sim.params import VehicleParams
-from revo_lite.sim.paths import Path, random_path
+from revo_lite.sim.paths import Path
+from revo_lite.sim.random_paths import random_path
 from revo_lite.vod import VODConfig, optimal_velocity_profile, velocity_limit_curve
 
 # Part 3's paths: none of the protocol's sets (evaluation 10,000, final 20,000) nor the
