@@ -1,9 +1,10 @@
-"""Training on several vehicles at once (ExperimentConfig.n_envs) against one, quick preset.
+"""Training on several vehicles at once (ExperimentConfig.n_envs) against one, smoke preset.
 
     python benchmarks/bench_n_envs.py OUT [--n-envs 1 8] [--jobs 2]
 
-Runs `reproduce` with the quick preset once per n_envs value, one after the other, into
-OUT/n_envs_<N>, and prints each run's wall time and its best checkpoints on the quick
+Runs `reproduce` with the smoke preset (the quick one until 2026-12-15; today's quick has
+3-step returns, which need n_envs = 1) once per n_envs value, one after the other, into
+OUT/n_envs_<N>, and prints each run's wall time and its best checkpoints on the smoke
 preset's new episodes (speed vs VOD, failures). `updates_per_step` counts per stored
 transition for every N (issue 15), so N = 8 sees 8x the vehicles per step of the batch
 and the same number of transitions per update as N = 1; what changes is how old the
@@ -27,7 +28,7 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=2)
     args = ap.parse_args()
     for n in args.n_envs:
-        cfg = replace(experiments.ExperimentConfig.quick(), n_envs=n)
+        cfg = replace(experiments.ExperimentConfig.smoke(), n_envs=n)
         start = time.perf_counter()
         out = experiments.reproduce(args.out / f"n_envs_{n}", cfg, jobs=args.jobs, progress=False)
         wall = time.perf_counter() - start

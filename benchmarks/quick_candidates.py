@@ -23,7 +23,7 @@ from revo_lite.experiments import ExperimentConfig
 
 def _candidate(learner: ExperimentConfig, updates: int, every: int, paths: int):
     return replace(
-        ExperimentConfig.quick(),
+        ExperimentConfig.smoke(),  # (the quick preset when the candidates were defined)
         preset="quick_candidate",
         ddpg=learner.ddpg,
         env=learner.env,
