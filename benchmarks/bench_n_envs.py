@@ -1,6 +1,6 @@
 """Training on several vehicles at once (ExperimentConfig.n_envs) against one, smoke preset.
 
-    python benchmarks/bench_n_envs.py OUT [--n-envs 1 8] [--jobs 2]
+    python benchmarks/bench_n_envs.py [OUT] [--n-envs 1 8] [--jobs 2]
 
 Runs `reproduce` with the smoke preset (the quick one until 2026-12-15; today's quick has
 3-step returns, which need n_envs = 1) once per n_envs value, one after the other, into
@@ -14,6 +14,7 @@ policy is that collected them (policy lag) and how many paths one batch mixes.
 from __future__ import annotations
 
 import argparse
+import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -23,14 +24,22 @@ from revo_lite import experiments
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("out", type=Path)
+    ap.add_argument("out", type=Path, nargs="?", help="default: a temporary folder")
     ap.add_argument("--n-envs", type=int, nargs="+", default=[1, 8])
     ap.add_argument("--jobs", type=int, default=2)
     args = ap.parse_args()
-    for n in args.n_envs:
+    if args.out is None:  # (as `make bench` runs it: nothing kept)
+        with tempfile.TemporaryDirectory() as folder:
+            run(Path(folder), args.n_envs, args.jobs)
+    else:
+        run(args.out, args.n_envs, args.jobs)
+
+
+def run(parent: Path, n_envs: list[int], jobs: int) -> None:
+    for n in n_envs:
         cfg = replace(experiments.ExperimentConfig.smoke(), n_envs=n)
         start = time.perf_counter()
-        out = experiments.reproduce(args.out / f"n_envs_{n}", cfg, jobs=args.jobs, progress=False)
+        out = experiments.reproduce(parent / f"n_envs_{n}", cfg, jobs=jobs, progress=False)
         wall = time.perf_counter() - start
         final = experiments.read_json(out / "final.json")
         vod = final["vod"]["avg_speed"]
