@@ -30,8 +30,12 @@ from revo_lite.ddpg.parts import Batch, tracked_tensors
 from revo_lite.ddpg.training import flush_denormals
 from revo_lite.env.methods import make_env
 
-ONLINE = {"critic_targ": "critic", "critic2_targ": "critic2", "actor_targ": "actor"}
-ONLINE["actor_avg"] = "actor"
+ONLINE = {  # target network -> the online network it tracks
+    "critic_targ": "critic",
+    "critic2_targ": "critic2",
+    "actor_targ": "actor",
+    "actor_avg": "actor",
+}
 
 
 class Rewalked(dict):

@@ -200,10 +200,13 @@ def test_random_paths_curvature_ramps_are_bitwise_the_recursion():
 
     seen = []
     real = paths.rate_limited
+
+    def recording(targets, step):
+        seen.append((targets, step))
+        return real(targets, step)
+
     try:
-        paths.rate_limited = lambda targets, step: (
-            seen.append((targets, step)) or real(targets, step)
-        )
+        paths.rate_limited = recording
         for seed in range(20):
             random_path(np.random.default_rng(seed), 300.0)
     finally:

@@ -153,9 +153,10 @@ class ExperimentConfig:
         Checkpoints are selected on 300 paths of the protocol's set, not 100: on the first
         100, VOD itself rolls on 2, and the young REVO+A fails exactly where VOD does, so
         the <= 1 % rule there asks a pick to be safer than VOD; on 300 (VOD: 3 failures)
-        it asks it to be as safe. Measured (docs/results.md section 4.9, 7.8 min with
-        `--jobs 2`): REVO+A's pick 1.023x VOD at 1.0 % failures on the 200 new episodes
-        (VOD 0.5 %); on a fresh set of 1000 paths 1.023x at 1.4 % (VOD 0.4 %).
+        it asks it to be as safe. Measured (docs/results.md sections 1 and 4.9; 5 min 4 s with
+        `--jobs 2` on the idle 2-core machine): REVO+A's pick 1.023x VOD at 1.0 % failures
+        on the 200 new episodes (VOD 0.5 %); on a fresh set of 1000 paths 1.023x at 1.4 %
+        (VOD 0.4 %).
         """
         learner = cls.gamma95_avg_n3_roll()
         return replace(

@@ -121,7 +121,6 @@ def rate_limited(targets: np.ndarray, step: float) -> np.ndarray:
                 kappa[i:end] = x
                 break
             x = x_new
-        x = float(kappa[end - 1])
     return kappa
 
 
