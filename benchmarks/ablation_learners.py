@@ -230,6 +230,15 @@ def _g90avg_n3_roll() -> experiments.ExperimentConfig:
     return _env(ARMS["gamma95_avg_n3"][2](), observe_roll=True)
 
 
+@arm(
+    "gamma98_avg_n3_roll",
+    "gamma95_avg_n3_roll",
+    "discount 0.98 instead of 0.95 (horizon 10 s: past the look-ahead's end, the straight-road bet)",
+)
+def _g98avg_n3_roll() -> experiments.ExperimentConfig:
+    return _ddpg(ARMS["gamma95_avg_n3_roll"][2](), gamma=0.98)
+
+
 @arm("sigma05", "authority2", "exploration noise std 0.05 instead of 0.1")
 def _a4() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), noise_sigma=0.05)
