@@ -152,12 +152,15 @@ def add_backend_options(parser: argparse.ArgumentParser) -> None:
 
 
 def cmd_demo(args) -> None:
-    from revo_lite.experiments import run_lock
-    from revo_lite.teaching.demo import run_demo
+    from revo_lite.experiments.rundir import open_run_dir
+    from revo_lite.teaching.demo import DEMO_MARKER, DEMO_NAMES, run_demo
 
     if args.updates < 0 or (args.updates and args.updates % 4):
         raise ValueError("--updates must be 0 or a positive multiple of 4")
-    with run_lock(args.out):
+    # The demo's folder is a run directory like the others: refused if it holds anything
+    # else, or a demo with other options (which would mix two demos' figures).
+    options = {"seed": args.seed, "engine": args.engine, "updates": args.updates}
+    with open_run_dir(args.out, options, True, marker=DEMO_MARKER, known=DEMO_NAMES):
         files = run_demo(
             args.out,
             seed=args.seed,

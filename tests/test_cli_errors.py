@@ -352,15 +352,15 @@ def test_a_trained_checkpoint_without_its_metrics_is_refused_not_relabelled(
 def test_temp_files_of_a_killed_run_are_removed_on_the_next_start(run):
     make_unfinished(run)
     stale = [
-        run / RUN / ".latest.pt-k1ll3d.tmp",  # a checkpoint being written when killed
-        run / RUN / ".ddpg-k1ll3d.tmp",  # the same, from older versions
-        run / RUN / "policies" / ".policy_000200.pt-k1ll3d.tmp",
-        run / ".vod_eval.json-k1ll3d.tmp",
-        run / "figures" / "fig5_velocity.tmp.png",  # a figure, from older versions
+        run / RUN / ".latest.pt-0badc0de.tmp",  # a checkpoint being written when killed
+        run / RUN / ".previous.pt-link.tmp",  # the rotation's hard link
+        run / RUN / "policies" / ".policy_000200.pt-0badc0de.tmp",
+        run / ".vod_eval.json-0badc0de.tmp",
+        run / "figures" / ".fig5_velocity.png-0badc0de.tmp",
     ]
     for f in stale:
         f.write_bytes(b"\0" * 1000)
-    keep = run / "notes.tmp"  # not ours: no leading dot
+    keep = run / "notes.tmp"  # not ours: not a name atomic_write makes
     keep.write_text("mine\n")
     assert main([*train_argv(run), "--resume"]) == 0
     assert [f for f in stale if f.exists()] == []

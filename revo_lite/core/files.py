@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import secrets
 from collections.abc import Callable
 from pathlib import Path as FsPath
@@ -129,10 +130,17 @@ def atomic_torch_save(obj, path: FsPath) -> None:
     atomic_write(path, lambda f: torch.save(obj, f))
 
 
+# The names of the temp files this module writes (`_open_temp`: a dot, the target's name, a
+# dash, 8 hex digits, ".tmp"), and the one other temp name of the package (the hard link
+# `rundir.save_checkpoint` makes before a rename). Nothing else is ever removed as "stale".
+_TEMP_NAME = re.compile(r"\.[^/]+-[0-9a-f]{8}" + re.escape(TEMP_SUFFIX))
+LINK_TEMP_NAME = ".previous.pt-link" + TEMP_SUFFIX
+
+
 def is_stale_temp_file(name: str) -> bool:
-    """A temp file of `atomic_write` (also ``.ddpg-*.tmp`` and ``*.tmp.png`` of older
-    versions). Only revo_lite writes dot-files ending in .tmp into a run directory."""
-    return (name.startswith(".") and name.endswith(TEMP_SUFFIX)) or name.endswith(".tmp.png")
+    """A temp file that only revo_lite writes: ``.<name>-<8 hex>.tmp`` of `atomic_write`,
+    or ``.previous.pt-link.tmp`` of a checkpoint rotation."""
+    return name == LINK_TEMP_NAME or _TEMP_NAME.fullmatch(name) is not None
 
 
 # ---------------------------------------------------------------------------

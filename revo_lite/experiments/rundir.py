@@ -35,6 +35,7 @@ from pathlib import Path as FsPath
 import numpy as np
 
 from revo_lite.core.files import (
+    LINK_TEMP_NAME,
     RunFileError,
     atomic_write_text,
     damaged,
@@ -77,15 +78,20 @@ def run_lock(out: FsPath) -> Iterator[FsPath]:
         finally:
             _held[key][1] -= 1
         return
+    lock_path = out / LOCK_NAME
     try:
-        f = open(out / LOCK_NAME, "a+")  # held open for the whole block
+        # O_NOFOLLOW: a .lock that is a symbolic link is refused (ELOOP), never followed, so
+        # the pid written below cannot land in the file it points to.
+        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
     except OSError as exc:
+        if lock_path.is_symlink():
+            raise RunFileError(f"{lock_path} is a symbolic link; {LINK_REMEDY}") from None
         raise RunFileError(f"cannot write in {out}: {exc.strerror}") from None
+    f = os.fdopen(fd, "r+")  # held open for the whole block
     try:
         if fcntl is not None:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
-        f.seek(0)
         holder = f.read().strip() or "unknown"
         f.close()
         raise RunFileError(
@@ -93,6 +99,7 @@ def run_lock(out: FsPath) -> Iterator[FsPath]:
             "wait for it to finish, or choose another --out"
         ) from None
     try:
+        refuse_links(out)
         f.truncate(0)
         f.write(f"{os.getpid()}\n")
         f.flush()
@@ -104,18 +111,54 @@ def run_lock(out: FsPath) -> Iterator[FsPath]:
         f.close()  # releases the flock
 
 
-def remove_stale_temp_files(root: FsPath) -> list[FsPath]:
-    """Delete the temp files that killed processes left under `root`; returns them.
+LINK_REMEDY = (
+    "revo-lite does not follow links inside a run directory (a link could make it write "
+    "elsewhere): replace it with a real file or folder, or choose another --out"
+)
 
-    Call only while holding `run_lock(root)`: then no other process is writing there.
-    Sub-folders with a lock of their own (e.g. the demo's REVO+A run) are left to it."""
+
+def refuse_links(out: FsPath) -> None:
+    """RunFileError if anything below the run directory `out` is a symbolic link.
+
+    Every file revo_lite writes is replaced by a rename (`atomic_write`), which replaces a
+    link itself, not its target; but a linked *folder* (``figures/``, ``runs/<run>/``) would
+    be written through. So links are refused before anything is written. `out` itself may be
+    a link: it is the folder the user named."""
+    for folder, subdirs, files in os.walk(out):  # os.walk does not descend into links
+        for name in subdirs + files:
+            path = FsPath(folder, name)
+            if path.is_symlink():
+                raise RunFileError(f"{path} is a symbolic link; {LINK_REMEDY}")
+
+
+def _own_folders(root: FsPath) -> Iterator[FsPath]:
+    """The folders revo_lite writes files into below run directory `root`: the root,
+    figures/, runs/<run>/ and runs/<run>/policies/. (A sweep's settings/<name>/ and the
+    demo's revo_a/ are run directories with their own lock; they are cleaned by it.)"""
+    yield root
+    yield root / "figures"
+    runs = root / "runs"
+    if runs.is_dir() and not runs.is_symlink():
+        for run in sorted(runs.iterdir()):
+            if run.is_dir() and not run.is_symlink():
+                yield run
+                yield run / "policies"
+
+
+def remove_stale_temp_files(root: FsPath) -> list[FsPath]:
+    """Delete the temp files that killed processes left in run directory `root`; returns them.
+
+    Only names revo_lite writes (`core.files.is_stale_temp_file`), only in the folders it
+    writes them in (`_own_folders`); nothing else is touched. Call only while holding
+    `run_lock(root)`: then no other process is writing there."""
     removed = []
-    for folder, subdirs, files in os.walk(root):
-        subdirs[:] = [d for d in subdirs if not (FsPath(folder, d) / LOCK_NAME).exists()]
-        for name in files:
-            if is_stale_temp_file(name):
-                (FsPath(folder) / name).unlink(missing_ok=True)
-                removed.append(FsPath(folder) / name)
+    for folder in _own_folders(FsPath(root)):
+        if not folder.is_dir() or folder.is_symlink():
+            continue
+        for entry in os.scandir(folder):
+            if entry.is_file(follow_symlinks=False) and is_stale_temp_file(entry.name):
+                os.unlink(entry.path)
+                removed.append(FsPath(entry.path))
     return removed
 
 
@@ -201,9 +244,10 @@ def check_run_dir(out: FsPath) -> FsPath:
     return out
 
 
-def read_run_meta(out: FsPath) -> dict:
-    """config.json of run directory `out`: {"config": dict, "version": str, "git_commit": str}."""
-    path = FsPath(out) / "config.json"
+def read_run_meta(out: FsPath, marker: str = "config.json") -> dict:
+    """config.json (or `marker`) of run directory `out`: {"config": dict, "version": str,
+    "git_commit": str}."""
+    path = FsPath(out) / marker
     meta = read_json(path, keys=("config", "version", "git_commit"))
     if not isinstance(meta["config"], dict):
         raise damaged(path, "its config is not an object")
@@ -233,32 +277,40 @@ def read_run_config(out: FsPath, parse: Callable[[dict], object]):
         raise damaged(path, f"its config is wrong: {exc}") from None
 
 
-def _foreign_entries(out: FsPath) -> list[str]:
-    """What is in `out` besides our lock and temp files."""
-    return [p.name for p in out.iterdir() if p.name != LOCK_NAME and not is_stale_temp_file(p.name)]
+def _foreign_entries(out: FsPath, known: frozenset[str] = frozenset()) -> list[str]:
+    """What is in `out` besides our lock and temp files (and the names in `known`)."""
+    ours = {LOCK_NAME, *known}
+    return [p.name for p in out.iterdir() if p.name not in ours and not is_stale_temp_file(p.name)]
 
 
 @contextlib.contextmanager
 def open_run_dir(
-    out: FsPath, config: dict, resume: bool, parse: Callable[[dict], object] | None = None
+    out: FsPath,
+    config: dict,
+    resume: bool,
+    parse: Callable[[dict], object] | None = None,
+    marker: str = "config.json",
+    known: frozenset[str] = frozenset(),
 ) -> Iterator[FsPath]:
-    """Hold run directory `out` for writing: create it with config.json, or check that the
-    existing one holds the same config (and is finished, or `resume` is set). With `parse`,
-    a stored config that `parse` refuses is reported as damaged, not as different.
+    """Hold run directory `out` for writing: create it with `marker` (config.json), or check
+    that the existing one holds the same config (and is finished, or `resume` is set). With
+    `parse`, a stored config that `parse` refuses is reported as damaged, not as different.
+    A folder without `marker` is taken only if it is empty or holds nothing but `known`
+    names (the demo's figures of a version that wrote no marker).
 
     Everything is checked before anything is written; then the directory is locked
     (`run_lock`) for the whole block."""
     out = FsPath(out)
     if out.exists() and not out.is_dir():
         raise RunFileError(f"{out} is a file, not a folder; choose another --out")
-    if out.is_dir() and not (out / "config.json").exists() and _foreign_entries(out):
+    if out.is_dir() and not (out / marker).exists() and _foreign_entries(out, known):
+        what = "run directory" if marker == "config.json" else f"{FsPath(marker).stem} folder"
         raise RunFileError(
-            f"{out} exists and is not a revo_lite run directory (no config.json); "
-            "choose another --out"
+            f"{out} exists and is not a revo_lite {what} (no {marker}); choose another --out"
         )
     with run_lock(out):
-        if (out / "config.json").exists():
-            stored = read_run_meta(out)["config"]
+        if (out / marker).exists():
+            stored = read_run_meta(out, marker)["config"]
             # With `parse`, two configs are the same when they parse to the same object: a
             # config.json written before an option was retired (`ExperimentConfig.from_dict`)
             # still names the run it holds.
@@ -269,7 +321,7 @@ def open_run_dir(
                 raise RunFileError(f"{out} holds an unfinished run; pass --resume to continue it")
         else:
             meta = {"config": config, "version": __version__, "git_commit": git_commit()}
-            write_json(out / "config.json", meta)
+            write_json(out / marker, meta)
         yield out
 
 
@@ -297,7 +349,7 @@ def save_checkpoint(agent: DDPG, run_dir: FsPath) -> None:
     complete checkpoint (file systems without hard links get a copy instead)."""
     latest, previous = FsPath(run_dir) / CHECKPOINTS[0], FsPath(run_dir) / CHECKPOINTS[1]
     if latest.exists():
-        link = previous.with_name(f".{previous.name}-link.tmp")  # a temp file: see core.files
+        link = previous.with_name(LINK_TEMP_NAME)  # a temp file: see core.files
         link.unlink(missing_ok=True)
         try:
             os.link(latest, link)

@@ -48,6 +48,14 @@ from revo_lite.vod import VODConfig, optimal_velocity_profile, velocity_limit_cu
 # shipped policies' check sets (555,000 and 777,000), so the trained policy never saw them.
 FRESH_PATHS_SEED = 31_000
 
+# The demo's folder: demo.json (its options) marks it; DEMO_NAMES are what it writes there,
+# so that a folder written by a version without the marker is recognised as a demo's.
+DEMO_MARKER = "demo.json"
+DEMO_NAMES = frozenset(
+    {"vod_profile.png", "vod_drive.png", "fig5_velocity.png", "fig4_example.png",
+     "fig4_shipped.png", "revo_a"}
+)  # fmt: skip
+
 
 def vod_demo(out: FsPath, seed: int = 0, roll_engine: str = "analytic") -> list[FsPath]:
     params = VehicleParams()
