@@ -233,7 +233,7 @@ def _g90avg_n3_roll() -> experiments.ExperimentConfig:
 @arm(
     "gamma98_avg_n3_roll",
     "gamma95_avg_n3_roll",
-    "discount 0.98 instead of 0.95 (horizon 10 s: past the look-ahead's end, the straight-road bet)",
+    "discount 0.98 instead of 0.95 (horizon 10 s, past the look-ahead: the straight-road bet)",
 )
 def _g98avg_n3_roll() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["gamma95_avg_n3_roll"][2](), gamma=0.98)
