@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import threading
 from dataclasses import replace
 from pathlib import Path
 
@@ -297,10 +299,27 @@ def error(command: str, message: str, code: int = 2) -> int:
     return code
 
 
+def interrupted(*_) -> None:
+    """SIGTERM as Ctrl-C: unwind (workers stopped, files closed) instead of dying mid-write."""
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    if getattr(args, "quiet", False):
-        os.environ["TQDM_DISABLE"] = "1"
+    command = "command"
+    try:  # Ctrl-C at any moment - while torch is still importing, too - is one line, rc 130
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, interrupted)
+        args = build_parser().parse_args(argv)
+        command = args.command
+        if getattr(args, "quiet", False):
+            os.environ["TQDM_DISABLE"] = "1"
+        return run_command(args)
+    except KeyboardInterrupt:
+        print(f"revo-lite {command}: interrupted; continue with --resume", file=sys.stderr)
+        return 130
+
+
+def run_command(args) -> int:
     from revo_lite.experiments.backends import BackendUnavailable, JobsFailed, MissingExtraError
 
     try:
@@ -311,9 +330,6 @@ def main(argv: list[str] | None = None) -> int:
         return error(args.command, str(exc), code=1)
     except OSError as exc:  # what the checks cannot foresee (a disk failing, ...)
         return error(args.command, f"{exc.filename or ''}: {exc.strerror or exc}")
-    except KeyboardInterrupt:
-        print(f"revo-lite {args.command}: interrupted; continue with --resume", file=sys.stderr)
-        return 130
     return 0
 
 

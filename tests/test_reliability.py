@@ -5,6 +5,7 @@ hostile classmate broke a command, and the claim that it now gives one line and 
 2 (or does the right thing) and leaves every file as it was.
 """
 
+import json
 import os
 from pathlib import Path
 
@@ -157,3 +158,179 @@ def test_atomic_write_replaces_a_link_never_its_target(tmp_path):
     (tmp_path / "link.txt").symlink_to(target)
     atomic_write_text(tmp_path / "link.txt", "new\n")
     assert target.read_text() == "kept\n" and not (tmp_path / "link.txt").is_symlink()
+
+
+# --- 4, 5. sweep files: one schema, checked before anything is written ---------------------
+
+LONG = "a" * 300
+BAD_SWEEPS = {
+    "seeds not a list": {"seeds": 0},
+    "a fractional count": {"base": {"eval_paths": 2.5}},
+    "a negative seed": {"base": {"eval_seed": -1}},
+    "a seed that is text": {"base": {"eval_seed": "a"}},
+    "a bool as a seed": {"seeds": [True]},
+    "a 300-character name": {"settings": [{"name": LONG}]},
+    "a setting named ..": {"settings": [{"name": ".."}]},
+    "a setting named .": {"settings": [{"name": "."}]},
+    "a setting name with a slash": {"settings": [{"name": "a/b"}]},
+    "no methods": {"methods": []},
+    "a bool as a count": {"base": {"updates": True}},
+    "text for a list of factors": {"base": {"vod_factors": "abc"}},
+    "a seed twice": {"seeds": [0, 0]},
+    "a method twice": {"methods": ["revo+a", "revo+a"]},
+    "a huge grid": {"grid": {"ddpg.gamma": list(range(20)), "ddpg.tau": list(range(20))}},
+    "a preset that is a number": {"preset": 3},
+}
+
+
+@pytest.mark.parametrize("spec", BAD_SWEEPS.values(), ids=BAD_SWEEPS)
+def test_a_bad_sweep_file_is_refused_in_one_line_before_anything_is_written(tmp_path, spec, capsys):
+    file = tmp_path / "sweep.json"
+    file.write_text(json.dumps({"preset": "smoke", **spec}))
+    assert cli(["sweep", file, "--out", tmp_path / "out", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(file) in err
+    assert not (tmp_path / "out").exists()
+
+
+# --- 6, 9. config.json and vod_eval.json edited by hand ------------------------------------
+
+
+@pytest.mark.parametrize(
+    "key, value",
+    [("final_episodes", 1.5), ("final_seed", -5), ("eval_paths", float("nan")),
+     ("eval_every", True), ("seeds", [0, 0])],
+)  # fmt: skip
+def test_an_edited_config_json_names_the_file_and_the_field(run, key, value, capsys):
+    path = run / "config.json"
+    meta = json.loads(path.read_text())
+    meta["config"][key] = value
+    path.write_text(json.dumps(meta))  # json writes NaN as NaN, which Python reads back
+    before = snapshot(run)
+    assert cli(["evaluate", run]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "config.json" in err and key in err
+    assert snapshot(run) == before
+
+
+@pytest.mark.parametrize("value", ["fast", 0, -3.0, True])
+def test_a_vod_eval_json_with_a_wrong_speed_is_damaged_not_a_traceback(run, value, capsys):
+    path = run / "vod_eval.json"
+    data = json.loads(path.read_text())
+    data["avg_speed"] = value
+    path.write_text(json.dumps(data))
+    before = snapshot(run)
+    assert cli(["report", run]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "vod_eval.json is damaged" in err and "avg_speed" in err
+    assert snapshot(run) == before
+
+
+# --- 7. metrics.csv out of range --------------------------------------------------------------
+
+
+@pytest.mark.parametrize("rate", ["nan", "5.0", "-0.5"])
+def test_a_metrics_csv_failure_rate_out_of_range_is_damaged(run, rate, capsys):
+    import csv
+    import io
+
+    path = run / "runs" / "revo+a_seed0" / "metrics.csv"
+    rows = list(csv.DictReader(io.StringIO(path.read_text())))
+    rows[-1]["failure_rate"] = rate
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    path.write_text(buf.getvalue())
+    before = snapshot(run)
+    for command in (["report", run], ["evaluate", run]):
+        assert cli(command) == 2
+        err = capsys.readouterr().err
+        assert "metrics.csv is damaged" in err and "failure_rate" in err
+    assert snapshot(run) == before
+
+
+# --- 11. REVO+A's wrapper checks actions like the other methods ---------------------------
+
+
+@pytest.mark.parametrize("action", [[float("inf")], ["0.5"], [True], [0.5j], [0.1, 0.2]])
+def test_revo_a_refuses_the_actions_every_other_method_refuses(action):
+    import numpy as np
+
+    from revo_lite import make_env
+
+    for method in ("vod", "revo", "revo+a", "revo+f"):
+        env = make_env(method)
+        env.reset(seed=0)
+        with pytest.raises(ValueError, match="action"):
+            env.step(np.array(action))
+
+
+def test_revo_a_step_before_reset_is_gymnasiums_reset_needed():
+    import gymnasium as gym
+    import numpy as np
+
+    from revo_lite import make_env
+
+    for method in ("vod", "revo+a"):
+        with pytest.raises(gym.error.ResetNeeded):
+            make_env(method).step(np.zeros(1))
+
+
+# --- 14, 15. Ctrl-C and SIGTERM to any process of a reproduce ------------------------------
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(x) for x in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    except FileNotFoundError:
+        return []
+
+
+def _alive(pid: int) -> bool:
+    try:  # a zombie (exited, not yet reaped) is not running
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux's /proc")
+@pytest.mark.parametrize("signame, target", [("SIGINT", "driver"), ("SIGTERM", "worker")])
+def test_a_signal_to_the_driver_or_a_worker_stops_them_all_in_seconds(tmp_path, signame, target):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    argv = ["reproduce", "--preset", "smoke", "--out", tmp_path / "rp", "--jobs", "2", "--quiet"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "revo_lite.cli", *map(str, argv)], stderr=subprocess.PIPE, text=True
+    )
+    try:
+        start = time.monotonic()
+        while len(_children(proc.pid)) < 2 and time.monotonic() - start < 180:
+            time.sleep(0.2)
+        time.sleep(2)  # the workers are training
+        workers = _children(proc.pid)
+        assert len(workers) == 2, "the workers did not start"
+        os.kill(proc.pid if target == "driver" else workers[0], getattr(signal, signame))
+        sent = time.monotonic()
+        rc = proc.wait(timeout=60)
+        stopped_s = time.monotonic() - sent
+    finally:
+        proc.kill()
+    assert rc == 130 and stopped_s < 15
+    assert not any(_alive(w) for w in workers)
+    err = proc.stderr.read()
+    assert err.count("\n") == 1 and "interrupted" in err
+
+
+def test_ctrl_c_while_the_command_imports_torch_is_one_line(monkeypatch, capsys):
+    import revo_lite.cli as cli_module
+
+    def interrupted_import():
+        raise KeyboardInterrupt  # what Ctrl-C does inside `import torch`
+
+    monkeypatch.setattr(cli_module, "build_parser", interrupted_import)
+    assert cli_module.main(["report", "x"]) == 130
+    assert capsys.readouterr().err.count("\n") == 1

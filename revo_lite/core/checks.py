@@ -38,7 +38,11 @@ class Range:
     def __str__(self) -> str:
         left = "(" if self.low_open or self.low == -math.inf else "["
         right = ")" if self.high_open or self.high == math.inf else "]"
-        return f"{left}{self.low:g}, {self.high:g}{right}"
+
+        def text(x) -> str:  # whole bounds in full (a seed's 2**64 - 1), others short
+            return str(int(x)) if self.integer and math.isfinite(x) else f"{x:g}"
+
+        return f"{left}{text(self.low)}, {text(self.high)}{right}"
 
     def check(self, where: str, value) -> float | int:
         """`value` as float (int if `integer`), or ValueError naming `where` and the range."""

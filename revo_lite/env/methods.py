@@ -25,7 +25,7 @@ from collections.abc import Callable
 import gymnasium as gym
 import numpy as np
 
-from revo_lite.env.environment import EnvConfig, make_config, observe, reward
+from revo_lite.env.environment import EnvConfig, check_action, make_config, observe, reward
 from revo_lite.sim.drive import DrivingSim
 from revo_lite.sim.paths import Path
 from revo_lite.sim.random_paths import random_path
@@ -64,7 +64,12 @@ class REVOActionWrapper(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
 
     def action(self, action):
         env = self.env.unwrapped
-        return revo_a_action(np.array([env.tau_vod]), action, env.config.revo_a_authority)
+        # The same checks as the other methods' (which reach the env's own), before the sum:
+        # an inf would otherwise act as full throttle, "0.5" or True as numbers.
+        if getattr(env, "sim", None) is None:
+            raise gym.error.ResetNeeded("Cannot call env.step() before calling env.reset()")
+        agent_action = check_action(action)
+        return revo_a_action(np.array([env.tau_vod]), agent_action, env.config.revo_a_authority)
 
 
 def feature_observation_space(box: gym.spaces.Box) -> gym.spaces.Box:

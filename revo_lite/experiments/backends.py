@@ -31,7 +31,9 @@ job's own code (a damaged file) is not retried.
 from __future__ import annotations
 
 import logging
+import multiprocessing
 import os
+import signal
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
@@ -86,12 +88,42 @@ class LocalBackend:
         yield self  # nothing to start: each `run` makes its own pool
 
     def run(self, jobs: Sequence) -> Iterator[tuple[object, object, BaseException | None]]:
-        """(job, (result, report), None) or (job, None, error), in the order jobs finish."""
-        with ProcessPoolExecutor(max_workers=min(self.workers, len(jobs))) as pool:
+        """(job, (result, report), None) or (job, None, error), in the order jobs finish.
+
+        Ctrl-C or SIGTERM, to the driver or to a worker, stops them all within seconds: the
+        workers are killed (every file they write is atomic, and `--resume` continues from
+        the last checkpoints), instead of the pool's exit waiting for them to finish."""
+        others = set(multiprocessing.active_children())  # not ours to stop
+        pool = ProcessPoolExecutor(
+            max_workers=min(self.workers, len(jobs)), initializer=_worker_signals
+        )
+        try:
             futures = {pool.submit(run_job, job): job for job in jobs}
             for future in as_completed(futures):
                 error = future.exception()
+                if isinstance(error, KeyboardInterrupt):  # a worker was interrupted
+                    raise KeyboardInterrupt
                 yield futures[future], None if error else future.result(), error
+        except BaseException:
+            # SIGKILL, not SIGTERM: a worker that unwound from SIGTERM would take the next
+            # job the pool had already queued to it. Killing is safe: every file is
+            # written atomically, and --resume continues from the last checkpoint.
+            for process in set(multiprocessing.active_children()) - others:
+                process.kill()  # the pool's workers
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
+
+
+def _worker_signals() -> None:
+    """In a worker: SIGTERM unwinds as KeyboardInterrupt (reported to the driver, which then
+    stops every worker), like SIGINT does by default."""
+    signal.signal(signal.SIGTERM, _raise_interrupt)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def _raise_interrupt(*_) -> None:
+    raise KeyboardInterrupt
 
 
 @dataclass(frozen=True)

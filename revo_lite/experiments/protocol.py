@@ -25,16 +25,19 @@ metrics rows newer than it; finished steps are skipped when re-run.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path as FsPath
 
 import numpy as np
 
+from revo_lite.core.checks import POSITIVE, Range, check_fields, check_instance
 from revo_lite.core.files import (
     REMEDIES,
     RunFileError,
     atomic_torch_save,
     atomic_write_text,
+    damaged,
     read_json,
     write_json,
 )
@@ -55,6 +58,33 @@ from revo_lite.vod import VODConfig
 LEARNERS = ("revo", "revo+a", "revo+f")
 SELECTION_RULES = ("absolute", "vod")  # ExperimentConfig.selection_rule
 SEED_MAX = 2**64 - 1  # numpy.random.default_rng and torch.Generator.manual_seed accept 0..2**64-1
+SEED = Range(0, SEED_MAX, integer=True)
+COUNT = Range(1, math.inf, integer=True)
+
+
+def _values(name: str, values, allowed: Range, unique: bool = False) -> tuple:
+    """`values` as a non-empty tuple, each checked by `allowed` (duplicates refused if
+    `unique`: two runs with the same seed would share one folder)."""
+    where = f"ExperimentConfig.{name}"
+    if not isinstance(values, list | tuple) or not values:
+        raise ValueError(f"{where} must be a non-empty list, got {values!r}")
+    checked = tuple(allowed.check(f"{where}[{i}]", v) for i, v in enumerate(values))
+    if unique and len(set(checked)) < len(checked):
+        raise ValueError(f"{where} holds a value twice: {list(checked)}")
+    return checked
+
+
+def _names(name: str, values, valid: tuple[str, ...]) -> tuple[str, ...]:
+    """`values` as a non-empty tuple of distinct names out of `valid`."""
+    where = f"ExperimentConfig.{name}"
+    if not isinstance(values, list | tuple) or not values:
+        raise ValueError(f"{where} must be a non-empty list of {', '.join(valid)}, got {values!r}")
+    for v in values:
+        if not isinstance(v, str) or v not in valid:
+            raise ValueError(f"unknown method {v!r} in {where}; valid methods: {', '.join(valid)}")
+    if len(set(values)) < len(values):
+        raise ValueError(f"{where} names a method twice: {list(values)}")
+    return tuple(values)
 
 
 # Options that were deleted as untested and unused (both were off in every preset). Run
@@ -95,24 +125,37 @@ class ExperimentConfig:
     selection_rule: str = "absolute"
 
     def __post_init__(self) -> None:
-        for m in self.methods:
-            if m not in LEARNERS:
-                raise ValueError(f"unknown method {m!r}; valid methods: {', '.join(LEARNERS)}")
-        for name in ("updates", "eval_every", "eval_paths", "vod_factor_paths", "final_episodes"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        # One schema for the CLI's presets, sweep files and config.json alike: exact types
+        # (a bool is not a number, a count is a whole number), finite, in range, so that a
+        # bad value is refused with its field's name before anything is written.
+        check_instance("ExperimentConfig.ddpg", self.ddpg, DDPGConfig)
+        check_instance("ExperimentConfig.env", self.env, EnvConfig)
+        check_fields(
+            self,
+            {
+                **dict.fromkeys(
+                    ("updates", "eval_every", "eval_paths", "vod_factor_paths", "final_episodes"),
+                    COUNT,
+                ),
+                **dict.fromkeys(("eval_seed", "final_seed", "single_path_seed"), SEED),
+                "n_envs": COUNT,
+            },
+        )
+        if not isinstance(self.preset, str):
+            raise ValueError(f"ExperimentConfig.preset must be a name, got {self.preset!r}")
+        object.__setattr__(self, "methods", _names("methods", self.methods, LEARNERS))
+        object.__setattr__(self, "seeds", _values("seeds", self.seeds, SEED, unique=True))
+        object.__setattr__(self, "vod_factors", _values("vod_factors", self.vod_factors, POSITIVE))
+        episodes = _values("single_path_episodes", self.single_path_episodes, COUNT)
+        object.__setattr__(self, "single_path_episodes", episodes)
         if self.updates % self.eval_every:
-            raise ValueError("updates must be a multiple of eval_every")
-        if not self.seeds:
-            raise ValueError("need at least one seed")
+            raise ValueError(
+                f"ExperimentConfig.updates ({self.updates}) must be a multiple of eval_every "
+                f"({self.eval_every})"
+            )
         if self.selection_rule not in SELECTION_RULES:
             valid = ", ".join(SELECTION_RULES)
             raise ValueError(f"unknown selection_rule {self.selection_rule!r}; valid: {valid}")
-        if not (isinstance(self.n_envs, int) and self.n_envs >= 1):
-            raise ValueError(f"n_envs must be an int >= 1, got {self.n_envs!r}")
-        for s in self.seeds:  # the range numpy's and torch's generators accept
-            if not (isinstance(s, int | np.integer) and 0 <= s <= SEED_MAX):
-                raise ValueError(f"a seed must be an integer from 0 to 2**64 - 1, got {s!r}")
 
     @classmethod
     def paper(cls) -> ExperimentConfig:
@@ -299,10 +342,31 @@ def vod_baseline(out: FsPath, cfg: ExperimentConfig, paths: list[Path]) -> dict:
     """VOD on the evaluation paths, cached in vod_eval.json."""
     target = FsPath(out) / "vod_eval.json"
     if target.exists():
-        return read_json(target, keys=("avg_speed", "failure_rate"))
+        return read_vod_eval(target)
     res = summarise(evaluate(None, "vod", paths, cfg.env))
     write_json(target, res)
     return res
+
+
+def read_vod_eval(path: FsPath) -> dict:
+    """vod_eval.json, range-checked: every later speed is divided by its avg_speed (a real
+    number > 0, or null where VOD failed on every path), and failure_rate is a rate."""
+    path = FsPath(path)
+    vod = read_json(path, keys=("avg_speed", "failure_rate"))
+    speed, rate = vod["avg_speed"], vod["failure_rate"]
+    if speed is not None and not _is_real(speed, 0.0, math.inf, low_open=True):
+        raise damaged(path, f"avg_speed {speed!r} is not a speed > 0 m/s")
+    if not _is_real(rate, 0.0, 1.0):
+        raise damaged(path, f"failure_rate {rate!r} is not a rate in [0, 1]")
+    return vod
+
+
+def _is_real(value, low: float, high: float, low_open: bool = False) -> bool:
+    try:
+        Range(low, high, low_open=low_open).check("", value)
+    except ValueError:
+        return False
+    return True
 
 
 # ---------------------------------------------------------------------------
@@ -394,7 +458,7 @@ def selection_bound(out: FsPath, cfg: ExperimentConfig) -> float:
     "vod" reads VOD's rate on the evaluation paths from `out`/vod_eval.json."""
     if cfg.selection_rule == "absolute":
         return 0.01
-    return max(0.01, read_json(FsPath(out) / "vod_eval.json")["failure_rate"])
+    return max(0.01, read_vod_eval(FsPath(out) / "vod_eval.json")["failure_rate"])
 
 
 def load_config(out: FsPath) -> ExperimentConfig:

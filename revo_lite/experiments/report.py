@@ -14,7 +14,7 @@ import numpy as np
 
 from revo_lite.core.files import atomic_write_text, damaged, read_json
 from revo_lite.experiments import plots
-from revo_lite.experiments.protocol import ExperimentConfig, load_config
+from revo_lite.experiments.protocol import ExperimentConfig, load_config, read_vod_eval
 from revo_lite.experiments.rundir import (
     check_run_dir,
     read_metrics,
@@ -27,6 +27,12 @@ from revo_lite.experiments.rundir import (
 def optional_json(path: FsPath, keys: tuple[str, ...] = ()):
     """read_json, or None if the file is not there (a step not done yet)."""
     return read_json(path, keys) if path.exists() else None
+
+
+def optional_vod_eval(out: FsPath) -> dict | None:
+    """vod_eval.json (range-checked), or None if VOD was not evaluated yet."""
+    path = FsPath(out) / "vod_eval.json"
+    return read_vod_eval(path) if path.exists() else None
 
 
 def vod_factor_rows(out: FsPath) -> list[dict] | None:
@@ -85,7 +91,7 @@ def summary_markdown(out: FsPath, cfg: ExperimentConfig) -> str:
         f"checkpoint every {cfg.eval_every}; {cfg.eval_paths} evaluation paths",
         "",
     ]
-    vod = optional_json(out / "vod_eval.json", ("avg_speed", "failure_rate"))
+    vod = optional_vod_eval(out)
     if vod:
         lines += [
             f"VOD on the evaluation paths: {fmt(vod['avg_speed'], '.2f')} m/s over "
@@ -160,7 +166,7 @@ def write_report(out: FsPath) -> FsPath:
         summary = summary_markdown(out, cfg)
         speed = learning_curves(out, cfg, "norm_speed")
         fails = learning_curves(out, cfg, "failure_rate")
-        vod = optional_json(out / "vod_eval.json", ("failure_rate",))
+        vod = optional_vod_eval(out)
         factors = vod_factor_rows(out)
         example = optional_json(out / "example.json")
         single = optional_json(out / "single_path.json")

@@ -195,8 +195,26 @@ def read_metrics(path: FsPath) -> list[dict]:
                 r[k] = float(r[k])
         except ValueError:
             raise damaged(path, f"line {line} is not a row of numbers") from None
+        problem = _metrics_row_problem(r)
+        if problem:
+            raise damaged(path, f"line {line}: {problem}")
         rows.append(r)
     return rows
+
+
+def _metrics_row_problem(r: dict) -> str | None:
+    """What is out of range in a metrics row (None if nothing): a checkpoint is picked by
+    these numbers, so a failure rate of 5.0 or NaN must not reach the rule."""
+    if r["updates"] < 0:
+        return f"updates {r['updates']} < 0"
+    if not 0.0 <= r["failure_rate"] <= 1.0:  # False for NaN too
+        return f"failure_rate {r['failure_rate']} is not a rate in [0, 1]"
+    for k in ("avg_speed", "norm_speed"):  # NaN where every episode failed
+        if r[k] < 0 or r[k] == float("inf"):
+            return f"{k} {r[k]} is not a speed"
+    if not np.isfinite(r["return"]):
+        return f"return {r['return']} is not finite"
+    return None
 
 
 def write_metrics(path: FsPath, rows: list[dict]) -> None:

@@ -44,7 +44,7 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
-from revo_lite.core.files import atomic_write_text, read_json
+from revo_lite.core.files import atomic_write_text
 from revo_lite.experiments import plots
 from revo_lite.experiments.backends import LocalBackend, MissingExtraError, run_jobs
 from revo_lite.experiments.jobs import pending_train_jobs
@@ -52,6 +52,7 @@ from revo_lite.experiments.protocol import (
     ExperimentConfig,
     eval_paths,
     load_config,
+    read_vod_eval,
     selection_bound,
     vod_baseline,
 )
@@ -59,6 +60,10 @@ from revo_lite.experiments.rundir import best_checkpoint, open_run_dir, read_met
 
 SWEEP_KEYS = ("preset", "methods", "seeds", "base", "grid", "settings")
 OWN_KEYS = ("preset", "methods", "seeds")  # set by the sweep itself, not by overrides
+MAX_SETTINGS = 256  # a larger grid is refused before anything is built (a typo, not a plan)
+MAX_NAME_LENGTH = 120  # a setting's folder name (file systems allow 255 bytes)
+# A setting's own name: a plain folder name (no "." or "..", no path separator, no dot first).
+SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._=+,-]*")
 
 
 def with_overrides(config, overrides: dict, prefix: str = ""):
@@ -127,21 +132,44 @@ class SweepConfig:
     settings: tuple[dict, ...] = ()  # named points: {"name": "td3", "ddpg.twin_critics": true}
 
     def __post_init__(self) -> None:
+        if not isinstance(self.preset, str):
+            raise ValueError(f"sweep preset must be a preset's name, got {self.preset!r}")
+        for name in ("methods", "seeds", "settings"):  # lists in the file, tuples here
+            if not isinstance(getattr(self, name), tuple):
+                raise ValueError(f"sweep {name} must be a list, got {getattr(self, name)!r}")
         for name in ("base", "grid"):
             if not isinstance(getattr(self, name), dict):
                 raise ValueError(f"sweep {name} must be an object of settings")
         for key, values in self.grid.items():
             if not isinstance(values, list | tuple) or not values:
                 raise ValueError(f"grid {key!r} must be a non-empty list of values")
+        for point in self.settings:
+            if not isinstance(point, dict) or not isinstance(point.get("name"), str):
+                raise ValueError('every entry of settings must be an object with a "name"')
+            if not SAFE_NAME.fullmatch(point["name"]):
+                raise ValueError(
+                    f"setting name {point['name']!r} is not a plain folder name: letters, "
+                    "digits and ._=+,- only, starting with a letter or digit"
+                )
         for key in OWN_KEYS:
             if any(key in d for d in (self.base, self.grid, *self.settings)):
                 raise ValueError(f"{key!r} is a key of the sweep itself, not of a setting")
         for point in self.settings:
-            if not isinstance(point, dict) or not isinstance(point.get("name"), str):
-                raise ValueError('every entry of settings must be an object with a "name"')
             if set(point) & set(self.grid):
                 raise ValueError(f"setting {point['name']!r} sets a key of the grid")
+        count = max(1, len(self.settings)) * int(np.prod([len(v) for v in self.grid.values()]))
+        if count > MAX_SETTINGS:
+            raise ValueError(
+                f"the sweep has {count} settings, more than {MAX_SETTINGS}; split it into "
+                "several sweep files"
+            )
         names = [name for name, _ in self.experiments()]  # also checks every setting
+        for name in names:
+            if len(name) > MAX_NAME_LENGTH:
+                raise ValueError(
+                    f"setting folder name {name[:40]!r}... is {len(name)} characters long, "
+                    f"more than {MAX_NAME_LENGTH}; give the setting a shorter name"
+                )
         if len(set(names)) < len(names):
             raise ValueError(f"two settings have the same name: {names}")
 
@@ -178,7 +206,8 @@ class SweepConfig:
             raise ValueError(
                 f"unknown sweep keys {sorted(unknown)}; valid keys: {', '.join(SWEEP_KEYS)}"
             )
-        d = {k: tuple(v) if k in ("methods", "seeds", "settings") else v for k, v in d.items()}
+        lists = ("methods", "seeds", "settings")
+        d = {k: tuple(v) if k in lists and isinstance(v, list | tuple) else v for k, v in d.items()}
         return cls(**d)
 
 
@@ -267,7 +296,7 @@ def sweep_rows(out: FsPath, spec: SweepConfig) -> list[dict]:
         where = FsPath(out) / "settings" / name
         cfg = load_config(where)
         bound = selection_bound(where, cfg)
-        vod = read_json(where / "vod_eval.json", keys=("failure_rate",))
+        vod = read_vod_eval(where / "vod_eval.json")
         for method in cfg.methods:
             per_seed = {
                 s: read_metrics(run_dir(where, method, s) / "metrics.csv") for s in cfg.seeds
