@@ -232,7 +232,8 @@ def episode_path(rng: np.random.Generator, options: dict | None, config: EnvConf
     if "path" in options:
         given = options["path"]
         path = given if isinstance(given, Path) else Path(given)
-        return path.check_min_radius(config.params.min_turn_radius_m)  # drivable, or ValueError
+        params = config.params
+        return path.check_min_radius(params.min_turn_radius_m, params.d_max_m)  # or ValueError
     return random_path(rng, config=config.path, min_turn_radius_m=config.params.min_turn_radius_m)
 
 

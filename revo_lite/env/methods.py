@@ -183,7 +183,7 @@ class MethodBatch:
         each, the others untouched; ValueError for a path the vehicle cannot drive. Call
         `observe` before the next `advance`."""
         for path in paths:
-            path.check_min_radius(self.config.params.min_turn_radius_m)
+            path.check_min_radius(self.config.params.min_turn_radius_m, self.config.params.d_max_m)
         if paths is not self.sim.paths:  # (`reset()` on the same paths: nothing to restack)
             self.sim.set_paths(paths, rows)
         self.sim.reset(speed=self.config.initial_speed_mps, rows=rows)

@@ -37,6 +37,11 @@ from revo_lite.core.checks import real_array
 # from the origin are fine (precision 1.2e-7 m).
 REPEATED_POINT_ULPS = 1000.0
 
+# The share of the deviation limit that rounding one corner of the polyline may take at the
+# vehicle's minimum turning radius (`Path.check_min_radius`, condition 2); the rest is left
+# for tracking (pure pursuit's own error, speed).
+CORNER_DEVIATION_SHARE = 0.5
+
 # ---------------------------------------------------------------------------
 # Geometry of one polyline
 # ---------------------------------------------------------------------------
@@ -119,6 +124,7 @@ def project(
     xy: np.ndarray,
     hint: np.ndarray | None = None,
     window: int = 80,
+    reach_m: tuple[float, float] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Closest point of each of B polylines to positions `xy` (B, 2).
 
@@ -126,7 +132,10 @@ def project(
     lateral offset is signed: positive when `xy` lies left of the path direction.
     With `hint` (the previous segment index) only `window` points around it are
     searched, which keeps the batched simulator O(B) per step; the search
-    window runs from hint - window//4 to hint + window.
+    window runs from hint - window//4 to hint + window. With `reach_m` = (behind, ahead)
+    as well, only the segments of the window that overlap the arc lengths from
+    s[hint] - behind to s[hint] + ahead are searched: a window counted in points reaches
+    further on a coarsely sampled path, up to a later pass of a path that crosses itself.
     """
     n_batch, n_pts = s.shape
     if hint is None:
@@ -146,6 +155,13 @@ def project(
     t = np.clip((rx * sx + ry * sy) / seg_len2, 0.0, 1.0)
     dx, dy = rx - t * sx, ry - t * sy
     dist2 = dx * dx + dy * dy
+    if hint is not None and reach_m is not None:
+        behind, ahead = reach_m
+        s_flat = s.ravel()
+        s_hint = s_flat[np.asarray(hint) + n_pts * np.arange(n_batch)][:, None]
+        outside = (s_flat[flat] > s_hint + ahead) | (s_flat[flat + 1] < s_hint - behind)
+        if outside.any():  # (never on the 1 m random paths: their window is 4 m + 12 m)
+            dist2 = np.where(outside, np.inf, dist2)
     # The closest segment of each row, as flat indices into the (B, W) arrays.
     best = np.argmin(dist2, axis=1) + cand.shape[1] * np.arange(n_batch)
 
@@ -198,16 +214,66 @@ class Path:
         if min_radius_m is not None:
             self.check_min_radius(min_radius_m)
 
-    def check_min_radius(self, min_radius_m: float) -> Path:
-        """The path itself if no point is sharper than `min_radius_m` (the vehicle's minimum
-        turning radius L / tan(delta_max)), else ValueError naming both radii. This is the
-        package's one feasibility check (custom env paths, evaluation, `random_path`)."""
-        k_max = float(np.max(np.abs(self.curvature)))
-        if k_max * min_radius_m > 1.0 + 1e-6:
-            i = int(np.argmax(np.abs(self.curvature)))
+    def check_min_radius(self, min_radius_m: float, deviation_limit_m: float = 2.0) -> Path:
+        """The path itself if a vehicle with minimum turning radius `min_radius_m` (L /
+        tan(delta_max)) and deviation limit `deviation_limit_m` can drive it, else ValueError
+        naming the point, its turning angle and the radius needed vs available. This is the
+        package's one feasibility check (custom env paths, evaluation, `random_path`).
+
+        It reads every interior point i by its turning angle theta_i in [0, pi] (the angle
+        between the segments a = p_i - p_{i-1} and b = p_{i+1} - p_i, atan2(|a x b|, a . b):
+        defined for any two non-zero segments, so no 0/0 and no NaN) and the spacing
+        ds_i = (|a| + |b|) / 2. Two conditions:
+
+        1. Radius: the circle through p_{i-1}, p_i, p_{i+1} has radius
+           R_i = ds_i / (2 sin(theta_i / 2)) (equal chords ds subtend the central angle
+           theta), which must be >= min_radius_m. This is the Menger radius of the three
+           points (exactly for equal chords, to second order in their difference otherwise),
+           computed from the angle; Menger's own formula is 0/0 = NaN for a reversal and
+           calls a reversal with unequal legs straight (its three points are collinear).
+        2. Corner: the polyline itself is the road (the simulator follows it and measures
+           the deviation to it), and at p_i its heading jumps by theta_i. A vehicle that
+           turns no tighter than R = min_radius_m rounds that corner on the arc tangent to
+           both segments, whose middle is R (1 - cos(theta_i / 2)) from them. That must not
+           take more than CORNER_DEVIATION_SHARE (half) of `deviation_limit_m` (the rest is
+           for tracking), i.e. the radius needed to round the corner within the share,
+           share * d_max / (1 - cos(theta_i / 2)), must be >= min_radius_m. A reversal
+           (theta = 180 deg) needs R <= 1 m, a 90-degree corner R <= 3.41 m, so both are
+           refused for the paper's 4.28 m; a circle of radius 4.28 m passes up to ~5.5 m
+           spacing (80 degrees a point), the random paths' 1 m at radius >= 10 m turn
+           0.1 rad (0.05 m).
+        """
+        a = self.points[1:-1] - self.points[:-2]
+        b = self.points[2:] - self.points[1:-1]
+        cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+        dot = a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]
+        theta = np.arctan2(np.abs(cross), dot)  # turning angle in [0, pi], never NaN
+        ds = 0.5 * (np.linalg.norm(a, axis=1) + np.linalg.norm(b, axis=1))
+        half_sin = np.sin(0.5 * theta)
+        # 1. R_i >= R_min as ds >= 2 R_min sin(theta / 2): no division (theta = 0 is straight).
+        too_sharp = 2.0 * min_radius_m * half_sin > ds * (1.0 + 1e-6)
+        # 2. share * d_max >= R_min (1 - cos(theta / 2)); 1 - cos(x) = 2 sin^2(x / 2) is exact
+        #    for small angles too.
+        sag = 2.0 * np.sin(0.25 * theta) ** 2  # 1 - cos(theta / 2)
+        allowed = CORNER_DEVIATION_SHARE * deviation_limit_m
+        corner = min_radius_m * sag > allowed * (1.0 + 1e-6)
+        bad = np.flatnonzero(too_sharp | corner)
+        if len(bad):
+            j = int(bad[0])
+            i, angle = j + 1, math.degrees(float(theta[j]))
+            if corner[j]:
+                need = allowed / float(sag[j])
+                raise ValueError(
+                    f"path has a corner at point {i}: it turns by {angle:.1f} deg; rounding it "
+                    f"within {allowed:.2f} m of the path (half the deviation limit) needs a "
+                    f"turning radius of at most {need:.2f} m, the vehicle's minimum turning "
+                    f"radius is {min_radius_m:.2f} m"
+                )
+            radius = float(ds[j]) / (2.0 * float(half_sin[j]))
             raise ValueError(
-                f"path is sharper than the minimum turning radius {min_radius_m:.2f} m: "
-                f"radius {1.0 / k_max:.2f} m at point {i}"
+                f"path is sharper than the minimum turning radius {min_radius_m:.2f} m at "
+                f"point {i}: it turns by {angle:.1f} deg over segments of {float(ds[j]):.2f} m, "
+                f"which needs a radius of {radius:.2f} m"
             )
         return self
 
