@@ -46,6 +46,14 @@ from revo_lite.sim.vehicle import FAILURES, Vehicle
 # behind to 12 ahead). A vehicle moves at most v_max dt = 0.6 m per step and the path points
 # are ~1 m apart, so this is ample, and the cost stays small for 1000 vehicles.
 PROJECTION_WINDOW = 16
+# ... and of those only the segments within 4 m of arc behind to 12 m ahead of the previous
+# one's start: on a path sampled coarser than 1 m, 12 points ahead reached a later pass of a
+# path crossing itself (a 2.81 m polyline looping at radius ~5 m: the closest point jumped
+# 33 m ahead, pure pursuit steered from +27 to -24 deg in one internal step and the front
+# tyres slid; benchmarks/studies/slide_at_3mps.py). The window needs no more: the vehicle
+# moves at most v_max dt = 0.6 m per step. On the 1 m random paths (chords <= 1 m) every
+# segment of the 16-point window lies within this reach, so nothing changes there.
+PROJECTION_REACH_M = (4.0, 12.0)
 
 
 def substeps(control_dt: float, internal_dt: float) -> int:
@@ -183,7 +191,7 @@ class DrivingSim:
         v = self.vehicle
         xy = np.stack([v.x[sel], v.y[sel]], axis=-1)
         progress, deviation, hint = project(
-            self.points[sel], self.s[sel], xy, self.hint[sel], PROJECTION_WINDOW
+            self.points[sel], self.s[sel], xy, self.hint[sel], PROJECTION_WINDOW, PROJECTION_REACH_M
         )
         self.progress[sel], self.deviation[sel], self.hint[sel] = progress, deviation, hint
         self._start_progress[sel] = progress
@@ -192,14 +200,14 @@ class DrivingSim:
     def _project_com(self, hint):
         v = self.vehicle
         xy = np.stack([v.x, v.y], axis=-1)
-        return project(self.points, self.s, xy, hint, PROJECTION_WINDOW)
+        return project(self.points, self.s, xy, hint, PROJECTION_WINDOW, PROJECTION_REACH_M)
 
     def steering(self) -> np.ndarray:
         """Pure-pursuit steering for the current state (B,) [rad]."""
         v, cfg = self.vehicle, self.pursuit
         rear = rear_axle(v.x, v.y, v.yaw, self.params)
         s_rear, _, self.rear_hint = project(
-            self.points, self.s, rear, self.rear_hint, PROJECTION_WINDOW
+            self.points, self.s, rear, self.rear_hint, PROJECTION_WINDOW, PROJECTION_REACH_M
         )
         ld = cfg.lookahead(v.vx)
         target = interpolate_along(self.points, self.s, (s_rear + ld)[:, None])[:, 0]
@@ -215,7 +223,7 @@ class DrivingSim:
         if not np.all(np.isfinite(tau)):
             raise ValueError("tau contains NaN or inf")
         if self._single is not None:  # one vehicle: the same loop on floats
-            new_failure = step_single(self, float(tau[0]), PROJECTION_WINDOW)
+            new_failure = step_single(self, float(tau[0]), PROJECTION_WINDOW, PROJECTION_REACH_M)
         else:
             new_failure = self._substeps(tau)
         self.reached_end |= (self.progress >= self.path_length) & (self.failure == "")

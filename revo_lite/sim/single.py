@@ -60,14 +60,24 @@ class PathLists:
         self.len2 = (seg[:, 0] * seg[:, 0] + seg[:, 1] * seg[:, 1]).tolist()
         self.s = s.tolist()
 
-    def project(self, qx: float, qy: float, hint: int, window: int) -> tuple[float, float, int]:
-        """`paths.project` with a hint, for one point: (s_closest, lateral offset, segment)."""
+    def project(
+        self, qx: float, qy: float, hint: int, window: int, reach_m=None
+    ) -> tuple[float, float, int]:
+        """`paths.project` with a hint (and `reach_m`), for one point: (s_closest, lateral
+        offset, segment)."""
         n_pts = len(self.s)
         start = clip(hint - window // 4, 0, max(0, n_pts - 1 - window))
+        s_low, s_high = -math.inf, math.inf
+        if reach_m is not None:
+            s_low, s_high = self.s[hint] - reach_m[0], self.s[hint] + reach_m[1]
         # The batch form clamps its candidates to the last segment; repeats of it never win
         # (argmin keeps the first of equal distances), so they are simply not visited here.
         best, best_d2 = start, math.inf
         for i in range(start, min(start + window, n_pts - 1)):
+            if self.s[i] > s_high:  # beyond the reach, as all that follow
+                break
+            if self.s[i + 1] < s_low:  # ends before the reach
+                continue
             rx, ry = qx - self.x[i], qy - self.y[i]
             sx, sy = self.dx[i], self.dy[i]
             t = (rx * sx + ry * sy) / self.len2[i]
@@ -261,7 +271,7 @@ def pure_pursuit_steer(
     return clip(steer, -p.max_steer_rad, p.max_steer_rad)
 
 
-def step_single(sim, tau: float, window: int) -> np.ndarray:
+def step_single(sim, tau: float, window: int, reach_m=None) -> np.ndarray:
     """`DrivingSim.step` for a simulator of one vehicle (analytic roll engine)."""
     if sim._path_lists is None:  # (cleared by set_paths)
         sim._path_lists = PathLists(sim.points[0], sim.s[0])
@@ -276,14 +286,14 @@ def step_single(sim, tau: float, window: int) -> np.ndarray:
         # Pure pursuit from the rear axle (`DrivingSim.steering`).
         cos_yaw, sin_yaw = math.cos(vehicle.yaw), math.sin(vehicle.yaw)
         rear_x, rear_y = vehicle.x - b * cos_yaw, vehicle.y - b * sin_yaw
-        s_rear, _, rear_hint = path.project(rear_x, rear_y, rear_hint, window)
+        s_rear, _, rear_hint = path.project(rear_x, rear_y, rear_hint, window, reach_m)
         lookahead = cfg.lookahead_min_m + cfg.lookahead_gain_s * vehicle.vx  # L_d
         target = path.point_at(s_rear + lookahead)
         steer = pure_pursuit_steer(
             (rear_x, rear_y), vehicle.yaw, target, vehicle.vx, p, cfg.understeer_feedforward
         )
         vehicle.step(tau, steer, cos_yaw, sin_yaw)
-        progress, deviation, hint = path.project(vehicle.x, vehicle.y, hint, window)
+        progress, deviation, hint = path.project(vehicle.x, vehicle.y, hint, window, reach_m)
         max_abs_deviation = max(max_abs_deviation, abs(deviation))
         if failure == "" and still_open:
             flags = vehicle.failures()
