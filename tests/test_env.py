@@ -430,3 +430,67 @@ def test_batched_evaluation_with_observe_roll_equals_single_env_rollouts():
         )
         assert batch["avg_speed"][i] == pytest.approx(infos[-1]["avg_speed"], rel=1e-12)
         assert batch["return"][i] == pytest.approx(rewards.sum(), rel=1e-12)
+
+
+# ---------------------------------------------------------------------------
+# Reliability issue: undrivable custom paths, and the false slide on a looping path
+# ---------------------------------------------------------------------------
+
+DATA = __import__("pathlib").Path(__file__).parent / "data"
+
+
+@pytest.mark.parametrize(
+    "points, angle",
+    [
+        ([[0, 0], [10, 0], [0, 0]], "180.0"),  # reversal: Menger 0/0 = NaN passed
+        (
+            [
+                [0, 0],
+                [10, 0],
+                [10 + 10 * np.cos(np.radians(179.9)), 10 * np.sin(np.radians(179.9))],
+            ],
+            "179.9",
+        ),  # hairpin: Menger radius 5 m passed
+        ([[0, 0], [50, 0], [50, 50], [0, 50], [0, 0]], "90.0"),  # square: 35 m passed
+    ],
+)
+def test_reset_refuses_cusps_and_corners_with_a_value_error(points, angle):
+    env = make_env("vod")
+    with pytest.raises(ValueError, match=rf"corner at point 1: it turns by {angle} deg"):
+        env.reset(seed=0, options={"path": np.array(points, float)})
+
+
+def drive_fixture_path(env) -> tuple[dict, list[float]]:
+    """The drive of the issue: speed held in 3.67-4.17 m/s by tau = +-0.3 (or 0)."""
+    obs, info = env.reset(seed=72, options={"path": np.load(DATA / "slide_at_3mps_path.npy")})
+    distances = [info["distance"]]
+    for _ in range(100):
+        speed = info["speed"]
+        tau = 0.3 if speed < 3.67 else (-0.3 if speed > 4.17 else 0.0)
+        obs, reward, terminated, truncated, info = env.step(np.array([tau], np.float32))
+        distances.append(info["distance"])
+        if terminated or truncated:
+            break
+    return info, distances
+
+
+def test_the_looping_fixture_path_is_driven_without_a_false_slide():
+    """The 2.81 m path loops and crosses itself; at the crossing the 16-point projection
+    window reached the later pass 33 m ahead, pure pursuit steered from +27 to -24 deg in
+    one internal step and the front tyres saturated at 49 deg of slip ("slide" at 3.7 m/s)."""
+    info, distances = drive_fixture_path(make_env("vod"))
+    assert "failure" not in info, info
+    assert len(distances) == 101  # all 100 steps
+    assert max(np.diff(distances)) < 1.0  # progress follows the vehicle (<= 4.2 m/s * 0.2 s)
+
+
+def test_a_real_slide_on_the_fixture_path_is_still_detected():
+    """The same drive on ice (mu = 0.15: mu g = 1.5 m/s^2 < the loop's ~2.2 m/s^2), with the
+    roll and deviation limits out of the way: the tyres slide."""
+    import dataclasses
+
+    from revo_lite import VehicleParams
+
+    icy = dataclasses.replace(VehicleParams(), mu=0.15, alpha_max_deg=60.0, d_max_m=50.0)
+    info, _ = drive_fixture_path(make_env("vod", params=icy))
+    assert info.get("failure") == "slide", info

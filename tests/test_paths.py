@@ -214,3 +214,78 @@ def test_random_paths_curvature_ramps_are_bitwise_the_recursion():
     assert len(seen) == 20
     for targets, step in seen:
         assert real(targets, step).tobytes() == rate_limited_loop(targets, step).tobytes()
+
+
+# ---------------------------------------------------------------------------
+# Feasibility by turning angle: cusps and corners (reliability issue, item A)
+# ---------------------------------------------------------------------------
+
+FIXTURES = __import__("pathlib").Path(__file__).parent / "data"
+D_MAX = VehicleParams().d_max_m
+
+
+def check(points) -> Path:
+    return Path(points).check_min_radius(MIN_TURN, D_MAX)
+
+
+def circle(radius: float, spacing: float) -> np.ndarray:
+    """Points `spacing` apart (chords) on a full circle of `radius`."""
+    step = 2.0 * np.arcsin(spacing / (2.0 * radius))
+    t = np.arange(int(2.0 * np.pi / step) + 1) * step
+    return np.c_[radius * np.sin(t), radius * (1.0 - np.cos(t))]
+
+
+@pytest.mark.parametrize("back_to", [[0.0, 0.0], [5.0, 0.0], [-20.0, 0.0]])
+def test_a_reversal_is_refused_naming_the_point_the_angle_and_the_radii(back_to):
+    # Menger curvature: 0/0 = NaN for [0, 0] (NaN fails no comparison, so it passed), and 0
+    # ("straight") for the unequal legs, whose three points are collinear.
+    with pytest.raises(
+        ValueError, match=r"point 1: it turns by 180\.0 deg.*at most 1\.00 m.*4\.28"
+    ):
+        check([[0.0, 0.0], [10.0, 0.0], back_to])
+
+
+def test_a_179_9_degree_hairpin_is_refused():
+    # Menger's radius of these three points is 5 m > 4.28 m: it passed.
+    t = np.radians(179.9)
+    with pytest.raises(ValueError, match=r"point 1: it turns by 179\.9 deg"):
+        check([[0.0, 0.0], [10.0, 0.0], [10.0 + 10.0 * np.cos(t), 10.0 * np.sin(t)]])
+
+
+@pytest.mark.parametrize("n_corners", [4, 5])
+def test_a_50_m_square_given_by_its_corners_is_refused(n_corners):
+    # Menger's radius at each corner is 35.4 m: it passed. Rounding a 90-degree corner at
+    # 4.28 m leaves the path by 4.28 (1 - cos 45 deg) = 1.25 m, more than half of d_max.
+    square = np.array([[0, 0], [50, 0], [50, 50], [0, 50], [0, 0]], float)[:n_corners]
+    with pytest.raises(ValueError, match=r"point 1: it turns by 90\.0 deg.*at most 3\.41 m"):
+        check(square)
+
+
+def test_the_feasibility_error_names_the_first_bad_point():
+    pts = np.c_[np.arange(10.0), np.zeros(10)]
+    pts = np.vstack([pts, [[8.0, 0.0]]])  # reverses at point 9
+    with pytest.raises(ValueError, match="point 9"):
+        check(pts)
+
+
+@pytest.mark.parametrize("spacing", [0.25, 1.0, 2.0, 2.81, 4.0, 5.0])
+def test_circles_down_to_the_minimum_radius_are_accepted_at_fine_and_coarse_spacing(spacing):
+    check(circle(MIN_TURN, spacing))
+    check(circle(2.0 * MIN_TURN, spacing))
+
+
+@pytest.mark.parametrize("spacing", [0.25, 1.0, 2.81])
+def test_a_circle_one_percent_sharper_than_the_minimum_radius_is_refused(spacing):
+    with pytest.raises(ValueError, match="sharper than the minimum turning radius"):
+        check(circle(0.99 * MIN_TURN, spacing))
+
+
+def test_the_shipped_fixture_path_is_accepted():
+    check(np.load(FIXTURES / "slide_at_3mps_path.npy"))  # 2.81 m spacing, radius >= 4.68 m
+
+
+def test_1000_evaluation_paths_pass_the_feasibility_check():
+    from revo_lite import evaluation_paths
+
+    for path in evaluation_paths(1000, seed=0):
+        path.check_min_radius(MIN_TURN, D_MAX)

@@ -7,7 +7,7 @@ round differently for a few per cent of arguments). Measured when it was written
 import numpy as np
 import pytest
 
-from revo_lite.sim.drive import PROJECTION_WINDOW, DrivingSim
+from revo_lite.sim.drive import PROJECTION_REACH_M, PROJECTION_WINDOW, DrivingSim
 from revo_lite.sim.params import VehicleParams
 from revo_lite.sim.paths import Path, project
 from revo_lite.sim.random_paths import random_path
@@ -93,3 +93,52 @@ def test_the_scalar_projection_equals_paths_project():
         got = lists.project(float(q[0]), float(q[1]), hint, PROJECTION_WINDOW)
         assert got[2] == want[2][0]
         assert got[:2] == (want[0][0], want[1][0])  # no transcendental function: bitwise
+
+
+def test_the_projection_reach_is_the_same_in_both_forms_and_skips_a_later_pass():
+    """On the looping 2.81 m fixture path the 16-point window reaches 33 m ahead, to the
+    later pass that crosses the vehicle's position; the reach (4 m behind, 12 m ahead)
+    keeps the projection on the current pass, in the scalar form and the batch form alike."""
+    from pathlib import Path as FilePath
+
+    path = Path(np.load(FilePath(__file__).parent / "data" / "slide_at_3mps_path.npy"))
+    lists = PathLists(path.points, path.s)
+    # The rear axle in the internal step where it jumped (segment 16, 3 cm from segment 27).
+    crossing = np.array([-2554.2667618057767, -9012.071419811882])
+    for hint in [16]:
+        args = (path.points[None], path.s[None], crossing[None], np.array([hint]))
+        assert project(*args, PROJECTION_WINDOW)[2][0] == 27  # the later pass
+        want = project(*args, PROJECTION_WINDOW, PROJECTION_REACH_M)
+        got = lists.project(*crossing.tolist(), hint, PROJECTION_WINDOW, PROJECTION_REACH_M)
+        assert want[2][0] == got[2] == 16
+        assert got[:2] == (want[0][0], want[1][0])
+    rng = np.random.default_rng(2)
+    for _ in range(300):  # anywhere near the path, with hints around the closest point
+        i = int(rng.integers(0, len(path) - 1))
+        q = path.points[i] + rng.uniform(-3.0, 3.0, 2)
+        hint = int(np.clip(i + rng.integers(-2, 3), 0, len(path) - 2))
+        want = project(
+            path.points[None],
+            path.s[None],
+            q[None],
+            np.array([hint]),
+            PROJECTION_WINDOW,
+            PROJECTION_REACH_M,
+        )
+        got = lists.project(float(q[0]), float(q[1]), hint, PROJECTION_WINDOW, PROJECTION_REACH_M)
+        assert got[2] == want[2][0] and got[:2] == (want[0][0], want[1][0])
+
+
+@pytest.mark.parametrize("scalar", [True, False])
+def test_the_looping_fixture_path_is_driven_in_both_forms(scalar):
+    from pathlib import Path as FilePath
+
+    path = Path(np.load(FilePath(__file__).parent / "data" / "slide_at_3mps_path.npy"))
+    sim = DrivingSim([path], scalar=scalar)
+    sim.reset(speed=0.0)
+    for _ in range(150):  # over the crossing twice: first pass at s = 45 m, second at 78 m
+        v = sim.vehicle.vx[0]
+        before = sim.progress[0]
+        sim.step(0.3 if v < 3.67 else (-0.3 if v > 4.17 else 0.0))
+        assert sim.progress[0] - before < 1.0  # no jump to the later pass
+    assert sim.failure[0] == "" and sim.progress[0] > 100.0
