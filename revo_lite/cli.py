@@ -256,13 +256,14 @@ def cmd_reproduce(args) -> None:
     from revo_lite.experiments import ExperimentConfig, make_backend, reproduce
 
     backend = make_backend(args.backend, args.jobs, args.address)
-    out = reproduce(
-        Path(args.out),
-        ExperimentConfig.preset_named(args.preset),
-        resume=args.resume,
-        progress=not args.quiet,
-        backend=backend,
-    )
+    with backend.session():  # Ray up (or refused) before anything is written
+        out = reproduce(
+            Path(args.out),
+            ExperimentConfig.preset_named(args.preset),
+            resume=args.resume,
+            progress=not args.quiet,
+            backend=backend,
+        )
     print(f"figures in {out / 'figures'}, summary written to {out / 'summary.md'}")
 
 
@@ -271,7 +272,8 @@ def cmd_sweep(args) -> None:
 
     spec = load_sweep(Path(args.file))
     backend = make_backend(args.backend, args.jobs, args.address)
-    out = sweep(Path(args.out), spec, backend, args.resume, progress=not args.quiet)
+    with backend.session():  # Ray up (or refused) before anything is written
+        out = sweep(Path(args.out), spec, backend, args.resume, progress=not args.quiet)
     print(f"table written to {out / 'summary.md'}, figure to {out / 'figures' / 'sweep.png'}")
 
 

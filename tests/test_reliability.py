@@ -334,3 +334,51 @@ def test_ctrl_c_while_the_command_imports_torch_is_one_line(monkeypatch, capsys)
     monkeypatch.setattr(cli_module, "build_parser", interrupted_import)
     assert cli_module.main(["report", "x"]) == 130
     assert capsys.readouterr().err.count("\n") == 1
+
+
+# --- 10. a Ray address nobody answers at ------------------------------------------------------
+
+
+@pytest.mark.parametrize("address", ["127.0.0.1:1", "ray://127.0.0.1:1", "auto", "nonsense"])
+def test_an_unreachable_ray_address_fails_fast_in_one_line_and_writes_nothing(
+    tmp_path, address, capsys
+):
+    import time
+
+    pytest.importorskip("ray")
+    start = time.monotonic()
+    argv = ["reproduce", "--preset", "smoke", "--backend", "ray", "--address", address]
+    assert cli([*argv, "--out", tmp_path / "out", "--quiet"]) == 2
+    assert time.monotonic() - start < 30
+    assert capsys.readouterr().err.count("\n") == 1
+    assert not (tmp_path / "out").exists()
+
+
+# --- 17. the smaller ones -----------------------------------------------------------------------
+
+
+def test_a_control_step_of_a_billion_seconds_is_refused_at_construction():
+    from revo_lite import EnvConfig
+
+    with pytest.raises(ValueError, match="simulator steps per control step"):
+        EnvConfig(control_dt_s=1e9)
+
+
+def test_evaluate_without_paths_names_the_argument():
+    from revo_lite import evaluate
+
+    with pytest.raises(ValueError, match="paths must be a non-empty list"):
+        evaluate(None, "vod", [])
+
+
+def test_a_latest_pt_that_is_a_folder_is_named_as_a_folder(run, capsys):
+    latest = run / "runs" / "revo+a_seed0" / "latest.pt"
+    previous = latest.with_name("previous.pt")
+    latest.unlink()
+    latest.mkdir()
+    previous.unlink(missing_ok=True)
+    for done in [run / "done", *run.glob("runs/*/done")]:
+        done.unlink()
+    argv = ["train", "--method", "revo+a", "--out", run, *TINY, "--quiet", "--resume"]
+    assert cli(argv) == 2
+    assert "latest.pt is a folder" in capsys.readouterr().err

@@ -206,6 +206,10 @@ def load_torch(path: FsPath, use: Callable | None = None):
     import torch
 
     path = FsPath(path)
+    if path.is_dir():
+        exc = RunFileError(f"{path} is a folder, not a file; remove it")
+        exc.problem = f"{path.name} is a folder, not a file"
+        raise exc
     if not path.is_file():
         raise RunFileError(f"{path} is missing; {remedy(path)}")
     try:

@@ -94,6 +94,7 @@ from revo_lite.vod import VODConfig, VODController
 
 OBS_POINT_BOUND = 2.0  # |scaled point coordinate| <= this (clipped); also the roll features'
 ROLL_FEATURES = 2  # phi / alpha_max and phi' dt / alpha_max, with EnvConfig.observe_roll
+MAX_SUBSTEPS = 10_000  # simulator steps per control step (the paper's 0.2 s / 0.02 s: 10)
 
 
 @dataclass(frozen=True)
@@ -157,7 +158,12 @@ class EnvConfig:
             raise ValueError(
                 f"EnvConfig.observe_roll must be True or False, got {self.observe_roll!r}"
             )
-        substeps(self.control_dt_s, self.internal_dt_s)  # a whole number of them, or ValueError
+        n_sub = substeps(self.control_dt_s, self.internal_dt_s)  # a whole number, or ValueError
+        if n_sub > MAX_SUBSTEPS:  # EnvConfig(control_dt_s=1e9) would never return from step
+            raise ValueError(
+                f"EnvConfig.control_dt_s / internal_dt_s = {n_sub} simulator steps per control "
+                f"step, more than {MAX_SUBSTEPS}: a control step of {self.control_dt_s} s?"
+            )
 
     @property
     def horizon_length_m(self) -> float:

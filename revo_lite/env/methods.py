@@ -280,6 +280,8 @@ def evaluate(
     check_method(method)
     if method != "vod" and policy is None:
         raise ValueError(f"method {method!r} needs a policy")
+    if not isinstance(paths, list | tuple) or not paths:
+        raise ValueError(f"evaluate: paths must be a non-empty list of paths, got {paths!r}")
     cfg = config or EnvConfig()
     batch = MethodBatch(method, paths, cfg)
     obs = batch.reset()

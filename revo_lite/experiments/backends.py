@@ -34,6 +34,7 @@ import logging
 import multiprocessing
 import os
 import signal
+import socket
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
@@ -168,10 +169,14 @@ class RayBackend:
                 else:
                     ray.init(address=self.address, logging_level=logging.WARNING)
             except Exception as exc:  # Ray raises plain Exceptions here (a raylet too slow)
-                where = self.address or "a Ray instance on this machine"
+                if self.address is not None:  # the address given: the input's fault, rc 2
+                    raise ValueError(
+                        f"no Ray cluster at --address {self.address} ({one_line(exc)})"
+                    ) from None
                 raise BackendUnavailable(
-                    f"Ray did not start ({where}: {one_line(exc)}); nothing was trained: "
-                    "run the same command again (with --resume if the folder exists)"
+                    f"a Ray instance on this machine did not start ({one_line(exc)}); nothing "
+                    "was trained: run the same command again (with --resume if the folder "
+                    "exists)"
                 ) from exc
             yield self
         finally:  # also after a failed start: it stops the processes already started
@@ -207,7 +212,34 @@ def make_backend(name: str, workers: int | None = None, address: str | None = No
             "cluster's own CPUs decide: leave out one of them"
         )
     import_ray()  # a missing Ray is reported before anything is written
+    if address is not None:
+        check_ray_address(address)
     return RayBackend(address=address, cpus=workers)
+
+
+RAY_CONNECT_TIMEOUT_S = 10.0
+
+
+def check_ray_address(address: str) -> None:
+    """ValueError, before anything is written, if `address` is not "auto", HOST:PORT or
+    ray://HOST:PORT, or if nothing answers there within RAY_CONNECT_TIMEOUT_S. (Ray itself
+    would retry an unreachable address for minutes.) "auto" is left to Ray: it finds the
+    cluster started on this machine by `ray start`, or fails at once."""
+    if address == "auto":
+        return
+    usage = "--address must be auto, HOST:PORT or ray://HOST:PORT"
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"{usage}, got {address!r}")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), RAY_CONNECT_TIMEOUT_S):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise ValueError(
+            f"no Ray cluster answers at {address} ({reason}); start one with "
+            "`ray start --head`, or check the address (see README, Ray)"
+        ) from None
 
 
 def one_line(error: BaseException) -> str:
