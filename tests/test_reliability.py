@@ -382,3 +382,90 @@ def test_a_latest_pt_that_is_a_folder_is_named_as_a_folder(run, capsys):
     argv = ["train", "--method", "revo+a", "--out", run, *TINY, "--quiet", "--resume"]
     assert cli(argv) == 2
     assert "latest.pt is a folder" in capsys.readouterr().err
+
+
+# --- the schema under random input: a value, or a one-line ValueError, never a traceback ----
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+SETTING_KEYS = ["updates", "eval_every", "eval_paths", "eval_seed", "seeds", "methods",
+                "ddpg.gamma", "ddpg.batch_size", "ddpg.hidden_sizes", "env.observe_roll",
+                "env.vod.lateral_margin", "vod_factors", "n_envs", "name", "..", "x.y"]  # fmt: skip
+SCALARS = (
+    st.none() | st.booleans() | st.integers(-(2**70), 2**70)
+    | st.floats(allow_nan=True, allow_infinity=True) | st.text(max_size=8)
+)  # fmt: skip
+JSON_VALUES = st.recursive(
+    SCALARS,
+    lambda inner: (
+        st.lists(inner, max_size=3)
+        | st.dictionaries(st.sampled_from(SETTING_KEYS), inner, max_size=3)
+    ),
+    max_leaves=6,
+)
+SWEEP_FILES = st.dictionaries(
+    st.sampled_from(["preset", "methods", "seeds", "base", "grid", "settings", "other"]),
+    JSON_VALUES | st.just("smoke") | st.just(["revo+a"]) | st.just([0, 1]),
+    max_size=6,
+)
+ANY_FIXTURE = [HealthCheck.function_scoped_fixture, HealthCheck.too_slow]
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=ANY_FIXTURE)
+@given(data=SWEEP_FILES)
+def test_any_sweep_file_gives_rc_0_or_one_line_and_rc_2_and_writes_nothing(
+    data, tmp_path, monkeypatch, capsys
+):
+    from revo_lite import experiments
+
+    reached = []
+    monkeypatch.setattr(experiments, "sweep", lambda out, *a, **k: reached.append(out) or out)
+    file, out = tmp_path / "sweep.json", tmp_path / "out"
+    file.write_text(json.dumps(data))
+    capsys.readouterr()
+    rc = cli(["sweep", file, "--out", out, "--quiet"])
+    err = capsys.readouterr().err
+    assert rc in (0, 2), err
+    if rc == 2:
+        assert err.count("\n") == 1 and not reached
+    assert not out.exists()  # the training (faked here) is the first thing that writes
+
+
+def _edit(config: dict, path: list[str], value) -> dict:
+    config = json.loads(json.dumps(config))
+    node = config
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    return config
+
+
+def _leaf_paths(node, prefix=()) -> list[list[str]]:
+    if isinstance(node, dict):
+        return [p for k, v in node.items() for p in _leaf_paths(v, (*prefix, k))]
+    return [list(prefix)]
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=ANY_FIXTURE)
+@given(data=st.data())
+def test_any_edit_of_config_json_gives_rc_0_or_one_line_and_rc_2(
+    finished_run, tmp_path, data, capsys
+):
+    import shutil
+
+    meta = json.loads((finished_run / "config.json").read_text())
+    path = data.draw(st.sampled_from(_leaf_paths(meta["config"])))
+    value = data.draw(SCALARS | st.lists(SCALARS, max_size=3))
+    run = tmp_path / "edited"
+    shutil.rmtree(run, ignore_errors=True)
+    shutil.copytree(finished_run, run)
+    meta["config"] = _edit(meta["config"], path, value)
+    (run / "config.json").write_text(json.dumps(meta))
+    before = snapshot(run)
+    capsys.readouterr()
+    rc = cli(["report", run])
+    err = capsys.readouterr().err
+    assert rc in (0, 2), err
+    if rc == 2:
+        assert err.count("\n") == 1 and snapshot(run) == before

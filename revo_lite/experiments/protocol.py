@@ -60,6 +60,10 @@ SELECTION_RULES = ("absolute", "vod")  # ExperimentConfig.selection_rule
 SEED_MAX = 2**64 - 1  # numpy.random.default_rng and torch.Generator.manual_seed accept 0..2**64-1
 SEED = Range(0, SEED_MAX, integer=True)
 COUNT = Range(1, math.inf, integer=True)
+# Upper bounds that no experiment reaches (the paper: 90,000 updates, 1000 episodes), so that
+# a typo (an extra zero or five) is refused instead of allocating or running for days.
+MAX_UPDATES, MAX_PATHS, MAX_N_ENVS = 100_000_000, 100_000, 4096
+PATHS = Range(1, MAX_PATHS, integer=True)
 
 
 def _values(name: str, values, allowed: Range, unique: bool = False) -> tuple:
@@ -133,12 +137,11 @@ class ExperimentConfig:
         check_fields(
             self,
             {
-                **dict.fromkeys(
-                    ("updates", "eval_every", "eval_paths", "vod_factor_paths", "final_episodes"),
-                    COUNT,
-                ),
+                "updates": Range(1, MAX_UPDATES, integer=True),
+                "eval_every": COUNT,
+                **dict.fromkeys(("eval_paths", "vod_factor_paths", "final_episodes"), PATHS),
                 **dict.fromkeys(("eval_seed", "final_seed", "single_path_seed"), SEED),
-                "n_envs": COUNT,
+                "n_envs": Range(1, MAX_N_ENVS, integer=True),
             },
         )
         if not isinstance(self.preset, str):
@@ -146,7 +149,7 @@ class ExperimentConfig:
         object.__setattr__(self, "methods", _names("methods", self.methods, LEARNERS))
         object.__setattr__(self, "seeds", _values("seeds", self.seeds, SEED, unique=True))
         object.__setattr__(self, "vod_factors", _values("vod_factors", self.vod_factors, POSITIVE))
-        episodes = _values("single_path_episodes", self.single_path_episodes, COUNT)
+        episodes = _values("single_path_episodes", self.single_path_episodes, PATHS)
         object.__setattr__(self, "single_path_episodes", episodes)
         if self.updates % self.eval_every:
             raise ValueError(
