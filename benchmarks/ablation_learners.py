@@ -233,10 +233,34 @@ def _g90avg_n3_roll() -> experiments.ExperimentConfig:
 @arm(
     "gamma98_avg_n3_roll",
     "gamma95_avg_n3_roll",
-    "discount 0.98 instead of 0.95 (horizon 10 s: past the look-ahead's end, the straight-road bet)",
+    "discount 0.98 instead of 0.95 (horizon 10 s: past the look-ahead's end, the straight-road "
+    "bet)",
 )
 def _g98avg_n3_roll() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["gamma95_avg_n3_roll"][2](), gamma=0.98)
+
+
+@arm(
+    "lag_n3_roll",
+    "gamma95_avg_n3_roll",
+    "DDPG-Lagrangian: failures <= 0.005 per training episode (PID lambda: kp 10, ki 0.2)",
+)
+def _lag_n3_roll() -> experiments.ExperimentConfig:
+    # The budget is on the *exploring* training episodes (noise 0.1 on a residual of
+    # authority 2), which fail more often than the evaluated deterministic policy does.
+    # Gains: the window's failure rate J_c moves in steps of 1/20; an error of 0.1 (the base
+    # arm's exploring episodes fail 11-20 %) adds ki e = 0.02 to lambda per episode (~1 per
+    # 50 episodes = 10k updates) and kp e = 1 at once; the toy loop of
+    # tests/test_ddpg_lagrangian.py shows kp 10 damping ki 0.5's overshoot. kd = 0: the
+    # derivative of a 20-episode window of 0/1 costs is +-1/20 noise.
+    return _ddpg(
+        ARMS["gamma95_avg_n3_roll"][2](),
+        cost_budget=0.005,
+        lagrangian_kp=10.0,
+        lagrangian_ki=0.2,
+        lagrangian_kd=0.0,
+        lagrangian_window=20,
+    )
 
 
 @arm("sigma05", "authority2", "exploration noise std 0.05 instead of 0.1")
@@ -267,7 +291,8 @@ def run(arm_name: str, method: str, seed: int, out: Path, updates: int | None = 
     vod_held = evaluate(None, "vod", held, cfg.env)
     res = evaluate(experiments.policy_fn(agent), method, held, cfg.env)
     vod_speed = float(np.mean(vod_held["avg_speed"][vod_held["success"]]))
-    lengths = np.asarray(DDPG.load(run_dir / "latest.pt").train_state.episode_lengths)
+    last = DDPG.load(run_dir / "latest.pt")
+    lengths = np.asarray(last.train_state.episode_lengths)
     result = {
         "arm": arm_name,
         "method": method,
@@ -281,6 +306,17 @@ def run(arm_name: str, method: str, seed: int, out: Path, updates: int | None = 
         "curve": [(r["updates"], r["norm_speed"], r["failure_rate"]) for r in rows],
         "wall_s": wall,
     }
+    if last.multiplier is not None:  # DDPG-Lagrangian: lambda after every training episode
+        hist = np.asarray(last.multiplier.history).reshape(-1, 3)
+        result["lagrangian"] = {
+            "updates": hist[:, 0].astype(int).tolist(),
+            "window_failure_rate": hist[:, 1].tolist(),
+            "lambda": hist[:, 2].tolist(),
+            # lambda at each checkpoint: the value after the last episode before it
+            "lambda_at_checkpoints": [
+                (r["updates"], float(hist[hist[:, 0] <= r["updates"], 2][-1:].sum())) for r in rows
+            ],
+        }
     experiments.write_json(run_dir / "ablation.json", result)
     return result
 

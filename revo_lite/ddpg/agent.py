@@ -10,6 +10,14 @@ still owed to the current env step, current observation, episode seed and action
 episode return so far, and the recorded history of returns and losses). So
 ``train(N)`` == ``train(N/2); save; load; train(N)`` bitwise. A 1e6-transition buffer with
 small observations is a few tens of MB on disk.
+
+DDPG-Lagrangian (``config.cost_budget`` set; off in every preset) is a short, named
+difference to Algorithm 1: ``_init_lagrangian`` adds a cost critic Q_c(s, a), its target
+and Adam to [1]-[2]; ``update_cost_critic`` is [12]-[13] for Q_c on the cost c_t (the
+failure indicator); ``compute_loss_lagrangian_actor`` replaces [14]'s loss with
+-(Q - lambda Q_c) / (1 + lambda); [15] also tracks Q_c'; and ``update_multiplier``, called
+by the training loop after every episode, moves lambda (``parts.PIDLagrangian``).
+Checkpoints then also hold these and the multiplier's state.
 """
 
 from __future__ import annotations
@@ -29,6 +37,7 @@ from revo_lite.ddpg.parts import (
     Critic,
     GaussianNoise,
     OUNoise,
+    PIDLagrangian,
     ReplayBuffer,
     TrainState,
     critic_target,
@@ -40,7 +49,9 @@ CHECKPOINT_FORMAT = "revo_lite.ddpg/1"
 _NETS = ("actor", "critic", "actor_targ", "critic_targ")
 _TWIN_NETS = ("critic2", "critic2_targ")  # only with config.twin_critics (TD3)
 _AVERAGE_NETS = ("actor_avg",)  # only with config.policy_average_tau > 0
+_COST_NETS = ("cost_critic", "cost_critic_targ")  # only with config.cost_budget (Lagrangian)
 _OPTIMIZERS = ("actor_opt", "critic_opt")
+_COST_OPTIMIZERS = ("cost_critic_opt",)
 
 
 class DDPG:
@@ -90,7 +101,7 @@ class DDPG:
             self.critic2_targ = copy.deepcopy(self.critic2).requires_grad_(False)
         if cfg.policy_average_tau > 0:  # the Polyak-averaged actor that evaluations use
             self.actor_avg = copy.deepcopy(self.actor).requires_grad_(False)
-        for name in self._net_names():
+        for name in set(self._net_names()) - set(_COST_NETS):  # (those: _init_lagrangian)
             getattr(self, name).eval()  # batch norm uses running stats except inside update()
         # [15]'s (target, online) tensor pairs, collected once (see parts.soft_update)
         self._tracking = {"critic_targ": tracked_tensors(self.critic_targ, self.critic)}
@@ -122,13 +133,43 @@ class DDPG:
         self.n_updates = 0
         self.last_actor_loss = float("nan")  # with policy_delay > 1 the actor skips updates
         self.train_state = TrainState()
+        # DDPG-Lagrangian: created last, so that every other network is initialised as without
+        self.multiplier: PIDLagrangian | None = None
+        if cfg.cost_budget is not None:
+            self._init_lagrangian(make_critic)
+
+    def _init_lagrangian(self, make_critic) -> None:
+        """DDPG-Lagrangian's [1]-[2]: the cost critic Q_c(s, a | theta_C) (the reward critic's
+        architecture), its target Q_c' <- Q_c, its Adam (the critic's lr and weight decay),
+        and the multiplier lambda (see DDPGConfig.cost_budget)."""
+        cfg = self.config
+        self.cost_critic = make_critic().eval()
+        self.cost_critic_targ = copy.deepcopy(self.cost_critic).requires_grad_(False)
+        self._tracking["cost_critic_targ"] = tracked_tensors(
+            self.cost_critic_targ, self.cost_critic
+        )
+        self._cost_critic_params = list(self.cost_critic.parameters())  # frozen during [14]
+        self.cost_critic_opt = torch.optim.Adam(
+            self._cost_critic_params,
+            lr=cfg.critic_lr,
+            weight_decay=cfg.critic_weight_decay,
+            fused=True,
+        )
+        self.multiplier = PIDLagrangian(
+            cfg.cost_budget, cfg.lagrangian_kp, cfg.lagrangian_ki, cfg.lagrangian_kd,
+            cfg.lagrangian_init, cfg.lagrangian_window,
+        )  # fmt: skip
 
     def _net_names(self) -> tuple[str, ...]:
         return (
             _NETS
             + (_TWIN_NETS if self.config.twin_critics else ())
             + (_AVERAGE_NETS if self.config.policy_average_tau > 0 else ())
+            + (_COST_NETS if self.config.cost_budget is not None else ())
         )
+
+    def _optimizer_names(self) -> tuple[str, ...]:
+        return _OPTIMIZERS + (_COST_OPTIMIZERS if self.config.cost_budget is not None else ())
 
     @property
     def policy_actor(self) -> Actor:
@@ -211,14 +252,17 @@ class DDPG:
         """One DDPG update, lines [11]-[15]. Returns the losses and the mean Q."""
         # [11] sample a random minibatch of N transitions from R (n-step: see DDPGConfig.n_step)
         cfg = self.config
+        lagrangian = self.multiplier is not None  # the cost return too (draws no numbers)
         return self.update_from_batch(
-            self.buffer.sample(cfg.batch_size, self.rng, cfg.n_step, cfg.gamma)
+            self.buffer.sample(cfg.batch_size, self.rng, cfg.n_step, cfg.gamma, lagrangian)
         )
 
     def update_from_batch(self, b: Batch) -> dict[str, float]:
         """Lines [12]-[15] on a given minibatch (``update`` without the sampling)."""
         cfg = self.config
         learners = [self.actor, self.critic] + ([self.critic2] if cfg.twin_critics else [])
+        if self.multiplier is not None:
+            learners.append(self.cost_critic)
         if cfg.batch_norm:  # batch statistics while learning, running statistics when acting
             for net in learners:
                 net.train()
@@ -249,6 +293,8 @@ class DDPG:
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_opt.step()
+        if self.multiplier is not None:  # DDPG-Lagrangian: [12]-[13] for the cost critic
+            cost_critic_loss = self.update_cost_critic(b, next_act, gamma)
         self.n_updates += 1
 
         # TD3's delayed policy updates: [14] and [15] only every policy_delay-th update
@@ -264,7 +310,10 @@ class DDPG:
             for p in self._critic_params:
                 p.requires_grad_(False)
             mu = self.actor(obs)
-            actor_loss = -self.critic(obs, mu).mean()
+            if self.multiplier is None:
+                actor_loss = -self.critic(obs, mu).mean()
+            else:  # DDPG-Lagrangian: -(Q - lambda Q_c) / (1 + lambda)
+                actor_loss = self.compute_loss_lagrangian_actor(obs, mu)
             if cfg.actor_action_l2 > 0:  # stay near a = 0 (for REVO+A: near VOD) unless Q pays
                 actor_loss = actor_loss + cfg.actor_action_l2 * (mu**2).mean()
             self.actor_opt.zero_grad(set_to_none=True)
@@ -280,6 +329,8 @@ class DDPG:
             polyak_update(*track["critic_targ"], cfg.tau)
             if cfg.twin_critics:
                 polyak_update(*track["critic2_targ"], cfg.tau)
+            if self.multiplier is not None:  # DDPG-Lagrangian: Q_c' tracks Q_c like Q' does
+                polyak_update(*track["cost_critic_targ"], cfg.tau)
         if actor_turn:
             polyak_update(*track["actor_targ"], cfg.tau)
             if cfg.policy_average_tau > 0:  # the evaluated policy: a slow average of mu
@@ -288,11 +339,60 @@ class DDPG:
         if cfg.batch_norm:
             for net in learners:
                 net.eval()
-        return {
+        losses = {
             "critic_loss": critic_loss.item(),
             "actor_loss": self.last_actor_loss,
             "q_mean": q.mean().item(),
         }
+        if self.multiplier is not None:
+            losses.update(cost_critic_loss=cost_critic_loss, multiplier=self.multiplier.value)
+        return losses
+
+    # ------------------------------------------------------------ DDPG-Lagrangian's steps
+    def update_cost_critic(self, b: Batch, next_act: torch.Tensor, gamma) -> float:
+        """[12]-[13] for the cost critic, with [12]'s a' = mu'(s') and gamma (gamma^m):
+
+            y_c = C + gamma^m (1 - terminated) Q_c'(s', a'),   L_c = 1/N sum_i (y_c - Q_c(s, a))^2
+
+        C is the (m-step) cost return, c_t = 1 on the failing step (``Batch.cost``). One
+        cost critic even with twin reward critics: a minimum of two cost estimates would be
+        optimistic about the failures."""
+        if b.cost is None:
+            raise ValueError("DDPG-Lagrangian needs a batch with costs (sample with_cost=True)")
+        obs, act = torch.from_numpy(b.obs), torch.from_numpy(b.act)
+        next_obs, terminated = torch.from_numpy(b.next_obs), torch.from_numpy(b.terminated)
+        with torch.no_grad():
+            next_qc = self.cost_critic_targ(next_obs, next_act)
+            y_c = critic_target(torch.from_numpy(b.cost), terminated, next_qc, gamma)
+        cost_critic_loss = ((self.cost_critic(obs, act) - y_c) ** 2).mean()
+        self.cost_critic_opt.zero_grad(set_to_none=True)
+        cost_critic_loss.backward()
+        self.cost_critic_opt.step()
+        return cost_critic_loss.item()
+
+    def compute_loss_lagrangian_actor(self, obs: torch.Tensor, mu: torch.Tensor) -> torch.Tensor:
+        """[14]'s loss of the Lagrangian: -mean (Q(s, mu(s)) - lambda Q_c(s, mu(s))) / (1 + lambda).
+
+        Dividing by 1 + lambda (as OmniSafe's DDPGLag does) keeps the gradient's size that of
+        a mix of grad Q and grad Q_c, whatever lambda is: Adam's second-moment estimate
+        adapts over ~1000 updates, so a fast rise of lambda would otherwise give steps
+        several times the learning rate. Only the weighting of the two critics changes;
+        lambda -> infinity means "only reduce failures". The cost critic, like the reward
+        critic, only passes the gradient through."""
+        lam = self.multiplier.value
+        for p in self._cost_critic_params:
+            p.requires_grad_(False)
+        objective = (self.critic(obs, mu) - lam * self.cost_critic(obs, mu)) / (1.0 + lam)
+        for p in self._cost_critic_params:
+            p.requires_grad_(True)
+        return -objective.mean()
+
+    def update_multiplier(self, episode_cost: float) -> None:
+        """After a training episode with cost ``episode_cost`` (for revo_lite: 1 if it
+        failed, else 0): one step of lambda's controller (``parts.PIDLagrangian``). Nothing
+        without ``config.cost_budget``."""
+        if self.multiplier is not None:
+            self.multiplier.update(episode_cost, self.n_updates)
 
     # ------------------------------------------------------------------------ checkpoints
     def save(self, path: str | os.PathLike) -> None:
@@ -304,7 +404,10 @@ class DDPG:
             "action_low": torch.from_numpy(self.action_low.copy()),
             "action_high": torch.from_numpy(self.action_high.copy()),
             "seed": self.seed,
-            **{name: getattr(self, name).state_dict() for name in self._net_names() + _OPTIMIZERS},
+            **{
+                name: getattr(self, name).state_dict()
+                for name in self._net_names() + self._optimizer_names()
+            },
             "last_actor_loss": self.last_actor_loss,
             "n_updates": self.n_updates,
             "rng": self.rng.bit_generator.state,
@@ -312,6 +415,8 @@ class DDPG:
             "buffer": self.buffer.state_dict(),
             "train_state": self.train_state.state_dict(self.act_dim, self.action_low.dtype),
         }
+        if self.multiplier is not None:  # DDPG-Lagrangian (the cost nets are in _net_names)
+            ckpt["lagrangian"] = self.multiplier.state_dict()
         # Atomic write: a crash mid-save leaves the previous checkpoint intact, never half a file.
         atomic_write(path, lambda f: torch.save(ckpt, f))
 
@@ -330,8 +435,10 @@ class DDPG:
         config = DDPGConfig(**ckpt["config"])
         low, high = ckpt["action_low"].numpy(), ckpt["action_high"].numpy()
         agent = cls(ckpt["obs_dim"], low, high, config, ckpt["seed"])
-        for name in agent._net_names() + _OPTIMIZERS:
+        for name in agent._net_names() + agent._optimizer_names():
             getattr(agent, name).load_state_dict(ckpt[name])
+        if agent.multiplier is not None:
+            agent.multiplier.load_state_dict(ckpt["lagrangian"])
         agent.last_actor_loss = ckpt.get("last_actor_loss", float("nan"))
         agent.n_updates = ckpt["n_updates"]
         agent.rng.bit_generator.state = ckpt["rng"]  # noise objects share this generator

@@ -91,6 +91,31 @@ class DDPGConfig:
     # reinforcement learning with weight averaging"). It does not change what is learned.
     # 0 = off (the online actor is evaluated, as in plain DDPG).
     policy_average_tau: float = 0.0
+    # --- failures as a constraint: DDPG-Lagrangian (a constrained MDP, Altman 1999) ----------
+    # maximise J_r subject to J_c <= cost_budget, where J_c = E[sum_t c_t] is the expected
+    # cost per episode and c_t = 1 on the step that fails, else 0. For revo_lite's envs
+    # c_t is exactly the `terminated` flag (an episode ends by itself only on a failure),
+    # so the replay buffer stores nothing new: a task with other costs would store c_t
+    # next to r_t. Lagrangian relaxation: max_mu min_{lambda >= 0} J_r - lambda (J_c - d)
+    # (Ray, Achiam & Amodei 2019, "Benchmarking Safe Exploration in Deep RL"; OmniSafe's
+    # DDPGLag, Ji et al. 2024, is the off-policy pattern):
+    #   * a cost critic Q_c(s, a) (same architecture, own target net and Adam) learns
+    #     y_c = c + gamma (1 - terminated) Q_c'(s', mu'(s')), n-step like the reward critic;
+    #   * the actor minimises -(Q(s, mu(s)) - lambda Q_c(s, mu(s))) / (1 + lambda);
+    #   * after every training episode lambda follows the failure rate J_c of the last
+    #     `lagrangian_window` training episodes against d = cost_budget with a PID
+    #     controller (Stooke, Achiam & Abbeel 2020, arXiv:2007.03964, Algorithm 2):
+    #       e = J_c - d,  I <- max(0, I + ki e),  D = max(0, J_c - J_c,prev),
+    #       lambda = max(0, kp e + I + kd D);
+    #     kp = kd = 0 is the plain projected gradient ascent lambda <- max(0, lambda + ki e).
+    # The training episodes explore, so the budget is on the *exploring* policy's failures;
+    # the deterministic policy that is evaluated fails less. None = off (plain DDPG).
+    cost_budget: float | None = None  # d: allowed failures per training episode (e.g. 0.005)
+    lagrangian_init: float = 0.0  # lambda (and the integral I) before the first episode
+    lagrangian_ki: float = 0.1  # integral gain = the multiplier's learning rate
+    lagrangian_kp: float = 0.0  # proportional gain (Stooke et al.: damps the oscillation)
+    lagrangian_kd: float = 0.0  # derivative gain, on rises of J_c only (Stooke et al.)
+    lagrangian_window: int = 20  # J_c = failure rate of the last this many training episodes
     # --- schedule -------------------------------------------------------------------------
     warmup_steps: int = 0  # first env steps with random (or prior) actions and no updates
     updates_per_step: int = 2  # network updates after each env step once warm-up is over
@@ -161,6 +186,24 @@ class DDPGConfig:
         require(self.noise_sigma_final >= 0, "noise_sigma_final", "must be >= 0")
         require(isinstance(self.n_step, int) and self.n_step >= 1, "n_step", "must be an int >= 1")
         require(0 <= self.policy_average_tau <= 1, "policy_average_tau", "must be in [0, 1]")
+        require(
+            self.cost_budget is None or self.cost_budget >= 0,
+            "cost_budget",
+            "must be >= 0 (failures per episode) or None",
+        )
+        for name in ("lagrangian_init", "lagrangian_ki", "lagrangian_kp", "lagrangian_kd"):
+            require(getattr(self, name) >= 0, name, "must be >= 0")
+        require(
+            self.cost_budget is None
+            or self.lagrangian_ki + self.lagrangian_kp + self.lagrangian_kd > 0,
+            "cost_budget",
+            "needs a multiplier that can move: lagrangian_ki, _kp or _kd > 0",
+        )
+        require(
+            isinstance(self.lagrangian_window, int) and self.lagrangian_window >= 1,
+            "lagrangian_window",
+            "must be an int >= 1",
+        )
         require(self.warmup_steps >= 0, "warmup_steps", "must be >= 0")
         require(self.updates_per_step >= 1, "updates_per_step", "must be >= 1")
         require(self.eval_every >= 1, "eval_every", "must be >= 1")

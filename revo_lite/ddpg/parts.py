@@ -10,6 +10,7 @@ always *unit* actions in [-1, 1]^act_dim (see ``revo_lite.ddpg.config``).
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -192,7 +193,9 @@ class Batch(NamedTuple):
     With n-step returns (``ReplayBuffer.sample(..., n_step=n)``) ``reward`` is the
     discounted sum of up to n rewards, ``next_obs`` the state after them and ``discount``
     gamma^m for the m <= n steps summed; for one-step transitions ``discount`` is None
-    (the target then uses the config's gamma).
+    (the target then uses the config's gamma). ``cost`` (only when sampled with
+    ``with_cost``, for DDPG-Lagrangian) is the cost return summed like ``reward``, with the
+    failure indicator c_t = terminated_t as the per-step cost.
     """
 
     obs: np.ndarray  # [B, obs_dim]
@@ -201,6 +204,7 @@ class Batch(NamedTuple):
     next_obs: np.ndarray  # [B, obs_dim]
     terminated: np.ndarray  # [B]  1.0 if s_{i+1} is terminal (NOT on time-limit truncation)
     discount: np.ndarray | None = None  # [B]  gamma^m of an m-step return; None: one step
+    cost: np.ndarray | None = None  # [B]  (m-step) cost return; None: not sampled
 
 
 class ReplayBuffer:
@@ -246,7 +250,12 @@ class ReplayBuffer:
         self.size = min(self.size + 1, self.capacity)
 
     def sample(
-        self, batch_size: int, rng: np.random.Generator, n_step: int = 1, gamma: float = 1.0
+        self,
+        batch_size: int,
+        rng: np.random.Generator,
+        n_step: int = 1,
+        gamma: float = 1.0,
+        with_cost: bool = False,
     ) -> Batch:
         """A minibatch of ``batch_size`` transitions drawn uniformly (with replacement).
 
@@ -258,7 +267,12 @@ class ReplayBuffer:
         with m = n, or fewer where the episode ended (terminated or truncated) or the
         newest stored transition is reached; ``discount`` = gamma^m. The transitions must
         have been added in time order, one trajectory at a time (a single env).
+
+        ``with_cost``: also the cost return C_t = c_t + ... + gamma^(m-1) c_{t+m-1} over the
+        same steps, with c_t = terminated_t (the failure indicator: the cost of this task).
+        It draws no random numbers, so the rest of the batch is the same either way.
         """
+        cost_per_step = self.terminated  # c_t; a task with other costs would store its own
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         idx = rng.integers(0, self.size, size=batch_size)
@@ -269,10 +283,12 @@ class ReplayBuffer:
                 self.reward[idx],
                 self.next_obs[idx],
                 self.terminated[idx],
+                cost=cost_per_step[idx] if with_cost else None,
             )
         # how many transitions were stored after idx (ptr - 1 is the newest one)
         newer = (self.ptr - 1 - idx) % self.capacity
         ret = self.reward[idx].astype(np.float64)
+        cost = cost_per_step[idx].astype(np.float64) if with_cost else None
         discount = np.full(batch_size, gamma)
         last = idx.copy()
         going = self.episode_end[idx] == 0  # does the episode go on after step t + k - 1?
@@ -280,6 +296,8 @@ class ReplayBuffer:
             j = (idx + k) % self.capacity
             going &= k <= newer
             ret += np.where(going, gamma**k * self.reward[j], 0.0)
+            if with_cost:
+                cost += np.where(going, gamma**k * cost_per_step[j], 0.0)
             discount = np.where(going, gamma ** (k + 1), discount)
             last = np.where(going, j, last)
             going &= self.episode_end[j] == 0
@@ -290,6 +308,7 @@ class ReplayBuffer:
             self.next_obs[last],
             self.terminated[last],
             discount.astype(np.float32),
+            None if cost is None else cost.astype(np.float32),
         )
 
     def state_dict(self) -> dict:
@@ -378,6 +397,61 @@ class GaussianNoise:
 
     def load_state_dict(self, state: dict) -> None:
         pass
+
+
+class PIDLagrangian:
+    """The Lagrange multiplier lambda >= 0 of the constraint J_c <= d (DDPG-Lagrangian).
+
+    ``update(episode_cost)`` after every training episode: J_c is the mean cost of the last
+    ``window`` episodes (for revo_lite: their failure rate), and with e = J_c - d
+
+        I <- max(0, I + ki e),   D = max(0, J_c - J_c,prev),   lambda = max(0, kp e + I + kd D)
+
+    (Stooke, Achiam & Abbeel 2020, arXiv:2007.03964, Algorithm 2). With kp = kd = 0 it is
+    the plain projected gradient ascent on the Lagrangian, lambda <- max(0, lambda + ki e),
+    an integral controller: it keeps rising as long as the cost is above budget and
+    overshoots. The proportional term reacts to the error now, the derivative term to a
+    rising cost; I is clipped at 0 so that it cannot wind up below zero. ``history`` keeps
+    (n_updates, J_c, lambda) after every update, for the curve.
+    """
+
+    def __init__(
+        self, budget: float, kp: float, ki: float, kd: float, init: float, window: int
+    ) -> None:
+        self.budget, self.kp, self.ki, self.kd = budget, kp, ki, kd
+        self.costs: deque = deque(maxlen=window)  # costs of the last `window` episodes
+        self.integral = init  # I
+        self.prev_cost: float | None = None  # J_c at the previous update (for D)
+        self.value = init  # lambda
+        self.history: list[tuple[int, float, float]] = []
+
+    def update(self, episode_cost: float, n_updates: int = 0) -> float:
+        """One controller step after an episode with total cost ``episode_cost``; lambda."""
+        self.costs.append(float(episode_cost))
+        j_c = float(np.mean(self.costs))
+        error = j_c - self.budget
+        self.integral = max(0.0, self.integral + self.ki * error)
+        rise = 0.0 if self.prev_cost is None else max(0.0, j_c - self.prev_cost)
+        self.prev_cost = j_c
+        self.value = max(0.0, self.kp * error + self.integral + self.kd * rise)
+        self.history.append((int(n_updates), j_c, self.value))
+        return self.value
+
+    def state_dict(self) -> dict:
+        return {
+            "costs": list(self.costs),
+            "integral": self.integral,
+            "prev_cost": self.prev_cost,
+            "value": self.value,
+            "history": torch.tensor(self.history, dtype=torch.float64).reshape(-1, 3),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self.costs.clear()
+        self.costs.extend(state["costs"])
+        self.integral, self.prev_cost = state["integral"], state["prev_cost"]
+        self.value = state["value"]
+        self.history = [(int(u), j, v) for u, j, v in state["history"].tolist()]
 
 
 @dataclass

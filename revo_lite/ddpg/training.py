@@ -156,6 +156,9 @@ def train(
                 if terminated or truncated:  # episode over: record it, then [4]-[6] again
                     st.episode_returns.append(st.episode_return)
                     st.episode_lengths.append(len(st.episode_actions))
+                    # DDPG-Lagrangian (else nothing): the episode's cost sum_t c_t is its
+                    # failure indicator, since only a failure terminates an episode
+                    agent.update_multiplier(episode_cost=float(terminated))
                     bar.set_postfix(episode_return=f"{st.episode_return:.1f}", refresh=False)
                     obs = _start_episode(env, agent)
                 st.obs = obs  # s_t, kept for checkpoints

@@ -82,6 +82,7 @@ class _Episodes:
         self.running = np.ones(self.n, dtype=bool)
         self.returns = np.zeros(self.n)
         self.lengths = np.zeros(self.n, dtype=int)  # steps each vehicle drove
+        self.failed = np.zeros(self.n, dtype=bool)  # which vehicles' episodes failed
         self.steps = 0
         return self.batch.reset(_paths(self.batch.config, self.n, seed))
 
@@ -104,6 +105,7 @@ class _Episodes:
         self.steps += 1
         self.returns[stored] += reward[stored]
         self.lengths[stored] += 1
+        self.failed |= failed & stored
         sim = self.batch.sim
         self.running &= ~failed & ~sim.reached_end
         over = not self.running.any() or self.steps >= self.batch.config.episode_steps
@@ -159,6 +161,8 @@ def train_batched(
                 if over:  # the batch is done: record each vehicle's episode, start the next
                     st.episode_returns.extend(episodes.returns.tolist())
                     st.episode_lengths.extend(episodes.lengths.tolist())
+                    for failed in episodes.failed:  # DDPG-Lagrangian (else nothing), as in train
+                        agent.update_multiplier(episode_cost=float(failed))
                     obs = episodes.start()
                 st.obs = obs
                 schedule_updates(agent, int(stored.sum()))
