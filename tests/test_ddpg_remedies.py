@@ -38,6 +38,7 @@ def test_every_remedy_is_off_in_the_paper_and_quick_presets():
         assert cfg.actor_action_l2 == 0 and not cfg.critic_layer_norm
         assert cfg.critic_warmup_updates == 0
         assert cfg.policy_average_tau == 0 and cfg.noise_decay_updates == 0
+        assert cfg.cost_budget is None  # DDPG-Lagrangian (tests/test_ddpg_lagrangian.py)
     td3 = DDPGConfig.paper().with_td3()
     assert (td3.twin_critics, td3.target_noise, td3.target_noise_clip, td3.policy_delay) == (
         True,
@@ -251,21 +252,26 @@ def test_revo_a_env_and_batched_evaluation_use_the_same_authority():
 
 
 # ------------------------------------------------------------------ N vehicles at once
-def _batched(tmp_path=None, stop=None, total=120, resume_from=None):
+def _batched(tmp_path=None, stop=None, total=120, resume_from=None, ddpg=TINY):
     from revo_lite.experiments import warmup_policy
     from revo_lite.experiments.batch_train import train_batched
 
     cfg = EnvConfig(episode_steps=12)
     env = make_env("revo+a", cfg)
-    agent = DDPG.load(resume_from) if resume_from else DDPG.from_env(env, TINY, seed=4)
+    agent = DDPG.load(resume_from) if resume_from else DDPG.from_env(env, ddpg, seed=4)
     history = train_batched(
         agent, "revo+a", cfg, 3, stop or total, warmup_policy=warmup_policy("revo+a")
     )
     return agent, history
 
 
-def test_batched_training_stores_n_transitions_per_step_and_resumes_bitwise(tmp_path):
-    full, h_full = _batched(total=121)
+# DDPG-Lagrangian too: cost critic, multiplier and its episode window resume exactly.
+LAG_TINY = dataclasses.replace(TINY, cost_budget=0.0, lagrangian_kp=1.0, lagrangian_window=4)
+
+
+@pytest.mark.parametrize("ddpg", [TINY, LAG_TINY], ids=["ddpg", "lagrangian"])
+def test_batched_training_stores_n_transitions_per_step_and_resumes_bitwise(tmp_path, ddpg):
+    full, h_full = _batched(total=121, ddpg=ddpg)
     # Warm-up: 64 transitions = 22 steps of 3 vehicles (66), then up to 3 updates per step.
     assert full.train_state.env_steps >= 66 + 3 * (121 // 3 - 1)
     # Only vehicles still driving add transitions: finished episodes' steps are all stored,
@@ -273,7 +279,7 @@ def test_batched_training_stores_n_transitions_per_step_and_resumes_bitwise(tmp_
     lengths = np.asarray(h_full["episode_lengths"])
     assert len(lengths) % 3 == 0 and np.all((lengths >= 1) & (lengths <= 12))
     assert lengths.sum() <= len(full.buffer) <= full.train_state.env_steps
-    half, _ = _batched(stop=61)
+    half, _ = _batched(stop=61, ddpg=ddpg)
     assert 0 < len(half.train_state.episode_actions) < 12  # mid-episode
     half.save(tmp_path / "half.pt")
     resumed, h_resumed = _batched(total=121, resume_from=tmp_path / "half.pt")
@@ -281,6 +287,11 @@ def test_batched_training_stores_n_transitions_per_step_and_resumes_bitwise(tmp_
         np.testing.assert_array_equal(h_full[key], h_resumed[key])
     ours, theirs = full.actor.parameters(), resumed.actor.parameters()
     assert all(torch.equal(p, q) for p, q in zip(ours, theirs, strict=True))
+    if ddpg.cost_budget is not None:  # one multiplier step per vehicle episode
+        assert len(full.multiplier.history) == len(lengths)
+        assert full.multiplier.history == resumed.multiplier.history
+        ours, theirs = full.cost_critic.parameters(), resumed.cost_critic.parameters()
+        assert all(torch.equal(p, q) for p, q in zip(ours, theirs, strict=True))
 
 
 def test_batched_training_makes_updates_per_step_updates_per_stored_transition():
