@@ -58,6 +58,13 @@ What this implementation adds, and why:
   exploration noise in [8], and ``policy_average_tau`` keeps a Polyak average mu_avg of
   the actor (one more soft update after [15]) that ``act(explore=False)`` uses; training
   itself is bitwise unchanged by the average.
+* DDPG-Lagrangian (``cost_budget``, off in the presets): failures as a constraint of a
+  constrained MDP instead of only a reward. A cost critic Q_c learns the return of the
+  failure indicator c_t (= ``terminated``) like [12]-[13]; [14] ascends
+  (Q - lambda Q_c) / (1 + lambda); after every training episode a PID controller
+  (Stooke et al. 2020) moves lambda >= 0 by the recent episodes' failure rate against the
+  budget. The steps are named in ``agent.py`` (``update_cost_critic``,
+  ``compute_loss_lagrangian_actor``, ``update_multiplier``).
 * Each env episode is reset with a seed drawn from the agent's RNG. Together with one numpy
   Generator for all randomness (noise, sampling, warm-up actions) and seeded initialisation,
   this makes a run bitwise reproducible on CPU, and lets a checkpoint resume mid-episode: the
