@@ -20,9 +20,15 @@ Conventions used by all fields:
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
+from revo_lite.core.checks import NON_NEGATIVE, POSITIVE, UNIT_INTERVAL, Range, check_fields
+
 NOISE_TYPES = ("ou", "gaussian")
+# Sizes no experiment here comes near (the paper: 400-300 nets, a 1e6 buffer), so that a
+# typo or a crafted checkpoint is refused before it allocates terabytes.
+MAX_WIDTH, MAX_BUFFER = 65_536, 100_000_000
 
 
 @dataclass(frozen=True)
@@ -125,93 +131,85 @@ class DDPGConfig:
     )
 
     def __post_init__(self) -> None:
-        # Validate here so that a typo fails at construction, not an hour into training.
-        def require(ok: bool, field: str, why: str) -> None:
-            if not ok:
-                raise ValueError(f"DDPGConfig.{field}: {why}, got {getattr(self, field)!r}")
-
-        require(
-            isinstance(self.hidden_sizes, tuple)
-            and len(self.hidden_sizes) >= 1
-            and all(isinstance(h, int) and h > 0 for h in self.hidden_sizes),
-            "hidden_sizes",
-            "must be a non-empty tuple of positive ints",
+        # Validated here, with the package's one style (`revo_lite.core.checks`: exact types,
+        # so a bool is not a number and a count is a whole number; finite; in range), so that
+        # a typo fails at construction, not an hour into training.
+        hidden = self.hidden_sizes
+        if not (
+            isinstance(hidden, tuple)
+            and hidden
+            and all(isinstance(h, int) and not isinstance(h, bool) and 0 < h <= MAX_WIDTH
+                    for h in hidden)
+        ):  # fmt: skip
+            raise ValueError(
+                f"DDPGConfig.hidden_sizes must be a non-empty tuple of widths in [1, "
+                f"{MAX_WIDTH}], got {hidden!r}"
+            )
+        for name in ("batch_norm", "critic_layer_norm", "twin_critics"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(
+                    f"DDPGConfig.{name} must be True or False, got {getattr(self, name)!r}"
+                )
+        if self.noise not in NOISE_TYPES:
+            raise ValueError(f"DDPGConfig.noise must be one of {NOISE_TYPES}, got {self.noise!r}")
+        whole = Range(0, math.inf, integer=True)
+        check_fields(
+            self,
+            {
+                "critic_action_layer": Range(1, len(hidden), integer=True),
+                **dict.fromkeys(("actor_lr", "critic_lr", "ou_dt"), POSITIVE),
+                **dict.fromkeys(
+                    (
+                        "critic_weight_decay",
+                        "noise_sigma",
+                        "noise_sigma_final",
+                        "target_noise",
+                        "target_noise_clip",
+                        "actor_action_l2",
+                        "lagrangian_init",
+                        "lagrangian_ki",
+                        "lagrangian_kp",
+                        "lagrangian_kd",
+                    ),
+                    NON_NEGATIVE,
+                ),  # fmt: skip
+                "gamma": UNIT_INTERVAL,
+                "tau": Range(0.0, 1.0, low_open=True),
+                "policy_average_tau": UNIT_INTERVAL,
+                "batch_size": Range(1, MAX_BUFFER, integer=True),
+                "buffer_size": Range(self.batch_size, MAX_BUFFER, integer=True),
+                # theta * dt in (0, 2) keeps the discretised OU process x <- (1 - theta dt) x
+                # + ... stable (checked below, once ou_dt is known to be a number).
+                "ou_theta": POSITIVE,
+                "policy_delay": Range(1, math.inf, integer=True),
+                **dict.fromkeys(
+                    ("critic_warmup_updates", "noise_decay_updates", "warmup_steps"), whole
+                ),
+                "n_step": Range(1, math.inf, integer=True),
+                "updates_per_step": Range(1, math.inf, integer=True),
+                "eval_every": Range(1, math.inf, integer=True),
+                "lagrangian_window": Range(1, math.inf, integer=True),
+            },
         )
-        require(
-            isinstance(self.critic_action_layer, int)
-            and 1 <= self.critic_action_layer <= len(self.hidden_sizes),
-            "critic_action_layer",
-            f"must be an int in [1, len(hidden_sizes)={len(self.hidden_sizes)}]",
-        )
-        require(
-            self.final_layer_init is None or self.final_layer_init > 0,
-            "final_layer_init",
-            "must be > 0 or None",
-        )
-        for name in ("actor_lr", "critic_lr"):
-            require(getattr(self, name) > 0, name, "must be > 0")
-        require(self.critic_weight_decay >= 0, "critic_weight_decay", "must be >= 0")
-        require(0 <= self.gamma <= 1, "gamma", "must be in [0, 1]")
-        require(0 < self.tau <= 1, "tau", "must be in (0, 1]")
-        require(self.batch_size >= 1, "batch_size", "must be >= 1")
-        require(self.buffer_size >= self.batch_size, "buffer_size", "must be >= batch_size")
-        require(self.noise in NOISE_TYPES, "noise", f"must be one of {NOISE_TYPES}")
-        require(self.noise_sigma >= 0, "noise_sigma", "must be >= 0")
-        # theta * dt in (0, 2) keeps the discretised OU process x <- (1 - theta dt) x + ... stable.
-        require(self.ou_dt > 0, "ou_dt", "must be > 0")
-        require(0 < self.ou_theta * self.ou_dt < 2, "ou_theta", "theta * ou_dt must be in (0, 2)")
-        require(
-            not (self.critic_layer_norm and self.batch_norm),
-            "critic_layer_norm",
-            "and batch_norm exclude each other",
-        )
-        require(
-            isinstance(self.critic_warmup_updates, int) and self.critic_warmup_updates >= 0,
-            "critic_warmup_updates",
-            "must be an int >= 0",
-        )
-        require(self.actor_action_l2 >= 0, "actor_action_l2", "must be >= 0")
-        require(self.target_noise >= 0, "target_noise", "must be >= 0")
-        require(self.target_noise_clip >= 0, "target_noise_clip", "must be >= 0")
-        require(
-            isinstance(self.policy_delay, int) and self.policy_delay >= 1,
-            "policy_delay",
-            "must be an int >= 1",
-        )
-        require(
-            isinstance(self.noise_decay_updates, int) and self.noise_decay_updates >= 0,
-            "noise_decay_updates",
-            "must be an int >= 0",
-        )
-        require(self.noise_sigma_final >= 0, "noise_sigma_final", "must be >= 0")
-        require(isinstance(self.n_step, int) and self.n_step >= 1, "n_step", "must be an int >= 1")
-        require(0 <= self.policy_average_tau <= 1, "policy_average_tau", "must be in [0, 1]")
-        require(
-            self.cost_budget is None or self.cost_budget >= 0,
-            "cost_budget",
-            "must be >= 0 (failures per episode) or None",
-        )
-        for name in ("lagrangian_init", "lagrangian_ki", "lagrangian_kp", "lagrangian_kd"):
-            require(getattr(self, name) >= 0, name, "must be >= 0")
-        require(
-            self.cost_budget is None
-            or self.lagrangian_ki + self.lagrangian_kp + self.lagrangian_kd > 0,
-            "cost_budget",
-            "needs a multiplier that can move: lagrangian_ki, _kp or _kd > 0",
-        )
-        require(
-            isinstance(self.lagrangian_window, int) and self.lagrangian_window >= 1,
-            "lagrangian_window",
-            "must be an int >= 1",
-        )
-        require(self.warmup_steps >= 0, "warmup_steps", "must be >= 0")
-        require(self.updates_per_step >= 1, "updates_per_step", "must be >= 1")
-        require(self.eval_every >= 1, "eval_every", "must be >= 1")
-        require(
-            self.torch_threads is None or self.torch_threads >= 1,
-            "torch_threads",
-            "must be >= 1 or None",
-        )
+        if self.final_layer_init is not None:
+            check_fields(self, {"final_layer_init": POSITIVE})
+        if self.cost_budget is not None:
+            check_fields(self, {"cost_budget": NON_NEGATIVE})
+        if self.torch_threads is not None:
+            check_fields(self, {"torch_threads": Range(1, 1024, integer=True)})
+        if not 0 < self.ou_theta * self.ou_dt < 2:
+            raise ValueError(
+                f"DDPGConfig.ou_theta * ou_dt must be in (0, 2), got {self.ou_theta * self.ou_dt}"
+            )
+        if self.critic_layer_norm and self.batch_norm:
+            raise ValueError("DDPGConfig.critic_layer_norm and batch_norm exclude each other")
+        if self.cost_budget is not None and (
+            self.lagrangian_ki + self.lagrangian_kp + self.lagrangian_kd == 0
+        ):
+            raise ValueError(
+                "DDPGConfig.cost_budget needs a multiplier that can move: lagrangian_ki, _kp "
+                "or _kd > 0"
+            )
 
     # ------------------------------------------------------------------------------ presets
     @classmethod
