@@ -469,3 +469,45 @@ def test_any_edit_of_config_json_gives_rc_0_or_one_line_and_rc_2(
     assert rc in (0, 2), err
     if rc == 2:
         assert err.count("\n") == 1 and snapshot(run) == before
+
+
+# --- 13. a crafted checkpoint that passes weights_only ---------------------------------------
+
+
+@pytest.mark.parametrize("field, value", [("buffer_size", 10**13), ("obs_dim", 10**7)])
+def test_a_crafted_checkpoint_is_refused_before_it_allocates(run, field, value, capsys):
+    import torch
+
+    from revo_lite.core.files import RunFileError
+    from revo_lite.ddpg import DDPG
+
+    folder = run / "runs" / "revo+a_seed0"
+    for name in ("latest.pt", "previous.pt"):
+        ckpt = torch.load(folder / name, weights_only=True)
+        if field == "obs_dim":
+            ckpt["obs_dim"] = value
+        else:
+            ckpt["config"][field] = value
+        torch.save(ckpt, folder / name)
+    with pytest.raises(RunFileError, match="latest.pt is damaged"):
+        DDPG.load(folder / "latest.pt")  # sized before allocating, even without a run
+    for done in [run / "done", *run.glob("runs/*/done")]:
+        done.unlink()
+    argv = ["train", "--method", "revo+a", "--out", run, *TINY, "--quiet", "--resume"]
+    assert cli(argv) == 2
+    assert "no checkpoint" in capsys.readouterr().err
+
+
+def test_a_checkpoint_of_other_settings_than_config_json_is_refused(run, capsys):
+    import torch
+
+    folder = run / "runs" / "revo+a_seed0"
+    ckpt = torch.load(folder / "latest.pt", weights_only=True)
+    ckpt["config"]["gamma"] = 0.5  # a valid config, but not this run's
+    torch.save(ckpt, folder / "latest.pt")
+    for done in [run / "done", *run.glob("runs/*/done")]:
+        done.unlink()
+    argv = ["train", "--method", "revo+a", "--out", run, *TINY, "--quiet", "--resume"]
+    assert cli(argv) == 0  # resumed from previous.pt, with a warning naming latest.pt
+    err = capsys.readouterr().err
+    assert "latest.pt is damaged (not what this run saved there)" in err

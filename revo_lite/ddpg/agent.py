@@ -46,6 +46,8 @@ from revo_lite.ddpg.parts import (
 )
 
 CHECKPOINT_FORMAT = "revo_lite.ddpg/1"
+MAX_OBS_DIM = 100_000  # the task's observation has 51-54 numbers
+MAX_BUFFER_BYTES = 16 * 2**30  # the paper's 1e6-transition buffer of 53 numbers: 0.4 GiB
 _NETS = ("actor", "critic", "actor_targ", "critic_targ")
 _TWIN_NETS = ("critic2", "critic2_targ")  # only with config.twin_critics (TD3)
 _AVERAGE_NETS = ("actor_avg",)  # only with config.policy_average_tau > 0
@@ -71,9 +73,20 @@ class DDPG:
             raise ValueError("action bounds must be finite (the tanh actor is rescaled to them)")
         if not np.all(self.action_high > self.action_low):
             raise ValueError("action_high must be > action_low in every dimension")
+        if isinstance(obs_dim, bool) or not isinstance(obs_dim, int | np.integer):
+            raise ValueError(f"obs_dim must be a whole number, got {obs_dim!r}")
         self.obs_dim, self.act_dim = int(obs_dim), self.action_low.size
         self.config, self.seed = config, int(seed)
         cfg = config
+        # Sized before anything is allocated: the buffer's float32 arrays (obs and next obs,
+        # action, reward, flags) - a crafted checkpoint must not end in a MemoryError.
+        buffer_bytes = 4 * cfg.buffer_size * (2 * self.obs_dim + self.act_dim + 3)
+        if not 1 <= self.obs_dim <= MAX_OBS_DIM or buffer_bytes > MAX_BUFFER_BYTES:
+            raise ValueError(
+                f"a replay buffer of {cfg.buffer_size} transitions of {self.obs_dim} "
+                f"observations needs {buffer_bytes / 2**30:.1f} GiB; at most "
+                f"{MAX_BUFFER_BYTES / 2**30:.0f} GiB and {MAX_OBS_DIM} observations are allowed"
+            )
 
         # All randomness after initialisation comes from this one generator (saved in checkpoints).
         self.rng = np.random.default_rng(seed)
@@ -421,20 +434,36 @@ class DDPG:
         atomic_write(path, lambda f: torch.save(ckpt, f))
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> DDPG:
+    def load(
+        cls,
+        path: str | os.PathLike,
+        expect_config: DDPGConfig | None = None,
+        expect_obs_dim: int | None = None,
+    ) -> DDPG:
         """The agent saved by ``save``, bitwise identical, ready to act, update or train on.
 
-        A damaged or foreign file raises ``RunFileError`` (a ValueError) naming it."""
+        A damaged or foreign file raises ``RunFileError`` (a ValueError) naming it. With
+        `expect_config` / `expect_obs_dim` (a run's config.json), a checkpoint made with
+        other settings is refused too - before anything is allocated for it."""
         # weights_only=True: the checkpoint holds only tensors and plain Python values.
-        return load_torch(path, use=cls._from_checkpoint)
+        return load_torch(
+            path, use=lambda ckpt: cls._from_checkpoint(ckpt, expect_config, expect_obs_dim)
+        )
 
     @classmethod
-    def _from_checkpoint(cls, ckpt: dict) -> DDPG:
+    def _from_checkpoint(
+        cls, ckpt: dict, expect_config: DDPGConfig | None = None, expect_obs_dim=None
+    ) -> DDPG:
         if ckpt.get("format") != CHECKPOINT_FORMAT:
             raise ValueError(f"not a {CHECKPOINT_FORMAT} checkpoint")
-        config = DDPGConfig(**ckpt["config"])
+        config = DDPGConfig(**ckpt["config"])  # validated: widths and buffer are capped
+        if expect_config is not None and config != expect_config:
+            raise ValueError("its DDPGConfig is not the run's (config.json)")
+        obs_dim = ckpt["obs_dim"]
+        if expect_obs_dim is not None and obs_dim != expect_obs_dim:
+            raise ValueError(f"its obs_dim {obs_dim} is not the environment's {expect_obs_dim}")
         low, high = ckpt["action_low"].numpy(), ckpt["action_high"].numpy()
-        agent = cls(ckpt["obs_dim"], low, high, config, ckpt["seed"])
+        agent = cls(obs_dim, low, high, config, ckpt["seed"])
         for name in agent._net_names() + agent._optimizer_names():
             getattr(agent, name).load_state_dict(ckpt[name])
         if agent.multiplier is not None:

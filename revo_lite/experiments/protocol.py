@@ -407,7 +407,8 @@ def train_run(
         return read_metrics(metrics_file)
     ddpg_cfg = replace(cfg.ddpg, eval_every=cfg.eval_every)
     env = make_env(method, cfg.env)
-    agent = load_checkpoint(run_dir) or DDPG.from_env(env, ddpg_cfg, seed=seed)
+    obs_dim = env.observation_space.shape[0]
+    agent = load_checkpoint(run_dir, ddpg_cfg, obs_dim) or DDPG.from_env(env, ddpg_cfg, seed=seed)
     # Rows newer than the checkpoint belong to work that is lost: drop, then redo them.
     rows = [r for r in read_metrics(metrics_file) if r["updates"] <= agent.n_updates]
     if agent.n_updates > 0 and not rows:

@@ -377,7 +377,9 @@ def save_checkpoint(agent: DDPG, run_dir: FsPath) -> None:
     agent.save(latest)
 
 
-def load_checkpoint(run_dir: FsPath) -> DDPG | None:
+def load_checkpoint(
+    run_dir: FsPath, expect_config=None, expect_obs_dim: int | None = None
+) -> DDPG | None:
     """The newest checkpoint of `run_dir` that loads; None if there is none yet.
 
     A damaged latest.pt is renamed latest.pt.damaged (kept for inspection; the next
@@ -389,7 +391,7 @@ def load_checkpoint(run_dir: FsPath) -> DDPG | None:
         if not path.exists():
             continue
         try:
-            agent = DDPG.load(path)
+            agent = DDPG.load(path, expect_config, expect_obs_dim)
         except RunFileError as exc:
             damaged.append((path, exc))
             continue
