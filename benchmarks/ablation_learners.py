@@ -28,6 +28,7 @@ import numpy as np
 from revo_lite import experiments
 from revo_lite.ddpg import DDPG
 from revo_lite.env.methods import evaluate, evaluation_paths
+from revo_lite.vod import VODConfig
 
 HELD_OUT_SEED = 31_000  # 300 paths for the ablations' held-out check
 HELD_OUT_PATHS = 300
@@ -233,10 +234,31 @@ def _g90avg_n3_roll() -> experiments.ExperimentConfig:
 @arm(
     "gamma98_avg_n3_roll",
     "gamma95_avg_n3_roll",
-    "discount 0.98 instead of 0.95 (horizon 10 s: past the look-ahead's end, the straight-road bet)",
+    "discount 0.98 instead of 0.95 (horizon 10 s: past the look-ahead's end, "
+    "the straight-road bet)",
 )
 def _g98avg_n3_roll() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["gamma95_avg_n3_roll"][2](), gamma=0.98)
+
+
+@arm(
+    "idvod_n3_roll",
+    "gamma95_avg_n3_roll",
+    "REVO+A's prior the identified VOD (VODConfig.identified()); speeds still vs the paper VOD",
+)
+def _idvod_n3_roll() -> experiments.ExperimentConfig:
+    cfg = ARMS["gamma95_avg_n3_roll"][2]()
+    return replace(_env(cfg, vod=VODConfig.identified()), baseline_vod=cfg.env.vod)
+
+
+@arm(
+    "idvod_n3",
+    "gamma95_avg_n3",
+    "REVO+A's prior the identified VOD (paper observation); speeds still vs the paper VOD",
+)
+def _idvod_n3() -> experiments.ExperimentConfig:
+    cfg = ARMS["gamma95_avg_n3"][2]()
+    return replace(_env(cfg, vod=VODConfig.identified()), baseline_vod=cfg.env.vod)
 
 
 @arm("sigma05", "authority2", "exploration noise std 0.05 instead of 0.1")
@@ -257,14 +279,15 @@ def run(arm_name: str, method: str, seed: int, out: Path, updates: int | None = 
     run_dir.mkdir(parents=True, exist_ok=True)
     experiments.write_json(run_dir / "config.json", cfg.to_dict())
     paths = evaluation_paths(cfg.eval_paths, cfg.eval_seed, cfg.env)
-    vod = experiments.summarise(evaluate(None, "vod", paths, cfg.env))
+    # The baseline VOD (the paper's, also when REVO+A's prior is another: cfg.baseline_vod).
+    vod = experiments.summarise(evaluate(None, "vod", paths, cfg.baseline_env()))
     t0 = time.perf_counter()
     rows = experiments.train_run(run_dir, method, seed, cfg, vod["avg_speed"], paths)
     wall = time.perf_counter() - t0
     seed_best, updates = experiments.best_checkpoint({seed: rows})
     agent = experiments.load_policy(run_dir, method, updates, cfg)
     held = evaluation_paths(HELD_OUT_PATHS, HELD_OUT_SEED, cfg.env)
-    vod_held = evaluate(None, "vod", held, cfg.env)
+    vod_held = evaluate(None, "vod", held, cfg.baseline_env())
     res = evaluate(experiments.policy_fn(agent), method, held, cfg.env)
     vod_speed = float(np.mean(vod_held["avg_speed"][vod_held["success"]]))
     lengths = np.asarray(DDPG.load(run_dir / "latest.pt").train_state.episode_lengths)

@@ -22,6 +22,7 @@ from pathlib import Path
 # importing revo_lite.experiments imports torch.
 PRESETS = (
     "paper", "quick", "smoke", "gamma95", "gamma95_avg", "gamma95_avg_n3", "gamma95_avg_n3_roll",
+    "identified_prior", "identified_prior_paper_obs",
 )  # fmt: skip
 
 
@@ -110,7 +111,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--preset",
         choices=PRESETS,
         default="quick",
-        help="quick (< 10 min), smoke (2 min); paper or a gamma95* preset (1+ h); default quick",
+        help="quick (< 10 min), smoke (2 min); paper, a gamma95* or an identified_prior* preset "
+        "(REVO+A over the identified VOD, speeds vs the paper's VOD; 1+ h); default quick",
     )
     rp.add_argument("--out", required=True, help="output directory, e.g. runs/NAME")
     add_backend_options(rp)

@@ -37,11 +37,12 @@ def load_policy(run_dir: FsPath, method: str, updates: int, cfg: ExperimentConfi
 
 
 def vod_factor_experiment(cfg: ExperimentConfig) -> list[dict]:
-    """(a) Fig. 7: VOD with its velocity scaled by each factor, on the same paths."""
+    """(a) Fig. 7: the baseline VOD with its velocity scaled by each factor, on the same paths."""
     paths = evaluation_paths(cfg.vod_factor_paths, cfg.eval_seed + 1, cfg.env)
     rows = []
+    base = cfg.baseline_env()
     for f in cfg.vod_factors:
-        env_cfg = replace(cfg.env, vod=replace(cfg.env.vod, speed_factor=f))
+        env_cfg = replace(base, vod=replace(base.vod, speed_factor=f))
         rows.append({"factor": f, **summarise(evaluate(None, "vod", paths, env_cfg))})
     return rows
 
@@ -56,7 +57,7 @@ def final_evaluation(out: FsPath, cfg: ExperimentConfig, best: dict) -> dict:
         for method, (seed, updates) in best.items()
     }
     paths = evaluation_paths(cfg.final_episodes, cfg.final_seed, cfg.env)
-    vod = evaluate(None, "vod", paths, cfg.env)
+    vod = evaluate(None, "vod", paths, cfg.baseline_env())
     vod_ok = vod["avg_speed"][vod["success"]]
     result = {"episodes": cfg.final_episodes, "vod": summarise(vod)}
     for method, (seed, updates) in best.items():
@@ -125,22 +126,27 @@ def single_path_experiment(cfg: ExperimentConfig, method: str, seed: int = 0) ->
 
 
 def single_path_vod(cfg: ExperimentConfig) -> dict:
-    """VOD's profile on the single fixed path (the reference line of Fig. 8)."""
+    """The baseline VOD's profile on the single fixed path (the reference line of Fig. 8)."""
     path = evaluation_paths(1, cfg.single_path_seed, cfg.env)[0]
-    res = evaluate(None, "vod", [path], cfg.env, record=True)
+    res = evaluate(None, "vod", [path], cfg.baseline_env(), record=True)
     return {"distance": res["s_trace"][0].tolist(), "speed": res["speed_trace"][0].tolist()}
 
 
-def example_profile_data(path: Path, env_config, revo_a_policy=None) -> dict:
+def example_profile_data(path: Path, env_config, revo_a_policy=None, baseline_env=None) -> dict:
     """Fig. 4's data on one path: the limit curves, VOD's profile and, given a REVO+A
-    policy (obs -> agent actions), REVO+A's."""
-    vod = evaluate(None, "vod", [path], env_config, record=True)
+    policy (obs -> agent actions), REVO+A's (in `env_config`). VOD is the baseline's:
+    `baseline_env` (`ExperimentConfig.baseline_env`), by default `env_config`."""
+    base = env_config if baseline_env is None else baseline_env
+    vod = evaluate(None, "vod", [path], base, record=True)
     data = {
         "path": path.points.tolist(),
         "s": path.s.tolist(),
         "v_limit": velocity_limit_curve(path.curvature, env_config.params).tolist(),
         "v_limit_vod": velocity_limit_curve(
-            path.curvature, env_config.params, lateral_margin=env_config.vod.lateral_margin
+            path.curvature,
+            base.params,
+            lateral_margin=base.vod.lateral_margin,
+            lateral_limit_mps2=base.vod.lateral_limit_mps2,
         ).tolist(),
         "vod": {"s": vod["s_trace"][0].tolist(), "speed": vod["speed_trace"][0].tolist()},
     }
@@ -158,4 +164,4 @@ def example_profiles(out: FsPath, cfg: ExperimentConfig, best_revo_a) -> dict:
     if best_revo_a is not None:
         seed, updates = best_revo_a
         policy = policy_fn(load_policy(run_dir(out, "revo+a", seed), "revo+a", updates, cfg))
-    return example_profile_data(path, cfg.env, policy)
+    return example_profile_data(path, cfg.env, policy, cfg.baseline_env())

@@ -93,6 +93,12 @@ class ExperimentConfig:
     # fails on 2 of the paper preset's 100 paths). The final check on new episodes is the
     # same for both.
     selection_rule: str = "absolute"
+    # The VOD that speeds are normalised by and compared with (checkpoint evaluations, the
+    # final test, Fig. 4, 7, 8): None = env.vod, the prior REVO+A and REVO+F use (every
+    # preset of the paper's protocol). Set when the prior is not the paper's VOD (the
+    # `identified_prior*` presets: REVO+A over VODConfig.identified(), compared with the
+    # paper's VODConfig()), so that "x VOD" keeps meaning the paper's VOD.
+    baseline_vod: VODConfig | None = None
 
     def __post_init__(self) -> None:
         for m in self.methods:
@@ -110,6 +116,8 @@ class ExperimentConfig:
             raise ValueError(f"unknown selection_rule {self.selection_rule!r}; valid: {valid}")
         if not (isinstance(self.n_envs, int) and self.n_envs >= 1):
             raise ValueError(f"n_envs must be an int >= 1, got {self.n_envs!r}")
+        if self.baseline_vod is not None and not isinstance(self.baseline_vod, VODConfig):
+            raise ValueError(f"baseline_vod must be a VODConfig or None, got {self.baseline_vod!r}")
         for s in self.seeds:  # the range numpy's and torch's generators accept
             if not (isinstance(s, int | np.integer) and 0 <= s <= SEED_MAX):
                 raise ValueError(f"a seed must be an integer from 0 to 2**64 - 1, got {s!r}")
@@ -233,9 +241,46 @@ class ExperimentConfig:
         base = cls.gamma95_avg_n3()
         return replace(base, preset="gamma95_avg_n3_roll", env=replace(base.env, observe_roll=True))
 
+    @classmethod
+    def identified_prior(cls) -> ExperimentConfig:
+        """`gamma95_avg_n3_roll` with REVO+A's prior the identified VOD
+        (env.vod = VODConfig.identified(): a speed-dependent lateral limit identified from
+        the simulator, and a plan ending at the speed a 20 m straight beyond P_s allows),
+        while speeds are still normalised by the paper's VOD (baseline_vod = VODConfig()).
+
+        The identified VOD alone drives 1.102x the paper VOD at 0.2 % failures on 1000
+        fresh paths (benchmarks/studies/room_identified_vod.py). REVO+F sees the identified
+        tau_VOD too; REVO does not use a prior.
+        """
+        base = cls.gamma95_avg_n3_roll()
+        return replace(
+            base,
+            preset="identified_prior",
+            env=replace(base.env, vod=VODConfig.identified()),
+            baseline_vod=VODConfig(),
+        )
+
+    @classmethod
+    def identified_prior_paper_obs(cls) -> ExperimentConfig:
+        """`identified_prior` at the paper's observation {v, P_s} (observe_roll off): the
+        `gamma95_avg_n3` learner over the identified VOD."""
+        base = cls.identified_prior()
+        return replace(
+            base,
+            preset="identified_prior_paper_obs",
+            env=replace(base.env, observe_roll=False),
+        )
+
+    def baseline_env(self) -> EnvConfig:
+        """The environment the baseline VOD runs in: env, with baseline_vod if set."""
+        if self.baseline_vod is None:
+            return self.env
+        return replace(self.env, vod=self.baseline_vod)
+
     PRESETS = (
         "paper", "quick", "smoke",
         "gamma95", "gamma95_avg", "gamma95_avg_n3", "gamma95_avg_n3_roll",
+        "identified_prior", "identified_prior_paper_obs",
     )  # fmt: skip
 
     @classmethod
@@ -250,8 +295,10 @@ class ExperimentConfig:
     @classmethod
     def from_dict(cls, d: dict) -> ExperimentConfig:
         """Inverse of `to_dict` (tuples restored; nested env config rebuilt). Options that
-        were removed (`RETIRED_OPTIONS`) are accepted at the value every run had."""
+        were removed (`RETIRED_OPTIONS`) are accepted at the value every run had; a config
+        written before `baseline_vod` existed has none (the baseline is env.vod)."""
         d = dict(d)
+        baseline = d.pop("baseline_vod", None)
         e = dict(d.pop("env"))
         e["pursuit"], e["vod"] = dict(e["pursuit"]), dict(e["vod"])
         for (section, name), value in RETIRED_OPTIONS.items():
@@ -268,7 +315,12 @@ class ExperimentConfig:
         ddpg["hidden_sizes"] = tuple(ddpg["hidden_sizes"])
         tuples = ("methods", "seeds", "vod_factors", "single_path_episodes")
         d = {k: tuple(v) if k in tuples else v for k, v in d.items()}
-        return cls(ddpg=DDPGConfig(**ddpg), env=env, **d)
+        return cls(
+            ddpg=DDPGConfig(**ddpg),
+            env=env,
+            baseline_vod=None if baseline is None else VODConfig(**baseline),
+            **d,
+        )
 
 
 # ---------------------------------------------------------------------------
@@ -296,11 +348,12 @@ def policy_fn(agent: DDPG):
 
 
 def vod_baseline(out: FsPath, cfg: ExperimentConfig, paths: list[Path]) -> dict:
-    """VOD on the evaluation paths, cached in vod_eval.json."""
+    """The baseline VOD (`ExperimentConfig.baseline_env`) on the evaluation paths, cached in
+    vod_eval.json."""
     target = FsPath(out) / "vod_eval.json"
     if target.exists():
         return read_json(target, keys=("avg_speed", "failure_rate"))
-    res = summarise(evaluate(None, "vod", paths, cfg.env))
+    res = summarise(evaluate(None, "vod", paths, cfg.baseline_env()))
     write_json(target, res)
     return res
 
