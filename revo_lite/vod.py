@@ -38,6 +38,11 @@ Shiller & Lu (1992) and Bobrow, Dubowsky & Gibson (1985). Three steps:
    speed to v_end = 0 at the end of P_s, and command the throttle that realises
    the profile's initial acceleration, tau = a_0 / a_max.
 
+**The identified VOD** (`VODConfig.identified()`, off by default) changes two of these
+assumptions, both documented at `VODConfig`: the lateral limits become one speed-dependent
+limit a_safe(v) identified from the simulator (`lateral_speed_limit`), and the plan ends
+not at v_end = 0 but at the speed that still stops within 20 m beyond P_s.
+
 **Two forms of step 2.** `optimal_velocity_profile` below is the one to read: one loop
 backward, one forward, exactly the passes above. The controller runs the same passes for
 a whole batch of vehicles without a loop, `revo_lite.vod_batch.optimal_velocity_profile_batch`
