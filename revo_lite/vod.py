@@ -291,17 +291,21 @@ class VODConfig:
     c = `PathConfig.curvature_rate_per_m2` (0.002 1/m^2). If the last point is on a
     straight (kappa_end = 0), the road s metres further curves at most c s, and braking
     from b_end to a stop over those d metres keeps b(s) = 2 a (d - s); its lateral
-    demand b(s) c s peaks at s = d / 2 at a c d^2 / 2 = 2.6 m/s^2 for d = 20 m, far
-    below any lateral limit: there is always a safe continuation, and the next plan
+    demand b(s) c s peaks at s = d / 2 at a c d^2 / 2 = 2.6 m/s^2 for d = 20 m, below
+    every lateral limit at those speeds (a_safe >= 3.7 m/s^2 below sqrt(2 a d) = 16.2
+    m/s in the identified table): there is always a safe continuation, and the next plan
     (0.2 s later, a look-ahead further) starts from a feasible state. With curvature
     at the end the plan ends at most at the limit speed there, and the worst road
-    bends on at rate c; from |kappa_end| >= sqrt(a_lat c / (2 a_brake)) (0.027 1/m for
-    a_lat = 4.8 m/s^2) braking sheds the lateral demand faster than the road adds it,
-    and in between the worst case exceeds the limit briefly (about 5.7 m/s^2 at
-    kappa_end = 0.019 1/m). So this is an assumption about the roads, not a guarantee of
-    the model: the generator's curvature rate (a clothoid no sharper than road design
-    asks) holds beyond the look-ahead, and the lateral limit's margin absorbs the rest;
-    the measured failure rates (`benchmarks/studies/room_identified_vod.py`) are the
+    bends on at rate c while the vehicle brakes; from |kappa_end| >=
+    sqrt(a_lat c / (2 a_brake)) (0.027 1/m for a_lat = 4.8 m/s^2) braking sheds the
+    lateral demand faster than the road adds it. In between the worst case exceeds the
+    limit briefly: with the identified table by up to 9 % (kappa_end = 0.014 1/m, 3 m
+    beyond P_s at 14.8 m/s: 4.58 m/s^2 against a_safe 4.20; a brute-force search over
+    kappa_end and the braking distance), inside the table's own 15 % roll margin. So
+    this is an assumption about the roads, not a guarantee of the model: the generator's
+    curvature rate (a clothoid no sharper than road design asks) holds beyond the
+    look-ahead, and the lateral limit's margin absorbs the rest; the measured failure
+    rates (`benchmarks/studies/room_identified_vod.py`) are the
     check. On a real road with an unannounced hairpin it is not safe.
 
     `lateral_limit_mps2`: a speed-dependent lateral limit a_safe(v), knots
