@@ -263,6 +263,20 @@ def _lag_n3_roll() -> experiments.ExperimentConfig:
     )
 
 
+@arm(
+    "lag_i_n3_roll",
+    "lag_n3_roll",
+    "the plain integral multiplier (kp 0: gradient ascent on lambda, lr 0.2)",
+)
+def _lag_i_n3_roll() -> experiments.ExperimentConfig:
+    return _ddpg(ARMS["lag_n3_roll"][2](), lagrangian_kp=0.0)
+
+
+@arm("lag03_n3_roll", "lag_n3_roll", "a looser budget: 0.03 failures per training episode")
+def _lag03_n3_roll() -> experiments.ExperimentConfig:
+    return _ddpg(ARMS["lag_n3_roll"][2](), cost_budget=0.03)
+
+
 @arm("sigma05", "authority2", "exploration noise std 0.05 instead of 0.1")
 def _a4() -> experiments.ExperimentConfig:
     return _ddpg(ARMS["authority2"][2](), noise_sigma=0.05)
