@@ -101,7 +101,7 @@ class DDPG:
             self.critic2_targ = copy.deepcopy(self.critic2).requires_grad_(False)
         if cfg.policy_average_tau > 0:  # the Polyak-averaged actor that evaluations use
             self.actor_avg = copy.deepcopy(self.actor).requires_grad_(False)
-        for name in set(self._net_names()) - set(_COST_NETS):  # (those: _init_lagrangian)
+        for name in [n for n in self._net_names() if n not in _COST_NETS]:  # _init_lagrangian's
             getattr(self, name).eval()  # batch norm uses running stats except inside update()
         # [15]'s (target, online) tensor pairs, collected once (see parts.soft_update)
         self._tracking = {"critic_targ": tracked_tensors(self.critic_targ, self.critic)}
