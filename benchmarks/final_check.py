@@ -36,7 +36,7 @@ def main() -> None:
         cfg = experiments.ExperimentConfig.from_dict(training_run_config(run))
         method = run.name.split("_seed")[0]
         paths = evaluation_paths(n, FINAL_SEED, cfg.env)
-        vod = evaluate(None, "vod", paths, cfg.env)
+        vod = evaluate(None, "vod", paths, cfg.baseline_env())  # the paper VOD, always
         agent = experiments.load_policy(run, method, updates, cfg)
         res = evaluate(experiments.policy_fn(agent), method, paths, cfg.env)
         ours, theirs = res["avg_speed"][res["success"]], vod["avg_speed"][vod["success"]]
