@@ -19,11 +19,12 @@ from revo_lite.env import (
 from revo_lite.sim import VehicleParams
 
 
-def pretrained(method: str):
-    """A trained policy shipped with the package (see `revo_lite.experiments.shipped`)."""
+def pretrained(method: str, prior: str = "paper"):
+    """A trained policy shipped with the package (see `revo_lite.experiments.shipped`);
+    ``prior="identified"``: REVO+A over the identified VOD."""
     from revo_lite.experiments.shipped import pretrained as load
 
-    return load(method)
+    return load(method, prior)
 
 
 # No max_episode_steps here: the environment truncates itself after EnvConfig.episode_steps,

@@ -30,7 +30,9 @@ def test_a_shipped_policy_keeps_its_edge_over_vod_on_fresh_paths(method, min_rat
 
 def test_a_method_without_a_shipped_policy_is_a_clear_error():
     shipped = "shipped: revo, revo\\+a, revo\\+f"
-    with pytest.raises(ValueError, match=f"no pretrained policy for 'vod'; {shipped}"):
+    with pytest.raises(
+        ValueError, match=f"no pretrained 'vod' policy over the paper VOD; {shipped}"
+    ):
         revo_lite.pretrained("vod")
     with pytest.raises(ValueError, match="unknown method"):
         revo_lite.pretrained("sac")
@@ -113,3 +115,27 @@ def test_the_presets_are_still_the_configs_of_the_shipped_runs(preset):
     """Presets must not drift from the runs behind the shipped results."""
     cfg = experiments.load_config(experiments.shipped_results(preset))
     assert cfg == experiments.ExperimentConfig.preset_named(preset)
+
+
+def test_revo_a_over_the_identified_vod_beats_the_paper_vod_on_fresh_paths():
+    from revo_lite import evaluate, evaluation_paths, pretrained
+    from revo_lite.experiments import summarise
+    from revo_lite.vod import VODConfig
+
+    policy = pretrained("revo+a", prior="identified")
+    assert policy.env_config.vod == VODConfig.identified()  # it acts over its own prior
+    paths = evaluation_paths(60, seed=929_000, config=policy.env_config)  # used nowhere else
+    paper = replace(policy.env_config, vod=VODConfig())
+    vod = summarise(evaluate(None, "vod", paths, paper))
+    ours = summarise(evaluate(policy, "revo+a", paths, policy.env_config), vod["avg_speed"])
+    # 1.117x at 0.0 % on 1000 fresh paths (docs/results.md 4.10); 60 paths vary by ~1 %
+    assert ours["norm_speed"] > 1.08 and ours["failure_rate"] <= 1 / 60
+
+
+def test_an_unknown_prior_or_a_missing_stack_is_a_value_error():
+    from revo_lite import pretrained
+
+    with pytest.raises(ValueError, match="unknown prior"):
+        pretrained("revo+a", prior="oracle")
+    with pytest.raises(ValueError, match="no pretrained 'revo' policy over the identified"):
+        pretrained("revo", prior="identified")

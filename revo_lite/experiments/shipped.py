@@ -23,6 +23,12 @@ observation includes the roll state (`EnvConfig.observe_roll`): evaluate them on
 * ``"revo"``: seed 3, 90,000 updates: 1.064x at 0.0 % (p = 7e-34), 1.064x at 0.0 % on the
   fresh set.
 
+* ``pretrained("revo+a", prior="identified")``: REVO+A over the identified VOD (its
+  ``env_config`` holds `VODConfig.identified()`), ablation arm ``idvod_n3_roll``, seed 1,
+  70,000 updates: the protocol's pick over that arm's 3 seeds (fastest with <= 1 % failures
+  on the 100 selection paths: 1.116x at 0 %). On 1000 fresh paths (seed 828,000) 1.117x the
+  paper VOD's speed at 0.0 % failures (paper VOD 0.6 %), Welch p = 4e-85.
+
 The policies shipped before (from the `gamma95_avg` and `gamma95_avg_n3` runs, without the
 roll state) are in the git history; their runs' results stay shipped.
 
@@ -54,6 +60,10 @@ FILES = {
     "revo+a": "revo_a_gamma95_avg_n3_roll_seed3_65000.pt",
     "revo+f": "revo_f_gamma95_avg_n3_roll_seed1_90000.pt",
 }
+# REVO+A over the identified VOD (`VODConfig.identified()`, docs/results.md section 4.10):
+# a stack of its own, so a name of its own, `pretrained("revo+a", prior="identified")`.
+PRIORS = ("paper", "identified")
+IDENTIFIED_FILES = {"revo+a": "revo_a_identified_prior_seed1_70000.pt"}
 
 
 RESULTS = FOLDER / "results"
@@ -94,13 +104,19 @@ class PretrainedPolicy:
         return f"PretrainedPolicy({self.method!r}, {self.source})"
 
 
-def pretrained(method: str) -> PretrainedPolicy:
-    """The shipped policy of `method` ("revo", "revo+a" or "revo+f"), or ValueError naming
-    what is shipped."""
+def pretrained(method: str, prior: str = "paper") -> PretrainedPolicy:
+    """The shipped policy of `method` ("revo", "revo+a" or "revo+f") over the paper's VOD,
+    or with ``prior="identified"`` REVO+A over the identified VOD; ValueError naming what
+    is shipped otherwise."""
     check_method(method)
-    if method not in FILES:
-        raise ValueError(f"no pretrained policy for {method!r}; shipped: {', '.join(FILES)}")
-    saved = load_torch(FOLDER / FILES[method])
+    if prior not in PRIORS:
+        raise ValueError(f"unknown prior {prior!r}; valid: {', '.join(PRIORS)}")
+    files = FILES if prior == "paper" else IDENTIFIED_FILES
+    if method not in files:
+        raise ValueError(
+            f"no pretrained {method!r} policy over the {prior} VOD; shipped: {', '.join(files)}"
+        )
+    saved = load_torch(FOLDER / files[method])
     cfg = ExperimentConfig.from_dict(saved["config"])
     obs_size = make_env(method, cfg.env).observation_space.shape[0]
     actor = Actor(
