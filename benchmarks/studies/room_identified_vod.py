@@ -15,6 +15,11 @@ averaged over the control steps of successful episodes whose position falls in t
 the share of driving time in each bin alongside).
 
     python benchmarks/studies/room_identified_vod.py [--paths 1000] [--seed 840000]
+        [--runs RUN_DIR:UPDATES ...]
+
+``--runs`` adds learner checkpoints (training run directories of
+benchmarks/ablation_learners.py, ``<method>_seed<s>``), each on its own env config and
+normalised by the paper VOD on the same paths: where each candidate gains, by curvature.
 """
 
 from __future__ import annotations
@@ -23,11 +28,14 @@ import argparse
 import json
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
 import revo_lite
+from revo_lite import experiments
 from revo_lite.env import EnvConfig
+from revo_lite.experiments.rundir import training_run_config
 from revo_lite.vod import VODConfig
 
 BINS = (0.0, 0.005, 0.02, 0.05, 0.1)  # |kappa| [1/m]; the last bin includes 0.1
@@ -56,8 +64,8 @@ def curvature_at_vehicle(paths, s_trace: np.ndarray) -> np.ndarray:
     return out
 
 
-def measure(paths, env: EnvConfig) -> dict:
-    res = revo_lite.evaluate(None, "vod", paths, env, record=True)
+def measure(paths, env: EnvConfig, method: str = "vod", policy=None) -> dict:
+    res = revo_lite.evaluate(policy, method, paths, env, record=True)
     ok = res["success"]
     kappa = curvature_at_vehicle(paths, res["s_trace"])[ok, :-1]  # state at each step's start
     speed = res["speed_trace"][ok, :-1]
@@ -87,11 +95,20 @@ def main() -> None:
     ap.add_argument("--paths", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=840_000)
     ap.add_argument("--json", help="also write the results to this file")
+    ap.add_argument("--runs", nargs="*", default=[], metavar="RUN_DIR:UPDATES")
     args = ap.parse_args()
     base = EnvConfig()
     t0 = time.perf_counter()
     paths = revo_lite.evaluation_paths(args.paths, args.seed, base)
     results = {name: measure(paths, replace(base, vod=vod)) for name, vod in variants().items()}
+    for spec in args.runs:
+        run, updates = spec.rsplit(":", 1)
+        run = Path(run)
+        cfg = experiments.ExperimentConfig.from_dict(training_run_config(run))
+        method = run.name.split("_seed")[0]
+        agent = experiments.load_policy(run, method, int(updates), cfg)
+        name = f"{run.parent.name} {run.name} @ {updates}"
+        results[name] = measure(paths, cfg.env, method, experiments.policy_fn(agent))
     ref = results["paper"]["avg_speed"]
     print(f"{args.paths} paths, seed {args.seed}\n")
     head = " | ".join(f"|kappa| {b['bin']}" for b in results["paper"]["bins"])
