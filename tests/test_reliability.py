@@ -511,3 +511,29 @@ def test_a_checkpoint_of_other_settings_than_config_json_is_refused(run, capsys)
     assert cli(argv) == 0  # resumed from previous.pt, with a warning naming latest.pt
     err = capsys.readouterr().err
     assert "latest.pt is damaged (not what this run saved there)" in err
+
+
+def test_ctrl_c_while_the_package_itself_imports_is_one_line(monkeypatch, capsys):
+    import builtins
+    import sys
+
+    import revo_lite_launcher
+
+    real_import = builtins.__import__
+
+    def interrupted(name, *args, **kwargs):
+        if name == "revo_lite.cli":  # Ctrl-C inside `import gymnasium` of revo_lite/__init__
+            raise KeyboardInterrupt
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.delitem(sys.modules, "revo_lite.cli")
+    monkeypatch.setattr(builtins, "__import__", interrupted)
+    assert revo_lite_launcher.main() == 130
+    assert capsys.readouterr().err == "revo-lite: interrupted\n"
+
+
+def test_the_command_is_the_launcher():
+    import tomllib
+
+    scripts = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    assert scripts["project"]["scripts"]["revo-lite"] == "revo_lite_launcher:main"
