@@ -56,6 +56,11 @@ def _ddpg(cfg: experiments.ExperimentConfig, **kw) -> experiments.ExperimentConf
     return replace(cfg, ddpg=replace(cfg.ddpg, **kw))
 
 
+def _over_identified_vod(cfg: experiments.ExperimentConfig) -> experiments.ExperimentConfig:
+    """`cfg` with REVO+A's prior the identified VOD; its speeds still against cfg's VOD."""
+    return replace(_env(cfg, vod=VODConfig.identified()), baseline_vod=cfg.env.vod)
+
+
 # arm name -> (base arm, what changes, config). Each arm changes one thing of its base.
 ARMS: dict[str, tuple[str | None, str, callable]] = {}
 
@@ -269,8 +274,7 @@ def _lag_n3_roll() -> experiments.ExperimentConfig:
     "REVO+A's prior the identified VOD (VODConfig.identified()); speeds still vs the paper VOD",
 )
 def _idvod_n3_roll() -> experiments.ExperimentConfig:
-    cfg = ARMS["gamma95_avg_n3_roll"][2]()
-    return replace(_env(cfg, vod=VODConfig.identified()), baseline_vod=cfg.env.vod)
+    return _over_identified_vod(ARMS["gamma95_avg_n3_roll"][2]())
 
 
 @arm(
@@ -279,8 +283,7 @@ def _idvod_n3_roll() -> experiments.ExperimentConfig:
     "REVO+A's prior the identified VOD (paper observation); speeds still vs the paper VOD",
 )
 def _idvod_n3() -> experiments.ExperimentConfig:
-    cfg = ARMS["gamma95_avg_n3"][2]()
-    return replace(_env(cfg, vod=VODConfig.identified()), baseline_vod=cfg.env.vod)
+    return _over_identified_vod(ARMS["gamma95_avg_n3"][2]())
 
 
 @arm(

@@ -27,3 +27,34 @@ def tiny_sweep(tmp_path_factory):
     out = folder / "sweep"
     assert main(["sweep", str(file), "--out", str(out), "--jobs", "2", "--quiet"]) == 0
     return file, out
+
+
+# One tiny finished `train` run (a few seconds), shared by the tests of bad input and
+# damaged run directories (tests/test_cli_errors.py, tests/test_reliability.py); written
+# under UMASK, which the umask test checks.
+TINY_TRAIN = ["--preset", "smoke", "--updates", "200", "--eval-every", "100", "--eval-paths", "2"]
+UMASK = 0o002  # a course folder shared with a group: files rw-rw-r--
+
+
+@pytest.fixture(scope="session")
+def finished_run(tmp_path_factory):
+    from revo_lite.cli import main
+
+    out = tmp_path_factory.mktemp("finished") / "run"
+    argv = ["train", "--method", "revo+a", "--seed", "0", "--out", str(out), *TINY_TRAIN]
+    old = os.umask(UMASK)
+    try:
+        assert main([*argv, "--quiet"]) == 0
+    finally:
+        os.umask(old)
+    return out
+
+
+@pytest.fixture
+def run(finished_run, tmp_path):
+    """A private copy of the finished run."""
+    import shutil
+
+    copy = tmp_path / "run"
+    shutil.copytree(finished_run, copy)
+    return copy

@@ -9,7 +9,6 @@ drive every command over them.
 
 import json
 import math
-import os
 import shutil
 import subprocess
 import sys
@@ -25,7 +24,7 @@ from revo_lite.cli import main
 TINY = ["--preset", "smoke", "--updates", "200", "--eval-every", "100", "--eval-paths", "2"]
 RUN = "runs/revo+a_seed0"  # the training run inside a `train` run directory
 EXAMPLE_SWEEP = Path(__file__).parents[1] / "examples" / "sweep_gamma.json"
-UMASK = 0o002  # a course folder shared with a group: files rw-rw-r--
+UMASK = 0o002  # the umask of conftest.finished_run: files rw-rw-r--
 
 
 def train_argv(out, *extra):
@@ -49,26 +48,6 @@ def cli(argv) -> int:
         return main(argv)
     except SystemExit as exc:
         return exc.code
-
-
-@pytest.fixture(scope="module")
-def finished_run(tmp_path_factory):
-    """One tiny finished `train` run, written under UMASK (checked by the umask test)."""
-    out = tmp_path_factory.mktemp("finished") / "run"
-    old = os.umask(UMASK)
-    try:
-        assert main(train_argv(out)) == 0
-    finally:
-        os.umask(old)
-    return out
-
-
-@pytest.fixture
-def run(finished_run, tmp_path):
-    """A private copy of the finished run."""
-    copy = tmp_path / "run"
-    shutil.copytree(finished_run, copy)
-    return copy
 
 
 def make_unfinished(run: Path) -> None:

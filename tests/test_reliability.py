@@ -41,23 +41,6 @@ def snapshot(root: Path) -> dict:
     return found
 
 
-@pytest.fixture(scope="module")
-def finished_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("finished") / "run"
-    argv = ["train", "--method", "revo+a", "--out", out, *TINY, "--quiet"]
-    assert cli(argv) == 0
-    return out
-
-
-@pytest.fixture
-def run(finished_run, tmp_path):
-    import shutil
-
-    copy = tmp_path / "run"
-    shutil.copytree(finished_run, copy)
-    return copy
-
-
 # --- 1. the temp-file cleanup and the demo's folder ---------------------------------------
 
 
