@@ -2,6 +2,8 @@
 their mistake, and print a failing call that reproduces the failure."""
 
 import contextlib
+import copy
+import importlib
 import importlib.util
 import io
 import math
@@ -38,10 +40,12 @@ def _zero_ends(points):
     return kappa
 
 
-def _v_lim(kappa, params, alpha_max, signed=False, cap=True, only_sliding=False):
+def _v_lim(kappa, params, alpha_max, signed=False, cap=True, only_sliding=False, roll=True):
     a_lat = params.mu * 9.81
     if not only_sliding:
-        a_lat = min(a_lat, params.tipover_accel_mps2, alpha_max / params.roll_gradient_rad_per_mps2)
+        a_lat = min(a_lat, params.tipover_accel_mps2)
+    if not only_sliding and roll:
+        a_lat = min(a_lat, alpha_max / params.roll_gradient_rad_per_mps2)
     with np.errstate(divide="ignore", invalid="ignore"):
         v = np.sqrt(a_lat / (kappa if signed else np.abs(kappa)))
     return np.minimum(v, params.v_max_mps) if cap else v
@@ -79,6 +83,20 @@ def _soft_rebinds(target, net, tau):
         t = tau * p + (1 - tau) * t  # noqa: F841, PLW2901 - the mistake: rebinds a name
 
 
+def _soft_returns_new(target, net, tau):
+    new = copy.deepcopy(target)  # the mistake: a new network, the target left as it was
+    with torch.no_grad():
+        for t, p in zip(new.parameters(), net.parameters(), strict=True):
+            t.mul_(1 - tau).add_(tau * p)
+    return new
+
+
+def _backward_end_zero(v_limit, ds, a_brake):
+    v = np.array(v_limit, dtype=float)
+    v[-1] = 0.0  # the mistake: the end speed hard-coded
+    return _backward(v, ds, a_brake)
+
+
 def _soft_without_no_grad(target, net, tau):
     for t, p in zip(target.parameters(), net.parameters(), strict=True):
         t.mul_(1 - tau).add_(tau * p)
@@ -94,6 +112,8 @@ WRONG = [
     ("velocity_limit", "signed", lambda k, p: _v_lim(k, p, p.alpha_max_rad, signed=True)),
     ("velocity_limit", "degrees", lambda k, p: _v_lim(k, p, p.alpha_max_deg)),
     ("velocity_limit", "only_sliding", lambda k, p: _v_lim(k, p, 0.0, only_sliding=True)),
+    ("velocity_limit", "no_roll_limit", lambda k, p: _v_lim(k, p, 0.0, roll=False)),
+    ("backward_pass", "end_zero", _backward_end_zero),
     ("backward_pass", "factor_2", lambda v, ds, a: _backward(v, ds, a, factor=1.0)),
     ("backward_pass", "forward", _forward),
     ("backward_pass", "limit_ahead", lambda v, ds, a: _backward(v, ds, a, from_limit=True)),
@@ -111,12 +131,13 @@ WRONG = [
     ("soft_update", "swapped", _soft_swapped),
     ("soft_update", "hard_copy", _soft_copy),
     ("soft_update", "unchanged", _soft_rebinds),
+    ("soft_update", "unchanged", _soft_returns_new),
     ("soft_update", "no_grad", _soft_without_no_grad),
     ("revo_a_action", "no_clip", lambda t, a, k: t + k * a),
     ("revo_a_action", "no_authority", lambda t, a, k: max(-1.0, min(1.0, t + a))),
     ("revo_a_action", "clipped_correction", lambda t, a, k: t + max(-1.0, min(1.0, k * a))),
 ]
-WRONG_IDS = [f"{name}-{mistake}" for name, mistake, _ in WRONG]
+WRONG_IDS = [f"{name}-{mistake}-{i}" for i, (name, mistake, _) in enumerate(WRONG)]
 
 
 def hint_of(name, mistake):
@@ -266,3 +287,16 @@ def test_the_unsolved_notebook_runs_to_the_end_with_a_verdict_per_exercise():
 
 def test_the_notebook_with_the_solutions_passes_every_check():
     assert run_notebook_cells(replace_stubs=True).count("[PASS]") == len(exercises.EXERCISES)
+
+
+@pytest.mark.parametrize(
+    "name, reference",
+    [("curvature", "revo_lite.sim.paths:curvature"),
+     ("velocity_limit", "revo_lite.vod:velocity_limit_curve"),
+     ("soft_update", "revo_lite.ddpg:soft_update")],
+)  # fmt: skip
+def test_the_packages_own_function_is_not_an_answer(name, reference, capsys):
+    module, attr = reference.split(":")
+    fn = getattr(importlib.import_module(module), attr)
+    assert exercises.ALL_CHECKERS[name](fn) is False
+    assert "the package's own function" in capsys.readouterr().out

@@ -100,6 +100,12 @@ def case(name: str, i: int, seed: int = 0) -> tuple:
 def check_exercise(name: str, fn: Callable, seed: int = 0) -> bool:
     """Run `fn` on every case of exercise `name`; print [PASS] or the first failure."""
     ex = EXERCISES[name]
+    if getattr(fn, "__module__", "").split(".")[0] == "revo_lite":
+        print(
+            f"[FAIL] {ex.title} ({ex.lesson}): {getattr(fn, '__qualname__', fn)} is the "
+            "package's own function, not your answer: write the exercise yourself"
+        )
+        return False
     n_cases = len(ex.fixed_cases) + ex.n_random
     for i in range(n_cases):
         args = case(name, i, seed)
@@ -296,9 +302,24 @@ VELOCITY_LIMIT = Exercise(
     lesson="Lesson 2",
     reference=velocity_limit_reference,
     random_case=_random_curvatures,
-    # Default parameters: the roll limit binds; a straight, a left and a right turn.
-    fixed_cases=((np.array([0.0, 0.05, -0.1, 0.2]), VehicleParams()),),
+    # First a roll limit of 0.1 deg, where leaving the roll limit out (the rollover limit
+    # 11.45 m/s^2 binds) and taking it in degrees (0.1 / G_phi = 9.33 m/s^2) give different
+    # speeds; then the default parameters, where the roll limit binds: a straight, a left
+    # and a right turn.
+    fixed_cases=(
+        (np.array([0.05, -0.02]), VehicleParams(alpha_max_deg=0.1)),
+        (np.array([0.0, 0.05, -0.1, 0.2]), VehicleParams()),
+    ),
     mistakes=(
+        Mistake(
+            "no_roll_limit",
+            "the roll limit alpha_max / G_phi (params.alpha_max_rad / "
+            "params.roll_gradient_rad_per_mps2) caps the lateral acceleration too, besides "
+            "sliding and rollover",
+            lambda k, p: np.minimum(
+                np.sqrt(min(p.mu * G, p.tipover_accel_mps2) / np.abs(k)), p.v_max_mps
+            ),
+        ),
         Mistake(
             "no_v_max",
             "cap at v_max (params.v_max_mps): on a straight (kappa = 0) every "
@@ -355,7 +376,8 @@ def _forward_pass(v_limit, ds, a_brake):
 def _random_limit_curve(rng: np.random.Generator) -> tuple:
     n = int(rng.integers(2, 10))
     v_limit = _rounded(rng, 0.0, 30.0, n, decimals=1)
-    v_limit[-1] = 0.0
+    if rng.random() < 0.5:  # stop at the end, as VOD does; else end at the limit there
+        v_limit[-1] = 0.0
     return v_limit, _rounded(rng, 0.2, 2.0, n - 1, decimals=1), float(_rounded(rng, 1.0, 8.0))
 
 
@@ -366,8 +388,18 @@ BACKWARD_PASS = Exercise(
     reference=backward_pass_reference,
     random_case=_random_limit_curve,
     # Stop at the end: the braking curve 0, 2, 2.83, 3.46, 4 m/s runs under the limit 10.
-    fixed_cases=((np.array([10.0, 10.0, 10.0, 10.0, 0.0]), np.array([1.0, 1.0, 1.0, 1.0]), 2.0),),
+    # Then an end speed of 3 m/s (the last point keeps its limit): 3, 3.61, 4.12, 4.58, 5.
+    fixed_cases=(
+        (np.array([10.0, 10.0, 10.0, 10.0, 0.0]), np.array([1.0, 1.0, 1.0, 1.0]), 2.0),
+        (np.array([10.0, 10.0, 10.0, 10.0, 3.0]), np.array([1.0, 1.0, 1.0, 1.0]), 2.0),
+    ),
     mistakes=(
+        Mistake(
+            "end_zero",
+            "the last point keeps its own limit v_limit[-1] (the end speed): it is 0 only "
+            "where the plan must stop there",
+            lambda v, ds, a: _braking_pass(np.append(v[:-1], 0.0), ds, a),
+        ),
         Mistake(
             "factor_2",
             "the factor 2: v_i^2 = v_{i+1}^2 + 2 a_brake ds_i (from v^2 = v0^2 - 2 a s)",
@@ -513,9 +545,10 @@ def _small_network(rng: np.random.Generator) -> torch.nn.Module:
 
 
 def _parameters(out, args) -> torch.Tensor:
-    """The target network's parameters after the update (also from a returned network)."""
-    module = out if isinstance(out, torch.nn.Module) else args[0]
-    return torch.cat([p.detach().flatten() for p in module.parameters()])
+    """The target network's parameters after the update: of the network that was passed in.
+    A returned new network does not count - DDPG holds the target it made, so the update
+    must change that one in place."""
+    return torch.cat([p.detach().flatten() for p in args[0].parameters()])
 
 
 SOFT_UPDATE = Exercise(
@@ -549,7 +582,8 @@ SOFT_UPDATE = Exercise(
         Mistake(
             "unchanged",
             "the target did not change: update its parameters in place, "
-            "p_targ.mul_(1 - tau).add_(tau * p); `p_targ = new` only rebinds a name",
+            "p_targ.mul_(1 - tau).add_(tau * p); `p_targ = new` only rebinds a name, and a "
+            "returned new network is not the target DDPG holds",
             lambda t, n, tau: None,
         ),
         Mistake(
