@@ -100,7 +100,7 @@ def case(name: str, i: int, seed: int = 0) -> tuple:
 def check_exercise(name: str, fn: Callable, seed: int = 0) -> bool:
     """Run `fn` on every case of exercise `name`; print [PASS] or the first failure."""
     ex = EXERCISES[name]
-    if getattr(fn, "__module__", "").split(".")[0] == "revo_lite":
+    if (getattr(fn, "__module__", None) or "").split(".")[0] == "revo_lite":
         print(
             f"[FAIL] {ex.title} ({ex.lesson}): {getattr(fn, '__qualname__', fn)} is the "
             "package's own function, not your answer: write the exercise yourself"
