@@ -520,6 +520,24 @@ CRITIC_TARGET = Exercise(
             lambda r, d, t, q, g: r + g * d * q,
         ),
         Mistake(
+            "sum_of_flags",
+            "1 - (terminated + truncated) is -1 where both flags are set, and a truncated "
+            "transition keeps its bootstrap anyway: y = r + gamma (1 - terminated) Q'",
+            lambda r, d, t, q, g: r + g * (1 - (d + t)) * q,
+        ),
+        Mistake(
+            "flags_swapped",
+            "the flags are swapped: the mask is (1 - terminated), the second argument, not "
+            "(1 - truncated)",
+            lambda r, d, t, q, g: r + g * (1 - t) * q,
+        ),
+        Mistake(
+            "column",
+            "return shape (B,), not (B, 1): a critic's [B, 1] output against a [B] target "
+            "broadcasts to [B, B] in the loss, silently; use .squeeze(-1)",
+            lambda r, d, t, q, g: critic_target_reference(r, d, t, q, g)[:, None],
+        ),
+        Mistake(
             "python_logic",
             "on tensors use arithmetic, (1 - terminated), not Python's `not`, `and`, `or`, `if`",
             error="Boolean value of Tensor",
