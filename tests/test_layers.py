@@ -106,3 +106,12 @@ def test_a_subpackage_module_never_imports_its_own_front():
         if m.startswith(d + ".") and d != "revo_lite"
     ]
     assert not bad, "\n".join(bad)
+
+
+def test_the_learner_column_imports_nothing_but_core():
+    """The architecture has two columns joined in experiments: {sim -> vod -> env} and
+    {ddpg}. The DDPG knows nothing of the vehicle: it needs only revo_lite.core."""
+    for module, deps in graph().items():
+        if module == "revo_lite.ddpg" or module.startswith("revo_lite.ddpg."):
+            outside = {d for d in deps if not d.startswith(("revo_lite.core", "revo_lite.ddpg"))}
+            assert not outside, f"{module} imports {sorted(outside)}"
