@@ -34,8 +34,9 @@
 # **Exercises** for this lesson: 1 (path curvature) and 4 (pure-pursuit steering) in
 # [`exercises/exercises.ipynb`](exercises/exercises.ipynb).
 #
-# Everything here is the simulator of the paper *Deep Reinforcement Learning for Time
-# Optimal Velocity Control using Prior Knowledge* (Hartmann, Shiller, Azaria).
+# Everything here is revo_lite's simulator: a stand-in, written in Python, for the Unity
+# simulation of the paper *Deep Reinforcement Learning for Time Optimal Velocity Control
+# using Prior Knowledge* (Hartmann, Shiller, Azaria), with the paper's vehicle numbers.
 # Set `REVO_LITE_QUICK=1` to run the lesson in well under a minute.
 
 # %%
@@ -180,8 +181,7 @@ for v0, delta in [(5.0, 0.1), (10.0, 0.03), (15.0, 0.015), (20.0, 0.01)]:
 #
 # where the steady roll $\phi_{ss}$ follows with $\ddot\phi = \dot\phi = 0$ and small
 # angles ($\cos\phi \approx 1$, $\sin\phi \approx \phi$): gravity's moment
-# $m_s g h' \phi$ helps the roll, so the effective stiffness is $K_\phi - m_s g h'$.
-#
+# $m_s g h' \phi$ helps the roll, so the effective stiffness is $K_\phi - m_s g h'$,
 # and the outer wheels carry $\Delta F_z\, t = m a_y h + m_s g h' \phi$ more in steady
 # state. While the body is still rolling, the roll centre carries only
 # $m_s(a_y - h'\ddot\phi)$ instead of $m_s a_y$ (the body lags behind the axle), so at the

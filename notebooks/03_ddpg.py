@@ -108,7 +108,8 @@
 #
 # ## 2. Algorithm 1 and where each line is
 #
-# The paper's Algorithm 1 (Lillicrap et al.'s DDPG). The tags [1]-[15] also stand in the
+# Algorithm 1 of Lillicrap et al. 2015, the DDPG the paper adopts (the paper itself has no
+# algorithm listing). The tags [1]-[15] also stand in the
 # code, as comments, so `grep -n "\[12\]" revo_lite/ddpg/*.py` finds line 12.
 #
 # | tag | Algorithm 1 | file: function |
@@ -164,7 +165,8 @@ print("stored rewards:", sorted(buf.sample(5, np.random.default_rng(0)).reward.t
 # %% [markdown]
 # ## 4. Exploration noise
 #
-# The paper uses an Ornstein–Uhlenbeck process, $x_{t+1} = x_t - \theta x_t + \sigma
+# Lillicrap et al. use an Ornstein–Uhlenbeck process (the paper names no noise process; it
+# adopts Lillicrap's settings), $x_{t+1} = x_t - \theta x_t + \sigma
 # \epsilon_t$: noise that wanders smoothly rather than jumping every step. (This $\theta$
 # is the OU's mean-reversion rate, not the network weights $\theta_\mu, \theta_Q$ of
 # Algorithm 1.) Its $\sigma$ is the size of each *step*, not of the noise: the process's

@@ -11,6 +11,7 @@
 #     display_name: Python 3
 #     language: python
 #     name: python3
+# ---
 
 # %% [markdown]
 # # Lesson 4 — Prior knowledge: REVO, REVO+A, REVO+F against VOD
@@ -129,7 +130,7 @@ vod_eval = experiments.read_json(run / "vod_eval.json")
 fig5, fig6 = plots.training_figures(speed, fails, vod_eval["failure_rate"])
 fig5.axes[0].set_title("Fig. 5: average velocity during training, relative to VOD")
 fig6.axes[0].set_title("Fig. 6: failure rate during training")
-fig5.axes[0].set_ylim(0.85, 1.1)  # the interesting part; REVO and REVO+F start near 0
+fig5.axes[0].set_ylim(0.7, 1.1)  # from REVO's 0.77 at 10k up; REVO and REVO+F start near 0
 plt.show()
 
 # %% [markdown]
@@ -384,7 +385,7 @@ for row in rows:
 #    state that looks like this"?
 #
 # **Further reading.** Hartmann, Shiller, Azaria, *Deep Reinforcement Learning for Time
-# Optimal Velocity Control using Prior Knowledge* (the paper, `../shared/paper`);
+# Optimal Velocity Control using Prior Knowledge* (the paper, arXiv:1811.11615);
 # Silver, Allen, Tenenbaum, Kaelbling 2018, *Residual Policy Learning*
 # (arXiv:1812.06298) and Johannink et al. 2019, *Residual Reinforcement Learning for Robot
 # Control* (arXiv:1812.03201): REVO+A's idea in robotics; Lillicrap et al. 2015
