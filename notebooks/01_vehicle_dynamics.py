@@ -187,7 +187,9 @@ for v0, delta in [(5.0, 0.1), (10.0, 0.03), (15.0, 0.015), (20.0, 0.01)]:
 # $m_s(a_y - h'\ddot\phi)$ instead of $m_s a_y$ (the body lags behind the axle), so at the
 # start of a step the load transfer is about 1 kN lower than $m_s a_y$ would give; pymunk,
 # which uses no formula, agrees within 18 N over the whole step (`revo_lite/sim/roll.py`,
-# eq. (2)). The paper's limit is $|\phi| \le 4°$, reached at 6.53 m/s² in steady state.
+# eq. (2)). The paper's limit is $|\phi| \le 4°$, reached at 6.53 m/s² in steady state
+# with $\cos\phi$ and $\sin\phi$ kept, and at 6.51 m/s² by the linear formula printed
+# below (small angles).
 # Below: a step of 5 m/s² of lateral acceleration in the hand-coded model and in pymunk,
 # where a real contact solver computes the wheel loads.
 

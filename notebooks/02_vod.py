@@ -171,7 +171,7 @@ plt.show()
 # from the current speed to **zero** at its end, and commands the profile's initial
 # acceleration. Stopping within 24 m caps the speed at $\sqrt{2 a \cdot 24}$ = 17.7 m/s
 # even on a straight - the price of not knowing the path beyond $P_s$. (It even cruises
-# a little below, at about 16.4 m/s: it holds each action for 0.2 s, during which the
+# a little below, at about 16.5 m/s: it holds each action for 0.2 s, during which the
 # vehicle eats into its look-ahead; lesson 4 derives the number.) revo_lite's VOD
 # also plans with 70 % of the lateral limits (a documented margin for roll overshoot and
 # tracking, see `VODConfig`).
@@ -234,7 +234,7 @@ plt.show()
 #   and a linear program in $b = v^2$ finds the same profile.
 # * VOD is that profile, recomputed every 0.2 s over a 24 m look-ahead that ends at a
 #   stop; its action is the first step's acceleration, $\tau = a_0 / a_{max}$.
-# * The stop at the end of the look-ahead caps VOD on straights (about 16.4 m/s); its
+# * The stop at the end of the look-ahead caps VOD on straights (about 16.5 m/s); its
 #   70 % lateral margin puts it at the real vehicle's limit in curves, so scaling it up
 #   fails quickly (Fig. 7).
 #

@@ -139,10 +139,12 @@ plt.show()
 # speed by about 55,000. Fig. 6 shows the failures: REVO+A and REVO+F end at 3-5 % on
 # these 100 paths, REVO at 0 %.)
 #
-# **Best checkpoints on 1000 new episodes.** The paper's rule picks, per method, the
-# fastest checkpoint over all seeds that fails on at most 1 % of the 100 paths, and
-# drives it on 1000 paths no checkpoint saw; a Welch t-test compares its speeds with
-# VOD's.
+# **Best checkpoints on 1000 new episodes.** revo_lite's reading of the paper's rule (the
+# paper asks for "high velocity and low failure rates") picks, per method, the fastest
+# checkpoint over all seeds that fails on at most 1 % of the 100 paths, and drives it on
+# 1000 paths no checkpoint saw; a Welch t-test compares its speeds with VOD's (the paper
+# used Student's t-test; Welch's does not assume that the two speed samples have equal
+# variances).
 
 # %%
 final = experiments.read_json(run / "final.json")
@@ -188,13 +190,14 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 #
 # ## 4. Where the learner wins: one path (Fig. 4) and an equation
 #
-# VOD plans to stop at the end of its $d = 24$ m look-ahead. Braking at $a_{max} = 6.5$
-# m/s$^2$ it could stop from $\sqrt{2\,a_{max}\,d} = 17.7$ m/s, and there it brakes
+# VOD plans to stop at the end of its $d = 24$ m look-ahead. Braking at $a_{max} = F_{max}
+# / m$ = 21 kN / 3200 kg = 6.56 m/s$^2$ it could stop from $\sqrt{2\,a_{max}\,d} = 17.7$
+# m/s, and there it brakes
 # fully. But it keeps each action for $\Delta t = 0.2$ s before it plans again, and
 # covers $v\,\Delta t$ of the look-ahead meanwhile, so it only accelerates while
 # $$v^2 \le 2\,a_{max}\,(d - v\,\Delta t) \quad\Longrightarrow\quad
-# v \le -a_{max}\Delta t + \sqrt{(a_{max}\Delta t)^2 + 2\,a_{max}\,d} \approx 16.4
-# \text{ m/s},$$
+# v \le -a_{max}\Delta t + \sqrt{(a_{max}\Delta t)^2 + 2\,a_{max}\,d} \approx 16.5
+# \text{ m/s}$$ (the cell below prints it from the parameters),
 # the speed at which it cruises on every straight (the flat red stretches below). A
 # learner that has seen many paths "knows" the road rarely ends: the random paths'
 # curvature can only grow at 0.002 1/m$^2$, so a curve beyond the look-ahead comes into
@@ -205,8 +208,9 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 # Below: the shipped REVO+A (`revo_lite.pretrained("revo+a")`, the rule's pick of this
 # run) and VOD on the first evaluation path (the paper's Fig. 4), then both on new paths,
 # with every step grouped by the curvature under the vehicle. Read the bars with the
-# cruise-speed cap in mind: on straights VOD is held at 16.4 m/s by its look-ahead, and
-# that is where the learner gains most (about 10 %); in curves it gains less, and the
+# cruise-speed cap in mind: on straights VOD is held at about 16.5 m/s by its look-ahead,
+# and that is where the learner gains most (the bars print the gain); in curves it gains
+# less, and the
 # gain varies from path set to path set (the bars' brackets), by braking later into them and
 # carrying more speed through, as in Fig. 4 at about 220 m. Most of the distance is driven
 # on straights and gentle curves.
@@ -216,7 +220,7 @@ trained = revo_lite.pretrained("revo+a")
 env_cfg = trained.env_config
 example = example_profile_data(evaluation_paths(1, cfg.eval_seed, env_cfg)[0], env_cfg, trained)
 fig = plots.example_profile_figure(example)
-a_max, d, dt = 6.5, 24.0, env_cfg.control_dt_s
+a_max, d, dt = env_cfg.params.max_accel_mps2, env_cfg.horizon_length_m, env_cfg.control_dt_s
 v_cruise = -a_max * dt + np.sqrt((a_max * dt) ** 2 + 2 * a_max * d)
 ax = fig.axes[1]
 ax.axhline(v_cruise, ls=":", c="k", lw=0.8, label=f"VOD's cruise on a straight, {v_cruise:.1f} m/s")
