@@ -86,6 +86,10 @@ plt.show()
 
 # %% [markdown]
 # With $\mu = 5$ sliding never binds; the 4° roll limit does, far below rigid tip-over.
+# (The roll-limit row is revo_lite's: the paper's VOD models a rigid body, whose limits are
+# sliding, rollover and contact. revo_lite's vehicle has a suspension, so VOD here also
+# keeps the steady roll $G_\phi a_y$ under the task's 4° - without it the plan would allow
+# lateral accelerations up to the rigid tip-over's, at which the body rolls far past 4°.)
 #
 # ## 2. Forward and backward passes
 #

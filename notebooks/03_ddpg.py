@@ -160,7 +160,9 @@ QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
 buf = ReplayBuffer(obs_dim=3, act_dim=1, capacity=5)
 for i in range(7):  # 7 > capacity: the two oldest are overwritten
     buf.add(np.full(3, i), np.array([0.1 * i]), float(i), np.full(3, i + 1), False)
-print("stored rewards:", sorted(buf.sample(5, np.random.default_rng(0)).reward.tolist()))
+print("stored rewards:", sorted(buf.reward[: len(buf)].tolist()))  # 0 and 1 overwritten
+# A minibatch draws uniformly *with* replacement: a reward may come twice, another not at all.
+print("a minibatch of 5:", sorted(buf.sample(5, np.random.default_rng(0)).reward.tolist()))
 
 # %% [markdown]
 # ## 4. Exploration noise
