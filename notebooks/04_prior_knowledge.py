@@ -272,9 +272,11 @@ plt.show()
 #
 # The paper trains REVO and REVO+F on one fixed path and looks at the training episodes
 # themselves (exploration on) at episodes 5, 155, 205 and 405, against VOD's profile
-# (red). Read each row left to right: at episode 5 both crawl and fail early; REVO+F sees
-# $\tau_{VOD}$ and by episode 155 copies VOD's profile closely (with the exploration
-# noise on top), while REVO by then drives the whole path but slower than VOD in the
+# (red). Read each row left to right: at episode 5 both crawl, at 8-12 m/s, and cover
+# about 165 m of the path in the 20 s without failing (the paper's episode 5 differs: both
+# accelerate until they roll over); REVO+F sees $\tau_{VOD}$ and by episode 155 copies
+# VOD's profile closely (with the exploration noise on top), while REVO by then is slower
+# than VOD on the straights (about 13-15 against 16.5 m/s) and about as fast in the
 # curves, and by episode 405 overshoots VOD on the straights.
 
 # %%
