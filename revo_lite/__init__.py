@@ -19,12 +19,13 @@ from revo_lite.env import (
 from revo_lite.sim import VehicleParams
 
 
-def pretrained(method: str, prior: str = "paper"):
-    """A trained policy shipped with the package (see `revo_lite.experiments.shipped`);
-    ``prior="identified"``: REVO+A over the identified VOD."""
+def pretrained(method: str, prior: str = "paper", observation: str | None = None):
+    """A trained policy shipped with the package (see `revo_lite.experiments.shipped`):
+    ``prior="identified"``: REVO+A over the identified VOD; ``observation="paper"``: the
+    paper's state {v, P_s} without the roll state; by default the fastest shipped."""
     from revo_lite.experiments.shipped import pretrained as load
 
-    return load(method, prior)
+    return load(method, prior, observation)
 
 
 # No max_episode_steps here: the environment truncates itself after EnvConfig.episode_steps,

@@ -87,13 +87,51 @@ def test_a_shipped_full_run_holds_every_curve_of_5_seeds(preset):
             assert values.shape == (5, 19) and updates[-1] == 90_000
 
 
-def test_the_shipped_policies_are_the_rule_picks_of_the_shipped_run():
-    out = experiments.shipped_results()  # the default: the run the policies come from
+@pytest.mark.parametrize(
+    "preset, observation", [("gamma95_avg_n3_roll", "roll"), ("gamma95_avg_n3", "paper")]
+)
+def test_the_shipped_policies_are_the_rule_picks_of_their_run(preset, observation):
+    out = experiments.shipped_results(preset)
     cfg = experiments.load_config(out)
+    assert cfg.env.observe_roll == (observation == "roll")
     best = experiments.best_checkpoints(out, cfg.methods, cfg.seeds)
+    files = experiments.shipped.FILES
+    shipped = {m for (m, p, o) in files if (p, o) == ("paper", observation)}
     for method, (seed, updates) in best.items():
-        if method in experiments.shipped.FILES:
-            assert f"{cfg.preset}_seed{seed}_{updates}" in experiments.shipped.FILES[method]
+        if method in shipped:
+            assert f"{cfg.preset}_seed{seed}_{updates}" in files[method, "paper", observation]
+    # REVO's pick at the paper's observation failed on 1.1 % of its 1000 new episodes
+    assert shipped == (
+        {"revo", "revo+a", "revo+f"} if observation == "roll" else {"revo+a", "revo+f"}
+    )
+
+
+@pytest.mark.parametrize("method", ["revo+a", "revo+f"])
+def test_a_policy_at_the_papers_observation_sees_no_roll_state_and_beats_vod(method):
+    policy = revo_lite.pretrained(method, observation="paper")
+    assert not policy.env_config.observe_roll and policy.obs_size == 51 + (method == "revo+f")
+    paths = revo_lite.evaluation_paths(100, seed=5, config=policy.env_config)
+    ours = revo_lite.evaluate(policy, method, paths, policy.env_config)
+    vod = revo_lite.evaluate(None, "vod", paths, policy.env_config)
+    ratio = ours["avg_speed"][ours["success"]].mean() / vod["avg_speed"][vod["success"]].mean()
+    # 1.042x (REVO+A) and 1.023x (REVO+F) on their run's 1000 new episodes
+    assert ratio > 1.0, ratio
+    assert (~ours["success"]).sum() <= (~vod["success"]).sum() + 1
+
+
+def test_without_an_observation_pretrained_gives_the_faster_one():
+    assert revo_lite.pretrained("revo+a").env_config.observe_roll
+    assert revo_lite.pretrained("revo+a", observation="roll").source == (
+        revo_lite.pretrained("revo+a").source
+    )
+    with pytest.raises(
+        ValueError,
+        match="no pretrained 'revo' policy over the paper VOD at the paper observation; "
+        "shipped: revo\\+a, revo\\+f",
+    ):
+        revo_lite.pretrained("revo", observation="paper")
+    with pytest.raises(ValueError, match="unknown observation"):
+        revo_lite.pretrained("revo+a", observation="lidar")
 
 
 def test_pip_installs_every_shipped_file():

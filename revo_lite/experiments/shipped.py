@@ -23,14 +23,20 @@ observation includes the roll state (`EnvConfig.observe_roll`): evaluate them on
 * ``"revo"``: seed 3, 90,000 updates: 1.064x at 0.0 % (p = 7e-34), 1.064x at 0.0 % on the
   fresh set.
 
+* ``pretrained(method, observation="paper")``: the same protocol's picks at the paper's
+  observation {v, P_s} (`observe_roll` off), from `revo-lite reproduce --preset
+  gamma95_avg_n3`. REVO+A: seed 2, 70,000 updates; REVO+F: seed 2, 60,000 updates. REVO's
+  pick of that run failed on 1.1 % of the 1000 new episodes, so no REVO is shipped at the
+  paper's observation.
+
 * ``pretrained("revo+a", prior="identified")``: REVO+A over the identified VOD (its
   ``env_config`` holds `VODConfig.identified()`), ablation arm ``idvod_n3_roll``, seed 1,
   70,000 updates: the protocol's pick over that arm's 3 seeds (fastest with <= 1 % failures
-  on the 100 selection paths: 1.116x at 0 %). On 1000 fresh paths (seed 828,000) 1.117x the
-  paper VOD's speed at 0.0 % failures (paper VOD 0.6 %), Welch p = 4e-85.
+  on the 100 selection paths).
 
-The policies shipped before (from the `gamma95_avg` and `gamma95_avg_n3` runs, without the
-roll state) are in the git history; their runs' results stay shipped.
+``pretrained(method)`` without ``observation`` gives the faster of the two observations
+shipped for that method (`OBSERVATIONS` lists them fastest first). Their measured speeds and
+failure rates are in docs/results.md; `shipped_policies()` lists every file.
 
 The results of the full run they come from are shipped too, without the checkpoints
 (``shipped_results()``: config.json, every metrics.csv, the further experiments'
@@ -55,15 +61,27 @@ from revo_lite.experiments.protocol import ExperimentConfig
 from revo_lite.experiments.rundir import training_run_config
 
 FOLDER = FsPath(__file__).parent.parent / "shipped"
-FILES = {
-    "revo": "revo_gamma95_avg_n3_roll_seed3_90000.pt",
-    "revo+a": "revo_a_gamma95_avg_n3_roll_seed3_65000.pt",
-    "revo+f": "revo_f_gamma95_avg_n3_roll_seed1_90000.pt",
-}
-# REVO+A over the identified VOD (`VODConfig.identified()`, docs/results.md section 4.10):
-# a stack of its own, so a name of its own, `pretrained("revo+a", prior="identified")`.
 PRIORS = ("paper", "identified")
-IDENTIFIED_FILES = {"revo+a": "revo_a_identified_prior_seed1_70000.pt"}
+# "roll": the paper's state {v, P_s} plus the roll angle and rate (`EnvConfig.observe_roll`);
+# "paper": {v, P_s}. Fastest first: `pretrained(method)` takes the first one shipped.
+OBSERVATIONS = ("roll", "paper")
+# (method, prior, observation) -> file. REVO+A over the identified VOD (`VODConfig.identified()`)
+# is a stack of its own, so a name of its own: `pretrained("revo+a", prior="identified")`.
+FILES = {
+    ("revo", "paper", "roll"): "revo_gamma95_avg_n3_roll_seed3_90000.pt",
+    ("revo+a", "paper", "roll"): "revo_a_gamma95_avg_n3_roll_seed3_65000.pt",
+    ("revo+f", "paper", "roll"): "revo_f_gamma95_avg_n3_roll_seed1_90000.pt",
+    ("revo+a", "paper", "paper"): "revo_a_gamma95_avg_n3_seed2_70000.pt",
+    ("revo+f", "paper", "paper"): "revo_f_gamma95_avg_n3_seed2_60000.pt",
+    ("revo+a", "identified", "roll"): "revo_a_identified_prior_seed1_70000.pt",
+}
+
+
+def shipped_policies() -> list[dict]:
+    """Every shipped policy: method, prior, observation and file."""
+    return [
+        {"method": m, "prior": p, "observation": o, "file": f} for (m, p, o), f in FILES.items()
+    ]
 
 
 RESULTS = FOLDER / "results"
@@ -104,19 +122,27 @@ class PretrainedPolicy:
         return f"PretrainedPolicy({self.method!r}, {self.source})"
 
 
-def pretrained(method: str, prior: str = "paper") -> PretrainedPolicy:
-    """The shipped policy of `method` ("revo", "revo+a" or "revo+f") over the paper's VOD,
-    or with ``prior="identified"`` REVO+A over the identified VOD; ValueError naming what
-    is shipped otherwise."""
+def pretrained(
+    method: str, prior: str = "paper", observation: str | None = None
+) -> PretrainedPolicy:
+    """The shipped policy of `method` ("revo", "revo+a" or "revo+f") over the `prior` VOD
+    ("paper" or "identified") at `observation` ("roll" or "paper"; None: the fastest
+    shipped); ValueError naming what is shipped otherwise."""
     check_method(method)
     if prior not in PRIORS:
         raise ValueError(f"unknown prior {prior!r}; valid: {', '.join(PRIORS)}")
-    files = FILES if prior == "paper" else IDENTIFIED_FILES
-    if method not in files:
+    if observation is not None and observation not in OBSERVATIONS:
+        raise ValueError(f"unknown observation {observation!r}; valid: {', '.join(OBSERVATIONS)}")
+    wanted = OBSERVATIONS if observation is None else (observation,)
+    found = [FILES[method, prior, o] for o in wanted if (method, prior, o) in FILES]
+    if not found:
+        at = "" if observation is None else f" at the {observation} observation"
+        shipped = sorted({m for (m, p, o) in FILES if p == prior and o in wanted})
         raise ValueError(
-            f"no pretrained {method!r} policy over the {prior} VOD; shipped: {', '.join(files)}"
+            f"no pretrained {method!r} policy over the {prior} VOD{at}; "
+            f"shipped: {', '.join(shipped)}"
         )
-    saved = load_torch(FOLDER / files[method])
+    saved = load_torch(FOLDER / found[0])
     cfg = ExperimentConfig.from_dict(saved["config"])
     obs_size = make_env(method, cfg.env).observation_space.shape[0]
     actor = Actor(
