@@ -49,15 +49,16 @@ format: $(VENV)/.installed-dev
 	$(VENV)/bin/ruff check --fix .
 	$(VENV)/bin/ruff format .
 
-# Every benchmark script (about 40 min on 2 cores); the raw output goes to
-# benchmarks/results.txt, the curated tables to docs/benchmarks.md. The torch pin is
-# repeated so that installing stable-baselines3 cannot pull another (CUDA) torch.
+# Every speed benchmark (about 40 min on 2 cores), run as modules from the repository root;
+# the raw output goes to runs/bench/results.txt, the curated tables to docs/benchmarks.md.
+# The torch pin is repeated so that installing stable-baselines3 cannot pull another torch.
 bench: $(VENV)/.installed-dev
 	$(PY) -m pip install --quiet -e ".[bench,ray]" "$(TORCH_SPEC)"
-	$(PY) benchmarks/machine.py | tee benchmarks/results.txt
-	set -o pipefail; for f in benchmarks/bench_*.py; do \
-		echo "== $$f" | tee -a benchmarks/results.txt; \
-		$(PY) $$f 2>&1 | tee -a benchmarks/results.txt || exit 1; done
+	mkdir -p runs/bench
+	$(PY) -m benchmarks.common | tee runs/bench/results.txt
+	set -o pipefail; for f in benchmarks/speed/bench_*.py; do m=$${f%.py}; m=$${m//\//.}; \
+		echo "== $$m" | tee -a runs/bench/results.txt; \
+		$(PY) -m $$m 2>&1 | tee -a runs/bench/results.txt || exit 1; done
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .hypothesis

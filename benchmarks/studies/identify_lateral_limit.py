@@ -35,7 +35,7 @@ study reports: the identified VOD on 300 paths of seed 40,000 failed on 0.3 % at
 (no reversal) at 0.9 on 49 %; on 300 paths of seed 41,000, 0.3 % at 0.85 (1.101x) and
 0 % at 0.84 (1.097x). The failure rate rises steeply above 0.85: the margin is not generous.
 
-    python benchmarks/studies/identify_lateral_limit.py [--out DIR]   # ~2 min on 1 core
+    python -m benchmarks.studies.identify_lateral_limit [--out DIR]   # ~2 min on 1 core
 
 Prints the table (paste it into revo_lite/vod.py, IDENTIFIED_LATERAL_LIMIT) and writes
 DIR/identify_lateral_limit.png (default: benchmarks/studies/).

@@ -14,11 +14,11 @@ reasons), and the speed by the path's curvature at the vehicle (|kappa| bins, sp
 averaged over the control steps of successful episodes whose position falls in the bin;
 the share of driving time in each bin alongside).
 
-    python benchmarks/studies/room_identified_vod.py [--paths 1000] [--seed 840000]
+    python -m benchmarks.studies.room_identified_vod [--paths 1000] [--seed 840000]
         [--runs RUN_DIR:UPDATES ...]
 
 ``--runs`` adds learner checkpoints (training run directories of
-benchmarks/ablation_learners.py, ``<method>_seed<s>``), each on its own env config and
+benchmarks/studies/ablation_learners.py, ``<method>_seed<s>``), each on its own env config and
 normalised by the paper VOD on the same paths: where each candidate gains, by curvature.
 """
 

@@ -30,7 +30,7 @@ segment of the 16-point window lies inside that, so they are bitwise unchanged (
 `evaluate(None, "vod", evaluation_paths(300, seed=10_000))` and `revo-lite reproduce
 --preset smoke` identical before and after). With it the drive completes its 100 steps.
 
-Run:  .venv/bin/python benchmarks/studies/slide_at_3mps.py
+Run:  python -m benchmarks.studies.slide_at_3mps
 """
 
 from __future__ import annotations
