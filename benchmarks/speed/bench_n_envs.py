@@ -2,11 +2,11 @@
 
     python -m benchmarks.speed.bench_n_envs [OUT] [--n-envs 1 8] [--jobs 2]
 
-Runs `reproduce` with the smoke preset (the quick one until 2026-12-15; today's quick has
-3-step returns, which need n_envs = 1) once per n_envs value, one after the other, into
+Runs `reproduce` with the smoke preset (the quick preset's 3-step
+returns need n_envs = 1) once per n_envs value, one after the other, into
 OUT/n_envs_<N>, and prints each run's wall time and its best checkpoints on the smoke
 preset's new episodes (speed vs VOD, failures). `updates_per_step` counts per stored
-transition for every N (issue 15), so N = 8 sees 8x the vehicles per step of the batch
+transition for every N, so N = 8 sees 8x the vehicles per step of the batch
 and the same number of transitions per update as N = 1; what changes is how old the
 policy is that collected them (policy lag) and how many paths one batch mixes.
 """

@@ -2,7 +2,7 @@
 
     python -m benchmarks.speed.bench_ray_overhead [OUT] [--rounds 2] [--jobs 2] [--updates N]
 
-Runs the same `reproduce` (the smoke preset, the quick one until 2026-12-15; with
+Runs the same `reproduce` (the smoke preset; with
 --updates, shortened to N updates with a checkpoint every N/2, every other setting the
 smoke preset's) on `--jobs` local worker
 processes and on a Ray instance started for the run with as many CPUs, alternating, in

@@ -1,4 +1,4 @@
-"""How much of a training run is update math, for several n_envs (issue 15).
+"""How much of a training run is update math, for several n_envs.
 
     python -m benchmarks.speed.bench_update_share [--preset quick] [--updates 10000]
                                             [--n-envs 1 4 8 16] [--methods revo+a]
@@ -9,7 +9,7 @@ quick preset: an evaluation of 300 paths every 2,500 updates), in this process, 
 `DDPG.update` and the checkpoint evaluations timed inside it
 (`benchmarks.common.training_run`). Prints the run's wall time
 and the share of it spent in the updates (the network math plus minibatch sampling),
-with and without the evaluations. Issue 15's target: with the best n_envs, a quick-preset
+with and without the evaluations. The target: with the best n_envs, a quick-preset
 training run spends >= 80 % of its time in the update math. (The quick preset's 3-step
 returns need one trajectory at a time in the buffer, so for it only n_envs = 1 runs;
 `--preset smoke` shows what n_envs does without them.)
@@ -53,7 +53,7 @@ def main() -> None:
             print(f"| {method} | {n} | {r['total']:.1f} | {r['update']:.1f} | {r['eval']:.1f} "
                   f"| {rest:.1f} | {r['update'] / r['total']:.0%} "
                   f"| {r['update'] / (r['total'] - r['eval']):.0%} |", flush=True)  # fmt: skip
-    print("target (issue 15): updates / wall >= 80 % with the best n_envs, quick preset")
+    print("target: updates / wall >= 80 % with the best n_envs, quick preset")
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ Counted are sub-environment control steps, without the autoreset steps (as
 vehicle-steps (internal steps of 0.02 s). The two are timed alternately, ``--rounds``
 times, and the medians are compared; the first step of each (lazy set-up) is not timed.
 
-Target (issue 15): native >= 20x the vehicle-steps per second of sync at num_envs = 64.
+Target: native >= 20x the vehicle-steps per second of sync at num_envs = 64.
 """
 
 from __future__ import annotations

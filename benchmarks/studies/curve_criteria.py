@@ -1,4 +1,4 @@
-"""The learning-curve criteria of the learners issue, over seeds, per checkpoint.
+"""The learning-curve criteria of docs/results.md's targets, over seeds, per checkpoint.
 
 REVO+A's curve "never falls far below VOD": at every checkpoint the median over seeds
 of its speed / VOD is >= 0.97 and its median failure rate <= 5 % (on the protocol's 100

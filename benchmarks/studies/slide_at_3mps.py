@@ -2,7 +2,7 @@
 
 The path (101 points, 2.81 m apart, smallest Menger radius 4.68 m) loops: it turns left
 by ~340 degrees between s = 40 and 100 m and crosses itself, segment 15-16 (s = 42-47 m,
-first pass) with segment 27 (s = 76-79 m, second pass). The drive of the issue (tau = 0.3
+first pass) with segment 27 (s = 76-79 m, second pass). The drive that was reported (tau = 0.3
 below 3.67 m/s, -0.3 above 4.17 m/s, else 0; reset seed 72) ended at control step 63 with
 failure "slide" at 3.68 m/s. Cause, traced internal step by internal step (this script):
 
