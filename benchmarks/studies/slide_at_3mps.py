@@ -2,7 +2,7 @@
 
 The path (101 points, 2.81 m apart, smallest Menger radius 4.68 m) loops: it turns left
 by ~340 degrees between s = 40 and 100 m and crosses itself, segment 15-16 (s = 42-47 m,
-first pass) with segment 27 (s = 76-79 m, second pass). The drive of the issue (tau = 0.3
+first pass) with segment 27 (s = 76-79 m, second pass). The drive that was reported (tau = 0.3
 below 3.67 m/s, -0.3 above 4.17 m/s, else 0; reset seed 72) ended at control step 63 with
 failure "slide" at 3.68 m/s. Cause, traced internal step by internal step (this script):
 
@@ -30,7 +30,7 @@ segment of the 16-point window lies inside that, so they are bitwise unchanged (
 `evaluate(None, "vod", evaluation_paths(300, seed=10_000))` and `revo-lite reproduce
 --preset smoke` identical before and after). With it the drive completes its 100 steps.
 
-Run:  .venv/bin/python benchmarks/studies/slide_at_3mps.py
+Run:  python -m benchmarks.studies.slide_at_3mps
 """
 
 from __future__ import annotations
