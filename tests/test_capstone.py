@@ -10,10 +10,9 @@ from pathlib import Path
 from revo_lite import make_env
 from revo_lite.ddpg import DDPG, DDPGConfig
 
-SCRIPT = Path(__file__).parents[1] / "notebooks" / "teachers" / "grade_capstone.py"
-SHIPPED_REVO_A = (
-    Path(__file__).parents[1] / "revo_lite" / "shipped" / "revo_a_gamma95_avg_n3_roll_seed3_65000.pt"
-)
+ROOT = Path(__file__).parents[1]
+SCRIPT = ROOT / "notebooks" / "teachers" / "grade_capstone.py"
+SHIPPED_REVO_A = ROOT / "revo_lite" / "shipped" / "revo_a_gamma95_avg_n3_roll_seed3_65000.pt"
 # 20 paths cannot show 3 % at p < 0.01 (the shipped REVO+A: 1.077x, p = 0.048 on these),
 # so the tests grade at a low bar: 2 % faster, p < 0.1, failures <= 1 %.
 LOW_BAR = ["--seed", "555", "--paths", "20", "--min-gain", "0.02", "--alpha", "0.1"]
@@ -36,13 +35,22 @@ def test_the_shipped_revo_a_passes_a_low_bar_on_20_held_out_paths(capsys):
     rc, r = graded(capsys, [SHIPPED_REVO_A, "--method", "revo+a", *LOW_BAR])
     assert rc == 0 and r["passed"], r
     assert r["speed_ratio"] >= 1.02 and r["failure_rate"] <= 0.01
+    assert r["shipped"] == SHIPPED_REVO_A.name  # named, so that a teacher sees a copy
+
+
+def test_a_prior_other_than_the_papers_vod_fails_unless_allowed(capsys):
+    identified = SHIPPED_REVO_A.with_name("revo_a_identified_prior_seed1_70000.pt")
+    rc, r = graded(capsys, [identified, "--method", "revo+a", *LOW_BAR])
+    assert rc == 1 and not r["checks"]["prior: the paper's VOD"], r
+    assert r["speed_ratio"] >= 1.02  # fast, but over another VOD than the one it is graded by
 
 
 def test_a_random_initialised_policy_fails(tmp_path, capsys):
     agent = DDPG.from_env(make_env("revo"), DDPGConfig.quick(), seed=0)
     agent.save(tmp_path / "agent.pt")
-    rc, r = graded(capsys, [tmp_path / "agent.pt", "--method", "revo", "--preset", "smoke", *LOW_BAR])
-    assert rc == 1 and not r["passed"]
+    argv = [tmp_path / "agent.pt", "--method", "revo", "--preset", "smoke", *LOW_BAR]
+    rc, r = graded(capsys, argv)
+    assert rc == 1 and not r["passed"] and r["shipped"] is None
     assert r["speed_ratio"] < 0.5 or r["failure_rate"] > 0.5, r  # it crawls or crashes
 
 

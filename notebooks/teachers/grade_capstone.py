@@ -16,11 +16,16 @@ SUBMISSION is one of
 * a file in the shipped format (`revo_lite.experiments.shipped.export`, e.g. the files
   of `revo_lite/shipped/`), with `--method`.
 
-The policy and VOD (the run's baseline VOD, `ExperimentConfig.baseline_env`) drive the
-same `--paths` paths, `evaluation_paths(paths, SEED)` on the policy's environment. PASS
-needs all three: speed over successful episodes >= (1 + min_gain) x VOD's, failure rate
-<= max_failure, and Welch's t-test of the two speed samples p < alpha with the policy
-faster. Exit code 0 PASS, 1 FAIL, 2 bad input (one line on stderr).
+The policy and the paper's VOD (`VODConfig()`) drive the same `--paths` paths,
+`evaluation_paths(paths, SEED)`, in the standard environment (`EnvConfig()`): of the
+student's environment only what the policy needs is kept (`observe_roll`,
+`revo_a_authority` and the VOD its prior comes from); any other field the student changed
+(the vehicle, the paths, the horizon, ...) is named in a warning and not used. PASS needs
+all four: speed over successful episodes >= (1 + min_gain) x VOD's, failure rate <=
+max_failure, Welch's t-test of the two speed samples p < alpha with the policy faster,
+and a prior that is the paper's VOD (`--any-prior` lifts that). A submission whose actor
+is one of the shipped policies is named in a warning. Exit code 0 PASS, 1 FAIL, 2 bad
+input (one line on stderr).
 """
 
 from __future__ import annotations
@@ -28,14 +33,14 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from dataclasses import replace
+from dataclasses import fields, replace
 from pathlib import Path
 
 import numpy as np
 import torch
 from scipy.stats import ttest_ind
 
-from revo_lite import evaluate, evaluation_paths, make_env
+from revo_lite import EnvConfig, evaluate, evaluation_paths, make_env
 from revo_lite.ddpg import DDPG, Actor
 from revo_lite.experiments import (
     ExperimentConfig,
@@ -45,6 +50,10 @@ from revo_lite.experiments import (
     policy_fn,
     selection_bound,
 )
+from revo_lite.experiments.shipped import FOLDER as SHIPPED_FOLDER
+from revo_lite.vod import VODConfig
+
+KEPT = ("observe_roll", "revo_a_authority", "vod")  # what a policy needs of its environment
 
 
 def parse_args(argv=None) -> argparse.Namespace:
@@ -58,6 +67,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--min-gain", type=float, default=0.03, help="speed gain over VOD needed")
     p.add_argument("--max-failure", type=float, default=0.01, help="failure rate allowed")
     p.add_argument("--alpha", type=float, default=0.01, help="Welch p-value needed")
+    p.add_argument("--any-prior", action="store_true", help="allow a prior other than VOD's")
     return p.parse_args(argv)
 
 
@@ -79,7 +89,7 @@ def one_method(cfg: ExperimentConfig, method: str | None) -> str:
 
 
 def load_submission(args):
-    """(policy obs -> action, method, ExperimentConfig, what was loaded)."""
+    """(policy obs -> action, method, ExperimentConfig, what was loaded, actor weights)."""
     sub = args.submission
     if not sub.exists():
         raise ValueError(f"{sub} does not exist")
@@ -99,7 +109,8 @@ def load_submission(args):
                 raise ValueError(f"{sub} has no {method} checkpoint at {args.updates} updates")
             seed, updates = seeds[0], args.updates
         agent = load_policy(sub / "runs" / f"{method}_seed{seed}", method, updates, cfg)
-        return policy_fn(agent), method, cfg, f"{method} seed {seed} @ {updates} updates"
+        what = f"{method} seed {seed} @ {updates} updates"
+        return policy_fn(agent), method, cfg, what, agent.policy_actor.state_dict()
     saved = torch.load(sub, weights_only=True, map_location="cpu")
     if not isinstance(saved, dict):
         raise ValueError(f"{sub} is not a revo_lite checkpoint")
@@ -119,7 +130,8 @@ def load_submission(args):
     obs_dim = make_env(method, cfg.env).observation_space.shape[0]
     if "format" in saved:  # DDPG.save
         agent = DDPG.load(sub, expect_obs_dim=obs_dim)
-        return policy_fn(agent), method, cfg, f"{sub.name}, {agent.n_updates} updates"
+        what = f"{sub.name}, {agent.n_updates} updates"
+        return policy_fn(agent), method, cfg, what, agent.policy_actor.state_dict()
     if "actor" not in saved:
         raise ValueError(f"{sub} holds no actor")
     d = cfg.ddpg
@@ -132,26 +144,60 @@ def load_submission(args):
         with torch.no_grad():
             return actor(torch.as_tensor(np.asarray(obs, np.float32))).numpy()
 
-    return act, method, cfg, str(saved.get("source", sub.name))
+    return act, method, cfg, str(saved.get("source", sub.name)), saved["actor"]
 
 
 def policy_file(out: Path, method: str, seed: int, updates: int) -> Path:
     return out / "runs" / f"{method}_seed{seed}" / "policies" / f"policy_{updates:06d}.pt"
 
 
+def shipped_name(actor: dict) -> str | None:
+    """The shipped file whose actor has exactly these weights, if any."""
+    for file in sorted(SHIPPED_FOLDER.glob("*.pt")):
+        theirs = torch.load(file, weights_only=True)["actor"]
+        if theirs.keys() == actor.keys() and all(
+            theirs[k].shape == actor[k].shape and torch.equal(theirs[k], actor[k]) for k in actor
+        ):
+            return file.name
+    return None
+
+
+def grading_env(env: EnvConfig) -> tuple[EnvConfig, list[str]]:
+    """The standard environment with what the policy needs of `env`; the other changed fields."""
+    standard = EnvConfig()
+    changed = [
+        f.name
+        for f in fields(EnvConfig)
+        if f.name not in KEPT
+        and not f.name.startswith("reward_")  # rewards do not change how a policy drives
+        and getattr(env, f.name) != getattr(standard, f.name)
+    ]
+    return replace(standard, **{name: getattr(env, name) for name in KEPT}), changed
+
+
 def grade(args) -> dict:
-    policy, method, cfg, what = load_submission(args)
+    policy, method, cfg, what, actor = load_submission(args)
     if args.paths < 2:
         raise ValueError("--paths must be at least 2")
+    env, changed = grading_env(cfg.env)
+    if changed:
+        print(
+            f"warning: the policy was trained with other {', '.join(changed)}; graded in the "
+            "standard environment",
+            file=sys.stderr,
+        )
+    shipped = shipped_name(actor)
+    if shipped:
+        print(f"warning: this is the shipped policy {shipped}", file=sys.stderr)
     if args.seed in (cfg.eval_seed, cfg.eval_seed + 1, cfg.final_seed):
         print(
             f"warning: seed {args.seed} is one of the protocol's path sets, which a student "
             "may have selected on; draw another",
             file=sys.stderr,
         )
-    paths = evaluation_paths(args.paths, args.seed, cfg.env)
-    res = evaluate(policy, method, paths, cfg.env)
-    vod = evaluate(None, "vod", paths, cfg.baseline_env())
+    paths = evaluation_paths(args.paths, args.seed, env)
+    res = evaluate(policy, method, paths, env)
+    vod = evaluate(None, "vod", paths, EnvConfig())  # the paper's VOD
     ok, vod_ok = res["avg_speed"][res["success"]], vod["avg_speed"][vod["success"]]
     ratio = float(ok.mean() / vod_ok.mean()) if len(ok) else float("nan")
     test = ttest_ind(ok, vod_ok, equal_var=False) if len(ok) > 1 else None
@@ -161,6 +207,7 @@ def grade(args) -> dict:
         f"speed >= {1 + args.min_gain:.3f} x VOD": bool(ratio >= 1 + args.min_gain),
         f"failures <= {args.max_failure:.1%}": bool(failure <= args.max_failure),
         f"Welch p < {args.alpha:g}, faster": bool(test and test.statistic > 0 and p < args.alpha),
+        "prior: the paper's VOD": args.any_prior or method == "revo" or env.vod == VODConfig(),
     }
     return {
         "submission": what,
@@ -172,6 +219,7 @@ def grade(args) -> dict:
         "vod_avg_speed": float(vod_ok.mean()),
         "vod_failure_rate": float(1 - vod["success"].mean()),
         "p_value": p,
+        "shipped": shipped,
         "checks": checks,
         "passed": all(checks.values()),
     }
