@@ -450,6 +450,67 @@ def l3_hwa_section5():
         print(f"{name:36s} section 5: {section5_check(planted(subs))}")
 
 
+@answer("L3-HWa-misses")
+def l3_hwa_misses():
+    import gymnasium as gym
+    import torch
+
+    from revo_lite.ddpg import DDPG, DDPGConfig, train
+
+    env, cfg = gym.make("Pendulum-v1"), DDPGConfig.quick()
+    filler = DDPG.from_env(env, cfg, seed=0)
+    obs, _ = env.reset(seed=0)
+    for _ in range(300):
+        a = filler.random_action()
+        obs2, r, term, trunc, _ = env.step(a)
+        filler.buffer.add(obs, filler.env_to_unit(a), r, obs2, term)
+        obs = obs2 if not (term or trunc) else env.reset()[0]
+    batches = [filler.buffer.sample(64, np.random.default_rng(i)) for i in range(2)]
+    bug = planted(BUGS["zero_grad forgotten"])
+    for n in (1, 2):
+        ours, theirs = DDPG.from_env(env, cfg, seed=0), bug.from_env(env, cfg, seed=0)
+        for b in batches[:n]:
+            ours.update_from_batch(b)
+            theirs.update_from_batch(b)
+        same = all(
+            torch.equal(p, q)
+            for name in ("critic", "actor")
+            for p, q in zip(
+                getattr(ours, name).parameters(), getattr(theirs, name).parameters(), strict=True
+            )
+        )
+        print(f"zero_grad forgotten, {n} update(s): bitwise equal {same}")
+
+    class Terminating(gym.Env):  # lesson 3, section 6's toy, ending after 3 steps
+        observation_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+        action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+        def reset(self, *, seed=None, options=None):
+            super().reset(seed=seed)
+            self.t = 0
+            return np.zeros(1, np.float32), {}
+
+        def step(self, action):
+            self.t += 1
+            return np.zeros(1, np.float32), 1.0, self.t == 3, False, {}
+
+    toy = replace(cfg, hidden_sizes=(32, 32), batch_size=128, warmup_steps=64, gamma=0.8,
+                  tau=0.05, eval_every=1500)  # fmt: skip
+    for name, agent_class in (
+        ("package", DDPG),
+        ("(1 - d) dropped", planted(BUGS["(1 - d) dropped"])),
+    ):
+        task = Terminating()
+        agent = agent_class.from_env(task, toy, seed=0)
+        train(task, agent, 1500)
+        with torch.no_grad():
+            o = torch.zeros(1, 1)
+            q = agent.critic(o, agent.actor(o)).item()
+        print(
+            f"section 6's terminating toy, {name}: Q after 1500 updates {q:.2f} (closed form 2.14)"
+        )
+
+
 @answer("L3-HWa-training", slow=True)
 def l3_hwa_section7():
     for name, subs in BUGS.items():
