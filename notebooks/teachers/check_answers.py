@@ -38,9 +38,16 @@ def answer(key: str, slow: bool = False):
 @answer("L1-Q1")
 def l1_q1():
     from revo_lite import VehicleParams
+    from revo_lite.sim.contact import LEFT_WHEEL, RollPlane
     from revo_lite.sim.roll import liftoff_accel_suspended
 
     p = VehicleParams()
+    for rigid in (True, False):  # lesson 1, section 5's ramp in full mode
+        plane, a = RollPlane(p, rigid=rigid), 0.0
+        while plane.load[LEFT_WHEEL] > 0 and a < 14:
+            a += 0.5 * plane.dt
+            plane.step(a, plane.dt)
+        print(f"pymunk, {'rigid' if rigid else 'suspended'}: lift-off at {a:.2f} m/s^2")
     print(
         f"rigid g t / (2 h) = {p.tipover_accel_mps2:.2f} m/s^2, suspended lift-off "
         f"{liftoff_accel_suspended(p):.2f} m/s^2; steady roll {p.roll_gradient_deg_per_g:.2f} "
