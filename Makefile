@@ -11,7 +11,7 @@ PY := $(VENV)/bin/python
 TORCH_SPEC ?= torch==2.13.0
 export MPLBACKEND := Agg
 
-.PHONY: demo test test-all lint format bench clean
+.PHONY: demo test test-all lint format bench clean book book-shots lab
 
 $(VENV)/.installed-run: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -20,10 +20,10 @@ $(VENV)/.installed-run: pyproject.toml
 	$(PY) -m pip install --quiet -e .
 	touch $@
 
-# The ray extra too, for tests/test_ray.py (about 10 s to install). The torch pin is repeated
-# so that no extra can pull another torch.
+# The ray extra too, for tests/test_ray.py (about 10 s to install), and the book extra, for
+# tests/test_book.py. The torch pin is repeated so that no extra can pull another torch.
 $(VENV)/.installed-dev: $(VENV)/.installed-run
-	$(PY) -m pip install --quiet -e ".[dev,ray]" "$(TORCH_SPEC)"
+	$(PY) -m pip install --quiet -e ".[dev,ray,book]" "$(TORCH_SPEC)"
 	touch $@
 
 demo: $(VENV)/.installed-run
@@ -59,5 +59,29 @@ bench: $(VENV)/.installed-dev
 		echo "== $$f" | tee -a benchmarks/results.txt; \
 		$(PY) $$f 2>&1 | tee -a benchmarks/results.txt || exit 1; done
 
+# The course site in build/book/html (open build/book/html/index.html): the four lessons
+# executed, the exercises unsolved, the teacher's guide, the results; offline, MathJax
+# included. Full mode by default (about 4 min on 2 idle cores); `REVO_LITE_QUICK=1 make book`
+# for the quick mode the test builds. Any Sphinx warning fails the build.
+BOOK := build/book
+book: $(VENV)/.installed-dev
+	$(VENV)/bin/sphinx-build -E -W --keep-going -q -b html -c book -d $(BOOK)/doctrees . $(BOOK)/html
+	@echo "The course site: $(BOOK)/html/index.html"
+
+# One full-page PNG per page of the site in build/book-shots, by headless Chromium (Debian's
+# package, installed here if missing; needs root). Builds the site first if it is not there.
+book-shots: $(VENV)/.installed-dev
+	test -f $(BOOK)/html/index.html || $(MAKE) book
+	command -v chromium >/dev/null || { apt-get update && apt-get install -y chromium; }
+	$(PY) book/shots.py $(BOOK)/html build/book-shots
+
+# JupyterLab on the lessons (the lab extra; the torch pin repeated).
+$(VENV)/.installed-lab: $(VENV)/.installed-run
+	$(PY) -m pip install --quiet -e ".[lab]" "$(TORCH_SPEC)"
+	touch $@
+
+lab: $(VENV)/.installed-lab
+	$(VENV)/bin/jupyter lab notebooks/
+
 clean:
-	rm -rf $(VENV) runs .pytest_cache .hypothesis
+	rm -rf $(VENV) runs build .pytest_cache .hypothesis

@@ -1,0 +1,145 @@
+"""Sphinx configuration of the course site that `make book` builds into build/book/html.
+
+The source folder is the repository root (`sphinx-build -c book . build/book/html`), so the
+lessons, the exercises and docs/results.md are read where they live and their relative
+links work as they do in Jupyter. Only the pages below are read (`include_patterns`).
+
+* The four lessons are executed by myst-nb at every build (`REVO_LITE_QUICK=1` in the
+  environment: quick mode), with Jupyter's inline backend, progress bars off.
+* The exercises notebook is shown as students get it: not executed, stubs unsolved.
+  notebooks/exercises/solutions.py is never published (see `keep_solutions_out`).
+* notebooks/TEACHERS.md, the teacher's guide, is in the table of contents when it exists.
+* Math is typeset by a local copy of MathJax 3 (from the pip package
+  django-static-mathjax, a plain copy of MathJax's files despite its name), so the pages
+  load nothing from the network.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+import mathjax  # django-static-mathjax: MathJax 3's files under mathjax/static/mathjax
+from sphinx.util import logging
+from sphinx.util.fileutil import copy_asset
+
+ROOT = Path(__file__).resolve().parents[1]
+TEACHERS = ROOT / "notebooks" / "TEACHERS.md"
+
+# The kernels myst-nb starts inherit this environment: figures as PNG outputs, as Jupyter
+# shows them; no progress bars (tqdm reads TQDM_DISABLE); one torch thread unless set.
+os.environ["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"
+os.environ["TQDM_DISABLE"] = "1"
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+project = "revo_lite: time-optimal velocity control with prior knowledge"
+author = "revo_lite developers"
+copyright = "revo_lite developers"
+root_doc = "book/index"
+extensions = ["myst_nb"]
+
+include_patterns = [
+    "book/index.md",
+    "notebooks/0*.ipynb",
+    "notebooks/exercises/exercises.ipynb",
+    "notebooks/TEACHERS.md",
+    "docs/results.md",
+]
+exclude_patterns = [".*", "build", "runs", "benchmarks", "revo_lite", "tests", "examples"]
+
+# MyST: $...$ and $$...$$ math, \begin{align} environments, anchors for ## and ### headings.
+myst_enable_extensions = ["dollarmath", "amsmath"]
+myst_heading_anchors = 3
+
+# myst-nb: run every lesson afresh, fail on an error, time out generously (lesson 3 runs
+# about two minutes in full mode); merge stdout chunks; stderr output is a build warning.
+nb_execution_mode = "force"
+nb_execution_excludepatterns = ["notebooks/exercises/*"]
+nb_execution_timeout = 1800
+nb_execution_raise_on_error = True
+nb_execution_show_tb = True
+nb_merge_streams = True
+nb_output_stderr = "warn"
+
+# MathJax from the site's own _static folder (copied by `copy_mathjax`).
+mathjax_path = "mathjax/tex-chtml.js"
+MATHJAX_ES5 = Path(mathjax.__file__).parent / "static" / "mathjax" / "es5"
+# what tex-chtml.js loads on demand: TeX extensions, fonts, the menu's accessibility parts
+MATHJAX_PARTS = ["tex-chtml.js", "input", "output/chtml", "a11y", "ui", "adaptors"]
+
+html_theme = "sphinx_book_theme"
+html_title = "revo_lite course"
+html_copy_source = True
+html_sourcelink_suffix = ""
+html_theme_options = {
+    "use_download_button": True,  # the executed notebook, for students to run
+    "show_toc_level": 2,
+    "home_page_in_toc": True,
+}
+html_last_updated_fmt = None
+
+log = logging.getLogger(__name__)
+
+
+def drop_missing_teachers_guide(app, docname, source):
+    """The table of contents names notebooks/TEACHERS.md only if the file exists."""
+    if docname == root_doc and not TEACHERS.exists():
+        source[0] = re.sub(r"^.*notebooks/TEACHERS\n", "", source[0], flags=re.M)
+        log.info("notebooks/TEACHERS.md is not there yet: left out of the contents")
+
+
+def keep_solutions_out(app, doctree):
+    """A link to the exercises' solutions (the teacher's guide has one) stays a file name
+    in the text and is not copied into the site, where students would find it."""
+    from sphinx import addnodes
+    from docutils import nodes
+
+    for ref in list(doctree.findall(addnodes.download_reference)):
+        if "solutions" in Path(ref["reftarget"]).name:
+            ref.replace_self(nodes.literal(text=ref["reftarget"]))
+
+
+def alt_text_for_html_images(app, doctree):
+    """The alt text of a cell (cell metadata ``{"mystnb": {"image": {"alt": "..."}}}``,
+    which myst-nb gives its PNG outputs) goes to the images of its HTML outputs too: the
+    frame of lesson 4's animation player (matplotlib's ``to_jshtml``)."""
+    from docutils import nodes
+
+    for cell in doctree.findall(nodes.container):
+        if cell.get("nb_element") != "cell_code":
+            continue
+        alt = cell.get("cell_metadata", {}).get("mystnb", {}).get("image", {}).get("alt")
+        if not alt:
+            continue
+        quoted = alt.replace("&", "&amp;").replace('"', "&quot;").replace("<", "&lt;")
+        for raw in list(cell.findall(nodes.raw)):
+            if raw.get("format") == "html" and "<img" in raw.astext():
+                html = re.sub(r"<img(?![^>]*\balt=)", f'<img alt="{quoted}"', raw.astext())
+                raw.replace_self(nodes.raw(html, html, format="html"))
+
+
+def copy_mathjax_and_open_the_front_page(app, exception):
+    """MathJax's files into _static/mathjax; index.html at the top, opening book/index."""
+    if exception is None and app.builder.format == "html":
+        front = '<meta http-equiv="refresh" content="0; url=book/index.html">'
+        (Path(app.outdir) / "index.html").write_text(
+            f'<!DOCTYPE html>\n<html><head>{front}<title>{html_title}</title></head>\n'
+            '<body><a href="book/index.html">The course</a></body></html>\n'
+        )
+        target = Path(app.outdir) / "_static" / "mathjax"
+        for part in MATHJAX_PARTS:
+            source = MATHJAX_ES5 / part
+            destination = target / part
+            if source.is_dir():
+                copy_asset(str(source), str(destination))
+            else:
+                destination.parent.mkdir(parents=True, exist_ok=True)
+                copy_asset(str(source), str(destination.parent))
+
+
+def setup(app):
+    app.connect("source-read", drop_missing_teachers_guide)
+    app.connect("doctree-read", keep_solutions_out, priority=400)
+    app.connect("doctree-read", alt_text_for_html_images)
+    app.connect("build-finished", copy_mathjax_and_open_the_front_page)

@@ -1,0 +1,206 @@
+"""The course site (`make book`, book/conf.py) builds in quick mode without the network and
+without a warning: every lesson page shows the figures of its executed notebook, no page
+shows an error, a traceback or a progress bar, every internal link and image resolves,
+every image has alt text, nothing is loaded from the network (MathJax is served by the site
+itself), and the exercises are shown unsolved.
+
+One build for the whole module (the four lessons executed in quick mode).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from dataclasses import dataclass
+from functools import cached_property
+from html.parser import HTMLParser
+from pathlib import Path
+from urllib.parse import unquote, urlsplit
+
+import pytest
+
+pytest.importorskip("myst_nb", reason="the book extra: pip install -e '.[book]'")
+
+ROOT = Path(__file__).parents[1]
+LESSONS = ["01_vehicle_dynamics", "02_vod", "03_ddpg", "04_prior_knowledge"]
+PROGRESS_BAR = re.compile(r"\d+%\|.*\|\s*\d+/\d+|it/s\]")
+
+
+class Page(HTMLParser):
+    """The tags (name, attributes), ids, and text of one HTML page."""
+
+    def __init__(self, path: Path):
+        super().__init__(convert_charrefs=True)
+        self.path = path
+        self.tags: list[tuple[str, dict[str, str]]] = []
+        self.ids: set[str] = set()
+        self.text: list[str] = []
+        self.feed(path.read_text(encoding="utf-8"))
+
+    def handle_starttag(self, tag, attrs):
+        attributes = {k: v or "" for k, v in attrs}
+        self.tags.append((tag, attributes))
+        if "id" in attributes:
+            self.ids.add(attributes["id"])
+
+    def handle_data(self, data):
+        self.text.append(data)
+
+    def all(self, tag: str) -> list[dict[str, str]]:
+        return [a for t, a in self.tags if t == tag]
+
+    def classes(self) -> set[str]:
+        return {c for _, a in self.tags for c in a.get("class", "").split()}
+
+    def links(self) -> list[tuple[str, str]]:
+        """(tag, url) of every link and every resource the page loads."""
+        out = []
+        for tag, a in self.tags:
+            for key in ("href", "src"):
+                if a.get(key) and tag in {"a", "img", "link", "script", "iframe", "source"}:
+                    out.append((tag, a[key]))
+        return out
+
+
+@dataclass
+class Site:
+    out: Path
+    build: subprocess.CompletedProcess
+
+    @property
+    def html(self) -> Path:
+        return self.out / "html"
+
+    @cached_property
+    def pages(self) -> dict[Path, Page]:
+        return {p: Page(p) for p in sorted(self.html.rglob("*.html"))}
+
+    def page(self, name: str) -> Page:
+        return self.pages[self.html / name]
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory) -> Site:
+    out = tmp_path_factory.mktemp("book")
+    env = {**os.environ, "REVO_LITE_QUICK": "1", "OMP_NUM_THREADS": "1"}
+    env.pop("TQDM_DISABLE", None)  # book/conf.py switches the bars off itself
+    command = [sys.executable, "-m", "sphinx", "-E", "-q", "-b", "html", "-c", "book"]
+    command += ["-d", str(out / "doctrees"), "-w", str(out / "warnings.txt")]
+    command += [".", str(out / "html")]
+    build = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
+    return Site(out, build)
+
+
+def resolve(page: Path, url: str) -> tuple[Path, str]:
+    parts = urlsplit(url)
+    target = (page.parent / unquote(parts.path)).resolve() if parts.path else page
+    return target, parts.fragment
+
+
+def test_the_site_builds_without_a_warning(site):
+    assert site.build.returncode == 0, site.build.stderr[-5000:]
+    warnings = (site.out / "warnings.txt").read_text()
+    assert warnings == "", warnings
+
+
+@pytest.mark.parametrize("lesson", LESSONS)
+def test_a_lesson_page_shows_every_figure_of_its_executed_notebook(site, lesson):
+    executed = json.loads((site.out / "jupyter_execute/notebooks" / f"{lesson}.ipynb").read_text())
+    outputs = [o for c in executed["cells"] if c["cell_type"] == "code" for o in c["outputs"]]
+    figures = [o for o in outputs if "image/png" in o.get("data", {})]
+    assert figures, f"{lesson} executed without a figure"
+    page = site.page(f"notebooks/{lesson}.html")
+    shown = [img["src"] for img in page.all("img") if "_images/" in img.get("src", "")]
+    assert len(shown) == len(figures)
+    for src in shown:
+        assert resolve(page.path, src)[0].stat().st_size > 1000, src
+
+
+def test_no_page_shows_an_error_a_traceback_or_a_progress_bar(site):
+    for path, page in site.pages.items():
+        text = "".join(page.text)
+        assert not {"stderr", "traceback", "error"} & page.classes(), path
+        assert "Traceback (most recent call last)" not in text, path
+        assert not PROGRESS_BAR.search(text), (path, PROGRESS_BAR.search(text))
+
+
+def test_every_internal_link_and_image_resolves(site):
+    broken = []
+    for path, page in site.pages.items():
+        for tag, url in page.links():
+            if urlsplit(url).scheme or url.startswith("//"):
+                continue  # external: a link to read elsewhere, checked below not to be loaded
+            target, fragment = resolve(path, url)
+            if not target.is_file():
+                broken.append((path.relative_to(site.html), url))
+            elif fragment and target.suffix == ".html":
+                ids = site.pages[target].ids if target in site.pages else Page(target).ids
+                if fragment not in ids:
+                    broken.append((path.relative_to(site.html), url))
+    assert broken == []
+
+
+def test_nothing_is_loaded_from_the_network_and_mathjax_is_served_locally(site):
+    for path, page in site.pages.items():
+        for tag, url in page.links():
+            if tag != "a":  # what the page loads: scripts, style sheets, images, frames
+                assert not (urlsplit(url).scheme or url.startswith("//")), (path, url)
+    for css in site.html.rglob("*.css"):
+        assert not re.search(r"url\(\s*['\"]?(https?:)?//", css.read_text(errors="replace")), css
+    lesson = site.page("notebooks/02_vod.html")
+    mathjax = [s["src"] for s in lesson.all("script") if "mathjax" in s.get("src", "")]
+    assert mathjax and resolve(lesson.path, mathjax[0])[0].is_file()
+    fonts = site.html / "_static/mathjax/output/chtml/fonts/woff-v2"
+    assert len(list(fonts.glob("*.woff"))) > 10
+    assert lesson.classes() & {"math", "math notranslate nohighlight"}
+
+
+def lessons_carry_alt_text() -> bool:
+    for lesson in LESSONS:
+        nb = json.loads((ROOT / "notebooks" / f"{lesson}.ipynb").read_text())
+        if any(c["metadata"].get("mystnb", {}).get("image", {}).get("alt") for c in nb["cells"]):
+            return True
+    return False
+
+
+@pytest.mark.xfail(
+    not lessons_carry_alt_text(),
+    reason='no lesson cell carries alt text yet: cell metadata {"mystnb": {"image": {"alt": ...}}}',
+    strict=True,
+)
+def test_every_image_has_alt_text(site):
+    """The lessons' figures get theirs from the cell metadata
+    ``{"mystnb": {"image": {"alt": "..."}}}`` (myst-nb; book/conf.py gives it to the frame of
+    lesson 4's animation too); without one, Sphinx writes the file's path as alt."""
+    missing = []
+    for path, page in site.pages.items():
+        for img in page.all("img"):
+            alt = img.get("alt", "").strip()
+            if not alt or alt == img.get("src") or re.search(r"\.(png|svg|jpe?g|gif)$", alt):
+                missing.append((path.relative_to(site.html), img.get("src") or img.get("id")))
+    assert missing == []
+
+
+def test_the_exercises_page_is_unsolved_and_the_solutions_are_not_published(site):
+    source = (ROOT / "notebooks/exercises/exercises.ipynb").read_text()
+    stubs = source.count("raise NotImplementedError")
+    assert stubs >= 1
+    page = site.page("notebooks/exercises/exercises.html")
+    assert "".join(page.text).count("raise NotImplementedError") == stubs
+    assert "cell_output" not in page.classes()  # shown as students get it, not executed
+    assert not [p for p in site.html.rglob("*solutions*")]
+
+
+def test_the_contents_list_the_lessons_exercises_results_and_teachers_guide(site):
+    front = site.page("book/index.html")
+    linked = {resolve(front.path, a["href"])[0] for a in front.all("a") if "href" in a}
+    expected = [f"notebooks/{lesson}.html" for lesson in LESSONS]
+    expected += ["notebooks/exercises/exercises.html", "docs/results.html"]
+    if (ROOT / "notebooks/TEACHERS.md").exists():
+        expected.append("notebooks/TEACHERS.html")
+    for name in expected:
+        assert (site.html / name).resolve() in linked, name
+    assert site.page("index.html").all("meta")[0]["content"].endswith("book/index.html")
