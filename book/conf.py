@@ -100,22 +100,30 @@ def keep_solutions_out(app, doctree):
             ref.replace_self(nodes.literal(text=ref["reftarget"]))
 
 
-def alt_text_for_html_images(app, doctree):
-    """The alt text of a cell (cell metadata ``{"mystnb": {"image": {"alt": "..."}}}``,
-    which myst-nb gives its PNG outputs) goes to the images of its HTML outputs too: the
-    frame of lesson 4's animation player (matplotlib's ``to_jshtml``)."""
+# matplotlib's animation player (`to_jshtml`) loads Font Awesome 4 from a CDN for its
+# buttons; the theme serves Font Awesome itself (scripts/fontawesome.js draws the same icons)
+CDN_STYLESHEET = re.compile(r"<link[^>]*href=\"(https?:)?//[^\"]*font-awesome[^>]*>\s*")
+
+
+def offline_html_outputs(app, doctree):
+    """HTML outputs load nothing from the network (the player's Font Awesome link is
+    dropped), and their images get the cell's alt text: cell metadata
+    ``{"mystnb": {"image": {"alt": "..."}}}``, the key myst-nb gives PNG outputs (the
+    frame of lesson 4's animation player)."""
     from docutils import nodes
 
     for cell in doctree.findall(nodes.container):
         if cell.get("nb_element") != "cell_code":
             continue
         alt = cell.get("cell_metadata", {}).get("mystnb", {}).get("image", {}).get("alt")
-        if not alt:
-            continue
-        quoted = alt.replace("&", "&amp;").replace('"', "&quot;").replace("<", "&lt;")
         for raw in list(cell.findall(nodes.raw)):
-            if raw.get("format") == "html" and "<img" in raw.astext():
-                html = re.sub(r"<img(?![^>]*\balt=)", f'<img alt="{quoted}"', raw.astext())
+            if raw.get("format") != "html":
+                continue
+            html = CDN_STYLESHEET.sub("", raw.astext())
+            if alt:
+                quoted = alt.replace("&", "&amp;").replace('"', "&quot;").replace("<", "&lt;")
+                html = re.sub(r"<img(?![^>]*\balt=)", f'<img alt="{quoted}"', html)
+            if html != raw.astext():
                 raw.replace_self(nodes.raw(html, html, format="html"))
 
 
@@ -141,5 +149,5 @@ def copy_mathjax_and_open_the_front_page(app, exception):
 def setup(app):
     app.connect("source-read", drop_missing_teachers_guide)
     app.connect("doctree-read", keep_solutions_out, priority=400)
-    app.connect("doctree-read", alt_text_for_html_images)
+    app.connect("doctree-read", offline_html_outputs)
     app.connect("build-finished", copy_mathjax_and_open_the_front_page)

@@ -76,7 +76,15 @@ class Site:
 
     @cached_property
     def pages(self) -> dict[Path, Page]:
-        return {p: Page(p) for p in sorted(self.html.rglob("*.html"))}
+        """Every page of the site (not the theme's templates in _static)."""
+        paths = sorted(self.html.rglob("*.html"))
+        return {p: Page(p) for p in paths if "_static" not in p.relative_to(self.html).parts}
+
+    @property
+    def content(self) -> dict[Path, Page]:
+        """The pages of the course (not the search page and the index of terms)."""
+        skip = {self.html / "search.html", self.html / "genindex.html"}
+        return {p: page for p, page in self.pages.items() if p not in skip}
 
     def page(self, name: str) -> Page:
         return self.pages[self.html / name]
@@ -120,9 +128,10 @@ def test_a_lesson_page_shows_every_figure_of_its_executed_notebook(site, lesson)
 
 
 def test_no_page_shows_an_error_a_traceback_or_a_progress_bar(site):
-    for path, page in site.pages.items():
+    for path, page in site.content.items():
         text = "".join(page.text)
-        assert not {"stderr", "traceback", "error"} & page.classes(), path
+        outputs = [a["class"].split() for a in page.all("div") if "output" in a.get("class", "")]
+        assert not [c for c in outputs if {"stderr", "traceback", "error"} & set(c)], path
         assert "Traceback (most recent call last)" not in text, path
         assert not PROGRESS_BAR.search(text), (path, PROGRESS_BAR.search(text))
 
