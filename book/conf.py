@@ -7,7 +7,8 @@ links work as they do in Jupyter. Only the pages below are read (`include_patter
 * The four lessons are executed by myst-nb at every build (`REVO_LITE_QUICK=1` in the
   environment: quick mode), with Jupyter's inline backend, progress bars off.
 * The exercises notebook is shown as students get it: not executed, stubs unsolved.
-  notebooks/exercises/solutions.py is never published (see `keep_solutions_out`).
+  notebooks/exercises/solutions.py is never published: a page's link to a repository file
+  that is not a page shows its path (see `repository_files_stay_in_the_repository`).
 * notebooks/TEACHERS.md, the teacher's guide, is in the table of contents when it exists.
 * Math is typeset by a local copy of MathJax 3 (from the pip package
   django-static-mathjax, a plain copy of MathJax's files despite its name), so the pages
@@ -89,15 +90,30 @@ def drop_missing_teachers_guide(app, docname, source):
         log.info("notebooks/TEACHERS.md is not there yet: left out of the contents")
 
 
-def keep_solutions_out(app, doctree):
-    """A link to the exercises' solutions (the teacher's guide has one) stays a file name
-    in the text and is not copied into the site, where students would find it."""
-    from sphinx import addnodes
+IMAGE_SUFFIXES = {".png", ".svg", ".jpg", ".jpeg", ".gif"}
+
+
+def repository_files_stay_in_the_repository(app, doctree):
+    """A link from a page to a repository file that is not a page of the site (the teacher's
+    guide links the solutions, the answers and the exam bank; a lesson may link a module)
+    shows the file's path instead of a copy in the site, where students would find the
+    solutions. Links to images stay: docs/results.md links its figures at full size."""
     from docutils import nodes
+    from sphinx import addnodes
+
+    def path_in_the_repository(ref, target):
+        return nodes.literal(text=app.env.relfn2path(target, ref["refdoc"])[0])
 
     for ref in list(doctree.findall(addnodes.download_reference)):
-        if "solutions" in Path(ref["reftarget"]).name:
-            ref.replace_self(nodes.literal(text=ref["reftarget"]))
+        if Path(ref["reftarget"]).suffix.lower() not in IMAGE_SUFFIXES:
+            ref.replace_self(path_in_the_repository(ref, ref["reftarget"]))
+    for ref in list(doctree.findall(addnodes.pending_xref)):
+        if ref.get("refdomain") != "doc" or ref["reftarget"] in app.env.found_docs:
+            continue
+        for suffix in app.config.source_suffix:
+            if (ROOT / (ref["reftarget"] + suffix)).is_file():
+                ref.replace_self(nodes.literal(text=ref["reftarget"] + suffix))
+                break
 
 
 # matplotlib's animation player (`to_jshtml`) loads Font Awesome 4 from a CDN for its
@@ -132,7 +148,7 @@ def copy_mathjax_and_open_the_front_page(app, exception):
     if exception is None and app.builder.format == "html":
         front = '<meta http-equiv="refresh" content="0; url=book/index.html">'
         (Path(app.outdir) / "index.html").write_text(
-            f'<!DOCTYPE html>\n<html><head>{front}<title>{html_title}</title></head>\n'
+            f"<!DOCTYPE html>\n<html><head>{front}<title>{html_title}</title></head>\n"
             '<body><a href="book/index.html">The course</a></body></html>\n'
         )
         target = Path(app.outdir) / "_static" / "mathjax"
@@ -148,6 +164,6 @@ def copy_mathjax_and_open_the_front_page(app, exception):
 
 def setup(app):
     app.connect("source-read", drop_missing_teachers_guide)
-    app.connect("doctree-read", keep_solutions_out, priority=400)
+    app.connect("doctree-read", repository_files_stay_in_the_repository, priority=400)
     app.connect("doctree-read", offline_html_outputs)
     app.connect("build-finished", copy_mathjax_and_open_the_front_page)

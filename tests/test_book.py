@@ -139,7 +139,7 @@ def test_no_page_shows_an_error_a_traceback_or_a_progress_bar(site):
 def test_every_internal_link_and_image_resolves(site):
     broken = []
     for path, page in site.pages.items():
-        for tag, url in page.links():
+        for _, url in page.links():
             if urlsplit(url).scheme or url.startswith("//"):
                 continue  # external: a link to read elsewhere, checked below not to be loaded
             target, fragment = resolve(path, url)
@@ -193,7 +193,7 @@ def test_every_image_has_alt_text(site):
     assert missing == []
 
 
-def test_the_exercises_page_is_unsolved_and_the_solutions_are_not_published(site):
+def test_the_exercises_are_unsolved_and_no_solution_or_other_repository_file_is_published(site):
     source = (ROOT / "notebooks/exercises/exercises.ipynb").read_text()
     stubs = source.count("raise NotImplementedError")
     assert stubs >= 1
@@ -201,6 +201,9 @@ def test_the_exercises_page_is_unsolved_and_the_solutions_are_not_published(site
     assert "".join(page.text).count("raise NotImplementedError") == stubs
     assert "cell_output" not in page.classes()  # shown as students get it, not executed
     assert not [p for p in site.html.rglob("*solutions*")]
+    # a link to a repository file that is not a page shows its path, not a copy in the site
+    downloads = [p for p in (site.html / "_downloads").rglob("*") if p.is_file()]
+    assert [p for p in downloads if p.suffix != ".png"] == []
 
 
 def test_the_contents_list_the_lessons_exercises_results_and_teachers_guide(site):
