@@ -4,7 +4,8 @@ shows an error, a traceback or a progress bar, every internal link and image res
 every image has alt text, nothing is loaded from the network (MathJax is served by the site
 itself), and the exercises are shown unsolved.
 
-One build for the whole module (the four lessons executed in quick mode).
+Two builds: the lessons executed in quick mode (the tests marked `slow`, run by
+`make test-all`), and not executed (`make test`: links, offline, the contents, no solutions).
 """
 
 from __future__ import annotations
@@ -90,16 +91,32 @@ class Site:
         return self.pages[self.html / name]
 
 
-@pytest.fixture(scope="module")
-def site(tmp_path_factory) -> Site:
-    out = tmp_path_factory.mktemp("book")
-    env = {**os.environ, "REVO_LITE_QUICK": "1", "OMP_NUM_THREADS": "1"}
-    env.pop("TQDM_DISABLE", None)  # book/conf.py switches the bars off itself
-    command = [sys.executable, "-m", "sphinx", "-E", "-q", "-b", "html", "-c", "book"]
-    command += ["-d", str(out / "doctrees"), "-w", str(out / "warnings.txt")]
-    command += [".", str(out / "html")]
-    build = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
-    return Site(out, build)
+BUILDS: dict[str, Site] = {}
+
+
+@pytest.fixture
+def site(request, tmp_path_factory) -> Site:
+    """The site built once per session, with the lessons executed (quick mode) or not."""
+    mode = request.param
+    if mode not in BUILDS:
+        out = tmp_path_factory.mktemp(f"book_{mode}")
+        env = {**os.environ, "REVO_LITE_QUICK": "1", "OMP_NUM_THREADS": "1"}
+        env.pop("TQDM_DISABLE", None)  # book/conf.py switches the bars off itself
+        command = [sys.executable, "-m", "sphinx", "-E", "-q", "-b", "html", "-c", "book"]
+        command += ["-d", str(out / "doctrees"), "-w", str(out / "warnings.txt")]
+        if mode == "unexecuted":
+            command += ["-D", "nb_execution_mode=off"]
+        command += [".", str(out / "html")]
+        build = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
+        BUILDS[mode] = Site(out, build)
+    return BUILDS[mode]
+
+
+# The lessons executed take about 1 min of CPU (4 min on a loaded 2-core machine): `slow`.
+EXECUTED = pytest.param("executed", marks=pytest.mark.slow)
+BOTH = pytest.mark.parametrize("site", ["unexecuted", EXECUTED], indirect=True)
+ONLY_EXECUTED = pytest.mark.parametrize("site", [EXECUTED], indirect=True)
+ONLY_UNEXECUTED = pytest.mark.parametrize("site", ["unexecuted"], indirect=True)
 
 
 def resolve(page: Path, url: str) -> tuple[Path, str]:
@@ -108,12 +125,14 @@ def resolve(page: Path, url: str) -> tuple[Path, str]:
     return target, parts.fragment
 
 
+@BOTH
 def test_the_site_builds_without_a_warning(site):
     assert site.build.returncode == 0, site.build.stderr[-5000:]
     warnings = (site.out / "warnings.txt").read_text()
     assert warnings == "", warnings
 
 
+@ONLY_EXECUTED
 @pytest.mark.parametrize("lesson", LESSONS)
 def test_a_lesson_page_shows_every_figure_of_its_executed_notebook(site, lesson):
     executed = json.loads((site.out / "jupyter_execute/notebooks" / f"{lesson}.ipynb").read_text())
@@ -127,6 +146,7 @@ def test_a_lesson_page_shows_every_figure_of_its_executed_notebook(site, lesson)
         assert resolve(page.path, src)[0].stat().st_size > 1000, src
 
 
+@ONLY_EXECUTED
 def test_no_page_shows_an_error_a_traceback_or_a_progress_bar(site):
     for path, page in site.content.items():
         text = "".join(page.text)
@@ -136,6 +156,7 @@ def test_no_page_shows_an_error_a_traceback_or_a_progress_bar(site):
         assert not PROGRESS_BAR.search(text), (path, PROGRESS_BAR.search(text))
 
 
+@BOTH
 def test_every_internal_link_and_image_resolves(site):
     broken = []
     for path, page in site.pages.items():
@@ -152,6 +173,7 @@ def test_every_internal_link_and_image_resolves(site):
     assert broken == []
 
 
+@BOTH
 def test_nothing_is_loaded_from_the_network_and_mathjax_is_served_locally(site):
     for path, page in site.pages.items():
         for tag, url in page.links():
@@ -180,6 +202,7 @@ def lessons_carry_alt_text() -> bool:
     reason='no lesson cell carries alt text yet: cell metadata {"mystnb": {"image": {"alt": ...}}}',
     strict=True,
 )
+@ONLY_EXECUTED
 def test_every_image_has_alt_text(site):
     """The lessons' figures get theirs from the cell metadata
     ``{"mystnb": {"image": {"alt": "..."}}}`` (myst-nb; book/conf.py gives it to the frame of
@@ -193,6 +216,7 @@ def test_every_image_has_alt_text(site):
     assert missing == []
 
 
+@BOTH
 def test_the_exercises_are_unsolved_and_no_solution_or_other_repository_file_is_published(site):
     source = (ROOT / "notebooks/exercises/exercises.ipynb").read_text()
     stubs = source.count("raise NotImplementedError")
@@ -206,6 +230,7 @@ def test_the_exercises_are_unsolved_and_no_solution_or_other_repository_file_is_
     assert [p for p in downloads if p.suffix != ".png"] == []
 
 
+@ONLY_UNEXECUTED
 def test_the_contents_list_the_lessons_exercises_results_and_teachers_guide(site):
     front = site.page("book/index.html")
     linked = {resolve(front.path, a["href"])[0] for a in front.all("a") if "href" in a}
