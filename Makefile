@@ -75,13 +75,15 @@ book-shots: $(VENV)/.installed-dev
 	command -v chromium >/dev/null || { apt-get update && apt-get install -y chromium; }
 	$(PY) book/shots.py $(BOOK)/html build/book-shots
 
-# JupyterLab on the lessons (the lab extra; the torch pin repeated).
+# JupyterLab on the lessons (the lab extra; the torch pin repeated). As root (a container),
+# with --allow-root, which Jupyter asks for there. LAB_ARGS="--no-browser --port 8899" passes
+# options on.
 $(VENV)/.installed-lab: $(VENV)/.installed-run
 	$(PY) -m pip install --quiet -e ".[lab]" "$(TORCH_SPEC)"
 	touch $@
 
 lab: $(VENV)/.installed-lab
-	$(VENV)/bin/jupyter lab notebooks/
+	$(VENV)/bin/jupyter lab notebooks/ $(if $(filter 0,$(shell id -u)),--allow-root) $(LAB_ARGS)
 
 clean:
 	rm -rf $(VENV) runs build .pytest_cache .hypothesis
