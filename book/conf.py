@@ -4,8 +4,9 @@ The source folder is the repository root (`sphinx-build -c book . build/book/htm
 lessons, the exercises and docs/results.md are read where they live and their relative
 links work as they do in Jupyter. Only the pages below are read (`include_patterns`).
 
-* The four lessons are executed by myst-nb at every build (`REVO_LITE_QUICK=1` in the
-  environment: quick mode), with Jupyter's inline backend, progress bars off.
+* The four lessons are executed by myst-nb at every build, in full mode, or in quick mode
+  with `REVO_LITE_QUICK=1` in the environment; with Jupyter's inline backend, no progress
+  bars.
 * The exercises notebook is shown as students get it: not executed, stubs unsolved.
   notebooks/exercises/solutions.py is never published: a page's link to a repository file
   that is not a page shows its path (see `repository_files_stay_in_the_repository`).
@@ -63,18 +64,18 @@ nb_execution_show_tb = True
 nb_merge_streams = True
 nb_output_stderr = "warn"
 
-# MathJax from the site's own _static folder (copied by `copy_mathjax`).
+# MathJax from the site's own _static folder (copied by `copy_mathjax_and_open_the_front_page`).
 mathjax_path = "mathjax/tex-chtml.js"
 MATHJAX_ES5 = Path(mathjax.__file__).parent / "static" / "mathjax" / "es5"
 # what tex-chtml.js loads on demand: TeX extensions, fonts, the menu's accessibility parts
-MATHJAX_PARTS = ["tex-chtml.js", "input", "output/chtml", "a11y", "ui", "adaptors"]
+MATHJAX_PARTS = ["tex-chtml.js", "input", "output/chtml", "a11y", "ui"]
 
 html_theme = "sphinx_book_theme"
 html_title = "revo_lite course"
 html_copy_source = True
 html_sourcelink_suffix = ""
 html_theme_options = {
-    "use_download_button": True,  # the executed notebook, for students to run
+    "use_download_button": True,  # the notebook as in the repository, to run it
     "show_toc_level": 2,
     "home_page_in_toc": True,
 }

@@ -127,7 +127,7 @@ def shoot(chrome: Chromium, page: Path, png: Path) -> dict:
     for domain in ("Page", "Network", "Runtime"):
         chrome.send(f"{domain}.enable", session)
     chrome.events.clear()
-    chrome.send("Page.navigate", session, url=page.as_uri())
+    chrome.send("Page.navigate", session, url=page.resolve().as_uri())
     chrome.wait_for("Page.loadEventFired")
     survey = chrome.send(
         "Runtime.evaluate", session, expression=SURVEY, awaitPromise=True, returnByValue=True

@@ -66,9 +66,9 @@ params = VehicleParams()
 #
 # | constraint | condition | limit |
 # |---|---|---|
-# | sliding | $a_y \le \mu g$ | $\sqrt{\mu g/|\kappa|}$ |
-# | rollover | $a_y \le g t/(2h)$ | $\sqrt{g t/(2h|\kappa|)}$ |
-# | roll limit | $G_\phi a_y \le \alpha_{max}$ | $\sqrt{\alpha_{max}/(G_\phi|\kappa|)}$ |
+# | sliding | $a_y \le \mu g$ | $\sqrt{\mu g/\lvert\kappa\rvert}$ |
+# | rollover | $a_y \le g t/(2h)$ | $\sqrt{g t/(2h\lvert\kappa\rvert)}$ |
+# | roll limit | $G_\phi a_y \le \alpha_{max}$ | $\sqrt{\alpha_{max}/(G_\phi\lvert\kappa\rvert)}$ |
 # | speed | | $v_{max}$ |
 
 # %%

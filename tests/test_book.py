@@ -30,8 +30,13 @@ LESSONS = ["01_vehicle_dynamics", "02_vod", "03_ddpg", "04_prior_knowledge"]
 PROGRESS_BAR = re.compile(r"\d+%\|.*\|\s*\d+/\d+|it/s\]")
 
 
+VOID = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source"}
+NOT_PROSE = {"pre", "code", "script", "style", "textarea"}
+
+
 class Page(HTMLParser):
-    """The tags (name, attributes), ids, and text of one HTML page."""
+    """The tags (name, attributes), ids and text of one HTML page, and its prose: the text
+    outside code, scripts and math."""
 
     def __init__(self, path: Path):
         super().__init__(convert_charrefs=True)
@@ -39,6 +44,8 @@ class Page(HTMLParser):
         self.tags: list[tuple[str, dict[str, str]]] = []
         self.ids: set[str] = set()
         self.text: list[str] = []
+        self.prose: list[str] = []
+        self.open: list[tuple[str, bool]] = []  # (tag, inside code or math)
         self.feed(path.read_text(encoding="utf-8"))
 
     def handle_starttag(self, tag, attrs):
@@ -46,9 +53,20 @@ class Page(HTMLParser):
         self.tags.append((tag, attributes))
         if "id" in attributes:
             self.ids.add(attributes["id"])
+        if tag not in VOID:
+            inside = bool(self.open and self.open[-1][1])
+            math = "math" in attributes.get("class", "").split()
+            self.open.append((tag, inside or tag in NOT_PROSE or math))
+
+    def handle_endtag(self, tag):
+        while self.open:
+            if self.open.pop()[0] == tag:
+                break
 
     def handle_data(self, data):
         self.text.append(data)
+        if not (self.open and self.open[-1][1]):
+            self.prose.append(data)
 
     def all(self, tag: str) -> list[dict[str, str]]:
         return [a for t, a in self.tags if t == tag]
@@ -154,6 +172,18 @@ def test_no_page_shows_an_error_a_traceback_or_a_progress_bar(site):
         assert not [c for c in outputs if {"stderr", "traceback", "error"} & set(c)], path
         assert "Traceback (most recent call last)" not in text, path
         assert not PROGRESS_BAR.search(text), (path, PROGRESS_BAR.search(text))
+
+
+@BOTH
+def test_every_formula_is_typeset_as_math_not_shown_as_tex(site):
+    """A formula the Markdown parser did not take as math (a `|` inside $...$ in a table
+    ends the cell) shows up as TeX in the prose."""
+    tex = re.compile(r"\$\\[A-Za-z]|\$\$|\\(frac|sqrt|kappa|alpha|mu)\b")
+    shown = []
+    for path, page in site.content.items():
+        prose = "".join(page.prose)
+        shown += [(path.relative_to(site.html), m.group()) for m in tex.finditer(prose)]
+    assert shown == []
 
 
 @BOTH
