@@ -50,8 +50,10 @@ include_patterns = [
 ]
 exclude_patterns = [".*", "build", "runs", "benchmarks", "revo_lite", "tests", "examples"]
 
-# MyST: $...$ and $$...$$ math, \begin{align} environments, anchors for ## and ### headings.
+# MyST: $...$ and $$...$$ math (display math inside a paragraph too, as Jupyter shows it),
+# \begin{align} environments, anchors for ## and ### headings.
 myst_enable_extensions = ["dollarmath", "amsmath"]
+myst_dmath_double_inline = True
 myst_heading_anchors = 3
 
 # myst-nb: run every lesson afresh, fail on an error, time out generously (lesson 3 runs

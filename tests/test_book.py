@@ -176,13 +176,17 @@ def test_no_page_shows_an_error_a_traceback_or_a_progress_bar(site):
 
 @BOTH
 def test_every_formula_is_typeset_as_math_not_shown_as_tex(site):
-    """A formula the Markdown parser did not take as math (a `|` inside $...$ in a table
-    ends the cell) shows up as TeX in the prose."""
-    tex = re.compile(r"\$\\[A-Za-z]|\$\$|\\(frac|sqrt|kappa|alpha|mu)\b")
+    """A formula the Markdown parser did not take as math shows up as TeX, dollars and all,
+    in the prose (a `|` inside $...$ ends a table cell; $$...$$ inside a paragraph needs
+    myst_dmath_double_inline)."""
+    tex = re.compile(r"\$|\\(frac|sqrt|kappa|alpha|mu|le|text)\b")
     shown = []
     for path, page in site.content.items():
         prose = "".join(page.prose)
-        shown += [(path.relative_to(site.html), m.group()) for m in tex.finditer(prose)]
+        shown += [
+            (path.relative_to(site.html), prose[m.start() - 20 : m.end() + 20])
+            for m in tex.finditer(prose)
+        ]
     assert shown == []
 
 
