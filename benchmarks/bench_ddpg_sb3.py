@@ -31,7 +31,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from revo_lite.ddpg import DDPG, DDPGConfig, evaluate, train
+from revo_lite.ddpg import DDPG, DDPGConfig, evaluate_returns, train
 
 EVAL_SEED = 10_000  # evaluation episodes use env seeds 10000..10009, unseen in training
 ANCHOR = -200.0
@@ -44,7 +44,7 @@ def run_revo(seed: int, steps: int) -> tuple[float, float]:
     t0 = time.perf_counter()
     train(env, agent, total_updates=(steps - cfg.warmup_steps) * cfg.updates_per_step)
     wall = time.perf_counter() - t0
-    returns = evaluate(gym.make("Pendulum-v1"), agent, n_episodes=10, seed=EVAL_SEED)
+    returns = evaluate_returns(gym.make("Pendulum-v1"), agent, n_episodes=10, seed=EVAL_SEED)
     return wall, float(np.mean(returns))
 
 

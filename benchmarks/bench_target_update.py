@@ -57,16 +57,16 @@ def per_tensor(targets: list, sources: list, tau: float) -> None:
 
 
 def ms_per_update(agent: DDPG, batch: Batch, updates: int, before: bool) -> float:
-    fast_update, fast_tracking = agent_module.polyak_update, agent._tracking
+    fast_update, fast_tracking = agent_module.polyak_update, agent.tracking
     if before:
-        agent_module.polyak_update, agent._tracking = per_tensor, Rewalked(agent)
+        agent_module.polyak_update, agent.tracking = per_tensor, Rewalked(agent)
     try:
         t0 = time.perf_counter()
         for _ in range(updates):
             agent.update_from_batch(batch)
         return (time.perf_counter() - t0) / updates * 1e3
     finally:
-        agent_module.polyak_update, agent._tracking = fast_update, fast_tracking
+        agent_module.polyak_update, agent.tracking = fast_update, fast_tracking
 
 
 def main() -> None:
@@ -90,7 +90,7 @@ def main() -> None:
             for _ in range(args.rounds):
                 for name, agent in agents.items():
                     times[name].append(ms_per_update(agent, batch, args.updates, name == "before"))
-        for name in agents["before"]._net_names():
+        for name in [n for n in agents["before"].saved if not n.endswith("_opt")]:
             a, b = (getattr(agents[k], name).state_dict() for k in ("before", "after"))
             assert all(torch.equal(a[key], b[key]) for key in a), f"{name} differs"
         before, after = (statistics.median(times[k]) for k in ("before", "after"))

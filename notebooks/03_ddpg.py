@@ -144,7 +144,7 @@ from revo_lite.ddpg import (
     DDPGConfig,
     OUNoise,
     ReplayBuffer,
-    evaluate,
+    evaluate_returns,
     train,
 )
 
@@ -307,7 +307,7 @@ class ConstantTask(gym.Env):
 gamma = 0.8
 toy = dataclasses.replace(
     DDPGConfig.quick(), hidden_sizes=(32, 32), batch_size=128, warmup_steps=64, gamma=gamma,
-    tau=0.05, eval_every=100,
+    tau=0.05,
 )  # fmt: skip
 
 
@@ -320,7 +320,7 @@ def q_while_training(env_toy, updates):
             obs = torch.zeros(1, 1)
             curve.append((n_updates, agent.critic(obs, agent.actor(obs)).item()))
 
-    train(env_toy, learner, updates, callback=record)
+    train(env_toy, learner, updates, callback=record, eval_every=100)
     return np.array(curve)
 
 
@@ -376,7 +376,7 @@ plt.xlabel("environment steps")
 plt.ylabel("episode return")
 plt.legend()
 plt.show()
-scores = evaluate(gym.make("Pendulum-v1"), agent, n_episodes=5)
+scores = evaluate_returns(gym.make("Pendulum-v1"), agent, n_episodes=5)
 print(f"deterministic evaluation: {np.mean(scores):.0f} +- {np.std(scores):.0f}")
 
 # %% [markdown]

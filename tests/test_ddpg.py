@@ -22,7 +22,7 @@ from revo_lite.ddpg import (
     OUNoise,
     ReplayBuffer,
     critic_target,
-    evaluate,
+    evaluate_returns,
     soft_update,
     train,
 )
@@ -129,6 +129,20 @@ def test_rl_zoo_preset():
 def test_config_validation_names_the_field(field, value):
     with pytest.raises(ValueError, match=field):
         dataclasses.replace(DDPGConfig.paper(), **{field: value})
+
+
+def test_a_saved_config_with_the_retired_eval_every_loads_and_is_checked(tmp_path):
+    saved = {**TINY.to_dict(), "hidden_sizes": [32, 32], "eval_every": 1000}  # as JSON has it
+    assert DDPGConfig.from_dict(saved) == TINY
+    for bad in (0, 2.5, True):
+        with pytest.raises(ValueError, match="DDPGConfig.eval_every"):
+            DDPGConfig.from_dict({**saved, "eval_every": bad})
+    agent = DDPG.from_env(TargetEnv(), TINY, seed=0)
+    agent.save(tmp_path / "new.pt")
+    ckpt = torch.load(tmp_path / "new.pt", weights_only=True)
+    ckpt["config"]["eval_every"] = 25  # a checkpoint written while DDPGConfig had the field
+    torch.save(ckpt, tmp_path / "old.pt")
+    assert DDPG.load(tmp_path / "old.pt", expect_config=TINY).config == TINY
 
 
 def test_config_is_frozen():
@@ -490,10 +504,15 @@ def test_save_is_atomic(tmp_path, monkeypatch):
 
 def test_callback_every_eval_every_updates():
     env = TargetEnv()
-    agent = DDPG.from_env(env, dataclasses.replace(TINY, eval_every=25), seed=0)
+    agent = DDPG.from_env(env, TINY, seed=0)
     calls = []
-    train(env, agent, 100, callback=lambda a, n: calls.append((a is agent, n, a.n_updates)))
+    record = lambda a, n: calls.append((a is agent, n, a.n_updates))  # noqa: E731
+    train(env, agent, 100, callback=record, eval_every=25)
     assert calls == [(True, n, n) for n in (25, 50, 75, 100)]
+    train(env, agent, 103, callback=record)  # by default after every update
+    assert calls[4:] == [(True, n, n) for n in (101, 102, 103)]
+    with pytest.raises(ValueError, match="eval_every"):
+        train(env, agent, 110, callback=record, eval_every=0)
 
 
 def test_batch_norm_variant_trains_acts_and_round_trips(tmp_path):
@@ -524,7 +543,7 @@ def test_learns_a_one_dimensional_target_task():
     x = np.linspace(-1, 1, 101, dtype=np.float32)[:, None]
     mse = np.mean((agent.act(x, explore=False) - TargetEnv.target(x)) ** 2)
     assert mse < 0.005, mse
-    assert np.mean(evaluate(env, agent, n_episodes=50)) > -0.005
+    assert np.mean(evaluate_returns(env, agent, n_episodes=50)) > -0.005
 
 
 @pytest.mark.slow
@@ -536,7 +555,7 @@ def test_pendulum_rl_zoo_anchor():
         env = pendulum()
         agent = DDPG.from_env(env, cfg, seed=seed)
         train(env, agent, total_updates=(20_000 - cfg.warmup_steps) * cfg.updates_per_step)
-        scores.append(np.mean(evaluate(pendulum(), agent, n_episodes=10, seed=10_000)))
+        scores.append(np.mean(evaluate_returns(pendulum(), agent, n_episodes=10, seed=10_000)))
     assert np.median(scores) >= -200, scores
 
 
@@ -545,9 +564,10 @@ def test_train_flushes_denormals_only_while_it_runs():
     IEEE subnormals are back afterwards, since the setting is process-wide."""
     tiny = torch.tensor([1e-40], dtype=torch.float32)  # a float32 subnormal
     seen = []
-    cfg = dataclasses.replace(DDPGConfig.quick(), warmup_steps=64, eval_every=10)
+    cfg = dataclasses.replace(DDPGConfig.quick(), warmup_steps=64)
     env = gym.make("Pendulum-v1")
     agent = DDPG.from_env(env, cfg, seed=0)
-    train(env, agent, 10, callback=lambda a, n: seen.append(float((tiny * 1.0)[0])))
+    record = lambda a, n: seen.append(float((tiny * 1.0)[0]))  # noqa: E731
+    train(env, agent, 10, callback=record, eval_every=10)
     assert seen == [0.0]  # flushed inside
     assert float((tiny * 1.0)[0]) > 0.0  # representable again after train()

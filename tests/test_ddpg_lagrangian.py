@@ -14,7 +14,8 @@ import pytest
 import torch
 
 from revo_lite.ddpg import DDPG, DDPGConfig, train
-from revo_lite.ddpg.parts import Batch, PIDLagrangian, ReplayBuffer
+from revo_lite.ddpg.lagrangian import PIDLagrangian
+from revo_lite.ddpg.parts import Batch, ReplayBuffer
 from revo_lite.experiments import ExperimentConfig
 
 TINY = dataclasses.replace(
@@ -153,7 +154,7 @@ def test_actor_loss_is_q_minus_lambda_qc_over_one_plus_lambda():
     with torch.no_grad():
         mu = agent.actor(obs)
         q, qc = agent.critic(obs, mu), agent.cost_critic(obs, mu)
-        loss = agent.compute_loss_lagrangian_actor(obs, mu)
+        loss = agent.compute_loss_pi(obs, mu)
     assert loss.item() == pytest.approx(-((q - 2.5 * qc) / 3.5).mean().item(), rel=1e-6)
 
 
@@ -177,7 +178,7 @@ def test_without_a_budget_the_lagrangian_gains_change_nothing_bitwise(tmp_path):
         np.testing.assert_array_equal(h_plain[key], h_other[key])
     for name in ("actor", "critic", "actor_targ", "critic_targ"):
         assert same_params(getattr(plain, name), getattr(other, name))
-    assert other.multiplier is None and not hasattr(other, "cost_critic")
+    assert type(other) is DDPG and not hasattr(other, "cost_critic")
     other.save(tmp_path / "c.pt")
     assert "lagrangian" not in torch.load(tmp_path / "c.pt", weights_only=True)
 
@@ -226,4 +227,4 @@ def test_old_checkpoints_without_the_lagrangian_fields_still_load(tmp_path):
         del ckpt["config"][key]  # as written before DDPG-Lagrangian existed
     torch.save(ckpt, tmp_path / "old.pt")
     old = DDPG.load(tmp_path / "old.pt")
-    assert old.multiplier is None and same_params(old.actor, agent.actor)
+    assert type(old) is DDPG and same_params(old.actor, agent.actor)

@@ -11,7 +11,16 @@ import numpy as np
 import pytest
 import torch
 
-from revo_lite.ddpg import DDPG, DDPGConfig, critic_target, train
+from revo_lite.ddpg import (
+    DDPG,
+    TD3,
+    DDPGConfig,
+    DDPGLagrangian,
+    Remedies,
+    agent_class,
+    critic_target,
+    train,
+)
 from revo_lite.env.environment import EnvConfig
 from revo_lite.env.methods import evaluate, evaluation_paths, make_env, revo_a_action
 
@@ -46,6 +55,33 @@ def test_every_remedy_is_off_in_the_paper_and_quick_presets():
         0.5,
         2,
     )
+
+
+def test_ddpg_builds_the_paper_agent_or_layers_the_families_its_config_switches_on():
+    assert type(DDPG(3, -np.ones(1), np.ones(1), DDPGConfig.paper(), seed=0)) is DDPG
+    assert type(DDPG(3, -np.ones(1), np.ones(1), TD3_TINY, seed=0)) is TD3
+    for fields, families in [
+        ({"twin_critics": True}, {TD3}),
+        ({"target_noise": 0.1}, {TD3}),
+        ({"policy_delay": 2}, {TD3}),
+        ({"cost_budget": 0.01}, {DDPGLagrangian}),
+        ({"n_step": 3}, {Remedies}),
+        ({"policy_average_tau": 0.01}, {Remedies}),
+        ({"noise_decay_updates": 10}, {Remedies}),
+        ({"actor_action_l2": 0.1}, {Remedies}),
+        ({"critic_warmup_updates": 10}, {Remedies}),
+        ({"critic_layer_norm": True}, set()),  # a part of the network, not of the update
+        ({"n_step": 2, "cost_budget": 0.0, "policy_delay": 3}, {TD3, DDPGLagrangian, Remedies}),
+    ]:
+        cls = agent_class(dataclasses.replace(TINY, **fields))
+        assert {f for f in (TD3, DDPGLagrangian, Remedies) if issubclass(cls, f)} == families
+        assert issubclass(cls, DDPG) and (cls is DDPG) == (not families)
+    both = dataclasses.replace(TD3_TINY, cost_budget=0.01)
+    assert agent_class(both) is agent_class(both)  # one class per combination
+    agent = TD3(3, -np.ones(1), np.ones(1), both, seed=0)  # a family builds the whole class
+    assert isinstance(agent, DDPGLagrangian) and agent.multiplier.value == 0.0
+    with pytest.raises(ValueError, match="DDPGLagrangian cannot run this config"):
+        DDPGLagrangian(3, -np.ones(1), np.ones(1), TINY, seed=0)
 
 
 def test_twin_critics_target_is_the_smaller_of_the_two_target_critics():

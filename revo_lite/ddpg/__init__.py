@@ -8,14 +8,17 @@ Usage::
     env = gymnasium.make("Pendulum-v1")
     agent = DDPG.from_env(env, DDPGConfig.rl_zoo_pendulum(), seed=0)
     history = train(env, agent, total_updates=10_000)   # 10k warm-up steps + 10k updates
-    print(evaluate(gymnasium.make("Pendulum-v1"), agent, n_episodes=10))
+    print(evaluate_returns(gymnasium.make("Pendulum-v1"), agent, n_episodes=10))
     agent.save("ddpg.pt");  agent = DDPG.load("ddpg.pt")
 
 Read in this order: ``config.py`` (``DDPGConfig`` and presets), ``parts.py`` (networks,
-``ReplayBuffer``, ``OUNoise`` / ``GaussianNoise``, ``critic_target``, ``soft_update``,
-``TrainState``), ``agent.py`` (the agent: ``act``, ``update``, ``save`` / ``load``), then
-``training.py`` (``train``: Algorithm 1 as one loop; ``evaluate``). Everything is importable
-from here. This layer uses nothing of the vehicle: it learns on any Gymnasium env with a
+``ReplayBuffer``, ``OUNoise`` / ``GaussianNoise``, ``critic_target``, ``soft_update``),
+``agent.py`` (the paper's agent: ``act``, ``update`` in named steps, ``save`` / ``load``),
+``training.py`` (``train``: Algorithm 1 as one loop; ``evaluate_returns``), then the
+remedies, each a subclass of ``DDPG`` that overrides the steps where it acts: ``td3.py``,
+``lagrangian.py``, ``remedies.py``. ``train_state.py`` (the loop's bookkeeping) and
+``checkpoint.py`` (the file format) support them. Everything is importable from here.
+This layer uses nothing of the vehicle: it learns on any Gymnasium env with a
 1-D Box observation and a Box action (lesson 03 trains it on Pendulum-v1).
 
 Algorithm 1 of the paper (the tags [1]..[15] are repeated in the code):
@@ -39,32 +42,25 @@ Algorithm 1 of the paper (the tags [1]..[15] are repeated in the code):
     [15]         update the targets: theta_Q' <- tau theta_Q + (1 - tau) theta_Q'
                                      theta_mu' <- tau theta_mu + (1 - tau) theta_mu'
 
-What this implementation adds, and why:
+What this implementation adds to Algorithm 1, and why:
 
 * [12] uses y_i = r_i + gamma (1 - terminated_i) Q'(...): no bootstrap from a terminal state,
   but *do* bootstrap through a time-limit truncation (gymnasium's ``truncated``), which
-  ends the episode without ending the task. The buffer stores ``terminated`` only.
+  ends the episode without ending the task. The buffer stores ``terminated`` (and where an
+  episode ended, for n-step returns).
 * [8] acts in unit space [-1, 1]^act_dim (tanh actor, noise, clipping) and maps affinely onto
   the env's ``Box(low, high)``, so every action sent to the env is inside the action space.
 * A warm-up of ``config.warmup_steps`` env steps with uniform random actions (or a given
   ``warmup_policy``, e.g. a prior controller) and no updates; then ``updates_per_step``
   repetitions of [11]-[15] after every env step.
-* Optional TD3 remedies (Fujimoto et al. 2018), each a ``DDPGConfig`` field, all off in the
-  ``paper`` preset: ``twin_critics`` (clipped double Q in [12]), ``target_noise`` (target
-  policy smoothing in [12]) and ``policy_delay`` ([14]-[15] every k-th update);
-  ``DDPGConfig.with_td3()`` switches on all three. Why they matter for the vehicle:
+* Remedies, each a ``DDPGConfig`` field, all off in the ``paper`` preset; ``DDPG(...)``
+  layers the class of each family that its config uses over ``DDPG``:
+  ``TD3`` (Fujimoto et al. 2018: ``twin_critics``, ``target_noise``, ``policy_delay``;
+  ``DDPGConfig.with_td3()`` switches on all three), ``DDPGLagrangian`` (``cost_budget``:
+  failures as a constraint, with a cost critic and a PID-controlled multiplier; Stooke et
+  al. 2020) and ``Remedies`` (``n_step``, ``policy_average_tau``, ``noise_decay_updates``,
+  ``actor_action_l2``, ``critic_warmup_updates``). Why they matter for the vehicle:
   docs/results.md, "Ablations".
-* Two more options, also off in the presets: ``noise_decay_updates`` anneals the
-  exploration noise in [8], and ``policy_average_tau`` keeps a Polyak average mu_avg of
-  the actor (one more soft update after [15]) that ``act(explore=False)`` uses; training
-  itself is bitwise unchanged by the average.
-* DDPG-Lagrangian (``cost_budget``, off in the presets): failures as a constraint of a
-  constrained MDP instead of only a reward. A cost critic Q_c learns the return of the
-  failure indicator c_t (= ``terminated``) like [12]-[13]; [14] ascends
-  (Q - lambda Q_c) / (1 + lambda); after every training episode a PID controller
-  (Stooke et al. 2020) moves lambda >= 0 by the recent episodes' failure rate against the
-  budget. The steps are named in ``agent.py`` (``update_cost_critic``,
-  ``compute_loss_lagrangian_actor``, ``update_multiplier``).
 * Each env episode is reset with a seed drawn from the agent's RNG. Together with one numpy
   Generator for all randomness (noise, sampling, warm-up actions) and seeded initialisation,
   this makes a run bitwise reproducible on CPU, and lets a checkpoint resume mid-episode: the
@@ -72,8 +68,9 @@ What this implementation adds, and why:
   (this needs an env that is deterministic given its reset seed; ``train`` checks it).
 """
 
-from revo_lite.ddpg.agent import DDPG
+from revo_lite.ddpg.agent import DDPG, agent_class
 from revo_lite.ddpg.config import DDPGConfig
+from revo_lite.ddpg.lagrangian import DDPGLagrangian, PIDLagrangian
 from revo_lite.ddpg.parts import (
     Actor,
     Batch,
@@ -81,12 +78,14 @@ from revo_lite.ddpg.parts import (
     GaussianNoise,
     OUNoise,
     ReplayBuffer,
-    TrainState,
     critic_target,
     soft_update,
 )
+from revo_lite.ddpg.remedies import Remedies
+from revo_lite.ddpg.td3 import TD3
+from revo_lite.ddpg.train_state import TrainState
 from revo_lite.ddpg.training import (
-    evaluate,
+    evaluate_returns,
     flush_denormals,
     owed_updates,
     schedule_updates,
@@ -94,18 +93,28 @@ from revo_lite.ddpg.training import (
     train,
 )
 
+# The families DDPG(...) layers over DDPG, outermost first: TD3's second critic draws its
+# initial weights before the cost critic (as the checkpoints' runs did), and the prior's
+# L2 term is added to the Lagrangian's actor loss.
+DDPG.remedy_families = (Remedies, DDPGLagrangian, TD3)
+
 __all__ = [
     "Actor",
     "Batch",
     "Critic",
     "DDPG",
     "DDPGConfig",
+    "DDPGLagrangian",
     "GaussianNoise",
     "OUNoise",
+    "PIDLagrangian",
+    "Remedies",
     "ReplayBuffer",
+    "TD3",
     "TrainState",
+    "agent_class",
     "critic_target",
-    "evaluate",
+    "evaluate_returns",
     "flush_denormals",
     "owed_updates",
     "schedule_updates",

@@ -1,35 +1,34 @@
-"""The DDPG agent: actor, critic, their targets, optimisers, replay buffer and noise.
+"""The DDPG agent of Algorithm 1 (Lillicrap et al. 2015; listed in ``revo_lite.ddpg``).
 
-Lines [1]-[3] of Algorithm 1 (see ``revo_lite.ddpg``) are in ``DDPG.__init__``, [8] in
-``act`` and [11]-[15] in ``update``; the loop around them is ``revo_lite.ddpg.training``.
+[1]-[3] are in ``DDPG.__init__``, [8] in ``act``, [11] in ``update`` and [12]-[15] in
+``update_from_batch``, one named step per line, as Spinning Up's ddpg.py has them
+(``compute_loss_q``, ``compute_loss_pi``, ``update``); the loop around them is
+``revo_lite.ddpg.training``. This class is the paper's DDPG and nothing else.
 
-Checkpoints (``agent.save`` / ``DDPG.load``) hold *everything*: config, the four networks,
-both Adam states, the update count, the numpy RNG state, the OU state, the whole replay
-buffer (filled part), and the training-loop state ``TrainState`` (env step count, updates
-still owed to the current env step, current observation, episode seed and actions so far,
-episode return so far, and the recorded history of returns and losses). So
-``train(N)`` == ``train(N/2); save; load; train(N)`` bitwise. A 1e6-transition buffer with
-small observations is a few tens of MB on disk.
+The remedies are subclasses that override the steps where they act, each a short
+difference from this one: ``td3.TD3`` (twin critics, target policy smoothing, policy
+delay), ``lagrangian.DDPGLagrangian`` (failures as a constraint) and ``remedies.Remedies``
+(n-step returns, an averaged evaluation actor, annealed noise, the prior's L2 term, the
+critic warm-up). ``DDPG(...)`` builds the agent its config asks for: DDPG itself, or the
+class of DDPG with those families layered over it (``agent_class``); so do
+``DDPG.from_env`` and ``DDPG.load``.
 
-DDPG-Lagrangian (``config.cost_budget`` set; off in every preset) is a short, named
-difference to Algorithm 1: ``_init_lagrangian`` adds a cost critic Q_c(s, a), its target
-and Adam to [1]-[2]; ``update_cost_critic`` is [12]-[13] for Q_c on the cost c_t (the
-failure indicator); ``compute_loss_lagrangian_actor`` replaces [14]'s loss with
--(Q - lambda Q_c) / (1 + lambda); [15] also tracks Q_c'; and ``update_multiplier``, called
-by the training loop after every episode, moves lambda (``parts.PIDLagrangian``).
-Checkpoints then also hold these and the multiplier's state.
+Checkpoints (``save`` / ``load``, the file format in ``checkpoint.py``) hold everything, so
+``train(N)`` == ``train(N/2); save; load; train(N)`` bitwise.
 """
 
 from __future__ import annotations
 
 import copy
+import functools
 import os
+from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
 import torch
 
-from revo_lite.core.files import atomic_write, load_torch  # atomic writes, checked reads
+from revo_lite.ddpg import checkpoint
 from revo_lite.ddpg.config import DDPGConfig
 from revo_lite.ddpg.parts import (
     Actor,
@@ -37,27 +36,41 @@ from revo_lite.ddpg.parts import (
     Critic,
     GaussianNoise,
     OUNoise,
-    PIDLagrangian,
     ReplayBuffer,
-    TrainState,
     critic_target,
     polyak_update,
     tracked_tensors,
 )
+from revo_lite.ddpg.train_state import TrainState
 
-CHECKPOINT_FORMAT = "revo_lite.ddpg/1"
-MAX_OBS_DIM = 100_000  # the task's observation has 51-54 numbers
-MAX_BUFFER_BYTES = 16 * 2**30  # the paper's 1e6-transition buffer of 53 numbers: 0.4 GiB
-_NETS = ("actor", "critic", "actor_targ", "critic_targ")
-_TWIN_NETS = ("critic2", "critic2_targ")  # only with config.twin_critics (TD3)
-_AVERAGE_NETS = ("actor_avg",)  # only with config.policy_average_tau > 0
-_COST_NETS = ("cost_critic", "cost_critic_targ")  # only with config.cost_budget (Lagrangian)
-_OPTIMIZERS = ("actor_opt", "critic_opt")
-_COST_OPTIMIZERS = ("cost_critic_opt",)
+
+def target_copy(net: torch.nn.Module) -> torch.nn.Module:
+    """[2] a target network: an exact copy theta' <- theta, never trained directly."""
+    return copy.deepcopy(net).requires_grad_(False).eval()
+
+
+def adam_step(optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
+    """One gradient step of ``optimizer`` on ``loss``."""
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    optimizer.step()
 
 
 class DDPG:
-    """The DDPG agent: actor, critic, their targets, optimisers, replay buffer and noise."""
+    """DDPG: actor, critic, their targets, optimisers, replay buffer and noise."""
+
+    # The families of remedies DDPG(...) may layer over this class, outermost first (set in
+    # revo_lite/ddpg/__init__.py, where all are imported; see ``agent_class``).
+    remedy_families: ClassVar[tuple[type[DDPG], ...]] = ()
+
+    def __new__(cls, obs_dim=None, action_low=None, action_high=None, config=None, seed=None):
+        """An instance of ``agent_class(config)`` (of ``cls`` itself for copy.deepcopy)."""
+        if config is None:
+            return super().__new__(cls)
+        chosen = agent_class(config)
+        if not issubclass(chosen, cls):
+            raise ValueError(f"{cls.__name__} cannot run this config: it needs {chosen.__name__}")
+        return super().__new__(chosen)
 
     def __init__(
         self,
@@ -78,125 +91,56 @@ class DDPG:
         self.obs_dim, self.act_dim = int(obs_dim), self.action_low.size
         self.config, self.seed = config, int(seed)
         cfg = config
-        # Sized before anything is allocated: the buffer's float32 arrays (obs and next obs,
-        # action, reward, flags) - a crafted checkpoint must not end in a MemoryError.
-        buffer_bytes = 4 * cfg.buffer_size * (2 * self.obs_dim + self.act_dim + 3)
-        if not 1 <= self.obs_dim <= MAX_OBS_DIM or buffer_bytes > MAX_BUFFER_BYTES:
-            raise ValueError(
-                f"a replay buffer of {cfg.buffer_size} transitions of {self.obs_dim} "
-                f"observations needs {buffer_bytes / 2**30:.1f} GiB; at most "
-                f"{MAX_BUFFER_BYTES / 2**30:.0f} GiB and {MAX_OBS_DIM} observations are allowed"
-            )
+        checkpoint.check_size(self.obs_dim, self.act_dim, cfg.buffer_size)  # before allocating
 
         # All randomness after initialisation comes from this one generator (saved in checkpoints).
         self.rng = np.random.default_rng(seed)
-        init_gen = torch.Generator().manual_seed(seed)  # network init, no global torch state
+        self.init_gen = torch.Generator().manual_seed(seed)  # network init, no global torch state
 
         # [1] actor mu(s | theta_mu) and critic Q(s, a | theta_Q)
         self.actor = Actor(
             self.obs_dim, self.act_dim, cfg.hidden_sizes, cfg.batch_norm, cfg.final_layer_init,
-            init_gen,
-        )  # fmt: skip
+            self.init_gen,
+        ).eval()  # fmt: skip  # batch norm uses running stats except inside update_from_batch
+        self.critic = self.make_critic()
+        # [2] target networks Q', mu' with theta' <- theta
+        self.critic_targ, self.actor_targ = target_copy(self.critic), target_copy(self.actor)
+        # The networks [15] moves, each as (its tensors, the online network's) collected once,
+        # and which of them track a critic; what a checkpoint holds; what learns in update.
+        self.tracking = {"critic_targ": tracked_tensors(self.critic_targ, self.critic)}
+        self.tracking["actor_targ"] = tracked_tensors(self.actor_targ, self.actor)
+        self.critic_targets = ["critic_targ"]
+        self.saved = ["actor", "critic", "actor_targ", "critic_targ", "actor_opt", "critic_opt"]
+        self.learners = [self.actor, self.critic]
 
-        def make_critic() -> Critic:
-            return Critic(
-                self.obs_dim, self.act_dim, cfg.hidden_sizes, cfg.critic_action_layer,
-                cfg.batch_norm, cfg.final_layer_init, init_gen, cfg.critic_layer_norm,
-            )  # fmt: skip
-
-        self.critic = make_critic()
-        # TD3's clipped double Q: a second, independently initialised critic.
-        self.critic2 = make_critic() if cfg.twin_critics else None
-        # [2] targets start as exact copies: theta' <- theta. They are never trained directly.
-        self.actor_targ = copy.deepcopy(self.actor).requires_grad_(False)
-        self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
-        if cfg.twin_critics:
-            self.critic2_targ = copy.deepcopy(self.critic2).requires_grad_(False)
-        if cfg.policy_average_tau > 0:  # the Polyak-averaged actor that evaluations use
-            self.actor_avg = copy.deepcopy(self.actor).requires_grad_(False)
-        for name in [n for n in self._net_names() if n not in _COST_NETS]:  # _init_lagrangian's
-            getattr(self, name).eval()  # batch norm uses running stats except inside update()
-        # [15]'s (target, online) tensor pairs, collected once (see parts.soft_update)
-        self._tracking = {"critic_targ": tracked_tensors(self.critic_targ, self.critic)}
-        self._tracking["actor_targ"] = tracked_tensors(self.actor_targ, self.actor)
-        if cfg.twin_critics:
-            self._tracking["critic2_targ"] = tracked_tensors(self.critic2_targ, self.critic2)
-        if cfg.policy_average_tau > 0:
-            self._tracking["actor_avg"] = tracked_tensors(self.actor_avg, self.actor)
-        self._critic_params = list(self.critic.parameters())  # frozen during [14]
-
-        # fused=True: the whole Adam step in one C++ kernel (CPU support since torch 2.4); it
-        # made the update ~15 % faster here. weight_decay adds c * theta to the gradient, the
-        # gradient of the paper's L2 penalty (c / 2) |theta_Q|^2.
+        # Adam; the critic's weight_decay c adds c theta to the gradient, the gradient of the
+        # paper's L2 penalty (c / 2) |theta_Q|^2. fused=True: the whole step in one kernel.
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr, fused=True)
-        critic_params = list(self.critic.parameters())
-        if cfg.twin_critics:  # one optimiser for both: the loss below is their sum
-            critic_params += list(self.critic2.parameters())
-        self.critic_opt = torch.optim.Adam(
-            critic_params,
-            lr=cfg.critic_lr,
-            weight_decay=cfg.critic_weight_decay,
-            fused=True,
-        )
+        self.critic_opt = self.critic_optimizer(self.critic)
         self.buffer = ReplayBuffer(self.obs_dim, self.act_dim, cfg.buffer_size)  # [3]
-        if cfg.noise == "ou":
+        if cfg.noise == "ou":  # [5]'s random process N
             self.noise = OUNoise(self.act_dim, self.rng, cfg.ou_theta, cfg.noise_sigma, cfg.ou_dt)
         else:
             self.noise = GaussianNoise(self.act_dim, self.rng, cfg.noise_sigma)
         self.n_updates = 0
-        self.last_actor_loss = float("nan")  # with policy_delay > 1 the actor skips updates
+        self.last_actor_loss = float("nan")  # the actor's loss of its last step
         self.train_state = TrainState()
-        # DDPG-Lagrangian: created last, so that every other network is initialised as without
-        self.multiplier: PIDLagrangian | None = None
-        if cfg.cost_budget is not None:
-            self._init_lagrangian(make_critic)
 
-    def _init_lagrangian(self, make_critic) -> None:
-        """DDPG-Lagrangian's [1]-[2]: the cost critic Q_c(s, a | theta_C) (the reward critic's
-        architecture), its target Q_c' <- Q_c, its Adam (the critic's lr and weight decay),
-        and the multiplier lambda (see DDPGConfig.cost_budget)."""
+    def make_critic(self) -> Critic:
+        """A new critic Q(s, a), initialised from the agent's init generator."""
         cfg = self.config
-        self.cost_critic = make_critic().eval()
-        self.cost_critic_targ = copy.deepcopy(self.cost_critic).requires_grad_(False)
-        self._tracking["cost_critic_targ"] = tracked_tensors(
-            self.cost_critic_targ, self.cost_critic
-        )
-        self._cost_critic_params = list(self.cost_critic.parameters())  # frozen during [14]
-        self.cost_critic_opt = torch.optim.Adam(
-            self._cost_critic_params,
-            lr=cfg.critic_lr,
-            weight_decay=cfg.critic_weight_decay,
-            fused=True,
-        )
-        self.multiplier = PIDLagrangian(
-            cfg.cost_budget, cfg.lagrangian_kp, cfg.lagrangian_ki, cfg.lagrangian_kd,
-            cfg.lagrangian_init, cfg.lagrangian_window,
-        )  # fmt: skip
+        return Critic(
+            self.obs_dim, self.act_dim, cfg.hidden_sizes, cfg.critic_action_layer,
+            cfg.batch_norm, cfg.final_layer_init, self.init_gen, cfg.critic_layer_norm,
+        ).eval()  # fmt: skip
 
-    def _net_names(self) -> tuple[str, ...]:
-        return (
-            _NETS
-            + (_TWIN_NETS if self.config.twin_critics else ())
-            + (_AVERAGE_NETS if self.config.policy_average_tau > 0 else ())
-            + (_COST_NETS if self.config.cost_budget is not None else ())
-        )
-
-    def _optimizer_names(self) -> tuple[str, ...]:
-        return _OPTIMIZERS + (_COST_OPTIMIZERS if self.config.cost_budget is not None else ())
-
-    @property
-    def policy_actor(self) -> Actor:
-        """The actor of the deterministic policy: the averaged one if policy_average_tau > 0."""
-        return self.actor_avg if self.config.policy_average_tau > 0 else self.actor
-
-    def noise_scale(self) -> float:
-        """Exploration noise multiplier now: 1, or the linear anneal of noise_decay_updates."""
+    def critic_optimizer(self, *critics: Critic) -> torch.optim.Adam:
+        """One Adam over the parameters of ``critics``, with the critic's lr and L2."""
+        params = [p for critic in critics for p in critic.parameters()]
         cfg = self.config
-        if cfg.noise_decay_updates == 0 or cfg.noise_sigma == 0:
-            return 1.0
-        done = min(1.0, self.n_updates / cfg.noise_decay_updates)
-        sigma_now = cfg.noise_sigma + done * (cfg.noise_sigma_final - cfg.noise_sigma)
-        return sigma_now / cfg.noise_sigma
+        return torch.optim.Adam(
+            params, lr=cfg.critic_lr, weight_decay=cfg.critic_weight_decay, fused=True
+        )
 
     @classmethod
     def from_env(cls, env: gym.Env | gym.vector.VectorEnv, config: DDPGConfig, seed: int) -> DDPG:
@@ -222,205 +166,144 @@ class DDPG:
 
     def env_to_unit(self, a_env: np.ndarray) -> np.ndarray:
         """[low, high] -> [-1, 1], the inverse of ``unit_to_env`` (what the critic sees)."""
-        u = (
-            2.0
-            * (np.asarray(a_env, np.float64) - self.action_low)
-            / (self.action_high - self.action_low)
-            - 1.0
-        )
+        span = self.action_high - self.action_low
+        u = 2.0 * (np.asarray(a_env, np.float64) - self.action_low) / span - 1.0
         return np.clip(u, -1.0, 1.0).astype(np.float32)
 
     def random_action(self) -> np.ndarray:
         """Uniform over the action box (warm-up)."""
         return self.unit_to_env(self.rng.uniform(-1.0, 1.0, self.act_dim))
 
+    @property
+    def policy_actor(self) -> Actor:
+        """The actor of the deterministic policy (evaluations, checkpoints): mu."""
+        return self.actor
+
+    def exploration_noise(self, n: int | None) -> np.ndarray:
+        """N_t: one sample of the noise process (n None), or n i.i.d. (Gaussian) samples."""
+        if n is None:
+            return self.noise.sample()
+        if isinstance(self.noise, OUNoise):
+            raise ValueError("OU noise is one process for one trajectory: act one obs")
+        return np.stack([self.noise.sample() for _ in range(n)])
+
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
         """[8] a = mu(s) (+ N if ``explore``), inside the action box.
 
-        Without ``explore`` mu is ``policy_actor`` (the averaged actor if the config asks
-        for one). ``obs`` of shape (obs_dim,) gives (act_dim,); (B, obs_dim) gives
-        (B, act_dim). With ``explore`` each call advances the noise process; a batch needs
-        i.i.d. (Gaussian) noise, since one OU process belongs to one trajectory.
+        ``obs`` of shape (obs_dim,) gives (act_dim,); (B, obs_dim) gives (B, act_dim). With
+        ``explore`` each call advances the noise process. Without, mu is ``policy_actor``.
         """
         obs = np.asarray(obs, dtype=np.float32)
         single = obs.ndim == 1
         actor = self.actor if explore else self.policy_actor
         with torch.no_grad():
             a = actor(torch.as_tensor(obs.reshape(-1, self.obs_dim))).numpy()
-        if explore:
-            if single:
-                noise = self.noise.sample()
-            elif isinstance(self.noise, OUNoise):
-                raise ValueError("OU noise is one process for one trajectory: act one obs")
-            else:
-                noise = np.stack([self.noise.sample() for _ in range(len(a))])
-            if self.config.noise_decay_updates > 0:  # annealed exploration (off: exactly N_t)
-                noise = noise * self.noise_scale()
-            a = np.clip(a + noise, -1.0, 1.0)  # noise may leave [-1, 1]; the env must not
+        if explore:  # noise may leave [-1, 1]; the env must not
+            a = np.clip(a + self.exploration_noise(None if single else len(a)), -1.0, 1.0)
         a_env = self.unit_to_env(a)
         return a_env[0] if single else a_env
 
     # ----------------------------------------------------------------------------- update
     def update(self) -> dict[str, float]:
-        """One DDPG update, lines [11]-[15]. Returns the losses and the mean Q."""
-        # [11] sample a random minibatch of N transitions from R (n-step: see DDPGConfig.n_step)
-        cfg = self.config
-        lagrangian = self.multiplier is not None  # the cost return too (draws no numbers)
-        return self.update_from_batch(
-            self.buffer.sample(cfg.batch_size, self.rng, cfg.n_step, cfg.gamma, lagrangian)
-        )
+        """One update, lines [11]-[15]. Returns the losses and the mean Q."""
+        return self.update_from_batch(self.sample())
+
+    def sample(self, **options) -> Batch:
+        """[11] sample a random minibatch of N transitions from R."""
+        return self.buffer.sample(self.config.batch_size, self.rng, **options)
 
     def update_from_batch(self, b: Batch) -> dict[str, float]:
         """Lines [12]-[15] on a given minibatch (``update`` without the sampling)."""
-        cfg = self.config
-        learners = [self.actor, self.critic] + ([self.critic2] if cfg.twin_critics else [])
-        if self.multiplier is not None:
-            learners.append(self.cost_critic)
-        if cfg.batch_norm:  # batch statistics while learning, running statistics when acting
-            for net in learners:
+        if self.config.batch_norm:  # batch statistics while learning, running ones when acting
+            for net in self.learners:
                 net.train()
-        obs, act = torch.from_numpy(b.obs), torch.from_numpy(b.act)
-        reward, next_obs = torch.from_numpy(b.reward), torch.from_numpy(b.next_obs)
-        terminated = torch.from_numpy(b.terminated)
-
-        # [12] y_i = r_i + gamma (1 - terminated_i) Q'(s_{i+1}, mu'(s_{i+1})), no gradient
+        # as tensors; `discount` is [12]'s gamma (per row: gamma^m of an m-step return)
+        t = Batch(*(x if x is None else torch.from_numpy(x) for x in b))
+        t = t._replace(discount=self.config.gamma if t.discount is None else t.discount)
         with torch.no_grad():
-            next_act = self.actor_targ(next_obs)
-            if cfg.target_noise > 0:  # TD3 target policy smoothing (off in plain DDPG)
-                eps = self.rng.normal(0.0, cfg.target_noise, tuple(next_act.shape))
-                eps = np.clip(eps, -cfg.target_noise_clip, cfg.target_noise_clip)
-                next_act = (next_act + torch.from_numpy(eps.astype(np.float32))).clamp(-1, 1)
-            next_q = self.critic_targ(next_obs, next_act)
-            if cfg.twin_critics:  # TD3 clipped double Q: the smaller of the two estimates
-                next_q = torch.minimum(next_q, self.critic2_targ(next_obs, next_act))
-            # one step: gamma; an n-step return: gamma^m of the m steps it sums
-            gamma = cfg.gamma if b.discount is None else torch.from_numpy(b.discount)
-            y = critic_target(reward, terminated, next_q, gamma)
-
-        # [13] critic: minimise L = 1/N sum_i (y_i - Q(s_i, a_i))^2 (TD3: for both critics)
-        q = self.critic(obs, act)
-        assert q.shape == y.shape == (cfg.batch_size,), (q.shape, y.shape)  # [B] vs [B, 1] bug
-        critic_loss = ((q - y) ** 2).mean()
-        if cfg.twin_critics:
-            critic_loss = critic_loss + ((self.critic2(obs, act) - y) ** 2).mean()
-        self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.backward()
-        self.critic_opt.step()
-        if self.multiplier is not None:  # DDPG-Lagrangian: [12]-[13] for the cost critic
-            cost_critic_loss = self.update_cost_critic(b, next_act, gamma)
+            next_act = self.target_action(t.next_obs)  # [12] mu'(s_{i+1})
+        losses = self.update_critic(t, next_act)  # [12]-[13]
         self.n_updates += 1
-
-        # TD3's delayed policy updates: [14] and [15] only every policy_delay-th update
-        # (policy_delay = 1 in plain DDPG: every update). During the critic warm-up the
-        # actor and its target wait, the critic's targets keep tracking the critic.
-        warm = self.n_updates <= cfg.critic_warmup_updates
-        actor_turn = not warm and self.n_updates % cfg.policy_delay == 0
+        actor_turn = self.actor_turn()
         if actor_turn:
-            # [14] actor: ascend Q(s, mu(s)). Minimising -mean Q(s_i, mu(s_i)) lets autograd
-            # form exactly grad_a Q * grad_theta mu. The critic is frozen meanwhile: it only
-            # passes the gradient through (and we save computing its weight gradients).
-            # TD3 also uses only the first critic here.
-            for p in self._critic_params:
-                p.requires_grad_(False)
-            mu = self.actor(obs)
-            if self.multiplier is None:
-                actor_loss = -self.critic(obs, mu).mean()
-            else:  # DDPG-Lagrangian: -(Q - lambda Q_c) / (1 + lambda)
-                actor_loss = self.compute_loss_lagrangian_actor(obs, mu)
-            if cfg.actor_action_l2 > 0:  # stay near a = 0 (for REVO+A: near VOD) unless Q pays
-                actor_loss = actor_loss + cfg.actor_action_l2 * (mu**2).mean()
-            self.actor_opt.zero_grad(set_to_none=True)
-            actor_loss.backward()
-            self.actor_opt.step()
-            for p in self._critic_params:
-                p.requires_grad_(True)
-            self.last_actor_loss = actor_loss.item()
-
-        # [15] slowly track the learned networks: theta' <- tau theta + (1 - tau) theta'
-        track = self._tracking  # soft_update(target, online, tau) on pairs collected once
-        if actor_turn or warm:
-            polyak_update(*track["critic_targ"], cfg.tau)
-            if cfg.twin_critics:
-                polyak_update(*track["critic2_targ"], cfg.tau)
-            if self.multiplier is not None:  # DDPG-Lagrangian: Q_c' tracks Q_c like Q' does
-                polyak_update(*track["cost_critic_targ"], cfg.tau)
-        if actor_turn:
-            polyak_update(*track["actor_targ"], cfg.tau)
-            if cfg.policy_average_tau > 0:  # the evaluated policy: a slow average of mu
-                polyak_update(*track["actor_avg"], cfg.policy_average_tau)
-
-        if cfg.batch_norm:
-            for net in learners:
+            self.last_actor_loss = self.update_actor(t.obs)  # [14]
+        self.update_targets(actor_turn)  # [15]
+        if self.config.batch_norm:
+            for net in self.learners:
                 net.eval()
-        losses = {
-            "critic_loss": critic_loss.item(),
-            "actor_loss": self.last_actor_loss,
-            "q_mean": q.mean().item(),
-        }
-        if self.multiplier is not None:
-            losses.update(cost_critic_loss=cost_critic_loss, multiplier=self.multiplier.value)
-        return losses
+        return {**losses, "actor_loss": self.last_actor_loss}
 
-    # ------------------------------------------------------------ DDPG-Lagrangian's steps
-    def update_cost_critic(self, b: Batch, next_act: torch.Tensor, gamma) -> float:
-        """[12]-[13] for the cost critic, with [12]'s a' = mu'(s') and gamma (gamma^m):
+    def target_action(self, next_obs: torch.Tensor) -> torch.Tensor:
+        """[12]'s a' = mu'(s') of the target actor."""
+        return self.actor_targ(next_obs)
 
-            y_c = C + gamma^m (1 - terminated) Q_c'(s', a'),   L_c = 1/N sum_i (y_c - Q_c(s, a))^2
+    def target_q(self, next_obs: torch.Tensor, next_act: torch.Tensor) -> torch.Tensor:
+        """[12]'s Q'(s', a') of the target critic."""
+        return self.critic_targ(next_obs, next_act)
 
-        C is the (m-step) cost return, c_t = 1 on the failing step (``Batch.cost``). One
-        cost critic even with twin reward critics: a minimum of two cost estimates would be
-        optimistic about the failures."""
-        if b.cost is None:
-            raise ValueError("DDPG-Lagrangian needs a batch with costs (sample with_cost=True)")
-        obs, act = torch.from_numpy(b.obs), torch.from_numpy(b.act)
-        next_obs, terminated = torch.from_numpy(b.next_obs), torch.from_numpy(b.terminated)
+    def compute_loss_q(self, t: Batch, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """[13] L = 1/N sum_i (y_i - Q(s_i, a_i))^2, and Q(s_i, a_i)."""
+        q = self.critic(t.obs, t.act)
+        assert q.shape == y.shape == (self.config.batch_size,), (q.shape, y.shape)  # [B] vs [B, 1]
+        return ((q - y) ** 2).mean(), q
+
+    def update_critic(self, t: Batch, next_act: torch.Tensor) -> dict[str, float]:
+        """[12] y_i = r_i + gamma (1 - terminated_i) Q'(s_{i+1}, mu'(s_{i+1})), no gradient;
+        [13] one Adam step of the critic on L."""
         with torch.no_grad():
-            next_qc = self.cost_critic_targ(next_obs, next_act)
-            y_c = critic_target(torch.from_numpy(b.cost), terminated, next_qc, gamma)
-        cost_critic_loss = ((self.cost_critic(obs, act) - y_c) ** 2).mean()
-        self.cost_critic_opt.zero_grad(set_to_none=True)
-        cost_critic_loss.backward()
-        self.cost_critic_opt.step()
-        return cost_critic_loss.item()
+            y = critic_target(t.reward, t.terminated, self.target_q(t.next_obs, next_act),
+                              t.discount)  # fmt: skip
+        loss, q = self.compute_loss_q(t, y)
+        adam_step(self.critic_opt, loss)
+        return {"critic_loss": loss.item(), "q_mean": q.mean().item()}
 
-    def compute_loss_lagrangian_actor(self, obs: torch.Tensor, mu: torch.Tensor) -> torch.Tensor:
-        """[14]'s loss of the Lagrangian: -mean (Q(s, mu(s)) - lambda Q_c(s, mu(s))) / (1 + lambda).
+    def actor_turn(self) -> bool:
+        """Whether this update moves the actor ([14]) and the targets ([15]): every one."""
+        return True
 
-        Dividing by 1 + lambda (as OmniSafe's DDPGLag does) keeps the gradient's size that of
-        a mix of grad Q and grad Q_c, whatever lambda is: Adam's second-moment estimate
-        adapts over ~1000 updates, so a fast rise of lambda would otherwise give steps
-        several times the learning rate. Only the weighting of the two critics changes;
-        lambda -> infinity means "only reduce failures". The cost critic, like the reward
-        critic, only passes the gradient through."""
-        lam = self.multiplier.value
-        for p in self._cost_critic_params:
-            p.requires_grad_(False)
-        objective = (self.critic(obs, mu) - lam * self.cost_critic(obs, mu)) / (1.0 + lam)
-        for p in self._cost_critic_params:
-            p.requires_grad_(True)
-        return -objective.mean()
+    def compute_loss_pi(self, obs: torch.Tensor, mu: torch.Tensor) -> torch.Tensor:
+        """[14]'s loss -1/N sum_i Q(s_i, mu(s_i)): minimising it lets autograd form exactly
+        the sampled policy gradient grad_a Q * grad_theta mu."""
+        return -self.critic(obs, mu).mean()
+
+    def update_actor(self, obs: torch.Tensor) -> float:
+        """[14] one Adam step of the actor on ``compute_loss_pi``. The critic is frozen
+        meanwhile: it only passes the gradient through."""
+        self.critic.requires_grad_(False)
+        loss = self.compute_loss_pi(obs, self.actor(obs))
+        adam_step(self.actor_opt, loss)
+        self.critic.requires_grad_(True)
+        return loss.item()
+
+    def update_targets(self, actor_turn: bool) -> None:
+        """[15] theta' <- tau theta + (1 - tau) theta' for the critics' and the actor's
+        targets, on the actor's turns."""
+        if actor_turn:
+            self.update_critic_targets()
+            self.track("actor_targ", self.config.tau)
+
+    def update_critic_targets(self) -> None:
+        for name in self.critic_targets:
+            self.track(name, self.config.tau)
+
+    def track(self, name: str, tau: float) -> None:
+        """Soft update of network ``name`` towards its online network (``parts.soft_update``)."""
+        polyak_update(*self.tracking[name], tau)
 
     def update_multiplier(self, episode_cost: float) -> None:
-        """After a training episode with cost ``episode_cost`` (for revo_lite: 1 if it
-        failed, else 0): one step of lambda's controller (``parts.PIDLagrangian``). Nothing
-        without ``config.cost_budget``."""
-        if self.multiplier is not None:
-            self.multiplier.update(episode_cost, self.n_updates)
+        """After a training episode with cost ``episode_cost``: nothing (DDPG-Lagrangian
+        moves its multiplier here)."""
 
     # ------------------------------------------------------------------------ checkpoints
-    def save(self, path: str | os.PathLike) -> None:
-        """Write the complete agent + training state to ``path`` atomically (see module doc)."""
-        ckpt = {
-            "format": CHECKPOINT_FORMAT,
+    def state_dict(self) -> dict:
+        """Everything: config, networks, optimisers, RNG, noise, buffer, the loop's state."""
+        return {
             "config": self.config.to_dict(),
             "obs_dim": self.obs_dim,
             "action_low": torch.from_numpy(self.action_low.copy()),
             "action_high": torch.from_numpy(self.action_high.copy()),
             "seed": self.seed,
-            **{
-                name: getattr(self, name).state_dict()
-                for name in self._net_names() + self._optimizer_names()
-            },
+            **{name: getattr(self, name).state_dict() for name in self.saved},
             "last_actor_loss": self.last_actor_loss,
             "n_updates": self.n_updates,
             "rng": self.rng.bit_generator.state,
@@ -428,10 +311,20 @@ class DDPG:
             "buffer": self.buffer.state_dict(),
             "train_state": self.train_state.state_dict(self.act_dim, self.action_low.dtype),
         }
-        if self.multiplier is not None:  # DDPG-Lagrangian (the cost nets are in _net_names)
-            ckpt["lagrangian"] = self.multiplier.state_dict()
-        # Atomic write: a crash mid-save leaves the previous checkpoint intact, never half a file.
-        atomic_write(path, lambda f: torch.save(ckpt, f))
+
+    def load_state_dict(self, state: dict) -> None:
+        """The inverse of ``state_dict``, on an agent built with the same config."""
+        for name in self.saved:
+            getattr(self, name).load_state_dict(state[name])
+        self.last_actor_loss, self.n_updates = state["last_actor_loss"], state["n_updates"]
+        self.rng.bit_generator.state = state["rng"]  # noise objects share this generator
+        self.noise.load_state_dict(state["noise"])
+        self.buffer.load_state_dict(state["buffer"])
+        self.train_state = TrainState.from_state_dict(state["train_state"])
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the complete agent + training state to ``path`` atomically."""
+        checkpoint.save(self.state_dict(), path)
 
     @classmethod
     def load(
@@ -440,38 +333,22 @@ class DDPG:
         expect_config: DDPGConfig | None = None,
         expect_obs_dim: int | None = None,
     ) -> DDPG:
-        """The agent saved by ``save``, bitwise identical, ready to act, update or train on.
+        """The agent saved by ``save``, bitwise identical, ready to act, update or train on
+        (``checkpoint.load``: what it checks)."""
+        return checkpoint.load(cls, path, expect_config, expect_obs_dim)
 
-        A damaged or foreign file raises ``RunFileError`` (a ValueError) naming it. With
-        `expect_config` / `expect_obs_dim` (a run's config.json), a checkpoint made with
-        other settings is refused too - before anything is allocated for it."""
-        # weights_only=True: the checkpoint holds only tensors and plain Python values.
-        return load_torch(
-            path, use=lambda ckpt: cls._from_checkpoint(ckpt, expect_config, expect_obs_dim)
-        )
 
-    @classmethod
-    def _from_checkpoint(
-        cls, ckpt: dict, expect_config: DDPGConfig | None = None, expect_obs_dim=None
-    ) -> DDPG:
-        if ckpt.get("format") != CHECKPOINT_FORMAT:
-            raise ValueError(f"not a {CHECKPOINT_FORMAT} checkpoint")
-        config = DDPGConfig(**ckpt["config"])  # validated: widths and buffer are capped
-        if expect_config is not None and config != expect_config:
-            raise ValueError("its DDPGConfig is not the run's (config.json)")
-        obs_dim = ckpt["obs_dim"]
-        if expect_obs_dim is not None and obs_dim != expect_obs_dim:
-            raise ValueError(f"its obs_dim {obs_dim} is not the environment's {expect_obs_dim}")
-        low, high = ckpt["action_low"].numpy(), ckpt["action_high"].numpy()
-        agent = cls(obs_dim, low, high, config, ckpt["seed"])
-        for name in agent._net_names() + agent._optimizer_names():
-            getattr(agent, name).load_state_dict(ckpt[name])
-        if agent.multiplier is not None:
-            agent.multiplier.load_state_dict(ckpt["lagrangian"])
-        agent.last_actor_loss = ckpt.get("last_actor_loss", float("nan"))
-        agent.n_updates = ckpt["n_updates"]
-        agent.rng.bit_generator.state = ckpt["rng"]  # noise objects share this generator
-        agent.noise.load_state_dict(ckpt["noise"])
-        agent.buffer.load_state_dict(ckpt["buffer"])
-        agent.train_state = TrainState.from_state_dict(ckpt["train_state"])
-        return agent
+@functools.cache
+def _layered(families: tuple[type[DDPG], ...]) -> type[DDPG]:
+    if len(families) == 1:
+        return families[0]
+    name = "+".join(f.__name__ for f in reversed(families))
+    return type(name, families, {"__module__": __name__, "__doc__": f"{name} over DDPG."})
+
+
+def agent_class(config: DDPGConfig) -> type[DDPG]:
+    """The class of an agent with ``config``: DDPG, with every family of remedies whose
+    ``used_by(config)`` holds layered over it (one class of them: Python's method order,
+    outermost first, is ``DDPG.remedy_families``'s)."""
+    used = tuple(f for f in DDPG.remedy_families if f.used_by(config))
+    return _layered(used) if used else DDPG

@@ -26,6 +26,10 @@ from dataclasses import dataclass
 from revo_lite.core.checks import NON_NEGATIVE, POSITIVE, UNIT_INTERVAL, Range, check_fields
 
 NOISE_TYPES = ("ou", "gaussian")
+# Fields a saved config may hold that DDPGConfig no longer has, and the values they took.
+# eval_every, how often train() calls its callback, is train()'s argument (the experiment's
+# ExperimentConfig.eval_every decides it for its runs).
+RETIRED_FIELDS = {"eval_every": Range(1, math.inf, integer=True)}
 # Sizes no experiment here comes near (the paper: 400-300 nets, a 1e6 buffer), so that a
 # typo or a crafted checkpoint is refused before it allocates terabytes.
 MAX_WIDTH, MAX_BUFFER = 65_536, 100_000_000
@@ -125,7 +129,6 @@ class DDPGConfig:
     # --- schedule -------------------------------------------------------------------------
     warmup_steps: int = 0  # first env steps with random (or prior) actions and no updates
     updates_per_step: int = 2  # network updates after each env step once warm-up is over
-    eval_every: int = 5000  # updates between two calls of train()'s callback
     torch_threads: int | None = (
         1  # torch.set_num_threads() in train(); None: leave (docs/benchmarks.md)
     )
@@ -187,7 +190,6 @@ class DDPGConfig:
                 ),
                 "n_step": Range(1, math.inf, integer=True),
                 "updates_per_step": Range(1, math.inf, integer=True),
-                "eval_every": Range(1, math.inf, integer=True),
                 "lagrangian_window": Range(1, math.inf, integer=True),
             },
         )
@@ -253,7 +255,6 @@ class DDPGConfig:
             noise_sigma=0.1,
             warmup_steps=1000,
             updates_per_step=1,
-            eval_every=1000,
         )
 
     def with_td3(self, target_noise: float = 0.2, policy_delay: int = 2) -> DDPGConfig:
@@ -297,9 +298,21 @@ class DDPGConfig:
             noise_sigma=0.1,
             warmup_steps=10_000,
             updates_per_step=1,
-            eval_every=2000,
         )
 
     def to_dict(self) -> dict:
-        """Plain dict of the fields (what a checkpoint stores)."""
+        """Plain dict of the fields (what a checkpoint and a run's config.json store)."""
         return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> DDPGConfig:
+        """Inverse of ``to_dict`` (``hidden_sizes`` back to a tuple). A field of
+        ``RETIRED_FIELDS`` that a saved config still holds must have a value it could have
+        had; it is then left out."""
+        d = dict(d)
+        for name, allowed in RETIRED_FIELDS.items():
+            if name in d:
+                allowed.check(f"DDPGConfig.{name} (retired)", d.pop(name))
+        if isinstance(d.get("hidden_sizes"), list):
+            d["hidden_sizes"] = tuple(d["hidden_sizes"])
+        return cls(**d)

@@ -1,7 +1,7 @@
-"""The building blocks of DDPG: networks, replay buffer, exploration noise, two pure helpers.
+"""The building blocks of DDPG: networks, replay buffer, exploration noise, pure helpers.
 
 Everything here is small and independent, so it can be read, tested and changed on its own.
-``revo_lite.ddpg`` puts the pieces together (agent, update step, training loop).
+``agent.py`` puts the pieces together (the agent and its update), ``training.py`` runs them.
 
 Shapes: B = batch size, obs_dim / act_dim = observation / action dimension. Actions here are
 always *unit* actions in [-1, 1]^act_dim (see ``revo_lite.ddpg.config``).
@@ -10,8 +10,6 @@ always *unit* actions in [-1, 1]^act_dim (see ``revo_lite.ddpg.config``).
 from __future__ import annotations
 
 import math
-from collections import deque
-from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -76,9 +74,9 @@ def soft_update(target_net: nn.Module, net: nn.Module, tau: float) -> None:
     """Polyak averaging, in place:  theta' <- tau * theta + (1 - tau) * theta'.
 
     Floating-point buffers (batch-norm running mean / var) are averaged the same way, so a
-    target network with batch norm follows its online network too. (DDPG.update keeps the
-    `tracked_tensors` of its networks and calls `polyak_update` directly: walking a
-    module's parameters three times per update cost as much as a 64/64 net's forward pass.)
+    target network with batch norm follows its online network too. (The agent collects the
+    `tracked_tensors` of its networks once and calls `polyak_update` on them: no walk over
+    the modules at every update.)
     """
     polyak_update(*tracked_tensors(target_net, net), tau)
 
@@ -325,8 +323,7 @@ class ReplayBuffer:
         if n > self.capacity:
             raise ValueError(f"checkpoint holds {n} transitions, capacity is {self.capacity}")
         for k in self._STORED:
-            if k in state:  # checkpoints from before n-step returns have no episode_end
-                getattr(self, k)[:n] = state[k].numpy()
+            getattr(self, k)[:n] = state[k].numpy()
         self.ptr, self.size = state["ptr"], n
 
 
@@ -397,114 +394,3 @@ class GaussianNoise:
 
     def load_state_dict(self, state: dict) -> None:
         pass
-
-
-class PIDLagrangian:
-    """The Lagrange multiplier lambda >= 0 of the constraint J_c <= d (DDPG-Lagrangian).
-
-    ``update(episode_cost)`` after every training episode: J_c is the mean cost of the last
-    ``window`` episodes (for revo_lite: their failure rate), and with e = J_c - d
-
-        I <- max(0, I + ki e),   D = max(0, J_c - J_c,prev),   lambda = max(0, kp e + I + kd D)
-
-    (Stooke, Achiam & Abbeel 2020, arXiv:2007.03964, Algorithm 2). With kp = kd = 0 it is
-    the plain projected gradient ascent on the Lagrangian, lambda <- max(0, lambda + ki e),
-    an integral controller: it keeps rising as long as the cost is above budget and
-    overshoots. The proportional term reacts to the error now, the derivative term to a
-    rising cost; I is clipped at 0 so that it cannot wind up below zero. ``history`` keeps
-    (n_updates, J_c, lambda) after every update, for the curve.
-    """
-
-    def __init__(
-        self, budget: float, kp: float, ki: float, kd: float, init: float, window: int
-    ) -> None:
-        self.budget, self.kp, self.ki, self.kd = budget, kp, ki, kd
-        self.costs: deque = deque(maxlen=window)  # costs of the last `window` episodes
-        self.integral = init  # I
-        self.prev_cost: float | None = None  # J_c at the previous update (for D)
-        self.value = init  # lambda
-        self.history: list[tuple[int, float, float]] = []
-
-    def update(self, episode_cost: float, n_updates: int = 0) -> float:
-        """One controller step after an episode with total cost ``episode_cost``; lambda."""
-        self.costs.append(float(episode_cost))
-        j_c = float(np.mean(self.costs))
-        error = j_c - self.budget
-        self.integral = max(0.0, self.integral + self.ki * error)
-        rise = 0.0 if self.prev_cost is None else max(0.0, j_c - self.prev_cost)
-        self.prev_cost = j_c
-        self.value = max(0.0, self.kp * error + self.integral + self.kd * rise)
-        self.history.append((int(n_updates), j_c, self.value))
-        return self.value
-
-    def state_dict(self) -> dict:
-        return {
-            "costs": list(self.costs),
-            "integral": self.integral,
-            "prev_cost": self.prev_cost,
-            "value": self.value,
-            "history": torch.tensor(self.history, dtype=torch.float64).reshape(-1, 3),
-        }
-
-    def load_state_dict(self, state: dict) -> None:
-        self.costs.clear()
-        self.costs.extend(state["costs"])
-        self.integral, self.prev_cost = state["integral"], state["prev_cost"]
-        self.value = state["value"]
-        self.history = [(int(u), j, v) for u, j, v in state["history"].tolist()]
-
-
-@dataclass
-class TrainState:
-    """Where the training loop is: all it needs to continue exactly (saved in checkpoints)."""
-
-    env_steps: int = 0  # env steps taken so far, warm-up included
-    pending_updates: int = 0  # updates still owed to the last env step (> 0 only mid-step)
-    obs: np.ndarray | None = None  # current observation s_t; None before the first episode
-    episode_seed: int = 0  # seed of env.reset() for the current episode
-    episode_actions: list = field(default_factory=list)  # env actions of the current episode
-    episode_return: float = 0.0  # sum of rewards of the current episode so far
-    episode_returns: list = field(default_factory=list)  # returns of finished episodes
-    episode_lengths: list = field(default_factory=list)  # lengths of finished episodes
-    critic_losses: list = field(default_factory=list)  # critic loss of every update
-    actor_losses: list = field(default_factory=list)  # actor loss of every update
-
-    def history(self) -> dict[str, list]:
-        """The training curve: copies of the recorded lists."""
-        return {
-            "episode_returns": list(self.episode_returns),
-            "episode_lengths": list(self.episode_lengths),
-            "critic_loss": list(self.critic_losses),
-            "actor_loss": list(self.actor_losses),
-        }
-
-    def state_dict(self, act_dim: int, action_dtype: np.dtype) -> dict:
-        """Tensors and plain values only, so that ``torch.load(weights_only=True)`` can read it."""
-        actions = np.asarray(self.episode_actions, dtype=action_dtype).reshape(-1, act_dim)
-        return {
-            "env_steps": self.env_steps,
-            "pending_updates": self.pending_updates,
-            "obs": None if self.obs is None else torch.from_numpy(np.array(self.obs)),
-            "episode_seed": self.episode_seed,
-            "episode_actions": torch.from_numpy(actions),
-            "episode_return": self.episode_return,
-            "episode_returns": list(self.episode_returns),
-            "episode_lengths": list(self.episode_lengths),
-            "critic_losses": torch.tensor(self.critic_losses, dtype=torch.float64),
-            "actor_losses": torch.tensor(self.actor_losses, dtype=torch.float64),
-        }
-
-    @classmethod
-    def from_state_dict(cls, s: dict) -> TrainState:
-        return cls(
-            env_steps=s["env_steps"],
-            pending_updates=s["pending_updates"],
-            obs=None if s["obs"] is None else s["obs"].numpy(),
-            episode_seed=s["episode_seed"],
-            episode_actions=list(s["episode_actions"].numpy()),
-            episode_return=s["episode_return"],
-            episode_returns=list(s["episode_returns"]),
-            episode_lengths=list(s["episode_lengths"]),
-            critic_losses=s["critic_losses"].tolist(),
-            actor_losses=s["actor_losses"].tolist(),
-        )

@@ -6,11 +6,11 @@ by ``config.updates_per_step`` updates. The loop body is Algorithm 1's lines [7]
 order; what is only there to stop and resume exactly (``TrainState``, saved with the agent)
 is marked *bookkeeping* and kept out of the algorithm's lines. ``select_action``,
 ``schedule_updates`` and ``owed_updates`` are shared with the N-vehicle loop
-(``revo_lite.experiments.batch_train``). ``evaluate`` runs the deterministic policy.
+(``revo_lite.experiments.batch_train``). ``evaluate_returns`` runs the deterministic policy.
 
 Two process-wide settings while ``train`` runs: denormal floats are flushed to zero
 (``flush_denormals``), and torch uses ``config.torch_threads`` threads (default 1). Both are
-about speed only; the measurements behind them are in docs/benchmarks.md ("DDPG update").
+about speed only (docs/benchmarks.md, "DDPG update").
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import torch
 
 from revo_lite.core.progress import progress_bar
 from revo_lite.ddpg.agent import DDPG
-from revo_lite.ddpg.parts import TrainState
+from revo_lite.ddpg.train_state import TrainState
 
 Callback = Callable[[DDPG, int], None]  # callback(agent, n_updates), every eval_every updates
 
@@ -34,7 +34,7 @@ def flush_denormals():
     """Flush denormal floats (|x| < 1.2e-38) to zero inside the block, then restore IEEE.
 
     Critic weights fed only by dead ReLU units and Adam's first moments decay into that
-    range, where x86 arithmetic is about 100x slower (docs/benchmarks.md). The setting is
+    range, where x86 arithmetic is much slower (docs/benchmarks.md). The setting is
     process-wide, hence switched off again on the way out (other code, e.g. hypothesis,
     needs IEEE subnormals); it changes only values below 1.2e-38.
     """
@@ -91,11 +91,21 @@ def schedule_updates(agent: DDPG, transitions: int = 1) -> None:
         st.pending_updates = cfg.updates_per_step * transitions
 
 
+def check_eval_every(eval_every: int) -> None:
+    if isinstance(eval_every, bool) or not isinstance(eval_every, int) or eval_every < 1:
+        raise ValueError(f"eval_every must be a whole number >= 1, got {eval_every!r}")
+
+
 def owed_updates(
-    agent: DDPG, total_updates: int, callback: Callback | None = None, bar=None
+    agent: DDPG,
+    total_updates: int,
+    callback: Callback | None = None,
+    eval_every: int = 1,
+    bar=None,
 ) -> None:
     """[11]-[15] as often as the last env step still owes, never beyond ``total_updates``;
     ``callback(agent, n_updates)`` after every ``eval_every``-th update."""
+    check_eval_every(eval_every)
     st = agent.train_state
     while st.pending_updates > 0 and agent.n_updates < total_updates:
         losses = agent.update()  # [11]-[15]
@@ -104,7 +114,7 @@ def owed_updates(
         st.actor_losses.append(losses["actor_loss"])
         if bar is not None:
             bar.update(1)
-        if callback is not None and agent.n_updates % agent.config.eval_every == 0:
+        if callback is not None and agent.n_updates % eval_every == 0:
             callback(agent, agent.n_updates)
 
 
@@ -114,6 +124,7 @@ def train(
     total_updates: int,
     *,
     callback: Callback | None = None,
+    eval_every: int = 1,
     warmup_policy: Callable[[np.ndarray], np.ndarray] | None = None,
     progress: bool = False,
 ) -> dict[str, list]:
@@ -121,8 +132,8 @@ def train(
 
     ``total_updates`` is a *total*, not an increment: after ``DDPG.load`` the same call
     continues an interrupted run where it stopped. Env steps = warmup_steps + updates /
-    updates_per_step. ``callback(agent, n_updates)`` runs every ``config.eval_every``
-    updates (to evaluate or ``agent.save``); it must not step ``env`` - use another env to
+    updates_per_step. ``callback(agent, n_updates)`` runs after every ``eval_every``-th
+    update (to evaluate or ``agent.save``); it must not step ``env`` - use another env to
     evaluate. ``warmup_policy(obs) -> action`` replaces the uniform random warm-up actions
     (e.g. a prior controller); for exact resumes it must be deterministic.
 
@@ -130,6 +141,7 @@ def train(
     included) and the critic / actor loss of every update.
     """
     cfg, st = agent.config, agent.train_state
+    check_eval_every(eval_every)
     if cfg.torch_threads is not None:
         torch.set_num_threads(cfg.torch_threads)  # default 1: see docs/benchmarks.md
     with flush_denormals():
@@ -163,12 +175,12 @@ def train(
                     obs = _start_episode(env, agent)
                 st.obs = obs  # s_t, kept for checkpoints
                 schedule_updates(agent)
-            owed_updates(agent, total_updates, callback, bar)  # [11]-[15], updates_per_step times
+            owed_updates(agent, total_updates, callback, eval_every, bar)  # [11]-[15]
         bar.close()
     return st.history()
 
 
-def evaluate(env: gym.Env, agent: DDPG, n_episodes: int = 10, seed: int = 0) -> list[float]:
+def evaluate_returns(env: gym.Env, agent: DDPG, n_episodes: int = 10, seed: int = 0) -> list[float]:
     """Returns of ``n_episodes`` with the deterministic policy a = mu(s), env seeds seed + i.
 
     Does not touch the agent's RNG, noise or training state (so it can run in a callback).

@@ -120,6 +120,7 @@ def train_batched(
     total_updates: int,
     *,
     callback: Callable[[DDPG, int], None] | None = None,
+    eval_every: int = 1,
     warmup_policy: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> dict[str, list]:
     """Train ``agent`` on ``n_envs`` episodes of ``method`` at a time until
@@ -127,7 +128,7 @@ def train_batched(
 
     ``warmup_steps`` counts transitions (n_envs per step of the batch); each step of the
     batch is followed by ``updates_per_step`` updates per transition it stored.
-    ``callback`` as in ``train``. Returns ``TrainState.history()`` (one return and length
+    ``callback`` and ``eval_every`` as in ``train``. Returns ``TrainState.history()`` (one return and length
     per vehicle).
     """
     check_method(method)
@@ -166,5 +167,5 @@ def train_batched(
                     obs = episodes.start()
                 st.obs = obs
                 schedule_updates(agent, int(stored.sum()))
-            owed_updates(agent, total_updates, callback)  # [11]-[15], per stored transition
+            owed_updates(agent, total_updates, callback, eval_every)  # [11]-[15], per transition
     return st.history()

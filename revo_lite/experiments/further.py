@@ -106,7 +106,7 @@ def single_path_experiment(cfg: ExperimentConfig, method: str, seed: int = 0) ->
     path = evaluation_paths(1, cfg.single_path_seed, cfg.env)[0]
     env = FixedPath(make_env(method, cfg.env), path)
     wanted = max(cfg.single_path_episodes)
-    agent = DDPG.from_env(env, replace(cfg.ddpg, eval_every=cfg.ddpg.updates_per_step), seed=seed)
+    agent = DDPG.from_env(env, cfg.ddpg, seed=seed)
 
     def stop_when_done(agent: DDPG, n_updates: int) -> None:
         if len(env.episodes) > wanted:  # episode `wanted` is complete once the next began
@@ -115,7 +115,10 @@ def single_path_experiment(cfg: ExperimentConfig, method: str, seed: int = 0) ->
     # An upper bound: every episode lasts at most episode_steps steps.
     budget = (wanted + 1) * cfg.env.episode_steps * cfg.ddpg.updates_per_step
     try:
-        train(env, agent, budget, callback=stop_when_done, warmup_policy=warmup_policy(method))
+        train(
+            env, agent, budget, callback=stop_when_done, eval_every=cfg.ddpg.updates_per_step,
+            warmup_policy=warmup_policy(method),
+        )  # fmt: skip
     except _EnoughEpisodes:
         pass
     return {

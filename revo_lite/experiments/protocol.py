@@ -362,7 +362,7 @@ class ExperimentConfig:
         tuples = ("methods", "seeds", "vod_factors", "single_path_episodes")
         d = {k: tuple(v) if k in tuples else v for k, v in d.items()}
         return cls(
-            ddpg=DDPGConfig(**ddpg),
+            ddpg=DDPGConfig.from_dict(ddpg),  # (accepts the retired ddpg.eval_every)
             env=env,
             baseline_vod=None if baseline is None else VODConfig(**baseline),
             **d,
@@ -458,10 +458,9 @@ def train_run(
     metrics_file = run_dir / "metrics.csv"
     if (run_dir / "done").exists():
         return read_metrics(metrics_file)
-    ddpg_cfg = replace(cfg.ddpg, eval_every=cfg.eval_every)
     env = make_env(method, cfg.env)
     obs_dim = env.observation_space.shape[0]
-    agent = load_checkpoint(run_dir, ddpg_cfg, obs_dim) or DDPG.from_env(env, ddpg_cfg, seed=seed)
+    agent = load_checkpoint(run_dir, cfg.ddpg, obs_dim) or DDPG.from_env(env, cfg.ddpg, seed=seed)
     # Rows newer than the checkpoint belong to work that is lost: drop, then redo them.
     rows = [r for r in read_metrics(metrics_file) if r["updates"] <= agent.n_updates]
     if agent.n_updates > 0 and not rows:
@@ -499,11 +498,14 @@ def train_run(
     if not rows:  # the untrained policy, at 0 updates
         checkpoint(agent, 0)
     if cfg.n_envs == 1:
-        train(env, agent, cfg.updates, callback=checkpoint, warmup_policy=warmup_policy(method))
+        train(
+            env, agent, cfg.updates, callback=checkpoint, eval_every=cfg.eval_every,
+            warmup_policy=warmup_policy(method),
+        )  # fmt: skip
     else:  # N vehicles at once through the batch-first simulator
         train_batched(
             agent, method, cfg.env, cfg.n_envs, cfg.updates, callback=checkpoint,
-            warmup_policy=warmup_policy(method),
+            eval_every=cfg.eval_every, warmup_policy=warmup_policy(method),
         )  # fmt: skip
     bar.close()
     atomic_write_text(run_dir / "done", f"{agent.n_updates}\n")

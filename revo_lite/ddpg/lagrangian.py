@@ -1,0 +1,166 @@
+"""DDPG-Lagrangian: failures as the constraint of a constrained MDP (Altman 1999).
+
+Maximise J_r subject to J_c <= d (``DDPGConfig.cost_budget``), where J_c = E[sum_t c_t] is
+the expected cost per episode and c_t = 1 on the step that fails, else 0. For revo_lite's
+envs c_t is exactly the ``terminated`` flag (an episode ends by itself only on a failure),
+so the replay buffer stores nothing new. Lagrangian relaxation,
+max_mu min_{lambda >= 0} J_r - lambda (J_c - d) (Ray, Achiam & Amodei 2019; OmniSafe's
+DDPGLag, Ji et al. 2024, is the off-policy pattern), as short differences from
+``agent.DDPG``:
+
+* [1]-[2]: a cost critic Q_c(s, a) (the critic's architecture), its target Q_c' and Adam;
+* [11]-[13]: the batch also carries the (n-step) cost return C, and Q_c learns
+  y_c = C + gamma (1 - terminated) Q_c'(s', a') like the critic, with [12]'s a';
+* [14]: the actor minimises -(Q(s, mu(s)) - lambda Q_c(s, mu(s))) / (1 + lambda);
+* [15]: Q_c' tracks Q_c like Q' tracks Q;
+* after every training episode lambda >= 0 follows the recent failure rate against d
+  (``PIDLagrangian``; Stooke, Achiam & Abbeel 2020, arXiv:2007.03964).
+
+The training episodes explore, so the budget is on the *exploring* policy's failures; the
+deterministic policy that is evaluated fails less.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+import torch
+
+from revo_lite.ddpg.agent import DDPG, adam_step, target_copy
+from revo_lite.ddpg.config import DDPGConfig
+from revo_lite.ddpg.parts import Batch, critic_target, tracked_tensors
+
+
+class PIDLagrangian:
+    """The Lagrange multiplier lambda >= 0 of the constraint J_c <= d (DDPG-Lagrangian).
+
+    ``update(episode_cost)`` after every training episode: J_c is the mean cost of the last
+    ``window`` episodes (for revo_lite: their failure rate), and with e = J_c - d
+
+        I <- max(0, I + ki e),   D = max(0, J_c - J_c,prev),   lambda = max(0, kp e + I + kd D)
+
+    (Stooke, Achiam & Abbeel 2020, arXiv:2007.03964, Algorithm 2). With kp = kd = 0 it is
+    the plain projected gradient ascent on the Lagrangian, lambda <- max(0, lambda + ki e),
+    an integral controller: it keeps rising as long as the cost is above budget and
+    overshoots. The proportional term reacts to the error now, the derivative term to a
+    rising cost; I is clipped at 0 so that it cannot wind up below zero. ``history`` keeps
+    (n_updates, J_c, lambda) after every update, for the curve.
+    """
+
+    def __init__(
+        self, budget: float, kp: float, ki: float, kd: float, init: float, window: int
+    ) -> None:
+        self.budget, self.kp, self.ki, self.kd = budget, kp, ki, kd
+        self.costs: deque = deque(maxlen=window)  # costs of the last `window` episodes
+        self.integral = init  # I
+        self.prev_cost: float | None = None  # J_c at the previous update (for D)
+        self.value = init  # lambda
+        self.history: list[tuple[int, float, float]] = []
+
+    def update(self, episode_cost: float, n_updates: int = 0) -> float:
+        """One controller step after an episode with total cost ``episode_cost``; lambda."""
+        self.costs.append(float(episode_cost))
+        j_c = float(np.mean(self.costs))
+        error = j_c - self.budget
+        self.integral = max(0.0, self.integral + self.ki * error)
+        rise = 0.0 if self.prev_cost is None else max(0.0, j_c - self.prev_cost)
+        self.prev_cost = j_c
+        self.value = max(0.0, self.kp * error + self.integral + self.kd * rise)
+        self.history.append((int(n_updates), j_c, self.value))
+        return self.value
+
+    def state_dict(self) -> dict:
+        return {
+            "costs": list(self.costs),
+            "integral": self.integral,
+            "prev_cost": self.prev_cost,
+            "value": self.value,
+            "history": torch.tensor(self.history, dtype=torch.float64).reshape(-1, 3),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self.costs.clear()
+        self.costs.extend(state["costs"])
+        self.integral, self.prev_cost = state["integral"], state["prev_cost"]
+        self.value = state["value"]
+        self.history = [(int(u), j, v) for u, j, v in state["history"].tolist()]
+
+
+class DDPGLagrangian(DDPG):
+    """DDPG with a cost critic and a Lagrange multiplier (``config.cost_budget`` set)."""
+
+    @staticmethod
+    def used_by(config: DDPGConfig) -> bool:
+        return config.cost_budget is not None
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        cfg = self.config
+        # [1]-[2] the cost critic Q_c(s, a | theta_C) and its target Q_c' <- Q_c
+        self.cost_critic = self.make_critic()
+        self.cost_critic_targ = target_copy(self.cost_critic)
+        self.tracking["cost_critic_targ"] = tracked_tensors(self.cost_critic_targ, self.cost_critic)
+        self.critic_targets.append("cost_critic_targ")
+        self.cost_critic_opt = self.critic_optimizer(self.cost_critic)
+        self.saved += ["cost_critic", "cost_critic_targ", "cost_critic_opt"]
+        self.learners.append(self.cost_critic)
+        self.multiplier = PIDLagrangian(
+            cfg.cost_budget, cfg.lagrangian_kp, cfg.lagrangian_ki, cfg.lagrangian_kd,
+            cfg.lagrangian_init, cfg.lagrangian_window,
+        )  # fmt: skip
+
+    def sample(self, **options) -> Batch:
+        """[11], with the cost return C of every transition (it draws no random numbers)."""
+        return super().sample(with_cost=True, **options)
+
+    def update_critic(self, t: Batch, next_act: torch.Tensor) -> dict[str, float]:
+        """[12]-[13] for the critic, then for the cost critic."""
+        losses = super().update_critic(t, next_act)
+        losses["cost_critic_loss"] = self.update_cost_critic(t, next_act)
+        losses["multiplier"] = self.multiplier.value
+        return losses
+
+    def update_cost_critic(self, t: Batch, next_act: torch.Tensor) -> float:
+        """[12]-[13] for the cost critic, with [12]'s a' = mu'(s') and gamma (gamma^m):
+
+            y_c = C + gamma^m (1 - terminated) Q_c'(s', a'),   L_c = 1/N sum_i (y_c - Q_c(s, a))^2
+
+        C is the (m-step) cost return, c_t = 1 on the failing step (``Batch.cost``). One
+        cost critic even with twin reward critics: a minimum of two cost estimates would be
+        optimistic about the failures."""
+        if t.cost is None:
+            raise ValueError("DDPG-Lagrangian needs a batch with costs (sample with_cost=True)")
+        with torch.no_grad():
+            next_qc = self.cost_critic_targ(t.next_obs, next_act)
+            y_c = critic_target(t.cost, t.terminated, next_qc, t.discount)
+        loss = ((self.cost_critic(t.obs, t.act) - y_c) ** 2).mean()
+        adam_step(self.cost_critic_opt, loss)
+        return loss.item()
+
+    def compute_loss_pi(self, obs: torch.Tensor, mu: torch.Tensor) -> torch.Tensor:
+        """[14]'s loss of the Lagrangian: -mean (Q(s, mu(s)) - lambda Q_c(s, mu(s))) / (1 + lambda).
+
+        Dividing by 1 + lambda (as OmniSafe's DDPGLag does) keeps the gradient's size that of
+        a mix of grad Q and grad Q_c, whatever lambda is: Adam's second-moment estimate
+        adapts over ~1000 updates, so a fast rise of lambda would otherwise give steps
+        several times the learning rate. Only the weighting of the two critics changes;
+        lambda -> infinity means "only reduce failures". The cost critic, like the reward
+        critic, only passes the gradient through."""
+        lam = self.multiplier.value
+        self.cost_critic.requires_grad_(False)
+        objective = (self.critic(obs, mu) - lam * self.cost_critic(obs, mu)) / (1.0 + lam)
+        self.cost_critic.requires_grad_(True)
+        return -objective.mean()
+
+    def update_multiplier(self, episode_cost: float) -> None:
+        """After a training episode with cost ``episode_cost`` (for revo_lite: 1 if it
+        failed, else 0): one step of lambda's controller."""
+        self.multiplier.update(episode_cost, self.n_updates)
+
+    def state_dict(self) -> dict:
+        return {**super().state_dict(), "lagrangian": self.multiplier.state_dict()}
+
+    def load_state_dict(self, state: dict) -> None:
+        super().load_state_dict(state)
+        self.multiplier.load_state_dict(state["lagrangian"])
