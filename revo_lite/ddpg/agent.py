@@ -1,19 +1,12 @@
 """The DDPG agent of Algorithm 1 (Lillicrap et al. 2015; listed in ``revo_lite.ddpg``).
 
-[1]-[3] are in ``DDPG.__init__``, [8] in ``act``, [11] in ``update`` and [12]-[15] in
-``update_from_batch``, one named step per line, as Spinning Up's ddpg.py has them
-(``compute_loss_q``, ``compute_loss_pi``, ``update``); the loop around them is
-``revo_lite.ddpg.training``. This class is the paper's DDPG and nothing else.
-
-The remedies are subclasses that override the steps where they act, each a short
-difference from this one: ``td3.TD3`` (twin critics, target policy smoothing, policy
-delay), ``lagrangian.DDPGLagrangian`` (failures as a constraint) and ``remedies.Remedies``
-(n-step returns, an averaged evaluation actor, annealed noise, the prior's L2 term, the
-critic warm-up). ``DDPG(...)`` builds the agent its config asks for: DDPG itself, or the
-class of DDPG with those families layered over it (``agent_class``); so do
-``DDPG.from_env`` and ``DDPG.load``.
-
-Checkpoints (``save`` / ``load``, the file format in ``checkpoint.py``) hold everything, so
+[1]-[3] are in ``DDPG.__init__``, [8] in ``act``, [11] in ``update``, [12]-[15] in
+``update_from_batch``: one named step per line, as in Spinning Up's ddpg.py
+(``compute_loss_q``, ``compute_loss_pi``, ``update``). The loop around them is
+``training.py``. This class is the paper's DDPG and nothing else: the remedies are its
+subclasses (``td3.TD3``, ``lagrangian.DDPGLagrangian``, ``remedies.Remedies``), each
+overriding the steps where it acts. ``DDPG(...)``, ``DDPG.from_env`` and ``DDPG.load``
+build the class a config asks for (``agent_class``). Checkpoints hold everything, so
 ``train(N)`` == ``train(N/2); save; load; train(N)`` bitwise.
 """
 
@@ -21,7 +14,6 @@ from __future__ import annotations
 
 import copy
 import functools
-import os
 from typing import ClassVar
 
 import gymnasium as gym
@@ -56,8 +48,9 @@ def adam_step(optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
     optimizer.step()
 
 
-class DDPG:
-    """DDPG: actor, critic, their targets, optimisers, replay buffer and noise."""
+class DDPG(checkpoint.Checkpointed):
+    """DDPG: actor, critic, their targets, optimisers, replay buffer and noise (and, from
+    ``checkpoint.Checkpointed``, ``save`` / ``load``)."""
 
     # The families of remedies DDPG(...) may layer over this class, outermost first (set in
     # revo_lite/ddpg/__init__.py, where all are imported; see ``agent_class``).
@@ -72,26 +65,13 @@ class DDPG:
             raise ValueError(f"{cls.__name__} cannot run this config: it needs {chosen.__name__}")
         return super().__new__(chosen)
 
-    def __init__(
-        self,
-        obs_dim: int,
-        action_low: np.ndarray,
-        action_high: np.ndarray,
-        config: DDPGConfig,
-        seed: int,
-    ) -> None:
+    def __init__(self, obs_dim: int, action_low, action_high, config: DDPGConfig, seed: int):
         self.action_low = np.asarray(action_low).reshape(-1)
         self.action_high = np.asarray(action_high).reshape(-1)
-        if not (np.all(np.isfinite(self.action_low)) and np.all(np.isfinite(self.action_high))):
-            raise ValueError("action bounds must be finite (the tanh actor is rescaled to them)")
-        if not np.all(self.action_high > self.action_low):
-            raise ValueError("action_high must be > action_low in every dimension")
-        if isinstance(obs_dim, bool) or not isinstance(obs_dim, int | np.integer):
-            raise ValueError(f"obs_dim must be a whole number, got {obs_dim!r}")
+        checkpoint.check_arguments(obs_dim, self.action_low, self.action_high, config)
         self.obs_dim, self.act_dim = int(obs_dim), self.action_low.size
         self.config, self.seed = config, int(seed)
         cfg = config
-        checkpoint.check_size(self.obs_dim, self.act_dim, cfg.buffer_size)  # before allocating
 
         # All randomness after initialisation comes from this one generator (saved in checkpoints).
         self.rng = np.random.default_rng(seed)
@@ -136,11 +116,9 @@ class DDPG:
 
     def critic_optimizer(self, *critics: Critic) -> torch.optim.Adam:
         """One Adam over the parameters of ``critics``, with the critic's lr and L2."""
-        params = [p for critic in critics for p in critic.parameters()]
-        cfg = self.config
-        return torch.optim.Adam(
-            params, lr=cfg.critic_lr, weight_decay=cfg.critic_weight_decay, fused=True
-        )
+        params, cfg = [p for critic in critics for p in critic.parameters()], self.config
+        return torch.optim.Adam(params, cfg.critic_lr, weight_decay=cfg.critic_weight_decay,
+                                fused=True)  # fmt: skip
 
     @classmethod
     def from_env(cls, env: gym.Env | gym.vector.VectorEnv, config: DDPGConfig, seed: int) -> DDPG:
@@ -293,49 +271,6 @@ class DDPG:
     def update_multiplier(self, episode_cost: float) -> None:
         """After a training episode with cost ``episode_cost``: nothing (DDPG-Lagrangian
         moves its multiplier here)."""
-
-    # ------------------------------------------------------------------------ checkpoints
-    def state_dict(self) -> dict:
-        """Everything: config, networks, optimisers, RNG, noise, buffer, the loop's state."""
-        return {
-            "config": self.config.to_dict(),
-            "obs_dim": self.obs_dim,
-            "action_low": torch.from_numpy(self.action_low.copy()),
-            "action_high": torch.from_numpy(self.action_high.copy()),
-            "seed": self.seed,
-            **{name: getattr(self, name).state_dict() for name in self.saved},
-            "last_actor_loss": self.last_actor_loss,
-            "n_updates": self.n_updates,
-            "rng": self.rng.bit_generator.state,
-            "noise": self.noise.state_dict(),
-            "buffer": self.buffer.state_dict(),
-            "train_state": self.train_state.state_dict(self.act_dim, self.action_low.dtype),
-        }
-
-    def load_state_dict(self, state: dict) -> None:
-        """The inverse of ``state_dict``, on an agent built with the same config."""
-        for name in self.saved:
-            getattr(self, name).load_state_dict(state[name])
-        self.last_actor_loss, self.n_updates = state["last_actor_loss"], state["n_updates"]
-        self.rng.bit_generator.state = state["rng"]  # noise objects share this generator
-        self.noise.load_state_dict(state["noise"])
-        self.buffer.load_state_dict(state["buffer"])
-        self.train_state = TrainState.from_state_dict(state["train_state"])
-
-    def save(self, path: str | os.PathLike) -> None:
-        """Write the complete agent + training state to ``path`` atomically."""
-        checkpoint.save(self.state_dict(), path)
-
-    @classmethod
-    def load(
-        cls,
-        path: str | os.PathLike,
-        expect_config: DDPGConfig | None = None,
-        expect_obs_dim: int | None = None,
-    ) -> DDPG:
-        """The agent saved by ``save``, bitwise identical, ready to act, update or train on
-        (``checkpoint.load``: what it checks)."""
-        return checkpoint.load(cls, path, expect_config, expect_obs_dim)
 
 
 @functools.cache
