@@ -331,7 +331,7 @@ def test_batched_training_stores_n_transitions_per_step_and_resumes_bitwise(tmp_
 
 
 def test_batched_training_makes_updates_per_step_updates_per_stored_transition():
-    """N vehicles keep one env's ratio of updates to experience (issue 15): after each step
+    """N vehicles keep one env's ratio of updates to experience: after each step
     of the batch come exactly updates_per_step x (transitions it stored) updates."""
     from revo_lite.experiments import warmup_policy
     from revo_lite.experiments.batch_train import train_batched

@@ -93,9 +93,9 @@ from revo_lite.ddpg.training import (
     train,
 )
 
-# The families DDPG(...) layers over DDPG, outermost first: TD3's second critic draws its
-# initial weights before the cost critic (as the checkpoints' runs did), and the prior's
-# L2 term is added to the Lagrangian's actor loss.
+# The families DDPG(...) layers over DDPG, outermost first (Python's method order): so TD3's
+# second critic draws its initial weights before the cost critic does, and the prior's L2
+# term is added to the Lagrangian's actor loss.
 DDPG.remedy_families = (Remedies, DDPGLagrangian, TD3)
 
 __all__ = [

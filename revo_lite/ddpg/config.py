@@ -26,9 +26,9 @@ from dataclasses import dataclass
 from revo_lite.core.checks import NON_NEGATIVE, POSITIVE, UNIT_INTERVAL, Range, check_fields
 
 NOISE_TYPES = ("ou", "gaussian")
-# Fields a saved config may hold that DDPGConfig no longer has, and the values they took.
-# eval_every, how often train() calls its callback, is train()'s argument (the experiment's
-# ExperimentConfig.eval_every decides it for its runs).
+# Retired fields: a saved config (config.json, a checkpoint) may hold them, with these values.
+# eval_every, how often train() calls its callback, is train()'s argument (for the runs of
+# an experiment: ExperimentConfig.eval_every).
 RETIRED_FIELDS = {"eval_every": Range(1, math.inf, integer=True)}
 # Sizes no experiment here comes near (the paper: 400-300 nets, a 1e6 buffer), so that a
 # typo or a crafted checkpoint is refused before it allocates terabytes.
