@@ -344,7 +344,7 @@ def run(arm_name: str, method: str, seed: int, out: Path, updates: int | None = 
         "curve": [(r["updates"], r["norm_speed"], r["failure_rate"]) for r in rows],
         "wall_s": wall,
     }
-    if getattr(last, "multiplier", None) is not None:  # DDPG-Lagrangian: lambda after every training episode
+    if getattr(last, "multiplier", None) is not None:  # DDPG-Lagrangian: lambda per episode
         hist = np.asarray(last.multiplier.history).reshape(-1, 3)
         result["lagrangian"] = {
             "updates": hist[:, 0].astype(int).tolist(),

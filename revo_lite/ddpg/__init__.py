@@ -17,7 +17,7 @@ Read in this order: ``config.py`` (``DDPGConfig`` and presets), ``parts.py`` (ne
 ``training.py`` (``train``: Algorithm 1 as one loop; ``evaluate_returns``), then the
 remedies, each a subclass of ``DDPG`` that overrides the steps where it acts: ``td3.py``,
 ``lagrangian.py``, ``remedies.py``. ``train_state.py`` (the loop's bookkeeping) and
-``checkpoint.py`` (the file format) support them. Everything is importable from here.
+``checkpoint.py`` (the file format) support them. The public names are importable from here.
 This layer uses nothing of the vehicle: it learns on any Gymnasium env with a
 1-D Box observation and a Box action (lesson 03 trains it on Pendulum-v1).
 

@@ -128,8 +128,8 @@ def train_batched(
 
     ``warmup_steps`` counts transitions (n_envs per step of the batch); each step of the
     batch is followed by ``updates_per_step`` updates per transition it stored.
-    ``callback`` and ``eval_every`` as in ``train``. Returns ``TrainState.history()`` (one return and length
-    per vehicle).
+    ``callback`` and ``eval_every`` as in ``train``. Returns ``TrainState.history()`` (one
+    return and length per vehicle).
     """
     check_method(method)
     cfg, st = agent.config, agent.train_state
