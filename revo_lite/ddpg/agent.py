@@ -41,6 +41,11 @@ def target_copy(net: torch.nn.Module) -> torch.nn.Module:
     return copy.deepcopy(net).requires_grad_(False).eval()
 
 
+def set_requires_grad(params: list[torch.nn.Parameter], on: bool) -> None:
+    for p in params:
+        p.requires_grad_(on)
+
+
 def adam_step(optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
     """One gradient step of ``optimizer`` on ``loss``."""
     optimizer.zero_grad(set_to_none=True)
@@ -92,6 +97,7 @@ class DDPG(checkpoint.Checkpointed):
         self.critic_targets = ["critic_targ"]
         self.saved = ["actor", "critic", "actor_targ", "critic_targ", "actor_opt", "critic_opt"]
         self.learners = [self.actor, self.critic]
+        self.critic_params = list(self.critic.parameters())  # frozen in [14], listed once
 
         # Adam; the critic's weight_decay c adds c theta to the gradient, the gradient of the
         # paper's L2 penalty (c / 2) |theta_Q|^2. fused=True: the whole step in one kernel.
@@ -247,10 +253,10 @@ class DDPG(checkpoint.Checkpointed):
     def update_actor(self, obs: torch.Tensor) -> float:
         """[14] one Adam step of the actor on ``compute_loss_pi``. The critic is frozen
         meanwhile: it only passes the gradient through."""
-        self.critic.requires_grad_(False)
+        set_requires_grad(self.critic_params, False)
         loss = self.compute_loss_pi(obs, self.actor(obs))
         adam_step(self.actor_opt, loss)
-        self.critic.requires_grad_(True)
+        set_requires_grad(self.critic_params, True)
         return loss.item()
 
     def update_targets(self, actor_turn: bool) -> None:

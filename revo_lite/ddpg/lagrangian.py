@@ -27,7 +27,7 @@ from collections import deque
 import numpy as np
 import torch
 
-from revo_lite.ddpg.agent import DDPG, adam_step, target_copy
+from revo_lite.ddpg.agent import DDPG, adam_step, set_requires_grad, target_copy
 from revo_lite.ddpg.config import DDPGConfig
 from revo_lite.ddpg.parts import Batch, critic_target, tracked_tensors
 
@@ -105,6 +105,7 @@ class DDPGLagrangian(DDPG):
         self.cost_critic_opt = self.critic_optimizer(self.cost_critic)
         self.saved += ["cost_critic", "cost_critic_targ", "cost_critic_opt"]
         self.learners.append(self.cost_critic)
+        self.cost_critic_params = list(self.cost_critic.parameters())  # frozen in [14]
         self.multiplier = PIDLagrangian(
             cfg.cost_budget, cfg.lagrangian_kp, cfg.lagrangian_ki, cfg.lagrangian_kd,
             cfg.lagrangian_init, cfg.lagrangian_window,
@@ -148,9 +149,9 @@ class DDPGLagrangian(DDPG):
         lambda -> infinity means "only reduce failures". The cost critic, like the reward
         critic, only passes the gradient through."""
         lam = self.multiplier.value
-        self.cost_critic.requires_grad_(False)
+        set_requires_grad(self.cost_critic_params, False)
         objective = (self.critic(obs, mu) - lam * self.cost_critic(obs, mu)) / (1.0 + lam)
-        self.cost_critic.requires_grad_(True)
+        set_requires_grad(self.cost_critic_params, True)
         return -objective.mean()
 
     def update_multiplier(self, episode_cost: float) -> None:
