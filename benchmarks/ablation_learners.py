@@ -27,7 +27,7 @@ import numpy as np
 
 from revo_lite import experiments
 from revo_lite.ddpg import DDPG
-from revo_lite.env.methods import evaluate, evaluation_paths
+from revo_lite.env.closed_loop import evaluate, evaluation_paths
 from revo_lite.vod import VODConfig
 
 HELD_OUT_SEED = 31_000  # 300 paths for the ablations' held-out check

@@ -13,7 +13,6 @@ import time
 import numpy as np
 
 from revo_lite import EnvConfig, evaluate, evaluation_paths, make_env
-from revo_lite.env.methods import VODPolicy
 
 
 def env_steps_per_second(engine: str, steps: int) -> float:
@@ -30,7 +29,10 @@ def env_steps_per_second(engine: str, steps: int) -> float:
 
 def loop_evaluation(paths) -> float:
     env = make_env("vod")
-    policy = VODPolicy(env)
+
+    def policy(obs):  # VOD: the env computes tau_VOD for the state it returned
+        return np.array([env.unwrapped.tau_vod])
+
     t0 = time.perf_counter()
     for path in paths:
         obs, _ = env.reset(options={"path": path})

@@ -25,7 +25,7 @@ import numpy as np
 import torch
 
 from revo_lite import experiments
-from revo_lite.env.methods import MethodBatch, evaluation_paths
+from revo_lite.env.closed_loop import MethodBatch, evaluation_paths
 from revo_lite.sim.paths import curvature as menger_curvature
 
 CURVATURE_BINS = ((0.0, 0.004, "straight"), (0.004, 0.02, "gentle"), (0.02, 0.05, "medium"),

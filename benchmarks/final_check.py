@@ -21,7 +21,7 @@ from pathlib import Path
 from scipy.stats import ttest_ind
 
 from revo_lite import experiments
-from revo_lite.env.methods import evaluate, evaluation_paths
+from revo_lite.env.closed_loop import evaluate, evaluation_paths
 from revo_lite.experiments.rundir import training_run_config
 
 FINAL_SEED = int(os.environ.get("FINAL_SEED", 777_000))

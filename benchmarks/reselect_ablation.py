@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from revo_lite import experiments
-from revo_lite.env.methods import evaluate, evaluation_paths
+from revo_lite.env.closed_loop import evaluate, evaluation_paths
 
 sys.path.insert(0, str(Path(__file__).parent))
 from ablation_learners import HELD_OUT_PATHS, HELD_OUT_SEED  # noqa: E402

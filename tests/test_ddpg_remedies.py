@@ -13,7 +13,8 @@ import torch
 
 from revo_lite.ddpg import DDPG, DDPGConfig, critic_target, train
 from revo_lite.env.environment import EnvConfig
-from revo_lite.env.methods import evaluate, evaluation_paths, make_env, revo_a_action
+from revo_lite.env.closed_loop import evaluate, evaluation_paths
+from revo_lite.env.methods import make_env, revo_a_action
 
 TINY = dataclasses.replace(
     DDPGConfig.quick(), hidden_sizes=(32, 32), batch_size=32, warmup_steps=64, buffer_size=5000

@@ -12,8 +12,17 @@ from hypothesis import strategies as st
 import revo_lite
 from revo_lite import EnvConfig, evaluate, evaluation_paths, make_env
 from revo_lite.env.environment import VelocityControlEnv, reward
-from revo_lite.env.methods import VODPolicy
 from revo_lite.sim.random_paths import PathConfig, random_path
+
+
+class VODPolicy:
+    """VOD as a policy of the environment: reads tau_VOD from the unwrapped env's state."""
+
+    def __init__(self, env: gym.Env) -> None:
+        self.env = env
+
+    def __call__(self, obs) -> np.ndarray:
+        return np.array([self.env.unwrapped.tau_vod])
 
 
 def rollout(env, policy, seed=0, options=None):

@@ -16,8 +16,7 @@ PACKAGE = Path(__file__).parents[1] / "revo_lite"
 LAYERS = (
     ("core", "revo_lite.core"),  # checks, files, progress, version: no revo_lite imports
     ("sim", "revo_lite.sim"),  # the vehicle on a path
-    ("vod_batch", "revo_lite.vod_batch"),  # the loop-free VOD profile (numpy only)
-    ("vod", "revo_lite.vod"),  # the model-based controller (readable; runs vod_batch)
+    ("vod", "revo_lite.vod"),  # the model-based controller: limits, profile, controller
     ("env", "revo_lite.env"),  # the Gymnasium environment and the four methods
     ("ddpg", "revo_lite.ddpg"),  # the learner (it needs only core)
     ("experiments", "revo_lite.experiments"),  # protocol, run directories, report, plots

@@ -1,4 +1,5 @@
-"""Pure pursuit: exact on a circle with a kinematic plant; within d_max at realistic speeds."""
+"""Pure pursuit: exact on a circle with a kinematic plant; within d_max at realistic speeds;
+its scalar form is the batch law."""
 
 import numpy as np
 import pytest
@@ -6,7 +7,12 @@ import pytest
 from revo_lite import VehicleParams
 from revo_lite.sim.drive import DrivingSim
 from revo_lite.sim.paths import Path
-from revo_lite.sim.pursuit import PursuitConfig, rear_axle
+from revo_lite.sim.pursuit import (
+    PursuitConfig,
+    pure_pursuit_steer,
+    pure_pursuit_steer_single,
+    rear_axle,
+)
 
 P = VehicleParams()
 
@@ -58,3 +64,25 @@ def test_steady_tracking_on_arcs_at_realistic_lateral_accelerations(a_lat, radiu
 def test_pursuit_config_validates():
     with pytest.raises(ValueError, match="lookahead_min_m"):
         PursuitConfig(lookahead_min_m=0.0)
+
+
+@pytest.mark.parametrize("understeer_feedforward", [True, False])
+def test_the_scalar_steering_law_is_the_batch_law(understeer_feedforward):
+    """`pure_pursuit_steer_single` (what the one-vehicle step runs) gives the angle of
+    `pure_pursuit_steer`, inside the steering limit and clipped at it, to float round-off
+    (numpy's and the math module's arctan2 / arctan / hypot may differ in the last bit)."""
+    rng = np.random.default_rng(0)
+    n = 2000
+    rear = rng.uniform(-50, 50, (n, 2))
+    yaw = rng.uniform(-np.pi, np.pi, n)
+    target = rear + rng.uniform(-15, 15, (n, 2))
+    target[:10] = rear[:10]  # L_d = 0: the 1e-6 floor
+    speed = rng.uniform(0, P.v_max_mps, n)
+    batch = pure_pursuit_steer(rear, yaw, target, speed, P, understeer_feedforward)
+    single = [
+        pure_pursuit_steer_single(tuple(r), y, tuple(t), v, P, understeer_feedforward)
+        for r, y, t, v in zip(rear, yaw, target, speed, strict=True)
+    ]
+    np.testing.assert_allclose(single, batch, rtol=0, atol=1e-12)
+    clipped = np.abs(batch) == P.max_steer_rad
+    assert 0.1 < clipped.mean() < 0.9  # both regimes are exercised

@@ -16,7 +16,7 @@ from revo_lite.vod import (
     optimal_velocity_profile,
     velocity_limit_curve,
 )
-from revo_lite.vod_batch import optimal_velocity_profile_batch
+from revo_lite.vod import optimal_velocity_profile_batch
 
 P = VehicleParams()
 A = P.max_accel_mps2

@@ -19,7 +19,7 @@ from revo_lite.vod import (
     lateral_speed_limit,
     velocity_limit_curve,
 )
-from revo_lite.vod_batch import optimal_velocity_profile_batch
+from revo_lite.vod import optimal_velocity_profile_batch
 
 
 def old_vod_tau(params: VehicleParams, speed: np.ndarray, pts: np.ndarray) -> np.ndarray:

@@ -92,6 +92,7 @@ from revo_lite.ddpg.training import (
     schedule_updates,
     select_action,
     train,
+    use_torch_threads,
 )
 
 __all__ = [
@@ -112,4 +113,5 @@ __all__ = [
     "select_action",
     "soft_update",
     "train",
+    "use_torch_threads",
 ]

@@ -29,6 +29,14 @@ from revo_lite.ddpg.parts import TrainState
 Callback = Callable[[DDPG, int], None]  # callback(agent, n_updates), every eval_every updates
 
 
+def use_torch_threads(config) -> None:
+    """Set torch's threads (process-wide) to `config.torch_threads` of a `DDPGConfig`; None
+    leaves torch's choice. Default 1: two threads gain at most ~30 % on an idle machine and
+    collapse to 100-160 ms per update when the other core is busy (docs/benchmarks.md)."""
+    if config.torch_threads is not None:
+        torch.set_num_threads(config.torch_threads)
+
+
 @contextmanager
 def flush_denormals():
     """Flush denormal floats (|x| < 1.2e-38) to zero inside the block, then restore IEEE.
@@ -130,8 +138,7 @@ def train(
     included) and the critic / actor loss of every update.
     """
     cfg, st = agent.config, agent.train_state
-    if cfg.torch_threads is not None:
-        torch.set_num_threads(cfg.torch_threads)  # default 1: see docs/benchmarks.md
+    use_torch_threads(cfg)
     with flush_denormals():
         # [4]-[6] a new episode; bookkeeping: or the episode a checkpoint stopped in
         obs = _start_episode(env, agent) if st.obs is None else _replay_episode(env, st)

@@ -53,6 +53,10 @@ of the task, ``truncated`` for a cut that is not part of it):
   continues as a straight line, for the look-ahead, the steering *and* the deviation
   check alike (`revo_lite.sim.drive`), so the final control step is judged consistently.
 
+`step` applies these as named rules, `is_terminated`, `is_truncated` and `is_path_end`
+(with `reward`); every other closed loop of the package (the vector environment, the
+evaluation, the batched training) ends its episodes through the same three.
+
 After an end (terminated or truncated) `step` raises RuntimeError until `reset`:
 the episode is over, and stepping a failed vehicle on would revive it (positive
 rewards after a roll-over). Gymnasium's own environments warn and return
@@ -84,11 +88,12 @@ from revo_lite.core.checks import (
     check_instance,
     real_array,
 )
-from revo_lite.sim.drive import DrivingSim, substeps
+from revo_lite.sim import random_paths
+from revo_lite.sim.drive import CONTROL_DT_S, DrivingSim, substeps
 from revo_lite.sim.params import VehicleParams
 from revo_lite.sim.paths import Path
 from revo_lite.sim.pursuit import PursuitConfig
-from revo_lite.sim.random_paths import PathConfig, random_path
+from revo_lite.sim.random_paths import PathConfig
 from revo_lite.sim.vehicle import ROLL_ENGINES
 from revo_lite.vod import VODConfig, VODController
 
@@ -105,7 +110,7 @@ class EnvConfig:
     roll_engine: str = "analytic"  # "analytic" (default, see README) or "pymunk"
     horizon_points: int = 25  # K, points in P_s
     horizon_spacing_m: float = 1.0  # distance between the points of P_s [m]
-    control_dt_s: float = 0.2  # one environment step [s]
+    control_dt_s: float = CONTROL_DT_S  # one environment step [s], also VOD's (`vod_controller`)
     internal_dt_s: float = 0.02  # simulator step inside a control step [s] (see tests)
     episode_steps: int = 100  # steps per episode (20 s), then truncation
     initial_speed_mps: float = 0.0  # speed at the start of every episode [m/s]
@@ -173,6 +178,13 @@ class EnvConfig:
     def obs_dim(self) -> int:
         return 1 + 2 * self.horizon_points + (ROLL_FEATURES if self.observe_roll else 0)
 
+    def random_path(self, rng: np.random.Generator) -> Path:
+        """A random path of this environment, drawn from `rng`: the generator `path`, no
+        sharper than the vehicle `params` can turn."""
+        return random_paths.random_path(
+            rng, config=self.path, min_turn_radius_m=self.params.min_turn_radius_m
+        )
+
 
 def make_config(config: EnvConfig | None = None, **overrides) -> EnvConfig:
     """`config` (default EnvConfig()) with keyword overrides of its fields."""
@@ -212,11 +224,42 @@ def observe(
     return np.concatenate([speed[:, None], rest], axis=1).astype(np.float32), points
 
 
+def vod_controller(config: EnvConfig) -> VODController:
+    """The VOD of this environment (tau_VOD): its vehicle, its VOD settings, its control step."""
+    return VODController(config.params, config.vod, config.control_dt_s)
+
+
+# ---------------------------------------------------------------------------
+# The step's named rules, elementwise over a batch of vehicles: the single environment,
+# the vector environment (`revo_lite.env.vector`), the evaluation and the batched training
+# (`revo_lite.env.closed_loop`) all reward and end their episodes through these.
+# ---------------------------------------------------------------------------
+
+
 def reward(speed: np.ndarray, failed: np.ndarray, config: EnvConfig) -> np.ndarray:
     """The paper's reward (see the module docstring), elementwise."""
     moving = config.reward_speed_gain * speed / config.params.v_max_mps
     r = np.where(np.abs(speed) < config.stopped_speed_mps, config.reward_stopped, moving)
     return np.where(failed, config.reward_unstable, r)
+
+
+def is_terminated(failure: np.ndarray) -> np.ndarray:
+    """Failure terminates: True where the step's failure (a name, "" for none) is one."""
+    return failure != ""
+
+
+def is_path_end(terminated: np.ndarray, reached_end: np.ndarray) -> np.ndarray:
+    """The end of the path: True where the CoM has passed the path's last point (the
+    simulator's `reached_end`) in a step that did not fail. It truncates."""
+    return ~terminated & reached_end
+
+
+def is_truncated(
+    terminated: np.ndarray, reached_end: np.ndarray, steps: np.ndarray | int, config: EnvConfig
+) -> np.ndarray:
+    """Path end or step limit truncates: True where a step that did not fail ends the
+    episode at its path's end or after `config.episode_steps` control steps."""
+    return is_path_end(terminated, reached_end) | (~terminated & (steps >= config.episode_steps))
 
 
 def check_action(action, size: int = 1) -> np.ndarray:
@@ -240,7 +283,7 @@ def episode_path(rng: np.random.Generator, options: dict | None, config: EnvConf
         path = given if isinstance(given, Path) else Path(given)
         params = config.params
         return path.check_min_radius(params.min_turn_radius_m, params.d_max_m)  # or ValueError
-    return random_path(rng, config=config.path, min_turn_radius_m=config.params.min_turn_radius_m)
+    return config.random_path(rng)
 
 
 class VelocityControlEnv(gym.Env):
@@ -257,7 +300,7 @@ class VelocityControlEnv(gym.Env):
         self.render_mode = render_mode
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self.observation_space = observation_space(self.config)
-        self.vod = VODController(self.config.params, self.config.vod)
+        self.vod = vod_controller(self.config)
         self.sim: DrivingSim | None = None
         self._renderer = None
 
@@ -292,17 +335,20 @@ class VelocityControlEnv(gym.Env):
                 "the episode has ended (terminated or truncated); call reset() before step()"
             )
         tau = check_action(action)
-        failure = self.sim.step(tau)[0]
+        failure = self.sim.step(tau)  # (1,): this step's failure, "" for none
         self.steps += 1
         obs, points = observe(self.sim, self.config)
         self.tau_vod = float(self.vod(self.sim.vehicle.vx, points)[0])
-        terminated = bool(failure)
-        path_end = not terminated and bool(self.sim.reached_end[0])
-        truncated = not terminated and (path_end or self.steps >= self.config.episode_steps)
-        r = float(reward(self.sim.vehicle.vx, np.array([terminated]), self.config)[0])
+        # The named rules above, for the one vehicle.
+        done = is_terminated(failure)
+        reached_end = self.sim.reached_end
+        terminated = bool(done[0])
+        truncated = bool(is_truncated(done, reached_end, self.steps, self.config)[0])
+        path_end = bool(is_path_end(done, reached_end)[0])
+        r = float(reward(self.sim.vehicle.vx, done, self.config)[0])
         info = self._info()
         if terminated:
-            info["failure"] = failure
+            info["failure"] = failure[0]
         if terminated or truncated:
             self._ended = True
             info["avg_speed"] = info["distance"] / (self.steps * self.config.control_dt_s)

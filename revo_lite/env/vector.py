@@ -59,14 +59,18 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from revo_lite.core.checks import real_array
+from revo_lite.env.closed_loop import MethodBatch
 from revo_lite.env.environment import (
     EnvConfig,
     VelocityControlEnv,
     episode_path,
+    is_path_end,
+    is_terminated,
+    is_truncated,
     make_config,
     observation_space,
 )
-from revo_lite.env.methods import MethodBatch, check_method, feature_observation_space
+from revo_lite.env.methods import check_method, feature_observation_space
 
 
 class VelocityControlVectorEnv(gym.vector.VectorEnv):
@@ -212,10 +216,10 @@ class VelocityControlVectorEnv(gym.vector.VectorEnv):
         r, failure = batch.advance(a[:, None])
         self._steps[stepped] += 1
         sim = batch.sim
-        # The single env's rules (`VelocityControlEnv.step`), elementwise.
-        terminated = (failure != "") & stepped
-        path_end = ~terminated & sim.reached_end & stepped
-        truncated = ~terminated & stepped & (path_end | (self._steps >= cfg.episode_steps))
+        # The single env's rules, for the sub-environments that stepped.
+        terminated = is_terminated(failure) & stepped
+        path_end = is_path_end(terminated, sim.reached_end) & stepped
+        truncated = is_truncated(terminated, sim.reached_end, self._steps, cfg) & stepped
         ended = terminated | truncated
         rewards = np.where(stepped, r, 0.0)
         elapsed = np.maximum(self._steps, 1) * cfg.control_dt_s  # (>= 1 step where it is read)

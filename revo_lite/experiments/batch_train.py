@@ -2,7 +2,7 @@
 
 ``revo_lite.ddpg.train`` steps one Gymnasium environment; this loop steps N
 episodes of the same method together through the batch-first simulator
-(``revo_lite.env.methods.MethodBatch``, the closed loop of the batched evaluation and of
+(``revo_lite.env.closed_loop.MethodBatch``, the closed loop of the batched evaluation and of
 the vector env `revo_lite.env.vector`). Everything else is the same agent, buffer and
 update: per step of the batch, [8]-[10] run for all N vehicles (up to N transitions into
 the buffer) and then [11]-[15] run ``updates_per_step`` times *per stored transition*, so
@@ -49,20 +49,22 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-import torch
 
-from revo_lite.ddpg import DDPG, flush_denormals, owed_updates, schedule_updates, select_action
-from revo_lite.env import EnvConfig, MethodBatch, check_method
-from revo_lite.sim import random_path
+from revo_lite.ddpg import (
+    DDPG,
+    flush_denormals,
+    owed_updates,
+    schedule_updates,
+    select_action,
+    use_torch_threads,
+)
+from revo_lite.env import EnvConfig, MethodBatch, check_method, is_truncated
 
 
 def _paths(config: EnvConfig, n: int, seed: int) -> list:
     """N random paths of the batch with this seed (the env's generator, reproducible)."""
     rng = np.random.default_rng(seed)
-    return [
-        random_path(rng, config=config.path, min_turn_radius_m=config.params.min_turn_radius_m)
-        for _ in range(n)
-    ]
+    return [config.random_path(rng) for _ in range(n)]
 
 
 class _Episodes:
@@ -101,15 +103,15 @@ class _Episodes:
     def step(self, action: np.ndarray):
         """[9] for all N; returns (next_obs, reward, terminated, stored-mask, batch over)."""
         stored = self.running.copy()  # vehicles whose transition of this step counts
-        next_obs, reward, failed = self.batch.step(action)
+        next_obs, reward, terminated = self.batch.step(action)
         self.steps += 1
         self.returns[stored] += reward[stored]
         self.lengths[stored] += 1
-        self.failed |= failed & stored
-        sim = self.batch.sim
-        self.running &= ~failed & ~sim.reached_end
-        over = not self.running.any() or self.steps >= self.batch.config.episode_steps
-        return next_obs, reward, failed, stored, over
+        self.failed |= terminated & stored
+        reached_end = self.batch.sim.reached_end
+        truncated = is_truncated(terminated, reached_end, self.steps, self.batch.config)
+        self.running &= ~(terminated | truncated)  # the env's episode-end rules
+        return next_obs, reward, terminated, stored, not self.running.any()
 
 
 def train_batched(
@@ -138,8 +140,7 @@ def train_batched(
         raise ValueError("n-step returns need one trajectory at a time in the buffer: n_envs=1")
     if n_envs > 1 and cfg.noise == "ou":
         raise ValueError("OU noise is one process for one trajectory: use Gaussian noise")
-    if cfg.torch_threads is not None:
-        torch.set_num_threads(cfg.torch_threads)
+    use_torch_threads(cfg)
     probe = _paths(config, n_envs, 0)  # the simulator is built once, paths change per batch
     episodes = _Episodes(MethodBatch(method, probe, config), agent, n_envs)
     with flush_denormals():

@@ -16,17 +16,16 @@ being simulated, but callers ignore them (the environment ends the episode).
 **The end of a path** is a clean end, not a failure. Every path is extended
 beyond its last point by a straight line (its last segment continued) - one
 extended polyline that the look-ahead, the pure-pursuit target *and* the CoM
-projection (so the deviation check) all use. Before, the look-ahead and the
-steering went on along that line while the deviation was measured to the last
-point itself, so a vehicle driving past the end of a 100 m straight "deviated"
-by more than 2 m. A vehicle whose CoM has passed its path's last point by the
+projection (so the deviation check) all use: a vehicle driving on past the end of
+a straight neither steers away from nor "deviates" from the line it follows. A
+vehicle whose CoM has passed its path's last point by the
 end of a control step without having failed is marked `reached_end`; from the
 next step on no failure is recorded for it (it may be driven on, e.g. by a
 batch in which other vehicles are still running). The extension covers two
 control steps at v_max, more than the CoM moves in the step that crosses the end.
 
 `DrivingSim.step` is one control step. The loop over them, with a velocity controller
-choosing tau, is `revo_lite.env.methods.evaluate` (one layer up: it also computes the
+choosing tau, is `revo_lite.env.closed_loop.evaluate` (one layer up: it also computes the
 observation, the reward and VOD's action, as the environment does).
 """
 
@@ -47,13 +46,15 @@ from revo_lite.sim.vehicle import FAILURES, Vehicle
 # are ~1 m apart, so this is ample, and the cost stays small for 1000 vehicles.
 PROJECTION_WINDOW = 16
 # ... and of those only the segments within 4 m of arc behind to 12 m ahead of the previous
-# one's start: on a path sampled coarser than 1 m, 12 points ahead reached a later pass of a
-# path crossing itself (a 2.81 m polyline looping at radius ~5 m: the closest point jumped
-# 33 m ahead, pure pursuit steered from +27 to -24 deg in one internal step and the front
-# tyres slid; benchmarks/studies/slide_at_3mps.py). The window needs no more: the vehicle
-# moves at most v_max dt = 0.6 m per step. On the 1 m random paths (chords <= 1 m) every
-# segment of the 16-point window lies within this reach, so nothing changes there.
+# one's start: on a path sampled coarser than 1 m, 12 points ahead can reach a later pass of
+# a path crossing itself (a 2.81 m polyline looping at radius ~5 m: without the reach the
+# closest point jumps 33 m ahead, pure pursuit steers from +27 to -24 deg in one internal
+# step and the front tyres slide; benchmarks/studies/slide_at_3mps.py). The window needs no
+# more: the vehicle moves at most v_max dt = 0.6 m per step. On the 1 m random paths (chords
+# <= 1 m) every segment of the 16-point window lies within this reach: it excludes nothing.
 PROJECTION_REACH_M = (4.0, 12.0)
+
+CONTROL_DT_S = 0.2  # the paper's control step [s] ("Settings"): the default of every config
 
 
 def substeps(control_dt: float, internal_dt: float) -> int:
@@ -104,7 +105,7 @@ class DrivingSim:
         params: VehicleParams | None = None,
         roll_engine: str = "analytic",
         internal_dt: float = 0.02,
-        control_dt: float = 0.2,
+        control_dt: float = CONTROL_DT_S,
         pursuit: PursuitConfig | None = None,
         scalar: bool = True,
     ) -> None:
@@ -165,7 +166,7 @@ class DrivingSim:
             sel = np.asarray(rows, dtype=int)
             mask = np.zeros(n, dtype=bool)
             mask[sel] = True
-            # Copies, not writes into the arrays of before: a caller may still hold those.
+            # New arrays, not writes into the current ones: a caller may still hold those.
             for name, value in (
                 ("hint", 0),
                 ("rear_hint", 0),

@@ -20,10 +20,15 @@ needs K_us a_y more than the kinematic angle (Gillespie eq. 6-15):
     delta = atan(L kappa) + K_us v^2 kappa                                   (2)
 
 alpha is measured from the body heading, as in the textbook law.
+
+The law in two forms: `pure_pursuit_steer` for a batch (numpy), `pure_pursuit_steer_single`
+for one vehicle on Python floats (what `revo_lite.sim.single` runs); `tests/test_pursuit.py`
+checks that they agree.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,9 +48,9 @@ class PursuitConfig:
     def __post_init__(self) -> None:
         check_fields(self, {"lookahead_min_m": POSITIVE, "lookahead_gain_s": NON_NEGATIVE})
 
-    def lookahead(self, speed: np.ndarray) -> np.ndarray:
-        """L_d = L_0 + k_v v [m]."""
-        return self.lookahead_min_m + self.lookahead_gain_s * np.asarray(speed)
+    def lookahead(self, speed: np.ndarray | float) -> np.ndarray | float:
+        """L_d = L_0 + k_v v [m] (speeds an array or one float)."""
+        return self.lookahead_min_m + self.lookahead_gain_s * speed
 
 
 def pure_pursuit_steer(
@@ -69,6 +74,27 @@ def pure_pursuit_steer(
     if understeer_feedforward:
         steer = steer + params.understeer_gradient_rad_per_mps2 * speed**2 * kappa  # eq. (2)
     return np.clip(steer, -params.max_steer_rad, params.max_steer_rad)
+
+
+def pure_pursuit_steer_single(
+    rear: tuple[float, float],
+    yaw: float,
+    target: tuple[float, float],
+    speed: float,
+    params: VehicleParams,
+    understeer_feedforward: bool = True,
+) -> float:
+    """`pure_pursuit_steer` for one vehicle on floats: the same eq. (1) and (2), with the
+    `math` module (numpy's per-call overhead would dominate for one vehicle)."""
+    (rear_x, rear_y), (tx, ty) = rear, target
+    dx, dy = tx - rear_x, ty - rear_y
+    ld = math.hypot(dx, dy)
+    alpha = math.atan2(dy, dx) - yaw
+    kappa = 2.0 * math.sin(alpha) / max(ld, 1e-6)  # eq. (1)
+    steer = math.atan(params.wheelbase_m * kappa)
+    if understeer_feedforward:
+        steer = steer + params.understeer_gradient_rad_per_mps2 * (speed * speed) * kappa  # (2)
+    return min(max(steer, -params.max_steer_rad), params.max_steer_rad)
 
 
 def rear_axle(x, y, yaw, params: VehicleParams) -> np.ndarray:

@@ -137,8 +137,8 @@ class AnalyticRoll:
 
     computed once per step size from the matrix exponential of [[A, B], [0, 0]] dt.
     For a step in a_y this is the 2nd-order closed-form response at the sample times,
-    whatever dt; semi-implicit Euler (used before) gave 24.1 % overshoot for 25.4 % at
-    dt = 0.02 s. The input a_y of a step is the vehicle's mean over that step.
+    whatever dt (semi-implicit Euler, for comparison, gives 24.1 % overshoot for 25.4 % at
+    dt = 0.02 s). The input a_y of a step is the vehicle's mean over that step.
     """
 
     name = "analytic"

@@ -9,7 +9,8 @@ this is where its time went (docs/benchmarks.md, section 3).
 
 Read the batch-first code for the physics: `revo_lite.sim.vehicle` (tyres, the implicit
 lateral step, the low-speed blend), `revo_lite.sim.roll` (the exact roll step, eq. (2)
-for the loads), `revo_lite.sim.pursuit` (the steering law) and `revo_lite.sim.paths`
+for the loads), `revo_lite.sim.pursuit` (the steering law, whose scalar form
+`pure_pursuit_steer_single` this module calls) and `revo_lite.sim.paths`
 (`project`, `interpolate_along`). Everything here is a transcription of it, equation for
 equation and in the same order of operations (the four-wheel sums too, which numpy adds
 left to right), so that the two forms follow the same trajectory:
@@ -30,7 +31,8 @@ from bisect import bisect_right
 
 import numpy as np
 
-from revo_lite.sim.params import G, VehicleParams
+from revo_lite.sim.params import G
+from revo_lite.sim.pursuit import pure_pursuit_steer_single
 from revo_lite.sim.vehicle import (
     DYNAMIC_ABOVE_MPS,
     FAILURES,
@@ -251,26 +253,6 @@ class SingleVehicle:
         }
 
 
-def pure_pursuit_steer(
-    rear: tuple[float, float],
-    yaw: float,
-    target: tuple[float, float],
-    speed: float,
-    p: VehicleParams,
-    understeer_feedforward: bool,
-) -> float:
-    """`revo_lite.sim.pursuit.pure_pursuit_steer` for one vehicle, eq. (1) and (2) there."""
-    (rear_x, rear_y), (tx, ty) = rear, target
-    dx, dy = tx - rear_x, ty - rear_y
-    ld = math.hypot(dx, dy)
-    alpha = math.atan2(dy, dx) - yaw
-    kappa = 2.0 * math.sin(alpha) / max(ld, 1e-6)
-    steer = math.atan(p.wheelbase_m * kappa)
-    if understeer_feedforward:
-        steer = steer + p.understeer_gradient_rad_per_mps2 * (speed * speed) * kappa
-    return clip(steer, -p.max_steer_rad, p.max_steer_rad)
-
-
 def step_single(sim, tau: float, window: int, reach_m=None) -> np.ndarray:
     """`DrivingSim.step` for a simulator of one vehicle (analytic roll engine)."""
     if sim._path_lists is None:  # (cleared by set_paths)
@@ -287,9 +269,8 @@ def step_single(sim, tau: float, window: int, reach_m=None) -> np.ndarray:
         cos_yaw, sin_yaw = math.cos(vehicle.yaw), math.sin(vehicle.yaw)
         rear_x, rear_y = vehicle.x - b * cos_yaw, vehicle.y - b * sin_yaw
         s_rear, _, rear_hint = path.project(rear_x, rear_y, rear_hint, window, reach_m)
-        lookahead = cfg.lookahead_min_m + cfg.lookahead_gain_s * vehicle.vx  # L_d
-        target = path.point_at(s_rear + lookahead)
-        steer = pure_pursuit_steer(
+        target = path.point_at(s_rear + cfg.lookahead(vehicle.vx))
+        steer = pure_pursuit_steer_single(
             (rear_x, rear_y), vehicle.yaw, target, vehicle.vx, p, cfg.understeer_feedforward
         )
         vehicle.step(tau, steer, cos_yaw, sin_yaw)

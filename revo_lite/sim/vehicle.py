@@ -42,9 +42,9 @@ in the linear range the lag changes no transient.
 
 Integration (internal step dt, 0.02 s by default). The lateral/yaw mode is
 fast: at 15 m/s its eigenvalues are -5.6 +- 1.8i 1/s (time constant ~0.18 s),
-and explicit Euler (used before) shortens time constants by ~ |lambda| dt / 2:
-its yaw-rate rise time after a step steer at 15 m/s was 6.5 % shorter than
-linear theory (3.2 % at 0.01 s, 0.6 % at 0.002 s: first order in dt). Now:
+and explicit Euler would shorten time constants by ~ |lambda| dt / 2: its yaw-rate
+rise time after a step steer at 15 m/s is 6.5 % shorter than linear theory (3.2 % at
+0.01 s, 0.6 % at 0.002 s: first order in dt). Hence:
 
 * v_y and r: one linearly implicit trapezoidal step (one-stage Rosenbrock
   method with gamma = 1/2; Hairer & Wanner, "Solving ODEs II", sec. IV.7):
@@ -89,7 +89,7 @@ and roll model, not a limit-handling model:
 * rigid tyres (no vertical or lateral tyre compliance).
 
 An outside cross-check against CommonRoad's single-track and multi-body models
-(commonroad-vehicle-models 3.0.2, parameters mapped to VehicleParams; issue 17)
+(commonroad-vehicle-models 3.0.2, parameters mapped to VehicleParams)
 found steady cornering within 0.12 % (single-track) and 0.34 % (multi-body) at
 10-20 m/s, but in braking while cornering those models show a 2-3x higher yaw
 rate (brake-in-turn oversteer), and at mu = 0.8 a rear-lock spin, while this
@@ -207,9 +207,9 @@ class Vehicle:
         alpha_f = np.arctan2(self.vy + p.cg_to_front_m * self.yaw_rate, vx_safe) - steer
         alpha_r = np.arctan2(self.vy - p.cg_to_rear_m * self.yaw_rate, vx_safe)
         w = low_speed_weight(self.vx)
-        # (w == 1 above 3 m/s: skip two multiplications in the common case. Not `w.all()`,
-        # which is True for any w > 0: that skipped the blend between 1 and 3 m/s whenever
-        # no vehicle of the batch was below 1 m/s, so a vehicle's slip depended on the others.)
+        # (w == 1 above 3 m/s: skip two multiplications in the common case. The test is
+        # `w.min() < 1`, not `not w.all()`: any w > 0 counts as true, and the blend between
+        # 1 and 3 m/s must not depend on the other vehicles of the batch.)
         if w.min() < 1.0:
             alpha_f, alpha_r = w * alpha_f, w * alpha_r
         fz = np.maximum(self.loads, 0.0)  # a lifted wheel carries and transmits nothing
