@@ -33,8 +33,8 @@ from revo_lite import experiments
 from revo_lite.ddpg import DDPG
 from revo_lite.ddpg.parts import Batch
 from revo_lite.ddpg.training import flush_denormals
-from revo_lite.env.environment import VelocityControlEnv
 from revo_lite.env.closed_loop import evaluation_paths
+from revo_lite.env.environment import VelocityControlEnv
 from revo_lite.env.methods import make_env
 from revo_lite.experiments import protocol  # where train_run looks up evaluate
 

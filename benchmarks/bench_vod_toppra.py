@@ -44,8 +44,7 @@ import toppra.constraint
 from revo_lite.sim.params import VehicleParams
 from revo_lite.sim.paths import curvature
 from revo_lite.sim.random_paths import random_path
-from revo_lite.vod import optimal_velocity_profile
-from revo_lite.vod import optimal_velocity_profile_batch
+from revo_lite.vod import optimal_velocity_profile, optimal_velocity_profile_batch
 
 PARAMS = VehicleParams()
 A_MAX = PARAMS.max_accel_mps2  # |a_t| <= a_max  [m/s^2]

@@ -33,8 +33,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from revo_lite.env.environment import EnvConfig
 from revo_lite.env.closed_loop import evaluate, evaluation_paths
+from revo_lite.env.environment import EnvConfig
 from revo_lite.sim.paths import curvature as menger_curvature
 from revo_lite.vod import VODController, velocity_limit_curve
 

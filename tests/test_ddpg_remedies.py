@@ -12,8 +12,8 @@ import pytest
 import torch
 
 from revo_lite.ddpg import DDPG, DDPGConfig, critic_target, train
-from revo_lite.env.environment import EnvConfig
 from revo_lite.env.closed_loop import evaluate, evaluation_paths
+from revo_lite.env.environment import EnvConfig
 from revo_lite.env.methods import make_env, revo_a_action
 
 TINY = dataclasses.replace(

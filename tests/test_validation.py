@@ -53,7 +53,7 @@ def test_vehicle_params_accept_numpy_numbers_and_reject_bools():
         VehicleParams(mu=5 + 0j)
 
 
-def test_roll_damping_ratio_is_bounded_and_the_bound_keeps_the_roll_finite():
+def test_roll_damping_ratio_is_bounded_to_road_vehicle_values():
     message = r"roll_damping_ratio must be a finite real number in \(0, 2\]"
     with pytest.raises(ValueError, match=message):
         VehicleParams(roll_damping_ratio=1e6)

@@ -8,15 +8,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
-from revo_lite import VehicleParams
+from revo_lite import EnvConfig, VehicleParams
 from revo_lite.sim.params import G
+from revo_lite.sim.paths import Path
 from revo_lite.vod import (
+    VODConfig,
     VODController,
     limit_terms,
     optimal_velocity_profile,
+    optimal_velocity_profile_batch,
     velocity_limit_curve,
 )
-from revo_lite.vod import optimal_velocity_profile_batch
 
 P = VehicleParams()
 A = P.max_accel_mps2
@@ -250,6 +252,32 @@ def test_controller_rejects_bad_input():
         vod(np.nan, straight())
     with pytest.raises(ValueError, match="speed_factor"):
         VODController(P, speed_factor=0.0)
+
+
+def test_vod_plans_with_the_environments_control_step():
+    """One owner of the control step: VOD reads EnvConfig.control_dt_s (it sets how far
+    ahead the initial acceleration is read off the profile)."""
+    from revo_lite import VelocityControlEnv
+    from revo_lite.env import MethodBatch
+
+    cfg = EnvConfig(control_dt_s=0.3)
+    assert VelocityControlEnv(cfg).vod.control_dt_s == 0.3
+    assert MethodBatch("vod", [Path(straight(60))], cfg).vod.control_dt_s == 0.3
+    # 17.5 m/s before the end of a straight: a longer step reads the profile further ahead.
+    a_02, a_03 = (VODController(P, control_dt_s=dt)(17.5, straight()) for dt in (0.2, 0.3))
+    assert a_02 == pytest.approx((2 * A * 20.5 - 17.5**2) / 7.0 / A)
+    assert a_03 == pytest.approx((2 * A * (24 - 5.25) - 17.5**2) / 10.5 / A)
+
+
+def test_a_saved_vod_config_holding_the_control_step_still_loads():
+    """config.json files may still hold vod.control_dt_s: accepted at 0.2 s, its only value,
+    and refused at any other: VOD follows the environment's step."""
+    from dataclasses import asdict
+
+    assert VODConfig(control_dt_s=0.2) == VODConfig()
+    assert "control_dt_s" not in asdict(VODConfig())
+    with pytest.raises(ValueError, match="EnvConfig.control_dt_s"):
+        VODConfig(control_dt_s=0.1)
 
 
 # --- closed loop -------------------------------------------------------------

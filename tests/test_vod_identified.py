@@ -17,9 +17,9 @@ from revo_lite.vod import (
     VODConfig,
     VODController,
     lateral_speed_limit,
+    optimal_velocity_profile_batch,
     velocity_limit_curve,
 )
-from revo_lite.vod import optimal_velocity_profile_batch
 
 
 def old_vod_tau(params: VehicleParams, speed: np.ndarray, pts: np.ndarray) -> np.ndarray:

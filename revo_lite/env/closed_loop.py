@@ -46,8 +46,8 @@ class MethodBatch:
     tau_VOD appended); ``step(agent_action)`` turns the agent's actions (B, 1) into
     throttle/brake exactly as the method's environment stack does (`revo_a_action`; None
     for VOD), advances one control step and returns (next observations, rewards (B,),
-    terminated (B,), `is_terminated`). Vehicles that failed or reached their path's end keep being simulated;
-    callers mask them out, or restart them.
+    terminated (B,), by `is_terminated`). Vehicles that failed or reached their path's
+    end keep being simulated; callers mask them out, or restart them.
 
     ``step`` is ``advance`` (the control step) then ``observe``; a caller that restarts
     some episodes in between (`restart`: new paths for some rows, the other vehicles

@@ -35,11 +35,11 @@ G = 9.81  # gravitational acceleration [m/s^2]
 
 # Roll damping ratio zeta in (0, 2]. Road vehicles have 0.2-0.7 (Gillespie ch. 9: shock
 # absorbers are tuned to 0.2-0.4 of critical for ride; 0.4 here), so 2 (well overdamped) is a
-# generous physical limit. It also keeps the explicit semi-implicit Euler roll step stable:
-# for I phi'' + c phi' + k phi = 0 with x = omega_n dt that step is stable iff
-# x^2 + 4 zeta x < 4 (its matrix has det 1 - 2 zeta x, trace 2 - x^2 - 2 zeta x); for the
-# default vehicle (omega_n = 8.0 rad/s) at the default 0.02 s step x = 0.16, so zeta could
-# reach 6.2 - but zeta = 1e6 gives c dt / I = 2 zeta x = 3.2e5 and the roll overflowed to NaN.
+# generous physical limit. The bound is about the vehicle, not the integration: the analytic
+# roll step is exact (zero-order hold, `revo_lite.sim.roll.AnalyticRoll`) and stays bounded
+# at any zeta, as does pymunk's. But the two roll engines drift apart as zeta grows (pymunk's
+# damped spring damps more than the exact solution): their roll differs by at most 0.08 deg
+# at zeta 0.7, 0.29 deg at 2 and 0.79 deg at 5, in a 0.05 rad step steer at 15 m/s.
 ROLL_DAMPING_RATIO_RANGE = Range(0.0, 2.0, low_open=True)
 
 

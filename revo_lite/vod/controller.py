@@ -97,8 +97,9 @@ class VODConfig:
     def __post_init__(self, control_dt_s: float | None) -> None:
         if control_dt_s is not None and control_dt_s != RETIRED_CONTROL_DT_S:
             raise ValueError(
-                "VODConfig.control_dt_s is not a setting: VOD plans with EnvConfig.control_dt_s "
-                f"(a saved config may hold it at {RETIRED_CONTROL_DT_S} s only), got {control_dt_s!r}"
+                "VODConfig.control_dt_s is not a setting: VOD plans with EnvConfig.control_dt_s"
+                f" (a saved config may hold it at {RETIRED_CONTROL_DT_S} s only), got "
+                f"{control_dt_s!r}"
             )
         check_fields(
             self,
@@ -226,7 +227,8 @@ class VODController:
 
     def profile(self, speed: np.ndarray, points: np.ndarray) -> np.ndarray:
         """The optimal profile (B, K) over P_s from the current speed: the passes of
-        `optimal_velocity_profile`, for all B vehicles at once (`optimal_velocity_profile_batch`)."""
+        `optimal_velocity_profile`, for all B vehicles at once
+        (`optimal_velocity_profile_batch`)."""
         v_lim, ds = self.limit_curve(points)
         a = self.params.max_accel_mps2
         return optimal_velocity_profile_batch(v_lim, ds, speed, self.end_speed(), a, a)

@@ -112,7 +112,6 @@ def _check_profile_inputs(v_limit, ds, v_start, v_end, a_accel, a_brake, params)
     return v_limit, ds, out[0], out[1]
 
 
-
 # ---------------------------------------------------------------------------
 # The loop-free form: the same passes as running minima, for B problems at once
 # ---------------------------------------------------------------------------
