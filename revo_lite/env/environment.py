@@ -339,13 +339,12 @@ class VelocityControlEnv(gym.Env):
         self.steps += 1
         obs, points = observe(self.sim, self.config)
         self.tau_vod = float(self.vod(self.sim.vehicle.vx, points)[0])
-        # The named rules above, for the one vehicle.
-        done = is_terminated(failure)
-        reached_end = self.sim.reached_end
-        terminated = bool(done[0])
-        truncated = bool(is_truncated(done, reached_end, self.steps, self.config)[0])
-        path_end = bool(is_path_end(done, reached_end)[0])
-        r = float(reward(self.sim.vehicle.vx, done, self.config)[0])
+        # The named rules above, for the one vehicle (arrays of one).
+        failed, reached_end = is_terminated(failure), self.sim.reached_end
+        r = float(reward(self.sim.vehicle.vx, failed, self.config)[0])
+        terminated = bool(failed[0])
+        truncated = bool(is_truncated(failed, reached_end, self.steps, self.config)[0])
+        path_end = bool(is_path_end(failed, reached_end)[0])
         info = self._info()
         if terminated:
             info["failure"] = failure[0]

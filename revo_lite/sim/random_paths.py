@@ -153,9 +153,10 @@ def random_path(
     Not sharper than `min_radius_m`, by construction: the integrated polyline turns
     by at most kappa_max ds per step, so its vertices lie on or outside circles of
     radius ds / (2 sin(kappa_max ds / 2)) > 1 / kappa_max, and the Menger curvature
-    of any three of them is at most kappa_max (an earlier version interpolated
-    *between* the fine points; off the curve, 3.8 % of random valid configurations
-    came out up to 1 % sharper than asked for, e.g. spacing 0.17 m, seed 130).
+    of any three of them is at most kappa_max (interpolating *between* the fine
+    points instead would put points off the curve: 3.8 % of random valid
+    configurations then come out up to 1 % sharper than asked for, e.g. spacing
+    0.17 m, seed 130).
     The check at the end guards that argument (ValueError, never an `assert`, which
     ``python -O`` strips). If `min_turn_radius_m` (the vehicle's) is given, the
     generator refuses settings sharper than it.

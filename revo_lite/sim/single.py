@@ -2,10 +2,10 @@
 
 Why a second form: the batch-first code makes about 150 numpy calls per internal step,
 and for one vehicle each costs 1-2 us of call overhead whatever the size of its arrays
-(an internal step of one vehicle took ~290 us, of which almost nothing was arithmetic).
-The same arithmetic on Python floats and the `math` module costs ~0.05 us an operation.
-A training run steps one vehicle (`VelocityControlEnv`) between its network updates, so
-this is where its time went (docs/benchmarks.md, section 3).
+(an internal step of one vehicle takes ~290 us there, of which almost nothing is
+arithmetic). The same arithmetic on Python floats and the `math` module costs ~0.05 us an
+operation. A training run steps one vehicle (`VelocityControlEnv`) between its network
+updates, so this is where its time would go (docs/benchmarks.md, section 3).
 
 Read the batch-first code for the physics: `revo_lite.sim.vehicle` (tyres, the implicit
 lateral step, the low-speed blend), `revo_lite.sim.roll` (the exact roll step, eq. (2)
