@@ -11,7 +11,13 @@ from hypothesis import strategies as st
 
 import revo_lite
 from revo_lite import EnvConfig, evaluate, evaluation_paths, make_env
-from revo_lite.env.environment import VelocityControlEnv, reward
+from revo_lite.env.environment import (
+    VelocityControlEnv,
+    is_path_end,
+    is_terminated,
+    is_truncated,
+    reward,
+)
 from revo_lite.sim.random_paths import PathConfig, random_path
 
 
@@ -82,6 +88,23 @@ def test_seeded_resets_are_reproducible():
     c = rollout(env, policy, seed=4)
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
     assert not np.array_equal(a[0][:5], c[0][:5])
+
+
+def test_the_episode_end_rules_failure_terminates_path_end_or_step_limit_truncates():
+    """The named rules every closed loop shares, case by case (elementwise): a failure
+    terminates and is never also a truncation, even at the path's end or the last step."""
+    cfg = EnvConfig(episode_steps=10)
+    failure = np.array(["", "roll", "", "", "slide", ""], dtype=object)
+    reached_end = np.array([False, True, True, False, False, True])
+    steps = np.array([3, 3, 3, 10, 10, 10])
+    terminated = is_terminated(failure)
+    np.testing.assert_array_equal(terminated, [False, True, False, False, True, False])
+    np.testing.assert_array_equal(
+        is_truncated(terminated, reached_end, steps, cfg), [False, False, True, True, False, True]
+    )
+    np.testing.assert_array_equal(
+        is_path_end(terminated, reached_end), [False, False, True, False, False, True]
+    )
 
 
 def test_truncation_only_at_step_100_and_termination_only_on_failure():
