@@ -91,6 +91,7 @@ from revo_lite.ddpg.training import (
     schedule_updates,
     select_action,
     train,
+    use_torch_threads,
 )
 
 # The families DDPG(...) layers over DDPG, outermost first (Python's method order): so TD3's
@@ -121,4 +122,5 @@ __all__ = [
     "select_action",
     "soft_update",
     "train",
+    "use_torch_threads",
 ]
