@@ -11,7 +11,7 @@ PY := $(VENV)/bin/python
 TORCH_SPEC ?= torch==2.13.0
 export MPLBACKEND := Agg
 
-.PHONY: demo test test-all lint format bench clean
+.PHONY: demo test test-all lint format bench clean release grade
 
 $(VENV)/.installed-run: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -20,10 +20,10 @@ $(VENV)/.installed-run: pyproject.toml
 	$(PY) -m pip install --quiet -e .
 	touch $@
 
-# The ray extra too, for tests/test_ray.py (about 10 s to install). The torch pin is repeated
-# so that no extra can pull another torch.
+# The ray extra too, for tests/test_ray.py (about 10 s to install), and the grade extra, for
+# tests/test_grading.py. The torch pin is repeated so that no extra can pull another torch.
 $(VENV)/.installed-dev: $(VENV)/.installed-run
-	$(PY) -m pip install --quiet -e ".[dev,ray]" "$(TORCH_SPEC)"
+	$(PY) -m pip install --quiet -e ".[dev,ray,grade]" "$(TORCH_SPEC)"
 	touch $@
 
 demo: $(VENV)/.installed-run
@@ -58,6 +58,21 @@ bench: $(VENV)/.installed-dev
 	set -o pipefail; for f in benchmarks/bench_*.py; do \
 		echo "== $$f" | tee -a benchmarks/results.txt; \
 		$(PY) $$f 2>&1 | tee -a benchmarks/results.txt || exit 1; done
+
+# The exercises (notebooks/exercises/README.md): the student's copy and the autograder in
+# dist/exercises; then every notebook in SUBMISSIONS graded into GRADES (a CSV) and a
+# feedback file per submission.
+$(VENV)/.installed-grade: $(VENV)/.installed-run
+	$(PY) -m pip install --quiet -e ".[grade]" "$(TORCH_SPEC)"
+	touch $@
+
+release: $(VENV)/.installed-grade
+	$(PY) -m revo_lite.teaching.grade release --out dist/exercises
+
+GRADES ?= grades.csv
+grade: $(VENV)/.installed-grade
+	test -n "$(SUBMISSIONS)" || { echo "usage: make grade SUBMISSIONS=folder [GRADES=grades.csv]"; exit 2; }
+	$(PY) -m revo_lite.teaching.grade grade "$(SUBMISSIONS)" --out "$(GRADES)"
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .hypothesis

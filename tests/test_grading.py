@@ -115,6 +115,7 @@ def graded(release, tmp_path_factory):
     """{submission: its CSV row}, and the feedback folder, from one `grade` command."""
     folder = tmp_path_factory.mktemp("submissions")
     write_submission(folder / "unsolved.ipynb", None)
+    (folder / "not_a_notebook.ipynb").write_text('{"cells": "none"}')
     for name, answers in SUBMISSIONS.items():
         write_submission(folder / f"{name}.ipynb", answers)
     out = folder.parent / "grades.csv"
@@ -134,8 +135,8 @@ def test_the_points_are_stated_for_each_of_the_seven_exercises():
 
 def test_the_csv_has_a_row_per_submission_and_a_column_per_exercise(graded):
     rows, _ = graded
-    assert set(rows) == {"unsolved", *SUBMISSIONS}
-    for row in rows.values():
+    assert set(rows) == {"unsolved", "not_a_notebook", *SUBMISSIONS}
+    for row in (rows[name] for name in ("unsolved", *SUBMISSIONS)):
         assert list(row) == ["submission", *exercises.EXERCISES, "total", "possible"] + [
             "failed",
             "error",
@@ -211,3 +212,15 @@ def test_a_function_fitted_to_the_cases_the_notebook_shows_fails_the_grading():
 def test_a_missing_function_is_named():
     with pytest.raises(AssertionError, match="defines no function `soft_update`"):
         grading.assert_passes("soft_update", None)
+
+
+def test_a_file_that_is_no_notebook_gets_zero_and_its_error(graded):
+    rows, _ = graded
+    row = rows["not_a_notebook"]
+    assert row["total"] == "0" and row["error"].startswith("otter run failed: ")
+
+
+def test_a_folder_that_is_not_there_is_one_line_and_exit_code_2(tmp_path, capsys):
+    assert grade.main(["grade", str(tmp_path / "missing")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("grade: error: ") and err.count("\n") == 1
