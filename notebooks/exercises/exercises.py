@@ -29,6 +29,10 @@
 #   * `hint:` what went wrong when your output is the one a common mistake gives (a flipped
 #     sign, degrees for radians, ...), else a general hint.
 #
+# Write each function yourself: revo_lite's own function, imported or called, fails its
+# check. When the exercises are graded, an exercise scores its points when its checker
+# passes on these cases and on as many new ones.
+#
 # | exercise | lesson |
 # |---|---|
 # | 1. curvature, 4. pure pursuit | [Lesson 1 — vehicle dynamics](../01_vehicle_dynamics.ipynb) |
