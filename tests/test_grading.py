@@ -63,6 +63,11 @@ def soft_update(target_net, net, tau):
             t.mul_(1 - tau).add_(tau * p)
     return new
 """
+TRUNCATED_AS_TERMINAL = """
+def critic_target(reward, terminated, truncated, next_q, gamma):
+    done = torch.clamp(terminated + truncated, max=1.0)
+    return reward + gamma * (1 - done) * next_q
+"""
 IMPORTS_OWN = "from revo_lite.sim.paths import curvature"
 CALLS_OWN = """
 from revo_lite.env.methods import revo_a_action as package_action
@@ -77,6 +82,7 @@ SUBMISSIONS = {
     "degrees": {"velocity_limit": DEGREES},
     "end_zero": {"backward_pass": END_ZERO},
     "returns_new_network": {"soft_update": RETURNS_NEW},
+    "truncated_as_terminal": {"critic_target": TRUNCATED_AS_TERMINAL},
     "packages_own": {"curvature": IMPORTS_OWN, "revo_a_action": CALLS_OWN},
 }
 MISTAKES = [
@@ -84,6 +90,7 @@ MISTAKES = [
     ("degrees", "velocity_limit", "degrees"),
     ("end_zero", "backward_pass", "end_zero"),
     ("returns_new_network", "soft_update", "unchanged"),
+    ("truncated_as_terminal", "critic_target", "truncated_as_terminal"),  # the hint ends in '
 ]
 
 
@@ -165,7 +172,8 @@ def test_a_typical_mistake_loses_its_exercise_with_its_hint(graded, submission, 
     row = rows[submission]
     assert row["failed"] == name and float(row[name]) == 0
     assert float(row["total"]) == 15 - grading.POINTS[name]
-    assert f"  hint:     {hint_of(name, mistake)}" in (feedback / f"{submission}.txt").read_text()
+    hint = f"  hint:     {hint_of(name, mistake)}\n"
+    assert hint in (feedback / f"{submission}.txt").read_text()
 
 
 def test_the_packages_own_function_scores_nothing(graded):

@@ -56,8 +56,8 @@ def assert_passes(name: str, fn: Callable | None) -> None:
         raise AssertionError(f"[FAIL] the notebook defines no function `{name}`")
     for seed in GRADING_SEEDS:
         passed, text = checking.verdict(EXERCISES[name], fn, seed)
-        if not passed:
-            raise AssertionError(text)
+        if not passed:  # the newline keeps a hint's closing quote (otter strips quotes)
+            raise AssertionError(text + "\n")
 
 
 def otter_test_file(name: str) -> str:
