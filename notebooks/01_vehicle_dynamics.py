@@ -46,6 +46,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from revo_lite import VehicleParams
+from revo_lite.core import palette
 from revo_lite.sim.contact import LEFT_WHEEL, RollPlane
 from revo_lite.sim.drive import DrivingSim
 from revo_lite.sim.params import G
@@ -55,6 +56,7 @@ from revo_lite.sim.roll import AnalyticRoll, liftoff_accel_suspended, steady_rol
 from revo_lite.sim.vehicle import Vehicle
 
 QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
+palette.use()  # the course's colour-blind-safe colours, a line style per colour
 params = VehicleParams()
 print(
     f"roll gradient {params.roll_gradient_deg_per_g:.1f} deg/g, "
@@ -100,8 +102,8 @@ plt.show()
 
 # %%
 fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
-ax1.plot(*path.points[:400].T, color="0.7", lw=6, label="path")
-for speed, color in [(8.0, "C3"), (12.0, "C2"), (16.0, "C0")]:
+ax1.plot(*path.points[:400].T, color=palette.GREY, lw=6, alpha=0.6, label="path")
+for speed, (color, ls) in zip((8.0, 12.0, 16.0), palette.CYCLE, strict=False):
     sim = DrivingSim([path], params)
     sim.reset(speed=speed)
     xs, ys, dev = [], [], []
@@ -113,14 +115,15 @@ for speed, color in [(8.0, "C3"), (12.0, "C2"), (16.0, "C0")]:
         if sim.failure[0]:
             break
     end = f", {sim.failure[0]} at {0.2 * len(dev):.1f} s" if sim.failure[0] else ""
-    ax1.plot(xs, ys, color, label=f"CoM at {speed:.0f} m/s")
+    ax1.plot(xs, ys, color=color, ls=ls, lw=1.8, label=f"CoM at {speed:.0f} m/s")
     t_s = np.arange(1, len(dev) + 1) * 0.2
-    ax2.plot(t_s, dev, color, label=f"{speed:.0f} m/s: max {max(np.abs(dev)):.2f} m{end}")
+    ax2.plot(t_s, dev, color=color, ls=ls, lw=1.8,
+             label=f"{speed:.0f} m/s: max {max(np.abs(dev)):.2f} m{end}")  # fmt: skip
 ax1.set_aspect("equal")
 ax1.set(xlabel="x [m]", ylabel="y [m]", title="pure pursuit on the random path")
-ax1.legend()
+ax1.legend(fontsize=9)
 ax2.set(xlabel="time [s]", ylabel="deviation d_err [m]", title="tracking error (limit 2 m)")
-ax2.legend()
+ax2.legend(fontsize=9)
 plt.show()
 
 # %% [markdown]
@@ -188,8 +191,8 @@ for v0, delta in [(5.0, 0.1), (10.0, 0.03), (15.0, 0.015), (20.0, 0.01)]:
 # start of a step the load transfer is about 1 kN lower than $m_s a_y$ would give; pymunk,
 # which uses no formula, agrees within 18 N over the whole step (`revo_lite/sim/roll.py`,
 # eq. (2)). The paper's limit is $|\phi| \le 4°$, reached at 6.53 m/s² in steady state
-# with $\cos\phi$ and $\sin\phi$ kept, and at 6.51 m/s² by the linear formula printed
-# below (small angles).
+# with $\cos\phi$ and $\sin\phi$ kept, and at 6.51 m/s² by the linear formula (small
+# angles); section 6 prints both.
 # Below: a step of 5 m/s² of lateral acceleration in the hand-coded model and in pymunk,
 # where a real contact solver computes the wheel loads.
 
@@ -207,13 +210,16 @@ for _ in t:
 plt.plot(t, ra, label="hand-coded 1-DOF roll model")
 plt.plot(t, rb, "--", label="pymunk roll plane")
 plt.axhline(np.degrees(steady_roll_angle(params, 5.0)), color="k", lw=0.8, label="steady formula")
-plt.axhline(params.alpha_max_deg, color="C3", ls=":", label="4 deg limit")
+plt.axhline(params.alpha_max_deg, color=palette.COLOURS["vermillion"], ls=":", lw=2,
+            label="4 deg limit")  # fmt: skip
 plt.ylim(0, 1.15 * params.alpha_max_deg)  # keep the limit line inside the frame
 plt.xlabel("time [s]")
 plt.ylabel("roll angle [deg]")
 plt.title("a 5 m/s^2 step of lateral acceleration")
 plt.legend(loc="lower right")
 plt.show()
+steady = np.degrees(steady_roll_angle(params, 5.0))
+print(f"steady roll {steady:.2f} deg, peak {max(ra):.2f} deg: overshoot {max(ra) / steady - 1:.0%}")
 
 # %% [markdown]
 # The step overshoots the steady value by about 25 % (damping ratio 0.4): a quick
@@ -245,16 +251,19 @@ ax.plot(
     "k:",
     label="rigid formula",
 )
-ax.axvline(params.tipover_accel_mps2, color="k", lw=0.8)
+ax.axvline(
+    params.tipover_accel_mps2, color="k", lw=0.8,
+    label=f"rigid formula's lift-off {params.tipover_accel_mps2:.2f} m/s^2",
+)  # fmt: skip
 ax.axvline(
     liftoff_accel_suspended(params),
-    color="C1",
+    color=palette.COLOURS["orange"],
     lw=0.8,
     ls="--",
     label=f"suspended formula {liftoff_accel_suspended(params):.2f} m/s^2",
 )
 ax.set(xlabel="lateral acceleration [m/s^2]", ylabel="inner wheels' load [kN]", ylim=(0, None))
-ax.legend(fontsize=8)
+ax.legend(fontsize=9)
 plt.show()
 
 # %% [markdown]
@@ -288,9 +297,14 @@ import dataclasses  # noqa: E402
 
 s = np.arange(0.0, 300.0)
 arc = Path(np.c_[30 * np.sin(s / 30), 30 * (1 - np.cos(s / 30))])
+# steady state of section 4's roll equation at phi = 4 deg, sin and cos kept:
+# K phi = m_s h' (a_y cos phi + g sin phi)  =>  a_y = (K phi / (m_s h') - g sin phi) / cos phi
+phi = params.alpha_max_rad
+a_roll = (params.roll_stiffness_nm_per_rad * phi / (params.sprung_mass_kg * params.roll_arm_m)
+          - G * np.sin(phi)) / np.cos(phi)  # fmt: skip
 print(
-    f"roll limit (4 deg) at {params.alpha_max_rad / params.roll_gradient_rad_per_mps2:.2f} "
-    "m/s^2 (linear formula), "
+    f"roll limit (4 deg) at {a_roll:.2f} m/s^2 (steady, sin and cos kept), "
+    f"{params.alpha_max_rad / params.roll_gradient_rad_per_mps2:.2f} m/s^2 (linear formula); "
     f"inner wheels lift off at {liftoff_accel_suspended(params):.2f} m/s^2 (suspended)"
 )
 friction_cases = [

@@ -5,6 +5,8 @@
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
 #   kernelspec:
 #     display_name: Python 3
 #     language: python
@@ -41,7 +43,8 @@ import numpy as np
 from scipy.optimize import linprog
 
 from revo_lite import EnvConfig, VehicleParams, evaluate
-from revo_lite.experiments.plots import velocity_profile_figure, vod_factor_figure
+from revo_lite.core import palette
+from revo_lite.experiments.plots import fig2_points, velocity_profile_figure, vod_factor_figure
 from revo_lite.sim.paths import Path
 from revo_lite.sim.random_paths import random_path
 from revo_lite.vod import (
@@ -52,6 +55,7 @@ from revo_lite.vod import (
 )
 
 QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
+palette.use()  # the course's colour-blind-safe colours, a line style per colour
 params = VehicleParams()
 
 # %% [markdown]
@@ -77,7 +81,8 @@ terms = limit_terms(kappa, params)
 for name, v in terms.items():
     if np.isfinite(v).any():
         plt.plot(kappa, np.minimum(v, 60), label=name)
-plt.plot(kappa, velocity_limit_curve(kappa, params), "k", lw=3, alpha=0.4, label="limit curve")
+plt.plot(kappa, velocity_limit_curve(kappa, params), color="k", ls="-", lw=5, alpha=0.3,
+         label="limit curve (the lowest)")  # fmt: skip
 plt.ylim(0, 60)
 plt.xlabel("curvature [1/m]")
 plt.ylabel("speed limit [m/s]")
@@ -114,25 +119,26 @@ for i in range(len(b_fwd) - 1):
     b_fwd[i + 1] = min(b_back[i + 1], b_fwd[i] + 2 * a * 1.0)
 # Two panels, so that no curve hides another: (a) what braking alone allows, (b) what
 # accelerating from rest then keeps of it.
-fig, (ax_b, ax_f) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, constrained_layout=True)
-ax_b.plot(path.s, v_lim, "k", lw=1, label="limit curve $v_{lim}$")
-ax_b.plot(
-    path.s, np.sqrt(b_back), "C0", lw=2, label="backward pass: max braking to a stop at the end"
-)
+blue, vermillion = palette.COLOURS["blue"], palette.COLOURS["vermillion"]
+fig, (ax_b, ax_f) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, constrained_layout=True)
+ax_b.plot(path.s, v_lim, color="k", ls="-", lw=1, label="limit curve $v_{lim}$")
+ax_b.plot(path.s, np.sqrt(b_back), color=blue, ls="--", lw=2,
+          label="backward pass: max braking to a stop at the end")  # fmt: skip
 ax_b.fill_between(path.s, np.sqrt(b_back), v_lim, where=np.sqrt(b_back) < v_lim - 1e-9,
-                  color="C0", alpha=0.15, label="cut by braking for what comes")  # fmt: skip
+                  color=blue, alpha=0.15, label="cut by braking for what comes")  # fmt: skip
 ax_b.set_ylabel("speed [m/s]")
 ax_b.set_title("(a) backward pass")
-ax_f.plot(path.s, np.sqrt(b_back), "C0", lw=1, ls="--", label="backward pass (from a)")
-ax_f.plot(path.s, np.sqrt(b_fwd), "C3", lw=2, label="forward pass = optimal profile")
+ax_f.plot(path.s, np.sqrt(b_back), color=blue, lw=1, ls="--", label="backward pass (from a)")
+ax_f.plot(path.s, np.sqrt(b_fwd), color=vermillion, ls="-", lw=2,
+          label="forward pass = optimal profile")  # fmt: skip
 ax_f.fill_between(path.s, np.sqrt(b_fwd), np.sqrt(b_back), where=np.sqrt(b_fwd) < np.sqrt(b_back) - 1e-9,
-                  color="C3", alpha=0.15, label="cut by accelerating from rest")  # fmt: skip
+                  color=vermillion, alpha=0.15, hatch="//", label="cut by accelerating from rest")  # fmt: skip
 ax_f.set_xlabel("arc length s [m]")
 ax_f.set_ylabel("speed [m/s]")
 ax_f.set_title("(b) forward pass")
 for ax in (ax_b, ax_f):
     ax.set_ylim(0, 32)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=9, loc="upper right")
 plt.show()
 assert np.allclose(np.sqrt(b_fwd), optimal_velocity_profile(v_lim, 1.0, 0.0))
 
@@ -155,18 +161,25 @@ print("max |v_passes - v_LP| =", np.max(np.abs(np.sqrt(b_fwd) - np.sqrt(np.maxim
 # %% [markdown]
 # ## 3. The paper's Fig. 2
 #
-# How to read it (the paper's points B-E, sec. III): the optimal profile starts at rest
-# (the initial boundary condition) and accelerates as hard as it can until it meets the
-# backward pass of the first sharp curve (the paper's point B); from there it decelerates
-# so as never to cross the velocity limit curve in that curve (C); between curves it
-# rides the limit curve or accelerates again, and before the end (D) it decelerates to the
-# final boundary condition, a stop at the end point (E). The controller of section 4 uses
-# only the profile's first step: its action is the initial acceleration, normalised,
-# $\tau = a_0 / a_{max} \in [-1, 1]$.
+# How to read it, with the paper's points B-E (its sec. III, marked on both panels by
+# `fig2_points`): the optimal profile starts at rest (the initial boundary condition) and
+# accelerates as hard as it can - here riding the limit curve of a first, gentle curve on
+# the way - until **B**, where it meets the backward pass of the first sharp curve and
+# starts to brake; it decelerates so as never to cross the velocity limit curve and meets
+# it at **C**, in that curve; it rides the limit through the curve, accelerates again
+# after it, and from **D** decelerates to the final boundary condition, a stop at the end
+# point **E**. (In the paper's figure D lies in a second sharp curve; on this path the
+# final braking starts on the straight after the curve.) The controller of section 4
+# uses only the profile's first step: its action is the initial acceleration,
+# normalised, $\tau = a_0 / a_{max} \in [-1, 1]$.
 
 # %%
 fig = velocity_profile_figure(path, v_lim, np.sqrt(b_fwd), binding)
 plt.show()
+for letter, i in fig2_points(v_lim, np.sqrt(b_fwd)).items():
+    print(
+        f"{letter}: s = {path.s[i]:5.1f} m, v = {np.sqrt(b_fwd[i]):4.1f} m/s, binds: {binding[i]}"
+    )
 
 # %% [markdown]
 # ## 4. VOD as a receding-horizon controller
@@ -185,6 +198,9 @@ plt.show()
 # varies is a field of the `EnvConfig`: here the number of points in $P_s$.
 
 # %%
+look_ahead_m = 24.0  # 25 points, 1 m apart: the last is 24 m ahead
+print(f"stopping within {look_ahead_m:.0f} m caps the speed at "
+      f"{np.sqrt(2 * a * look_ahead_m):.1f} m/s (a_max = {a:.2f} m/s^2)")  # fmt: skip
 n_paths = 20 if QUICK else 100
 rng = np.random.default_rng(0)
 paths = [random_path(rng) for _ in range(n_paths)]
@@ -221,6 +237,7 @@ for f in factors:
     rates.append(np.mean(res["failure"] != ""))
 vod_factor_figure(factors, rates, n_paths)
 plt.show()
+print("failure rates:", ", ".join(f"{f:.2f}: {r:.0%}" for f, r in zip(factors, rates, strict=True)))
 
 # %% [markdown]
 # revo_lite's VOD fails sooner than the paper's (its 1.05 already fails on several

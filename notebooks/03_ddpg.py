@@ -5,6 +5,8 @@
 #     text_representation:
 #       extension: .py
 #       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.8
 #   kernelspec:
 #     display_name: Python 3
 #     language: python
@@ -21,9 +23,10 @@
 # **Learning goals.** After this lesson you can
 # 1. state a task as a Markov decision process: states, actions, rewards, discount;
 #    define the return and the action-value function $Q^\pi$;
-# 2. write the Bellman equation, and from it the critic's target and loss;
-# 3. derive the deterministic policy gradient, i.e. why the actor minimises
-#    $-Q(s, \mu(s))$;
+# 2. write the Bellman equation, solve a small task with it (value iteration) and learn
+#    the same values from experience (Q-learning);
+# 3. derive the critic's target and loss, and the deterministic policy gradient, i.e. why
+#    the actor minimises $-Q(s, \mu(s))$;
 # 4. name the parts of DDPG (Lillicrap et al. 2015): replay buffer, actor, critic, their
 #    target copies, exploration noise, and carry out one full update by hand;
 # 5. show with a measurement why a time-limit truncation still bootstraps but a failure
@@ -35,7 +38,30 @@
 #
 # All code is in `revo_lite/ddpg/` (four files, read in the order of its `__init__`), with
 # no RL framework. Set `REVO_LITE_QUICK=1` to run the lesson in well under a minute.
-#
+
+# %%
+import copy
+import os
+
+import gymnasium as gym
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+
+from revo_lite.core import palette
+from revo_lite.ddpg import (
+    DDPG,
+    DDPGConfig,
+    OUNoise,
+    ReplayBuffer,
+    evaluate,
+    train,
+)
+
+QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
+palette.use()  # the course's colour-blind-safe colours and line styles
+
+# %% [markdown]
 # ## 1. Reinforcement learning in one page
 #
 # **The task as an MDP.** At every step $t$ the agent sees a state $s_t$, chooses an
@@ -50,7 +76,8 @@
 # | action $a$ | throttle/brake $\tau \in [-1, 1]$ (steering is pure pursuit, not learned) |
 # | reward $r$ | $0.2\,v / v_{max}$ while stable; $-1$ on a failure (roll > 4°, sliding, lift-off, > 2 m off the path); $-0.2$ standing still |
 # | episode | 100 steps of 0.2 s on a new random path; a failure *terminates* it, the 20 s limit *truncates* it |
-#
+
+# %% [markdown]
 # **Return and value.** The agent wants a large *return*, the discounted sum of rewards
 # $G_t = r_t + \gamma r_{t+1} + \gamma^2 r_{t+2} + \dots$, with the discount
 # $\gamma \in [0, 1)$ (0.99 in the paper: rewards about $1/(1-\gamma) = 100$ steps ahead
@@ -59,28 +86,124 @@
 # $$Q^\mu(s, a) = \mathbb E\,[\,G_t \mid s_t = s,\ a_t = a,\ \text{then } \mu\,]$$
 #
 # is the return expected from taking $a$ in $s$ and following $\mu$ afterwards.
-#
+
+# %% [markdown]
 # **The Bellman equation.** Split off the first reward: the rest of the return is, from
 # $s_{t+1}$ on, again a return of $\mu$. So
 #
 # $$Q^\mu(s, a) = \mathbb E_{s'}\,[\,r(s, a) + \gamma\, Q^\mu(s', \mu(s'))\,],$$
 #
-# and where $s'$ is terminal (a failure: nothing follows) the second term is 0. A critic
-# network $Q(s, a \mid \theta^Q)$ (weights $\theta^Q$) learns this by regression: for
-# stored transitions $(s, a, r, s', d)$, $d = 1$ if $s'$ is terminal, it minimises
+# and where $s'$ is terminal (a failure: nothing follows) the second term is 0. The best
+# policy takes the best action everywhere, and its values $Q^*$ obey the *Bellman
+# optimality equation*
+#
+# $$Q^*(s, a) = \mathbb E_{s'}\,[\,r(s, a) + \gamma\,(1 - d)\,\max_{a'} Q^*(s', a')\,],
+# \qquad d = 1 \text{ if } s' \text{ is terminal, else } 0.$$
+#
+# Once $Q^*$ is known, acting is easy: $\mu^*(s) = \arg\max_a Q^*(s, a)$.
+
+# %% [markdown]
+# ## 2. A warm-up with a table: braking before a curve
+#
+# Before any network, a task small enough to solve exactly: a vehicle on a circular road
+# of 12 cells, at a speed of 0-3 cells per step. Each step it brakes, holds or accelerates
+# by one speed level, then drives. Cells 6-8 are a curve that allows speed 1 at most;
+# entering it faster is a failure. The rewards are the vehicle task's: $0.2\,v/v_{max}$
+# per step, $-1$ on a failure (which terminates), $-0.2$ standing still. As in lessons
+# 1-2, speed is cheap on the straight and the curve must be prepared for: the vehicle can
+# lose only one speed level per step.
+#
+# The 48 states $(x, v)$ times 3 actions fit in a table. Two ways to fill it:
+#
+# * **Value iteration** knows the model (`step` below) and applies the Bellman optimality
+#   equation as an assignment, $Q \leftarrow r + \gamma (1 - d) \max_{a'} Q(s', a')$, to
+#   every entry until nothing changes (it is a contraction: each sweep shrinks the error
+#   by $\gamma$).
+# * **Q-learning** (Watkins 1989) does not know the model: it only sees transitions
+#   $(s, a, r, s', d)$, here of random actions in random states, and moves one entry a
+#   step $\alpha$ towards its target: $Q(s, a) \leftarrow Q(s, a) + \alpha\,(y - Q(s, a))$
+#   with $y = r + \gamma (1 - d) \max_{a'} Q(s', a')$. It learns the values of the best
+#   policy from the random one's experience (*off-policy*), which is what lets DDPG learn
+#   from a replay buffer of old transitions.
+
+# %%
+N_CELLS, V_MAX, CURVE = 12, 3, (6, 7, 8)  # cells 6-8: a curve for speed 1 at most
+ACTIONS = (-1, 0, +1)  # brake, hold, accelerate: one speed level per step
+gamma_table = 0.9
+
+
+def step(x, v, a):
+    """(reward, next cell, next speed, terminated) of action index `a` in state (x, v)."""
+    v_next = min(max(v + ACTIONS[a], 0), V_MAX)
+    passed = [(x + k) % N_CELLS for k in range(1, v_next + 1)]  # the cells driven through
+    if v_next > 1 and any(cell in CURVE for cell in passed):
+        return -1.0, x, v, True  # too fast in the curve: a failure ends the episode
+    reward = 0.2 * v_next / V_MAX if v_next > 0 else -0.2
+    return reward, (x + v_next) % N_CELLS, v_next, False
+
+
+model = {(x, v, a): step(x, v, a) for x in range(N_CELLS) for v in range(V_MAX + 1)
+         for a in range(3)}  # fmt: skip
+
+# value iteration: Q <- r + gamma (1 - d) max_a' Q(s', a') on every entry, until it settles
+Q_vi, sweeps, change = np.zeros((N_CELLS, V_MAX + 1, 3)), 0, np.inf
+while change > 1e-10:
+    Q_next = np.empty_like(Q_vi)
+    for (x, v, a), (r, x2, v2, d) in model.items():
+        Q_next[x, v, a] = r + gamma_table * (1 - d) * Q_vi[x2, v2].max()
+    change, Q_vi, sweeps = np.abs(Q_next - Q_vi).max(), Q_next, sweeps + 1
+print(f"value iteration: {sweeps} sweeps, the last changed Q by {change:.0e}")
+
+# Q-learning: 30,000 transitions of random actions in random states, one entry each
+rng_table = np.random.default_rng(0)
+Q_ql = np.zeros_like(Q_vi)
+pairs = list(model)
+for k in rng_table.integers(len(pairs), size=30_000):
+    x, v, a = pairs[k]
+    r, x2, v2, d = model[x, v, a]  # what the environment answers; Q-learning sees only this
+    y = r + gamma_table * (1 - d) * Q_ql[x2, v2].max()
+    Q_ql[x, v, a] += 0.5 * (y - Q_ql[x, v, a])
+print(f"Q-learning: max |Q_learned - Q_value_iteration| = {np.abs(Q_ql - Q_vi).max():.1e}")
+greedy = Q_ql.argmax(axis=-1)  # the learned policy: the best action by the learned values
+value_of_greedy = np.take_along_axis(Q_vi, greedy[..., None], axis=-1)[..., 0]
+optimal = np.isclose(value_of_greedy, Q_vi.max(axis=-1), atol=1e-6)
+print(f"Q-learning's greedy action is optimal in {optimal.sum()} of {optimal.size} states")
+
+print("\nthe optimal policy (- brake, 0 hold, + accelerate; x: too late, every action fails)")
+for v in range(V_MAX, -1, -1):
+    row = ["x" if Q_vi[x, v].max() == -1.0 else "-0+"[Q_vi[x, v].argmax()] for x in range(N_CELLS)]
+    print(f"speed {v}:  " + "  ".join(row))
+print("cell:     " + "  ".join(str(x % 10) for x in range(N_CELLS)))
+print("          " + "  ".join("c" if x in CURVE else " " for x in range(N_CELLS)) + "  (c: curve)")
+
+# %% [markdown]
+# Read the table row by row: at speed 3 the vehicle brakes from cell 1 on, at speed 2
+# from cell 4, and enters the curve at speed 1; after the curve it accelerates again (at
+# speed 3, "hold" and "accelerate" are the same action).
+# Nobody told it where to brake: the $-1$ of a failure travels backwards through the
+# $\max$ of the Bellman equation, one step per sweep - lesson 2's backward pass, found from
+# rewards. With 48 states a table works. The vehicle's state is 51 real numbers and its
+# action a real number: no table, and no $\max_{a'}$ by enumeration. That is what DDPG is
+# for.
+
+# %% [markdown]
+# ## 3. From Q-learning to DDPG
+#
+# **The critic.** A network $Q(s, a \mid \theta^Q)$ (weights $\theta^Q$) replaces the table.
+# It learns by regression: for stored transitions $(s, a, r, s', d)$ it minimises
 # $(Q(s, a \mid \theta^Q) - y)^2$ towards the *target*
 #
 # $$y = r + \gamma\,(1 - d)\,Q'(s', \mu'(s')),$$
 #
 # where $Q'$, $\mu'$ are slowly following copies of the networks (the *target networks*:
 # a target that moved with every step would chase itself).
-#
-# **From Q-learning to the deterministic policy gradient.** With a few discrete actions
-# the best policy is $\mu(s) = \arg\max_a Q(s, a)$, and Q-learning uses
-# $y = r + \gamma \max_{a'} Q(s', a')$. With a continuous action the $\arg\max$ is an
-# optimisation problem at every step. DDPG learns it instead: an *actor* network
-# $\mu(s \mid \theta^\mu)$ is trained so that $Q(s, \mu(s \mid \theta^\mu))$ is as large as
-# possible, by gradient ascent. By the chain rule,
+
+# %% [markdown]
+# **The actor and the deterministic policy gradient.** With a continuous action the
+# $\arg\max_a$ of Q-learning is an optimisation problem at every step. DDPG learns it
+# instead: an *actor* network $\mu(s \mid \theta^\mu)$ is trained so that
+# $Q(s, \mu(s \mid \theta^\mu))$ is as large as possible, by gradient ascent. By the chain
+# rule,
 #
 # $$\nabla_{\theta^\mu} Q(s, \mu(s \mid \theta^\mu)) = \nabla_a Q(s, a)\big|_{a = \mu(s)}\;
 # \nabla_{\theta^\mu} \mu(s \mid \theta^\mu),$$
@@ -89,24 +212,28 @@
 # (Silver et al. 2014): the critic says in which direction the action should move, the
 # actor's Jacobian turns that into a weight change. Minimising the loss
 # $L_\mu = -\frac1N \sum_i Q(s_i, \mu(s_i))$ with autograd computes exactly this
-# product, which is why the actor's loss is $-Q$. Because the actor is deterministic,
-# exploration comes from noise added to its action while acting, and because the target
-# uses $\mu'(s')$ rather than the action that was taken, old transitions from a replay
-# buffer stay usable (*off-policy* learning).
+# product, which is why the actor's loss is $-Q$.
 #
+# Because the actor is deterministic, exploration comes from noise added to its action
+# while acting, and because the target uses $\mu'(s')$ rather than the action that was
+# taken, old transitions from a replay buffer stay usable (off-policy, as Q-learning in
+# section 2).
+
+# %% [markdown]
 # **Terminated or truncated?** Gymnasium reports two kinds of episode end. *Terminated*:
 # the task itself ended (the vehicle rolled over); the value of what follows is 0, so
 # $d = 1$. *Truncated*: we stopped watching (the 20 s limit); the vehicle would have
 # driven on, and the observation does not even tell the time, so the target must keep
-# bootstrapping: $d = 0$. Section 6 measures what goes wrong otherwise.
+# bootstrapping: $d = 0$. Section 8 measures what goes wrong otherwise.
 #
 # **Two letters, two meanings each.** In this lesson $\tau$ is DDPG's target-update rate
 # ($\theta' \leftarrow \tau\theta + (1 - \tau)\theta'$); the vehicle's throttle/brake, which
 # the paper also calls $\tau$, is simply the action $a$ here. And $\theta^Q, \theta^\mu$ are
-# network weights, while the Ornstein-Uhlenbeck noise of section 4 has its own rate
+# network weights, while the Ornstein-Uhlenbeck noise of section 6 has its own rate
 # $\theta$.
-#
-# ## 2. Algorithm 1 and where each line is
+
+# %% [markdown]
+# ## 4. Algorithm 1 and where each line is
 #
 # Algorithm 1 of Lillicrap et al. 2015, the DDPG the paper adopts (the paper itself has no
 # algorithm listing). The tags [1]-[15] also stand in the
@@ -130,28 +257,8 @@
 # | [14] | actor: the sampled policy gradient | `agent.py`: `DDPG.update_from_batch` |
 # | [15] | targets: $\theta' \leftarrow \tau\theta + (1-\tau)\theta'$ | `agent.py`: `DDPG.update_from_batch` (`parts.py`: `soft_update`) |
 
-# %%
-import copy
-import os
-
-import gymnasium as gym
-import matplotlib.pyplot as plt
-import numpy as np
-import torch
-
-from revo_lite.ddpg import (
-    DDPG,
-    DDPGConfig,
-    OUNoise,
-    ReplayBuffer,
-    evaluate,
-    train,
-)
-
-QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
-
 # %% [markdown]
-# ## 3. The replay buffer
+# ## 5. The replay buffer
 #
 # A preallocated ring buffer of transitions $(s, a, r, s', \text{terminated})$. Minibatches
 # are sampled uniformly, which breaks the correlation of consecutive steps.
@@ -165,7 +272,7 @@ print("stored rewards:", sorted(buf.reward[: len(buf)].tolist()))  # 0 and 1 ove
 print("a minibatch of 5:", sorted(buf.sample(5, np.random.default_rng(0)).reward.tolist()))
 
 # %% [markdown]
-# ## 4. Exploration noise
+# ## 6. Exploration noise
 #
 # Lillicrap et al. use an Ornstein–Uhlenbeck process (the paper names no noise process; it
 # adopts Lillicrap's settings), $x_{t+1} = x_t - \theta x_t + \sigma
@@ -187,7 +294,7 @@ plt.legend()
 plt.show()
 
 # %% [markdown]
-# ## 5. One update by hand
+# ## 7. One update by hand
 #
 # With a minibatch $(s_i, a_i, r_i, s'_i, d_i)$, $d_i$ = terminated:
 #
@@ -263,7 +370,7 @@ for name in ("critic", "actor", "critic_targ", "actor_targ"):
     assert same
 
 # %% [markdown]
-# ## 6. Truncation is not termination: a measurement
+# ## 8. Truncation is not termination: a measurement
 #
 # A toy task shows it. The reward is 1 at every step and the observation is always the
 # same (like the vehicle's, it cannot tell the time). Episodes last 3 steps, and end in
@@ -332,52 +439,72 @@ q_curves = {
     "terminated: the value after it is 0": q_while_training(ConstantTask(True), updates),
 }
 fig, ax = plt.subplots(figsize=(7, 3.5), constrained_layout=True)
-for (label, curve), colour in zip(q_curves.items(), ("C0", "C3"), strict=True):
-    ax.plot(curve[:, 0], curve[:, 1], "o-", ms=3, color=colour, label=f"learned: {label}")
-ax.axhline(1 / (1 - gamma), color="C0", ls="--", label="closed form 1 / (1 - gamma) = 5")
-ax.axhline(
-    1 / (1 - 2 * gamma / 3), color="C3", ls="--", label="closed form 1 / (1 - 2 gamma / 3) = 2.14"
-)
+blue, vermillion = palette.COLOURS["blue"], palette.COLOURS["vermillion"]
+for (label, curve), colour, marker in zip(q_curves.items(), (blue, vermillion), "os", strict=True):
+    ax.plot(curve[:, 0], curve[:, 1], marker=marker, ls="-", ms=4, color=colour,
+            label=f"learned: {label}")  # fmt: skip
+q_time_limit, q_terminated = 1 / (1 - gamma), 1 / (1 - 2 * gamma / 3)  # the closed forms
+ax.axhline(q_time_limit, color=blue, ls="--",
+           label=f"closed form 1 / (1 - gamma) = {q_time_limit:.2f}")  # fmt: skip
+ax.axhline(q_terminated, color=vermillion, ls=":", lw=2,
+           label=f"closed form 1 / (1 - 2 gamma / 3) = {q_terminated:.2f}")  # fmt: skip
 ax.set_xlabel("updates")
 ax.set_ylabel("critic's value Q(s, mu(s))")
 ax.set_ylim(0, 6)
-ax.legend(fontsize=8, loc="lower right")
+ax.legend(fontsize=9, loc="lower right")
 plt.show()
 for label, curve in q_curves.items():
     print(f"{label:38s} Q after {int(curve[-1, 0])} updates: {curve[-1, 1]:.2f}")
 
 # %% [markdown]
-# ## 7. Training on Pendulum-v1
+# ## 9. Training on Pendulum-v1
 #
-# RL Zoo's reference DDPG settings (10k random warm-up steps, Gaussian noise 0.1, 400/300
-# networks) reach a return of about −150 after 20k steps; a random policy scores about
-# −1200. Quick mode trains a smaller agent for 2,000 steps only: that is a smoke run
-# (the code runs end to end), and its return stays near a random policy's; run the lesson
-# without `REVO_LITE_QUICK=1` to see DDPG learn.
+# Swing a pendulum up and hold it there, with a torque in $[-2, 2]$: 3 observations (the
+# angle's cosine and sine, the angular velocity), 200 steps per episode, reward
+# $-(\theta^2 + 0.1\,\dot\theta^2 + 0.001\,a^2)$ per step. RL Zoo's tuned DDPG
+# (`DDPGConfig.rl_zoo_pendulum()`: 10k random warm-up steps, Gaussian noise 0.1, 400/300
+# networks) reaches an evaluation return of about -150 after 20k steps, and its training
+# log passes -200 (the usual bar for "solved") at about 15k steps. The full run here takes
+# those settings with 64/64 networks instead of 400/300: one update then costs a quarter of
+# the time, and on 5 seeds it still ends between -150 and -160 (measured for this lesson;
+# the cell prints this seed's). Quick mode trains the `quick` preset for 2,000 steps only:
+# a smoke run (the code runs end to end) whose return stays near a random policy's; run
+# the lesson without `REVO_LITE_QUICK=1` to see DDPG learn.
 
 # %%
-if QUICK:
-    config = DDPGConfig.quick()
-    import dataclasses
+from dataclasses import replace  # noqa: E402
 
-    config = dataclasses.replace(config, warmup_steps=500)
+if QUICK:
+    config = replace(DDPGConfig.quick(), warmup_steps=500)
     updates = 1500
 else:
-    config = DDPGConfig.rl_zoo_pendulum()
+    config = replace(DDPGConfig.rl_zoo_pendulum(), hidden_sizes=(64, 64))
     updates = 10_000
 agent = DDPG.from_env(env, config, seed=0)
 history = train(env, agent, updates, progress=True)
 returns = history["episode_returns"]
-plt.plot(np.arange(1, len(returns) + 1) * 200, returns, "o-")
-plt.axvline(config.warmup_steps, color="k", ls=":", label="end of warm-up")
-plt.axhline(-150, color="C2", ls="--", label="RL Zoo's DDPG after 20k steps (about -150)")
-plt.title("quick mode: a smoke run, too short to learn" if QUICK else "RL Zoo's settings")
+plt.plot(np.arange(1, len(returns) + 1) * 200, returns, "o-", label="training episodes (noise on)")
+plt.axvline(config.warmup_steps, color="k", ls=":", label="end of the random warm-up")
+plt.axhline(-150, color=palette.COLOURS["vermillion"], ls="--",
+            label="RL Zoo's DDPG after 20k steps (about -150)")  # fmt: skip
+plt.title("quick mode: a smoke run, too short to learn" if QUICK else "RL Zoo's settings, 64/64")
 plt.xlabel("environment steps")
 plt.ylabel("episode return")
-plt.legend()
+plt.legend(fontsize=9)
 plt.show()
-scores = evaluate(gym.make("Pendulum-v1"), agent, n_episodes=5)
-print(f"deterministic evaluation: {np.mean(scores):.0f} +- {np.std(scores):.0f}")
+eval_env = gym.make("Pendulum-v1")
+scores = evaluate(eval_env, agent, n_episodes=5)
+print(f"deterministic evaluation, 5 episodes: {np.mean(scores):.0f} +- {np.std(scores):.0f}")
+random_scores = []
+for i in range(5):  # the same 5 start states, uniformly random torques
+    eval_env.reset(seed=i)
+    eval_env.action_space.seed(i)
+    done, total = False, 0.0
+    while not done:
+        _, r, term, trunc, _ = eval_env.step(eval_env.action_space.sample())
+        total, done = total + float(r), term or trunc
+    random_scores.append(total)
+print(f"a random policy on the same episodes: {np.mean(random_scores):.0f}")
 
 # %% [markdown]
 # ## Summary
@@ -385,12 +512,15 @@ print(f"deterministic evaluation: {np.mean(scores):.0f} +- {np.std(scores):.0f}"
 # * An MDP's return is the discounted sum of rewards; $Q^\mu(s, a)$ is its expectation,
 #   and the Bellman equation $Q = r + \gamma (1 - d) Q'$ turns learning it into
 #   regression on a target.
+# * On a table, value iteration (with the model) and Q-learning (from transitions of a
+#   random policy) find the same $Q^*$ (section 2); the $-1$ of a failure travels backwards
+#   and makes the vehicle brake before the curve.
 # * DDPG is Q-learning for continuous actions: an actor replaces the $\arg\max$, trained
 #   along $\nabla_a Q \cdot \nabla_{\theta^\mu} \mu$ (the deterministic policy gradient), hence
 #   the loss $-Q(s, \mu(s))$.
 # * Replay buffer, target networks and exploration noise make this work off-policy; one
 #   update is four lines of math, and the package's update equals them bitwise.
-# * $d = 1$ only where the task ended; a time limit keeps bootstrapping (section 6:
+# * $d = 1$ only where the task ended; a time limit keeps bootstrapping (section 8:
 #   Q = 5, not 2.14).
 #
 # **Check yourself.**
@@ -401,11 +531,15 @@ print(f"deterministic evaluation: {np.mean(scores):.0f} +- {np.std(scores):.0f}"
 # 3. The actor's loss is $-Q(s, \mu(s))$. Why is the critic frozen while the actor takes
 #    its step, and what would go wrong if it were not?
 # 4. In the vehicle task, which episode ends are terminations and which truncations?
+# 5. In section 2, lower `gamma_table` step by step (0.3, 0.1, 0.05). From which value on
+#    does the vehicle at speed 3 brake too late, and why does a short discount make a
+#    policy reckless?
 #
 # **Further reading.** OpenAI Spinning Up, "Part 1: Key Concepts in RL" and "Deep
 # Deterministic Policy Gradient" (spinningup.openai.com); R. S. Sutton & A. G. Barto,
 # *Reinforcement Learning: An Introduction*, 2nd ed. 2018 (ch. 3: MDPs, ch. 6: TD
-# learning); D. Silver et al. 2014, *Deterministic Policy Gradient Algorithms* (ICML);
+# learning; sec. 4.4: value iteration, sec. 6.5: Q-learning); C. J. C. H. Watkins & P. Dayan
+# 1992, *Q-learning* (Machine Learning 8); D. Silver et al. 2014, *Deterministic Policy Gradient Algorithms* (ICML);
 # T. P. Lillicrap et al. 2015, *Continuous Control with Deep Reinforcement Learning*
 # (arXiv:1509.02971); S. Fujimoto et al. 2018, *Addressing Function Approximation Error
 # in Actor-Critic Methods* (TD3, arXiv:1802.09477); F. Pardo et al. 2018, *Time Limits in
@@ -413,8 +547,8 @@ print(f"deterministic evaluation: {np.mean(scores):.0f} +- {np.std(scores):.0f}"
 #
 # **Homework.** (a) *Silent-bug hunt*: copy `revo_lite/ddpg/agent.py`, plant one bug
 # (drop the $(1 - d)$, swap $\tau$ and $1 - \tau$ in the soft update, forget
-# `zero_grad`, give the critic a [B, 1] output against a [B] target) and run section 5's
-# bitwise comparison and section 7's training: which bugs does each catch? (b) Repeat
-# section 6 with $\gamma = 0.95$ and predict both numbers first. (c) Train Pendulum with
+# `zero_grad`, give the critic a [B, 1] output against a [B] target) and run section 7's
+# bitwise comparison and section 9's training: which bugs does each catch? (b) Repeat
+# section 8 with $\gamma = 0.95$ and predict both numbers first. (c) Train Pendulum with
 # OU noise (`replace(config, noise="ou")`) and with Gaussian noise, 3 seeds each: is the
 # difference larger than the spread between seeds?

@@ -83,15 +83,17 @@ from tempfile import TemporaryDirectory
 
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import HTML
+from IPython.display import HTML, display
 from matplotlib.animation import FuncAnimation
 
 import revo_lite
 from revo_lite import EnvConfig, evaluate, evaluation_paths, experiments, make_env
+from revo_lite.core import palette
 from revo_lite.experiments import plots
 from revo_lite.experiments.further import example_profile_data
 
 QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
+palette.use()  # the course's colour-blind-safe colours, a line style per colour
 
 print("REVO+A authority k =", EnvConfig().revo_a_authority)
 for method in ("revo", "revo+a", "revo+f"):
@@ -131,10 +133,23 @@ fig5, fig6 = plots.training_figures(speed, fails, vod_eval["failure_rate"])
 fig5.axes[0].set_title("Fig. 5: average velocity during training, relative to VOD")
 fig6.axes[0].set_title("Fig. 6: failure rate during training")
 fig5.axes[0].set_ylim(0.7, 1.1)  # from REVO's 0.77 at 10k up; REVO and REVO+F start near 0
+plt.close(fig6)  # shown in the next cell, with its own description
 plt.show()
+updates_axis = speed["revo"][0]
+print(f"mean over seeds: speed / VOD's (failure rate); VOD fails on {vod_eval['failure_rate']:.0%}")
+print("updates " + "".join(f"{m:>16s}" for m in speed))
+for k in (5_000, 10_000, 30_000, 40_000, 55_000, 90_000):
+    j = int(np.flatnonzero(updates_axis == k)[0])
+    cells = [
+        f"{np.nanmean(speed[m][1][:, j]):.2f} ({np.mean(fails[m][1][:, j]):4.0%})" for m in speed
+    ]
+    print(f"{k:7d} " + "".join(f"{c:>16s}" for c in cells))
+
+# %% mystnb={"image": {"alt": "ALT_FIG6"}}
+display(fig6)
 
 # %% [markdown]
-# (Fig. 5 is cut at 0.85: REVO and REVO+F start near 0. REVO's hollow points at 5k and
+# (Fig. 5 is cut at 0.7: REVO and REVO+F start near 0. REVO's hollow points at 5k and
 # 10k are a few survivors; it reaches VOD's failure rate by 30,000 updates and VOD's
 # speed by about 55,000. Fig. 6 shows the failures: REVO+A and REVO+F end at 3-5 % on
 # these 100 paths, REVO at 0 %.)
@@ -223,8 +238,9 @@ fig = plots.example_profile_figure(example)
 a_max, d, dt = env_cfg.params.max_accel_mps2, env_cfg.horizon_length_m, env_cfg.control_dt_s
 v_cruise = -a_max * dt + np.sqrt((a_max * dt) ** 2 + 2 * a_max * d)
 ax = fig.axes[1]
-ax.axhline(v_cruise, ls=":", c="k", lw=0.8, label=f"VOD's cruise on a straight, {v_cruise:.1f} m/s")
-ax.legend(fontsize=8, loc="upper right")
+ax.axhline(v_cruise, ls=":", color=palette.METHOD_STYLE["vod"]["color"], lw=1.5,
+           label=f"VOD's cruise on a straight, {v_cruise:.1f} m/s")  # fmt: skip
+ax.legend(fontsize=9, loc="lower center", ncol=2)
 plt.show()
 
 # %%
@@ -251,18 +267,21 @@ def speed_by_curvature(res, paths, bins):
 
 bins = [(0, 0.004, "straight"), (0.004, 0.02, "gentle"), (0.02, 0.05, "medium"), (0.05, 1, "sharp")]
 by_type = {name: speed_by_curvature(res, test_paths, bins) for name, res in (("VOD", vod), ("REVO+A", ours))}  # fmt: skip
-fig, ax = plt.subplots(figsize=(7, 3.5), constrained_layout=True)
+fig, ax = plt.subplots(figsize=(8, 4), constrained_layout=True)
 x = np.arange(len(bins))
 gain = np.array(by_type["REVO+A"]) / np.array(by_type["VOD"]) - 1
 for j, (name, means) in enumerate(by_type.items()):
-    bars = ax.bar(x + 0.4 * j - 0.2, means, 0.4, label=name, color=["C3", "k"][j])
+    style = palette.METHOD_STYLE[name.lower()]
+    bars = ax.bar(x + 0.4 * j - 0.2, means, 0.4, label=name, color=style["color"],
+                  hatch=["//", ""][j], edgecolor="white")  # fmt: skip
     labels = [
         f"{m:.1f}" if name == "VOD" else f"{m:.1f} ({g:+.0%})"
         for m, g in zip(means, gain, strict=True)
     ]
-    ax.bar_label(bars, labels=labels, fontsize=8)
-ax.set_xticks(x, [f"{b[2]}\n|kappa| {b[0]}-{b[1]} 1/m" for b in bins], fontsize=8)
+    ax.bar_label(bars, labels=labels, fontsize=9)
+ax.set_xticks(x, [f"{b[2]}\n|kappa| {b[0]}-{b[1]} 1/m" for b in bins], fontsize=9)
 ax.set_ylabel("mean speed [m/s]")
+ax.margins(y=0.12)  # room for the bar labels
 ax.set_title(f"mean speed by road type, {len(test_paths)} new paths (REVO+A's gain in brackets)")
 ax.legend(loc="upper right")
 plt.show()
@@ -296,8 +315,8 @@ plt.show()
 path = test_paths[0]
 steps = 40 if QUICK else 100
 every = 4  # one frame per 0.8 s keeps the notebook under 2 MB (each frame is a PNG in it)
-fig, (ax_map, ax_v) = plt.subplots(1, 2, figsize=(9, 3.6), dpi=55, constrained_layout=True)
-ax_map.plot(*path.points.T, color="0.7", lw=4)
+fig, (ax_map, ax_v) = plt.subplots(1, 2, figsize=(8, 3.4), dpi=80, constrained_layout=True)
+ax_map.plot(*path.points.T, color=palette.GREY, ls="-", lw=4, alpha=0.6, label="path")
 ax_map.set_aspect("equal", adjustable="datalim")
 ax_map.set_xlabel("x [m]")
 ax_map.set_ylabel("y [m]")
@@ -307,12 +326,13 @@ ax_v.set_xlabel("time [s]")
 ax_v.set_ylabel("speed [m/s]")
 t = np.arange(steps + 1) * env_cfg.control_dt_s
 drawn = {}
-for name, res, colour in (("VOD", vod, "C3"), ("REVO+A", ours, "k")):
-    (dot,) = ax_map.plot([], [], "o", ms=9, color=colour, label=name)
-    (line,) = ax_v.plot([], [], color=colour, lw=2, label=name)
+for name, res, marker in (("VOD", vod, "s"), ("REVO+A", ours, "o")):
+    style = palette.METHOD_STYLE[name.lower()]
+    (dot,) = ax_map.plot([], [], marker, ms=9, color=style["color"], label=name)
+    (line,) = ax_v.plot([], [], color=style["color"], ls=style["ls"], lw=2, label=name)
     drawn[name] = (res, dot, line)
-ax_map.legend(loc="upper left", fontsize=8)
-ax_v.legend(loc="lower right", fontsize=8)
+ax_map.legend(loc="upper left")
+ax_v.legend(loc="lower right")
 
 
 def frame(i):

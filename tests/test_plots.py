@@ -72,3 +72,50 @@ def test_single_path_figure_has_a_legend_of_every_method():
     fig = plots.single_path_figure(data, (5, 155))
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert labels == ["VOD", "REVO", "REVO+F"]
+
+
+def test_fig2_marks_the_papers_points_b_to_e_where_the_profile_does_what_the_paper_says():
+    from revo_lite.sim.paths import Path
+    from revo_lite.vod import optimal_velocity_profile
+
+    # a limit curve of 200 points with two sharp curves (dips to 8 and 10 m/s)
+    s = np.arange(200.0)
+    v_limit = np.full_like(s, 30.0)
+    v_limit[60:80], v_limit[150:165] = 8.0, 10.0
+    profile = optimal_velocity_profile(v_limit, 1.0, 0.0)
+    points = plots.fig2_points(v_limit, profile)
+    assert list(points) == ["B", "C", "D", "E"]
+    b, c, d, e = points.values()
+    assert 0 < b < 60 <= c < 80 < d < e == 199
+    assert np.all(np.diff(profile[: b + 1]) >= 0) and profile[b + 1] < profile[b]  # B: a top
+    assert profile[c] == v_limit[c]  # C: braked onto the limit curve
+    assert np.all(np.diff(profile[d:]) < 0) and profile[d] >= profile[d - 1]  # D: final braking
+    path = Path(np.c_[s, np.zeros_like(s)])
+    fig = plots.velocity_profile_figure(path, v_limit, profile, np.full(200, "v_max"))
+    for ax in fig.axes:  # the letters on the path and on the profile
+        assert sorted(t.get_text() for t in ax.texts) == ["B", "C", "D", "E"]
+
+
+def test_a_profile_that_never_brakes_before_the_end_has_only_b_and_e():
+    s = np.arange(50.0)
+    profile = np.sqrt(2 * 6.5 * np.minimum(s, 49 - s))  # up, then straight down to a stop
+    assert list(plots.fig2_points(np.full(50, 30.0), profile)) == ["B", "E"]
+
+
+def test_the_four_methods_differ_in_line_style_as_well_as_colour():
+    styles = list(plots.METHOD_STYLE.values())
+    assert len({s["ls"] for s in styles}) == len({s["color"] for s in styles}) == 4
+
+
+def test_figures_use_the_palette_whatever_the_callers_settings():
+    from revo_lite.core import palette
+
+    with matplotlib.rc_context({"axes.prop_cycle": matplotlib.cycler(color=["red", "green"])}):
+        line = {"distance": [0, 1], "speed": [0, 1]}
+        fig = plots.single_path_figure({"vod": line, "revo": {"5": line}}, (5,))
+        (ax,) = fig.axes
+        assert [line.get_color() for line in ax.lines] == [
+            palette.METHOD_STYLE["vod"]["color"],
+            palette.METHOD_STYLE["revo"]["color"],
+        ]
+        assert ax.lines[0].get_linestyle() != ax.lines[1].get_linestyle()

@@ -3,7 +3,9 @@
 1. One random path driven by the VOD controller: ``vod_profile.png`` (the
    paper's Fig. 2 on the first 250 m: velocity limit curve and time-optimal
    profile, binding constraints marked) and ``vod_drive.png`` (trajectory,
-   speed and tau, roll angle, wheel loads of the 20 s drive).
+   speed and tau, roll angle, wheel loads of the 20 s drive). The paper's points B-E are
+   marked on ``vod_profile.png``; every figure uses the course's colour-blind-safe palette
+   (`revo_lite.core.palette`).
 2. A short REVO+A training (the ``gamma95_avg_n3`` learner on the quick preset's
    schedule, well under a minute), evaluated against VOD on fixed paths:
    ``fig5_velocity.png`` (average velocity / VOD's vs updates) and ``fig4_example.png``
@@ -14,7 +16,7 @@
    actor is this learner's average over about 5,000 updates, so after 2,000 it is still
    about two-thirds the initial one: part of the calm is the average's lag.) With the quick
    preset's own learner (no n-step returns, no averaged actor) the same 2,000 updates
-   swing down to 0.3x with 60 % failures at 1,500 updates (measured 2026-12-15).
+   swing down to 0.3x with 60 % failures at 1,500 updates.
 3. The REVO+A policy shipped with the package (`revo_lite.experiments.shipped`: 65,000
    updates of the ``gamma95_avg_n3_roll`` preset) against VOD on 50 fresh random paths, the
    speed ratio and failure rates printed, and ``fig4_shipped.png``: VOD's and the trained
