@@ -77,7 +77,7 @@ print(
 # *clothoids* (curvature changing linearly with arc length), so the curvature itself is
 # continuous — the way roads are built.
 
-# %%
+# %% mystnb={"image": {"alt": "Two panels. Left: a random path of about 650 m in the x-y plane, winding through curves to the left and right. Right: its curvature against arc length, straight ramps (clothoids) between stretches of constant curvature, between about -0.05 and +0.05 per metre."}}
 path = random_path(np.random.default_rng(3), min_turn_radius_m=params.min_turn_radius_m)
 fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
 ax1.plot(*path.points.T)
@@ -100,7 +100,7 @@ plt.show()
 # look-ahead $L_d = L_0 + k_v v$ (3 m + 0.45 s $\cdot v$) the tracking stays calm at speed:
 # below, the same path at 8, 12 and 16 m/s.
 
-# %%
+# %% mystnb={"image": {"alt": "Two panels. Left: the first 400 points of the path as a wide grey band, with the centre-of-mass tracks at 8, 12 and 16 m/s lying on it. Right: the tracking error against time at the three speeds, one line style each; it grows with speed but stays below about 0.7 m, far from the 2 m limit, and the 16 m/s run ends after about 6 s when the vehicle rolls over."}}
 fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
 ax1.plot(*path.points[:400].T, color=palette.GREY, lw=6, alpha=0.6, label="path")
 for speed, (color, ls) in zip((8.0, 12.0, 16.0), palette.CYCLE, strict=False):
@@ -196,7 +196,7 @@ for v0, delta in [(5.0, 0.1), (10.0, 0.03), (15.0, 0.015), (20.0, 0.01)]:
 # Below: a step of 5 m/s² of lateral acceleration in the hand-coded model and in pymunk,
 # where a real contact solver computes the wheel loads.
 
-# %%
+# %% mystnb={"image": {"alt": "Roll angle against time for a 5 m/s^2 step of lateral acceleration. The hand-coded roll model (solid) and pymunk (dashed) almost coincide: both rise to about 3.8 degrees at 0.4 s, overshoot the steady value of about 3.1 degrees (thin black line), swing back and settle within about 1.5 s; the 4 degree limit (dotted) stays just above the peak."}}
 from revo_lite.sim.contact import PymunkRoll  # noqa: E402
 
 analytic, contact = AnalyticRoll(params, 1), PymunkRoll(params, 1)
@@ -232,7 +232,7 @@ print(f"steady roll {steady:.2f} deg, peak {max(ra):.2f} deg: overshoot {max(ra)
 # a suspension the body leans outward and it happens earlier. We ramp up the lateral
 # acceleration slowly and read the inner wheel load from pymunk's contact impulses.
 
-# %%
+# %% mystnb={"image": {"alt": "Inner wheels' load in kN against a slowly rising lateral acceleration. For the rigid body pymunk's load falls in a straight line on top of the rigid formula (dotted) and reaches zero at 11.45 m/s^2 (thin vertical line); with the suspension it falls faster and reaches zero earlier, at about 10.9 m/s^2, next to the suspended formula's 10.81 m/s^2 (dashed vertical line)."}}
 rate = 2.0 if QUICK else 0.5  # m/s^2 per second
 fig, ax = plt.subplots(figsize=(7, 4))
 for rigid, label in [(True, "rigid body"), (False, "with suspension")]:
@@ -263,7 +263,7 @@ ax.axvline(
     label=f"suspended formula {liftoff_accel_suspended(params):.2f} m/s^2",
 )
 ax.set(xlabel="lateral acceleration [m/s^2]", ylabel="inner wheels' load [kN]", ylim=(0, None))
-ax.legend(fontsize=9)
+ax.legend(fontsize=9, loc="lower left")
 plt.show()
 
 # %% [markdown]

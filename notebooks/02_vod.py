@@ -75,7 +75,7 @@ params = VehicleParams()
 # | roll limit | $G_\phi a_y \le \alpha_{max}$ | $\sqrt{\alpha_{max}/(G_\phi|\kappa|)}$ |
 # | speed | | $v_{max}$ |
 
-# %%
+# %% mystnb={"image": {"alt": "Speed limit against curvature from -0.1 to 0.1 per metre, one line per constraint: sliding highest, rollover below it, the 4 degree roll limit lowest in every curve, and the constant 30 m/s speed limit. The limit curve, a thick grey band, is their minimum: the roll limit in curves, 30 m/s near zero curvature."}}
 kappa = np.linspace(-0.1, 0.1, 401)
 terms = limit_terms(kappa, params)
 for name, v in terms.items():
@@ -105,7 +105,7 @@ plt.show()
 # * **backward**: $b^B_{N} = v_{end}^2$, $\;b^B_i = \min(v_{lim,i}^2,\; b^B_{i+1} + 2a_{brk}ds_i)$
 # * **forward**: $b_0 = v_0^2$, $\;b_{i+1} = \min(b^B_{i+1},\; b_i + 2a_{acc}ds_i)$
 
-# %%
+# %% mystnb={"image": {"alt": "Two panels over a 200 m path. (a) The velocity limit curve and, dashed below it, the backward pass, which brakes ahead of the sharp curve from about 80 to 150 m and to a stop at 200 m; shading marks what braking cuts. (b) The backward pass again and the forward pass, the optimal profile: it accelerates from rest, rides the limit of a gentle first curve at about 19 m/s, peaks at about 24 m/s, holds 12 m/s through the sharp curve, peaks again at about 22 m/s and brakes to a stop."}}
 path = Path(random_path(np.random.default_rng(5)).points[:201])
 v_lim, binding = velocity_limit_curve(path.curvature, params, return_binding=True)
 a = params.max_accel_mps2
@@ -173,7 +173,7 @@ print("max |v_passes - v_LP| =", np.max(np.abs(np.sqrt(b_fwd) - np.sqrt(np.maxim
 # uses only the profile's first step: its action is the initial acceleration,
 # normalised, $\tau = a_0 / a_{max} \in [-1, 1]$.
 
-# %%
+# %% mystnb={"image": {"alt": "The paper's Fig. 2. Top: the 200 m path with its start (filled circle), its end (open square) and the points B, C, D and E. Bottom: the velocity limit curve (black) and the optimal velocity profile (red) against arc length, with the binding constraint shaded: the roll limit in the curves, v_max on the straights. The profile accelerates from rest to B at 64 m, brakes until it meets the limit curve at C at about 91 m, rides it through the sharp curve at 12 m/s, accelerates again and from D at about 163 m brakes to a stop at E, 200 m."}}
 fig = velocity_profile_figure(path, v_lim, np.sqrt(b_fwd), binding)
 plt.show()
 for letter, i in fig2_points(v_lim, np.sqrt(b_fwd)).items():
@@ -229,7 +229,7 @@ for horizon in (25, 50):
 # Scale VOD's velocity limit up by a factor: if VOD were conservative, the vehicle would
 # still be fine. It is not: failures rise quickly.
 
-# %%
+# %% mystnb={"image": {"alt": "The paper's Fig. 7: VOD's failure rate in percent against its velocity factor, 1.0 to 1.25. revo_lite's rate (circles and a line) is 0 at 1.0 and rises steeply, to most or all of the paths failing at 1.2 and beyond; the paper's two numbers from its text (open squares: 3 % at 1.05 and about 50 % at 1.20) lie below it."}}
 factors = (1.0, 1.05, 1.1, 1.15, 1.2, 1.25)
 rates = []
 for f in factors:

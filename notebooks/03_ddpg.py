@@ -282,7 +282,7 @@ print("a minibatch of 5:", sorted(buf.sample(5, np.random.default_rng(0)).reward
 # stationary standard deviation is $\sigma / \sqrt{\theta(2 - \theta)}$ = 0.38 for
 # $\sigma = 0.2$, twice the Gaussian's below.
 
-# %%
+# %% mystnb={"image": {"alt": "Two noise traces over 300 steps. The Ornstein-Uhlenbeck noise (solid) wanders slowly, in swings of tens of steps that reach about plus or minus 1; the Gaussian noise (dashed, lighter) jumps every step and stays mostly within plus or minus 0.4."}}
 ou = OUNoise(1, np.random.default_rng(0), theta=0.15, sigma=0.2)
 trace = [ou.sample()[0] for _ in range(300)]
 gauss = np.random.default_rng(0).normal(0, 0.2, 300)
@@ -290,7 +290,7 @@ plt.plot(trace, label=f"Ornstein-Uhlenbeck (theta 0.15, sigma 0.2): std {ou.stat
 plt.plot(gauss, alpha=0.5, label="Gaussian: std 0.2")
 plt.xlabel("step")
 plt.ylabel("noise added to the unit action")
-plt.legend()
+plt.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)  # above the traces
 plt.show()
 
 # %% [markdown]
@@ -386,7 +386,7 @@ for name in ("critic", "actor", "critic_targ", "actor_targ"):
 # world ends at random moments and undervalues everything. We train the package's DDPG on
 # both and record the critic's value every 100 updates.
 
-# %%
+# %% mystnb={"image": {"alt": "The critic's value Q(s, mu(s)) against updates for the two toy tasks. With the time limit stored as a truncation (circles) it climbs from about 3 to the closed form 1 / (1 - gamma) = 5 (dashed line); with the ends stored as terminations (squares) it stays at the closed form 1 / (1 - 2 gamma / 3) = 2.14 (dotted line)."}}
 import dataclasses  # noqa: E402
 
 from gymnasium.wrappers import TimeLimit  # noqa: E402
@@ -471,7 +471,7 @@ for label, curve in q_curves.items():
 # a smoke run (the code runs end to end) whose return stays near a random policy's; run
 # the lesson without `REVO_LITE_QUICK=1` to see DDPG learn.
 
-# %%
+# %% mystnb={"image": {"alt": "Episode returns of the training episodes against environment steps, with the end of the random warm-up (dotted vertical line) and RL Zoo's return of about -150 (dashed horizontal line). During the warm-up the returns lie between about -1800 and -800. In the full run they climb within a few thousand steps after it to around -150, with an occasional worse episode; the quick run is too short and stays near a random policy's."}}
 from dataclasses import replace  # noqa: E402
 
 if QUICK:

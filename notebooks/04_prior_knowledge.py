@@ -120,7 +120,7 @@ print("tau_VOD at the start:", info["tau_vod"])
 # starts near 0, so it *is* VOD); REVO and REVO+F start from a random actor and first
 # have to learn to drive at all.
 
-# %%
+# %% mystnb={"image": {"alt": "The paper's Fig. 5 from the shipped full run: average velocity relative to VOD's against policy updates, 0 to 90,000, mean over 5 seeds with plus-minus one standard deviation bars, the y axis from 0.7 to 1.1. REVO+A (dash-dot) starts at 1.0 and rises steadily to about 1.06; REVO+F (dotted) starts hollow at 0.98 at 5,000 updates, where most episodes failed, and climbs to about 1.05; REVO (dashed) has hollow points at 0.85 and 0.77 at 5,000 and 10,000 updates, reaches VOD's level (solid line at 1.0) by about 55,000 and ends at about 1.05."}}
 run = experiments.shipped_results()  # the full run (read-only)
 cfg = experiments.load_config(run)
 print(f"preset {cfg.preset}: seeds {cfg.seeds}, {cfg.updates} updates, {cfg.eval_paths} paths")
@@ -145,7 +145,7 @@ for k in (5_000, 10_000, 30_000, 40_000, 55_000, 90_000):
     ]
     print(f"{k:7d} " + "".join(f"{c:>16s}" for c in cells))
 
-# %% mystnb={"image": {"alt": "ALT_FIG6"}}
+# %% mystnb={"image": {"alt": "The paper's Fig. 6 from the shipped full run: failure rate in percent against policy updates, mean over 5 seeds with plus-minus one standard deviation bars, and VOD's rate of about 2 % as a solid line. REVO (dashed) fails on nearly every path at 5,000 updates and on 85 % at 10,000, then falls to about 0 by 30,000 and stays there; REVO+F (dotted) peaks at about 77 % at 5,000 and drops to a few per cent by 15,000; REVO+A (dash-dot) stays between about 2 and 7 % throughout."}}
 display(fig6)
 
 # %% [markdown]
@@ -230,7 +230,7 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 # carrying more speed through, as in Fig. 4 at about 220 m. Most of the distance is driven
 # on straights and gentle curves.
 
-# %%
+# %% mystnb={"image": {"alt": "The paper's Fig. 4. Top: an evaluation path that loops around and crosses itself, with its start. Bottom: speed against distance along the path for VOD (solid) and the shipped REVO+A (dash-dot), under the velocity limit without margin (dotted grey) and VOD's planning limit (dashed grey), with VOD's cruise speed of 16.5 m/s as a dotted line. On the straights VOD stays flat at 16.5 m/s while REVO+A drives at about 18-19 m/s; in the long curve from about 60 to 140 m both hold about 10 m/s, REVO+A slightly faster."}}
 trained = revo_lite.pretrained("revo+a")
 env_cfg = trained.env_config
 example = example_profile_data(evaluation_paths(1, cfg.eval_seed, env_cfg)[0], env_cfg, trained)
@@ -243,7 +243,7 @@ ax.axhline(v_cruise, ls=":", color=palette.METHOD_STYLE["vod"]["color"], lw=1.5,
 ax.legend(fontsize=9, loc="lower center", ncol=2)
 plt.show()
 
-# %%
+# %% mystnb={"image": {"alt": "Bar chart of mean speed by road type, straight, gentle, medium and sharp curvature, for VOD (hatched bars) and the shipped REVO+A (black bars), each labelled with its value and REVO+A's gain in per cent. The speeds fall from about 15-16 m/s on straight and gentle roads to about 8 m/s in sharp curves; REVO+A is faster in every group, most on the straights."}}
 test_paths = evaluation_paths(30 if QUICK else 300, seed=123, config=env_cfg)
 ours = evaluate(trained, "revo+a", test_paths, env_cfg, record=True)
 vod = evaluate(None, "vod", test_paths, env_cfg, record=True)
@@ -298,7 +298,7 @@ plt.show()
 # than VOD on the straights (about 13-15 against 16.5 m/s) and about as fast in the
 # curves, and by episode 405 overshoots VOD on the straights.
 
-# %%
+# %% mystnb={"image": {"alt": "The paper's Fig. 8: a grid of 8 panels, speed against distance on one path, REVO in the top row and REVO+F in the bottom row at training episodes 5, 155, 205 and 405, each with VOD's profile (solid) for comparison. At episode 5 both crawl at 8-12 m/s and cover about 165 m. From episode 155 on REVO+F (dotted) follows VOD's profile closely with some noise on top; REVO (dashed) is slower than VOD on the straights at episodes 155 and 205 and overshoots it at episode 405."}}
 single = experiments.read_json(run / "single_path.json")
 plots.single_path_figure(single, cfg.single_path_episodes)
 plt.show()

@@ -14,7 +14,7 @@ PACKAGE = Path(__file__).parents[1] / "revo_lite"
 
 # Bottom to top. A module may import from its own layer and from the layers listed before it.
 LAYERS = (
-    ("core", "revo_lite.core"),  # checks, files, progress, version: no revo_lite imports
+    ("core", "revo_lite.core"),  # checks, files, palette, progress, version: no revo_lite imports
     ("sim", "revo_lite.sim"),  # the vehicle on a path
     ("vod_batch", "revo_lite.vod_batch"),  # the loop-free VOD profile (numpy only)
     ("vod", "revo_lite.vod"),  # the model-based controller (readable; runs vod_batch)

@@ -23,7 +23,7 @@ NOTEBOOKS = Path(__file__).parents[1] / "notebooks"
 FIGURES = {
     "01_vehicle_dynamics": [
         "1 a random path and its curvature",
-        "2 pure-pursuit tracking at 8 and 16 m/s",
+        "2 pure-pursuit tracking at 8, 12 and 16 m/s",
         "4 load transfer and the roll step response",
         "5 tip-over: pymunk contact vs the closed form",
     ],
@@ -34,13 +34,13 @@ FIGURES = {
         "5 Fig. 7: VOD scaled up, with the paper's numbers",
     ],
     "03_ddpg": [
-        "4 Ornstein-Uhlenbeck vs Gaussian noise",
-        "6 truncated vs terminated: the critic's values against the closed forms",
-        "7 the Pendulum learning curve",
+        "6 Ornstein-Uhlenbeck vs Gaussian noise",
+        "8 truncated vs terminated: the critic's values against the closed forms",
+        "9 the Pendulum learning curve",
     ],
     "04_prior_knowledge": [
         "2 Fig. 5: velocity during training",
-        "2 Fig. 6: failures during training",
+        "2 Fig. 6: failures during training (its own cell, for its own alt text)",
         "4 Fig. 4: one path, VOD and REVO+A, VOD's cruise speed",
         "4 speed by curvature",
         "5 Fig. 8: learning on a single path",
