@@ -80,8 +80,8 @@ palette.use()  # the course's colour-blind-safe colours and line styles
 # %% [markdown]
 # **Return and value.** The agent wants a large *return*, the discounted sum of rewards
 # $G_t = r_t + \gamma r_{t+1} + \gamma^2 r_{t+2} + \dots$, with the discount
-# $\gamma \in [0, 1)$ (0.99 in the paper: rewards about $1/(1-\gamma) = 100$ steps ahead
-# still count). A deterministic policy $\mu$ maps states to actions. Its *action value*
+# $\gamma \in [0, 1)$ (0.99 in Lillicrap et al.'s settings, which the paper adopts: rewards
+# about $1/(1-\gamma) = 100$ steps ahead still count). A deterministic policy $\mu$ maps states to actions. Its *action value*
 #
 # $$Q^\mu(s, a) = \mathbb E\,[\,G_t \mid s_t = s,\ a_t = a,\ \text{then } \mu\,]$$
 #

@@ -58,7 +58,8 @@ class EnvRenderer:
         c, s = np.cos(yaw), np.sin(yaw)
         world = points @ np.array([[c, s], [-s, c]]) + np.array([x, y])
         ax.plot(*world.T, "o", ms=3, color=COLOURS["blue"], label="look-ahead $P_s$")
-        body = Polygon(self.footprint(x, y, yaw), closed=True, color=COLOURS["vermillion"])
+        body = Polygon(self.footprint(x, y, yaw), closed=True, color=COLOURS["vermillion"],
+                       label="vehicle")  # fmt: skip
         ax.add_patch(body)
         ax.set_xlim(x - self.view_m, x + self.view_m)
         ax.set_ylim(y - self.view_m * 0.75, y + self.view_m * 0.75)
