@@ -282,7 +282,7 @@ print("a minibatch of 5:", sorted(buf.sample(5, np.random.default_rng(0)).reward
 # stationary standard deviation is $\sigma / \sqrt{\theta(2 - \theta)}$ = 0.38 for
 # $\sigma = 0.2$, twice the Gaussian's below.
 
-# %% mystnb={"image": {"alt": "Two noise traces over 300 steps. The Ornstein-Uhlenbeck noise (solid) wanders slowly, in swings of tens of steps that reach about plus or minus 1; the Gaussian noise (dashed, lighter) jumps every step and stays mostly within plus or minus 0.4."}}
+# %% mystnb={"image": {"alt": "Two noise traces over 300 steps. The Ornstein-Uhlenbeck noise (solid) wanders slowly, in swings of tens of steps that reach about plus or minus 1.2; the Gaussian noise (dashed) jumps every step and stays mostly within plus or minus 0.4."}}
 ou = OUNoise(1, np.random.default_rng(0), theta=0.15, sigma=0.2)
 trace = [ou.sample()[0] for _ in range(300)]
 gauss = np.random.default_rng(0).normal(0, 0.2, 300)
@@ -471,7 +471,7 @@ for label, curve in q_curves.items():
 # a smoke run (the code runs end to end) whose return stays near a random policy's; run
 # the lesson without `REVO_LITE_QUICK=1` to see DDPG learn.
 
-# %% mystnb={"image": {"alt": "Episode returns of the training episodes against environment steps, with the end of the random warm-up (dotted vertical line) and RL Zoo's return of about -150 (dashed horizontal line). During the warm-up the returns lie between about -1800 and -800. In the full run they climb within a few thousand steps after it to around -150, with an occasional worse episode; the quick run is too short and stays near a random policy's."}}
+# %% mystnb={"image": {"alt": "Episode returns of the training episodes against environment steps, with the end of the random warm-up (dotted vertical line) and RL Zoo's return of about -150 (dashed horizontal line). During the warm-up the returns lie between about -1800 and -750. In the full run they climb within a few thousand steps after it to around -150, with an occasional worse episode; the quick run is too short and stays near a random policy's."}}
 from dataclasses import replace  # noqa: E402
 
 if QUICK:
@@ -490,7 +490,7 @@ plt.axhline(-150, color=palette.COLOURS["vermillion"], ls="--",
 plt.title("quick mode: a smoke run, too short to learn" if QUICK else "RL Zoo's settings, 64/64")
 plt.xlabel("environment steps")
 plt.ylabel("episode return")
-plt.legend(fontsize=9)
+plt.legend(fontsize=9, loc="lower right")
 plt.show()
 eval_env = gym.make("Pendulum-v1")
 scores = evaluate(eval_env, agent, n_episodes=5)
