@@ -161,7 +161,7 @@ print("max |v_passes - v_LP| =", np.max(np.abs(np.sqrt(b_fwd) - np.sqrt(np.maxim
 # %% [markdown]
 # ## 3. The paper's Fig. 2
 #
-# How to read it, with the paper's points B-E (its sec. III, marked on both panels by
+# How to read it, with the paper's points B-E (its sec. IV, marked on both panels by
 # `fig2_points`): the optimal profile starts at rest (the initial boundary condition) and
 # accelerates as hard as it can - here riding the limit curve of a first, gentle curve on
 # the way - until **B**, where it meets the backward pass of the first sharp curve and

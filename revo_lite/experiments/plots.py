@@ -114,11 +114,12 @@ BINDING_STYLE = {
 
 
 def fig2_points(v_limit: np.ndarray, v_profile: np.ndarray, tol: float = 1e-6) -> dict[str, int]:
-    """Indices of the paper's points B-E on an optimal profile (sec. III, Fig. 2).
+    """Indices of the paper's points B-E on an optimal profile (sec. IV, Fig. 2).
 
-    The paper: the profile "starts at zero, accelerates at a constant acceleration until
-    point B, where it decelerates to avoid crossing the velocity limit towards point C. At
-    point D, the optimal velocity decelerates to a stop at the end point E." Here:
+    The paper: the optimal velocity "starts at zero (the initial boundary condition),
+    accelerates at a constant acceleration until point B, where it decelerates to avoid
+    crossing the velocity limit towards point c. At point D, the optimal velocity
+    decelerates to a stop at the end point E"; C and D are also its "sharp curves". Here:
 
     * B: the first point where the profile stops rising and starts to fall;
     * C: the first point after B where the profile meets the limit curve (it braked for it);
