@@ -466,7 +466,7 @@ for label, curve in q_curves.items():
 # networks) reaches an evaluation return of about -150 after 20k steps, and its training
 # log passes -200 (the usual bar for "solved") at about 15k steps. The full run here takes
 # those settings with 64/64 networks instead of 400/300: one update then costs about a
-# quarter of the time, and the agent still learns as well - on seeds 0-4 its deterministic
+# quarter of the time, and the agent still reaches RL Zoo's level: on seeds 0-4 its deterministic
 # return, averaged over 20 evaluation episodes, ends between -150 and -154 (measured for
 # this lesson; the cell prints seed 0's over 5 episodes). Quick mode trains the `quick` preset for 2,000 steps only:
 # a smoke run (the code runs end to end) whose return stays near a random policy's; run
