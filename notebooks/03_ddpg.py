@@ -466,10 +466,11 @@ for label, curve in q_curves.items():
 # networks) reaches an evaluation return of about -150 after 20k steps, and its training
 # log passes -200 (the usual bar for "solved") at about 15k steps. The full run here takes
 # those settings with 64/64 networks instead of 400/300: one update then costs about a
-# quarter of the time, and the agent still reaches RL Zoo's level: on seeds 0-4 its deterministic
-# return, averaged over 20 evaluation episodes, ends between -150 and -154 (measured for
-# this lesson; the cell prints seed 0's over 5 episodes). Quick mode trains the `quick` preset for 2,000 steps only:
-# a smoke run (the code runs end to end) whose return stays near a random policy's; run
+# quarter of the time, and the agent still reaches RL Zoo's level: on seeds 0-4 its
+# deterministic return, averaged over 20 evaluation episodes, ends between -150 and -154
+# (measured for this lesson; the cell prints seed 0's over 5 episodes). Quick mode trains
+# the `quick` preset for 2,000 steps only: a smoke run (the code runs end to end) whose
+# return stays near a random policy's; run
 # the lesson without `REVO_LITE_QUICK=1` to see DDPG learn.
 
 # %% mystnb={"image": {"alt": "Episode returns of the training episodes against environment steps, with the end of the random warm-up (dotted vertical line) and RL Zoo's return of about -150 (dashed horizontal line). During the warm-up the returns lie between about -1800 and -750. In the full run they climb within a few thousand steps after it to around -150, with an occasional worse episode; the quick run is too short and stays near a random policy's."}}
