@@ -178,7 +178,7 @@ fig = velocity_profile_figure(path, v_lim, np.sqrt(b_fwd), binding)
 plt.show()
 for letter, i in fig2_points(v_lim, np.sqrt(b_fwd)).items():
     print(
-        f"{letter}: s = {path.s[i]:5.1f} m, v = {np.sqrt(b_fwd[i]):4.1f} m/s, binds: {binding[i]}"
+        f"{letter}: s = {path.s[i]:5.1f} m, v = {np.sqrt(b_fwd[i]):4.1f} m/s, limit set by {binding[i]}"
     )
 
 # %% [markdown]
