@@ -243,7 +243,7 @@ ax.axhline(v_cruise, ls=":", color=palette.METHOD_STYLE["vod"]["color"], lw=1.5,
 ax.legend(fontsize=9, loc="lower center", ncol=2)
 plt.show()
 
-# %% mystnb={"image": {"alt": "Bar chart of mean speed by road type, straight, gentle, medium and sharp curvature, for VOD (hatched bars) and the shipped REVO+A (black bars), each labelled with its value and REVO+A's gain in per cent. The speeds fall from about 15-16 m/s on straight and gentle roads to about 8 m/s in sharp curves; REVO+A is faster in every group, most on the straights."}}
+# %% mystnb={"image": {"alt": "Bar chart of mean speed by road type, straight, gentle, medium and sharp curvature, for VOD (hatched bars) and the shipped REVO+A (black bars), each labelled with its value and REVO+A's gain in per cent. The speeds fall from about 15-17 m/s on straight and gentle roads to about 8 m/s in sharp curves; REVO+A is faster in every group, most on the straights."}}
 test_paths = evaluation_paths(30 if QUICK else 300, seed=123, config=env_cfg)
 ours = evaluate(trained, "revo+a", test_paths, env_cfg, record=True)
 vod = evaluate(None, "vod", test_paths, env_cfg, record=True)
