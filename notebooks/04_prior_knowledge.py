@@ -83,15 +83,17 @@ from tempfile import TemporaryDirectory
 
 import matplotlib.pyplot as plt
 import numpy as np
-from IPython.display import HTML
+from IPython.display import HTML, display
 from matplotlib.animation import FuncAnimation
 
 import revo_lite
 from revo_lite import EnvConfig, evaluate, evaluation_paths, experiments, make_env
+from revo_lite.core import palette
 from revo_lite.experiments import plots
 from revo_lite.experiments.further import example_profile_data
 
 QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
+palette.use()  # the course's colour-blind-safe colours, a line style per colour
 
 print("REVO+A authority k =", EnvConfig().revo_a_authority)
 for method in ("revo", "revo+a", "revo+f"):
@@ -118,7 +120,7 @@ print("tau_VOD at the start:", info["tau_vod"])
 # starts near 0, so it *is* VOD); REVO and REVO+F start from a random actor and first
 # have to learn to drive at all.
 
-# %%
+# %% mystnb={"image": {"alt": "The paper's Fig. 5 from the shipped full run: average velocity relative to VOD's against policy updates, 0 to 90,000, mean over 5 seeds with plus-minus one standard deviation bars, the y axis from 0.7 to 1.1. REVO+A (dash-dot) starts at 1.0 and rises steadily to about 1.06; REVO+F (dotted) starts hollow at 0.98 at 5,000 updates, where most episodes failed, and climbs to about 1.05; REVO (dashed) has hollow points at 0.85 and 0.77 at 5,000 and 10,000 updates, reaches VOD's level (solid line at 1.0) by about 55,000 and ends at about 1.05."}}
 run = experiments.shipped_results()  # the full run (read-only)
 cfg = experiments.load_config(run)
 print(f"preset {cfg.preset}: seeds {cfg.seeds}, {cfg.updates} updates, {cfg.eval_paths} paths")
@@ -131,10 +133,23 @@ fig5, fig6 = plots.training_figures(speed, fails, vod_eval["failure_rate"])
 fig5.axes[0].set_title("Fig. 5: average velocity during training, relative to VOD")
 fig6.axes[0].set_title("Fig. 6: failure rate during training")
 fig5.axes[0].set_ylim(0.7, 1.1)  # from REVO's 0.77 at 10k up; REVO and REVO+F start near 0
+plt.close(fig6)  # shown in the next cell, with its own description
 plt.show()
+updates_axis = speed["revo"][0]
+print(f"mean over seeds: speed / VOD's (failure rate); VOD fails on {vod_eval['failure_rate']:.0%}")
+print("updates " + "".join(f"{m:>16s}" for m in speed))
+for k in (5_000, 10_000, 30_000, 40_000, 55_000, 90_000):
+    j = int(np.flatnonzero(updates_axis == k)[0])
+    cells = [
+        f"{np.nanmean(speed[m][1][:, j]):.2f} ({np.mean(fails[m][1][:, j]):4.0%})" for m in speed
+    ]
+    print(f"{k:7d} " + "".join(f"{c:>16s}" for c in cells))
+
+# %% mystnb={"image": {"alt": "The paper's Fig. 6 from the shipped full run: failure rate in percent against policy updates, mean over 5 seeds with plus-minus one standard deviation bars, and VOD's rate of about 2 % as a solid line. REVO (dashed) fails on nearly every path at 5,000 updates and on 85 % at 10,000, then falls to about 0 by 30,000 and stays there; REVO+F (dotted) peaks at about 77 % at 5,000 and drops to a few per cent by 15,000; REVO+A (dash-dot) stays between about 2 and 7 % throughout."}}
+display(fig6)
 
 # %% [markdown]
-# (Fig. 5 is cut at 0.85: REVO and REVO+F start near 0. REVO's hollow points at 5k and
+# (Fig. 5 is cut at 0.7: REVO and REVO+F start near 0. REVO's hollow points at 5k and
 # 10k are a few survivors; it reaches VOD's failure rate by 30,000 updates and VOD's
 # speed by about 55,000. Fig. 6 shows the failures: REVO+A and REVO+F end at 3-5 % on
 # these 100 paths, REVO at 0 %.)
@@ -215,7 +230,7 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 # carrying more speed through, as in Fig. 4 at about 220 m. Most of the distance is driven
 # on straights and gentle curves.
 
-# %%
+# %% mystnb={"image": {"alt": "The paper's Fig. 4. Top: an evaluation path that loops around and crosses itself, with its start. Bottom: speed against distance along the path for VOD (solid) and the shipped REVO+A (dash-dot), under the velocity limit without margin (dotted grey) and VOD's planning limit (dashed grey), with VOD's cruise speed of 16.5 m/s as a dotted line. On the straights VOD stays flat at 16.5 m/s while REVO+A drives at about 18-19 m/s; in the long curve from about 60 to 140 m both hold about 10 m/s, REVO+A slightly faster."}}
 trained = revo_lite.pretrained("revo+a")
 env_cfg = trained.env_config
 example = example_profile_data(evaluation_paths(1, cfg.eval_seed, env_cfg)[0], env_cfg, trained)
@@ -223,11 +238,12 @@ fig = plots.example_profile_figure(example)
 a_max, d, dt = env_cfg.params.max_accel_mps2, env_cfg.horizon_length_m, env_cfg.control_dt_s
 v_cruise = -a_max * dt + np.sqrt((a_max * dt) ** 2 + 2 * a_max * d)
 ax = fig.axes[1]
-ax.axhline(v_cruise, ls=":", c="k", lw=0.8, label=f"VOD's cruise on a straight, {v_cruise:.1f} m/s")
-ax.legend(fontsize=8, loc="upper right")
+ax.axhline(v_cruise, ls=":", color=palette.METHOD_STYLE["vod"]["color"], lw=1.5,
+           label=f"VOD's cruise on a straight, {v_cruise:.1f} m/s")  # fmt: skip
+ax.legend(fontsize=9, loc="lower center", ncol=2)
 plt.show()
 
-# %%
+# %% mystnb={"image": {"alt": "Bar chart of mean speed by road type, straight, gentle, medium and sharp curvature, for VOD (hatched bars) and the shipped REVO+A (black bars), each labelled with its value and REVO+A's gain in per cent. The speeds fall from about 15-17 m/s on straight and gentle roads to about 8 m/s in sharp curves; REVO+A is faster in every group, most on the straights."}}
 test_paths = evaluation_paths(30 if QUICK else 300, seed=123, config=env_cfg)
 ours = evaluate(trained, "revo+a", test_paths, env_cfg, record=True)
 vod = evaluate(None, "vod", test_paths, env_cfg, record=True)
@@ -251,18 +267,21 @@ def speed_by_curvature(res, paths, bins):
 
 bins = [(0, 0.004, "straight"), (0.004, 0.02, "gentle"), (0.02, 0.05, "medium"), (0.05, 1, "sharp")]
 by_type = {name: speed_by_curvature(res, test_paths, bins) for name, res in (("VOD", vod), ("REVO+A", ours))}  # fmt: skip
-fig, ax = plt.subplots(figsize=(7, 3.5), constrained_layout=True)
+fig, ax = plt.subplots(figsize=(8, 4), constrained_layout=True)
 x = np.arange(len(bins))
 gain = np.array(by_type["REVO+A"]) / np.array(by_type["VOD"]) - 1
 for j, (name, means) in enumerate(by_type.items()):
-    bars = ax.bar(x + 0.4 * j - 0.2, means, 0.4, label=name, color=["C3", "k"][j])
+    style = palette.METHOD_STYLE[name.lower()]
+    bars = ax.bar(x + 0.4 * j - 0.2, means, 0.4, label=name, color=style["color"],
+                  hatch=["//", ""][j], edgecolor="white")  # fmt: skip
     labels = [
         f"{m:.1f}" if name == "VOD" else f"{m:.1f} ({g:+.0%})"
         for m, g in zip(means, gain, strict=True)
     ]
-    ax.bar_label(bars, labels=labels, fontsize=8)
-ax.set_xticks(x, [f"{b[2]}\n|kappa| {b[0]}-{b[1]} 1/m" for b in bins], fontsize=8)
+    ax.bar_label(bars, labels=labels, fontsize=9)
+ax.set_xticks(x, [f"{b[2]}\n|kappa| {b[0]}-{b[1]} 1/m" for b in bins], fontsize=9)
 ax.set_ylabel("mean speed [m/s]")
+ax.margins(y=0.12)  # room for the bar labels
 ax.set_title(f"mean speed by road type, {len(test_paths)} new paths (REVO+A's gain in brackets)")
 ax.legend(loc="upper right")
 plt.show()
@@ -279,7 +298,7 @@ plt.show()
 # than VOD on the straights (about 13-15 against 16.5 m/s) and about as fast in the
 # curves, and by episode 405 overshoots VOD on the straights.
 
-# %%
+# %% mystnb={"image": {"alt": "The paper's Fig. 8: a grid of 8 panels, speed against distance on one path, REVO in the top row and REVO+F in the bottom row at training episodes 5, 155, 205 and 405, each with VOD's profile (solid) for comparison. At episode 5 both crawl at 8-12 m/s and cover about 165 m. From episode 155 on REVO+F (dotted) follows VOD's profile closely with some noise on top; REVO (dashed) is slower than VOD on the straights at episodes 155 and 205 and overshoots it at episode 405."}}
 single = experiments.read_json(run / "single_path.json")
 plots.single_path_figure(single, cfg.single_path_episodes)
 plt.show()
@@ -296,8 +315,8 @@ plt.show()
 path = test_paths[0]
 steps = 40 if QUICK else 100
 every = 4  # one frame per 0.8 s keeps the notebook under 2 MB (each frame is a PNG in it)
-fig, (ax_map, ax_v) = plt.subplots(1, 2, figsize=(9, 3.6), dpi=55, constrained_layout=True)
-ax_map.plot(*path.points.T, color="0.7", lw=4)
+fig, (ax_map, ax_v) = plt.subplots(1, 2, figsize=(8, 3.4), dpi=80, constrained_layout=True)
+ax_map.plot(*path.points.T, color=palette.GREY, ls="-", lw=4, alpha=0.6, label="path")
 ax_map.set_aspect("equal", adjustable="datalim")
 ax_map.set_xlabel("x [m]")
 ax_map.set_ylabel("y [m]")
@@ -307,12 +326,13 @@ ax_v.set_xlabel("time [s]")
 ax_v.set_ylabel("speed [m/s]")
 t = np.arange(steps + 1) * env_cfg.control_dt_s
 drawn = {}
-for name, res, colour in (("VOD", vod, "C3"), ("REVO+A", ours, "k")):
-    (dot,) = ax_map.plot([], [], "o", ms=9, color=colour, label=name)
-    (line,) = ax_v.plot([], [], color=colour, lw=2, label=name)
+for name, res, marker in (("VOD", vod, "s"), ("REVO+A", ours, "o")):
+    style = palette.METHOD_STYLE[name.lower()]
+    (dot,) = ax_map.plot([], [], marker, ms=9, color=style["color"], label=name)
+    (line,) = ax_v.plot([], [], color=style["color"], ls=style["ls"], lw=2, label=name)
     drawn[name] = (res, dot, line)
-ax_map.legend(loc="upper left", fontsize=8)
-ax_v.legend(loc="lower right", fontsize=8)
+ax_map.legend(loc="upper left")
+ax_v.legend(loc="lower right")
 
 
 def frame(i):
