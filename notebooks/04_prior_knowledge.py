@@ -311,7 +311,7 @@ plt.show()
 # curves. (`FuncAnimation` draws the frames with matplotlib, `to_jshtml` embeds them in
 # the notebook: no ffmpeg needed.)
 
-# %%
+# %% mystnb={"image": {"alt": "An animation in two panels: on the left the path seen from above with VOD (square) and REVO+A (circle) moving along it; on the right both vehicles' speed against time. REVO+A pulls ahead on the straights; in the curves both slow to about the same speed."}}
 path = test_paths[0]
 steps = 40 if QUICK else 100
 every = 4  # one frame per 0.8 s keeps the notebook under 2 MB (each frame is a PNG in it)

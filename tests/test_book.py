@@ -223,19 +223,6 @@ def test_nothing_is_loaded_from_the_network_and_mathjax_is_served_locally(site):
     assert lesson.classes() & {"math", "math notranslate nohighlight"}
 
 
-def lessons_carry_alt_text() -> bool:
-    for lesson in LESSONS:
-        nb = json.loads((ROOT / "notebooks" / f"{lesson}.ipynb").read_text())
-        if any(c["metadata"].get("mystnb", {}).get("image", {}).get("alt") for c in nb["cells"]):
-            return True
-    return False
-
-
-@pytest.mark.xfail(
-    not lessons_carry_alt_text(),
-    reason='no lesson cell carries alt text yet: cell metadata {"mystnb": {"image": {"alt": ...}}}',
-    strict=True,
-)
 @ONLY_EXECUTED
 def test_every_image_has_alt_text(site):
     """The lessons' figures get theirs from the cell metadata
