@@ -88,6 +88,7 @@ from matplotlib.animation import FuncAnimation
 
 import revo_lite
 from revo_lite import EnvConfig, evaluate, evaluation_paths, experiments, make_env
+from revo_lite.core.files import read_json
 from revo_lite.experiments import plots
 from revo_lite.experiments.further import example_profile_data
 
@@ -126,7 +127,7 @@ speed = experiments.learning_curves(run, cfg, "norm_speed")
 fails = experiments.learning_curves(run, cfg, "failure_rate")
 for method, (_, values) in speed.items():
     print(f"{method}: {values.shape[0]} seeds x {values.shape[1]} checkpoints")
-vod_eval = experiments.read_json(run / "vod_eval.json")
+vod_eval = read_json(run / "vod_eval.json")
 fig5, fig6 = plots.training_figures(speed, fails, vod_eval["failure_rate"])
 fig5.axes[0].set_title("Fig. 5: average velocity during training, relative to VOD")
 fig6.axes[0].set_title("Fig. 6: failure rate during training")
@@ -147,7 +148,7 @@ plt.show()
 # variances).
 
 # %%
-final = experiments.read_json(run / "final.json")
+final = read_json(run / "final.json")
 vod_speed = final["vod"]["avg_speed"]
 print(f"{final['episodes']} new episodes")
 print(f"{'method':8s} {'pick':>16s} {'speed':>10s} {'vs VOD':>7s} {'failures':>9s}  p (Welch)")
@@ -280,7 +281,7 @@ plt.show()
 # curves, and by episode 405 overshoots VOD on the straights.
 
 # %%
-single = experiments.read_json(run / "single_path.json")
+single = read_json(run / "single_path.json")
 plots.single_path_figure(single, cfg.single_path_episodes)
 plt.show()
 

@@ -157,14 +157,14 @@ def add_backend_options(parser: argparse.ArgumentParser) -> None:
 
 def cmd_demo(args) -> None:
     from revo_lite.experiments.rundir import open_run_dir
-    from revo_lite.teaching.demo import DEMO_MARKER, DEMO_NAMES, run_demo
+    from revo_lite.teaching.demo import DEMO_MARKER, run_demo
 
     if args.updates < 0 or (args.updates and args.updates % 4):
         raise ValueError("--updates must be 0 or a positive multiple of 4")
     # The demo's folder is a run directory like the others: refused if it holds anything
     # else, or a demo with other options (which would mix two demos' figures).
     options = {"seed": args.seed, "engine": args.engine, "updates": args.updates}
-    with open_run_dir(args.out, options, True, marker=DEMO_MARKER, known=DEMO_NAMES):
+    with open_run_dir(args.out, options, True, marker=DEMO_MARKER):
         files = run_demo(
             args.out,
             seed=args.seed,
@@ -228,6 +228,7 @@ def cmd_train(args) -> None:
 
 def cmd_evaluate(args) -> None:
     from revo_lite import experiments
+    from revo_lite.core.files import write_json
 
     with experiments.run_lock(experiments.check_run_dir(args.run)) as out:
         cfg = experiments.load_config(out)
@@ -239,7 +240,7 @@ def cmd_evaluate(args) -> None:
         if not best:
             raise ValueError(f"{out} has no evaluated checkpoints yet")
         result = experiments.final_evaluation(out, cfg, best)
-        experiments.write_json(out / "evaluation.json", result)
+        write_json(out / "evaluation.json", result)
     v = result["vod"]
     print(
         f"{result['episodes']} new episodes; VOD {v['avg_speed']:.2f} m/s, "

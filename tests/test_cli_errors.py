@@ -20,6 +20,7 @@ import torch
 
 from revo_lite import experiments
 from revo_lite.cli import main
+from revo_lite.core.files import write_json
 
 TINY = ["--preset", "smoke", "--updates", "200", "--eval-every", "100", "--eval-paths", "2"]
 RUN = "runs/revo+a_seed0"  # the training run inside a `train` run directory
@@ -422,7 +423,7 @@ def test_json_files_are_strict_json(run):
     assert main(["evaluate", str(run), "--episodes", "1"]) == 0
     result = json.loads((run / "evaluation.json").read_text(), parse_constant=refuse)
     assert result["revo+a"]["p_value"] is None
-    experiments.write_json(run / "x.json", {"a": [math.nan, math.inf, 1.5]})
+    write_json(run / "x.json", {"a": [math.nan, math.inf, 1.5]})
     assert json.loads((run / "x.json").read_text(), parse_constant=refuse) == {
         "a": [None, None, 1.5]
     }

@@ -8,6 +8,7 @@ import pytest
 
 from revo_lite import experiments
 from revo_lite.cli import main
+from revo_lite.core.files import read_json, write_json
 from revo_lite.ddpg import DDPG
 from revo_lite.experiments.runner import reproduce
 
@@ -171,7 +172,7 @@ def test_the_vod_rule_lets_a_pick_fail_as_often_as_vod_on_the_same_paths(tmp_pat
     metrics.parent.mkdir(parents=True)
     full = {"avg_speed": 12.0, "failures": "{}", "return": 8.0}
     experiments.write_metrics(metrics, [{**full, **r} for r in rows[0]])
-    experiments.write_json(tmp_path / "vod_eval.json", {"failure_rate": 0.02, "avg_speed": 12.0})
+    write_json(tmp_path / "vod_eval.json", {"failure_rate": 0.02, "avg_speed": 12.0})
     cfg = replace(experiments.ExperimentConfig.smoke(), methods=("revo+a",), seeds=(0,))
     picks = {}
     for rule in experiments.SELECTION_RULES:
@@ -180,7 +181,7 @@ def test_the_vod_rule_lets_a_pick_fail_as_often_as_vod_on_the_same_paths(tmp_pat
         picks[rule] = experiments.best_checkpoints(tmp_path, ("revo+a",), (0,), bound)["revo+a"]
     assert picks == {"absolute": (0, 0), "vod": (0, 100)}
     # VOD safer than 1 %: the vod rule is the absolute one
-    experiments.write_json(tmp_path / "vod_eval.json", {"failure_rate": 0.0, "avg_speed": 12.0})
+    write_json(tmp_path / "vod_eval.json", {"failure_rate": 0.0, "avg_speed": 12.0})
     assert experiments.selection_bound(tmp_path, replace(cfg, selection_rule="vod")) == 0.01
     with pytest.raises(ValueError, match="unknown selection_rule 'best'; valid: absolute, vod"):
         replace(cfg, selection_rule="best")
@@ -217,32 +218,9 @@ def test_tiny_reproduce_writes_every_result(tmp_path):
         "fig8_single_path",
     ):
         assert (out / "figures" / f"{fig}.png").exists(), fig
-    final = experiments.read_json(out / "final.json")
+    final = read_json(out / "final.json")
     assert set(final) >= {"vod", "revo", "revo+a", "revo+f"}
     assert 0.0 <= final["revo+a"]["failure_rate"] <= 1.0
     summary = (out / "summary.md").read_text()
     assert "Best checkpoints on 3 new episodes" in summary and "| 1.20 |" in summary
     assert np.isfinite(final["vod"]["avg_speed"])
-
-
-def test_configs_written_before_two_options_were_retired_still_load_and_resume(tmp_path):
-    """VODConfig.friction_circle and PursuitConfig.course_reference were deleted (untested,
-    off everywhere). A config.json that still names them at False (every run directory and
-    shipped policy written before) parses and is the same run; True cannot be honoured."""
-    from revo_lite.experiments.protocol import RETIRED_OPTIONS, ExperimentConfig
-    from revo_lite.experiments.rundir import RunFileError, prepare_dir
-
-    cfg = ExperimentConfig.smoke()
-    old = cfg.to_dict()
-    for (section, name), value in RETIRED_OPTIONS.items():
-        old["env"][section][name] = value
-    assert ExperimentConfig.from_dict(old) == cfg
-    run = tmp_path / "run"
-    prepare_dir(run, old, resume=True, parse=ExperimentConfig.from_dict)  # written before
-    prepare_dir(run, cfg.to_dict(), resume=True, parse=ExperimentConfig.from_dict)  # resumed
-    other = replace(cfg, updates=cfg.updates * 2).to_dict()
-    with pytest.raises(RunFileError, match="different configuration"):
-        prepare_dir(run, other, resume=True, parse=ExperimentConfig.from_dict)
-    old["env"]["vod"]["friction_circle"] = True
-    with pytest.raises(ValueError, match="friction_circle was removed"):
-        ExperimentConfig.from_dict(old)

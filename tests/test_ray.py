@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from revo_lite import experiments
+from revo_lite.core.files import RunFileError
 from revo_lite.experiments import RayBackend, reproduce, sweep
 
 ray = pytest.importorskip("ray")
@@ -128,7 +129,7 @@ def test_a_killed_worker_fails_its_run_and_resume_completes_it_with_the_same_met
     assert not (run / "done").exists() and not (out / "done").exists()
     assert 2 <= len(experiments.read_metrics(run / "metrics.csv")) < 4
 
-    with pytest.raises(experiments.RunFileError, match="--resume"):
+    with pytest.raises(RunFileError, match="--resume"):
         reproduce(out, TINY, backend=ray_instance, progress=False)
     reproduce(out, TINY, backend=ray_instance, resume=True, progress=False)
     for name in ("runs/revo+a_seed0/metrics.csv", "runs/revo+f_seed0/metrics.csv", "final.json"):

@@ -92,14 +92,6 @@ def test_demo_with_other_options_on_a_demo_folder_refuses_before_writing(tmp_pat
     assert snapshot(out) == before
 
 
-def test_a_demo_folder_of_a_version_without_the_marker_is_still_taken(tmp_path):
-    out = tmp_path / "demo"
-    out.mkdir()
-    (out / "vod_profile.png").write_bytes(b"old figure")
-    assert cli(["demo", "--out", out, "--updates", "0", "--quiet"]) == 0
-    assert (out / "demo.json").exists() and (out / "vod_profile.png").read_bytes() != b"old"
-
-
 # --- 2, 3. symbolic links inside a run directory -----------------------------------------
 
 

@@ -2,6 +2,7 @@
 
 * `revo_lite.core.checks`: the one input check ("finite real number in a range").
 * `revo_lite.core.files`: atomic writes and checked reads (JSON, torch), `RunFileError`.
+* `revo_lite.core.progress`: progress bars (tqdm's widget in Jupyter, its text bar elsewhere).
 * `revo_lite.core.version`: `__version__`, from the package metadata.
 """
 

@@ -66,11 +66,6 @@ UNIT_INTERVAL = Range(0.0, 1.0)
 ANY_REAL = Range()
 
 
-def check_real(where: str, value, allowed: Range = ANY_REAL) -> float:
-    """Shorthand for `allowed.check(where, value)` on a real setting."""
-    return allowed.check(where, value)
-
-
 def check_fields(obj, ranges: dict[str, Range]) -> None:
     """Validate the named fields of (frozen) dataclass `obj` and store them normalised.
 

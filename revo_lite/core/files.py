@@ -132,7 +132,8 @@ def atomic_torch_save(obj, path: FsPath) -> None:
 
 # The names of the temp files this module writes (`_open_temp`: a dot, the target's name, a
 # dash, 8 hex digits, ".tmp"), and the one other temp name of the package (the hard link
-# `rundir.save_checkpoint` makes before a rename). Nothing else is ever removed as "stale".
+# `experiments.checkpoints.save_checkpoint` makes before a rename). Nothing else is ever
+# removed as "stale".
 _TEMP_NAME = re.compile(r"\.[^/]+-[0-9a-f]{8}" + re.escape(TEMP_SUFFIX))
 LINK_TEMP_NAME = ".previous.pt-link" + TEMP_SUFFIX
 

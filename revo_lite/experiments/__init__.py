@@ -2,12 +2,15 @@
 
 Read in this order:
 
-* `protocol`: `ExperimentConfig` (with the presets) and step 1 of the protocol, training
-  with a checkpoint and an evaluation every `eval_every` updates (`train_run`).
+* `config`: `ExperimentConfig`, one experiment (methods, seeds, updates, evaluation
+  paths, the learner and the environment), with the presets.
+* `protocol`: step 1 of the protocol, training with a checkpoint and an evaluation every
+  `eval_every` updates (`train_run`), summarised against VOD's speed on the same paths.
 * `batch_train`: the same training on N vehicles at once (`ExperimentConfig.n_envs`).
 * `further`: the further experiments (Fig. 4, 7, 8 and the final t-test).
-* `rundir`: run directories - layout, locks, metrics.csv, checkpoints, the best-checkpoint
-  rule.
+* `rundir`: run directories - layout, lock, config.json.
+* `metrics`: a training run's metrics.csv, one row per checkpoint.
+* `checkpoints`: saving, resuming from and choosing a checkpoint (the best-checkpoint rule).
 * `jobs`: the independent jobs (one training run each) that `reproduce` and `sweep`
   hand out, and what a worker does with one.
 * `backends`: where jobs run - local worker processes, or Ray tasks on one machine or a
@@ -18,9 +21,11 @@ Read in this order:
 * `report`, `plots`: figures and summary.md from the saved results.
 * `shipped`: the trained policies shipped with the package (`revo_lite.pretrained`) and
   the results of their full run (`shipped_results`).
+
+The files and errors of a run directory below it (`read_json`, `write_json`,
+`RunFileError`) are revo_lite.core's.
 """
 
-from revo_lite.core.files import RunFileError, read_json, write_json
 from revo_lite.experiments.backends import (
     BACKENDS,
     BackendUnavailable,
@@ -42,13 +47,22 @@ from revo_lite.experiments.further import (
     vod_factor_experiment,
 )
 from revo_lite.experiments.jobs import SinglePathJob, TrainJob, pending_train_jobs, run_job
-from revo_lite.experiments.protocol import (
+from revo_lite.experiments.checkpoints import (
+    best_checkpoint,
+    best_checkpoints,
+    load_checkpoint,
+    save_checkpoint,
+)
+from revo_lite.experiments.config import (
     LEARNERS,
     SEED_MAX,
     SELECTION_RULES,
     ExperimentConfig,
-    eval_paths,
     load_config,
+)
+from revo_lite.experiments.metrics import read_metrics, write_metrics
+from revo_lite.experiments.protocol import (
+    eval_paths,
     policy_fn,
     selection_bound,
     summarise,
@@ -57,19 +71,7 @@ from revo_lite.experiments.protocol import (
     warmup_policy,
 )
 from revo_lite.experiments.report import learning_curves, unfinished_note, write_report
-from revo_lite.experiments.rundir import (
-    best_checkpoint,
-    best_checkpoints,
-    check_run_dir,
-    load_checkpoint,
-    open_run_dir,
-    prepare_dir,
-    read_metrics,
-    run_dir,
-    run_lock,
-    save_checkpoint,
-    write_metrics,
-)
+from revo_lite.experiments.rundir import check_run_dir, open_run_dir, run_dir, run_lock
 from revo_lite.experiments.runner import open_run, reproduce, train_single
 from revo_lite.experiments.shipped import PretrainedPolicy, pretrained, shipped_results
 from revo_lite.experiments.sweep import SweepConfig, load_sweep, sweep, sweep_rows
@@ -87,7 +89,6 @@ __all__ = [
     "MissingExtraError",
     "PretrainedPolicy",
     "RayBackend",
-    "RunFileError",
     "SinglePathJob",
     "SweepConfig",
     "TrainJob",
@@ -107,9 +108,7 @@ __all__ = [
     "open_run_dir",
     "pending_train_jobs",
     "policy_fn",
-    "prepare_dir",
     "pretrained",
-    "read_json",
     "read_metrics",
     "reproduce",
     "run_dir",
@@ -131,7 +130,6 @@ __all__ = [
     "vod_baseline",
     "vod_factor_experiment",
     "warmup_policy",
-    "write_json",
     "write_metrics",
     "write_report",
 ]

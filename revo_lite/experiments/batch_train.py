@@ -21,10 +21,6 @@ What changes for learning (the updates and their number do not):
   number of transitions covers N times as many paths, each N times shorter in training time.
 * the random paths differ from those ``train`` draws (also at N = 1).
 
-(Before issue 15, ``updates_per_step`` ran once per step of the batch, i.e. N times the
-experience per update - the ``n_envs8`` arm of ``benchmarks/ablation_learners.py`` ran
-that schedule.)
-
 Episodes are synchronised: the N vehicles start together on N new random paths and
 drive until all of them have failed, reached their path's end, or run for
 ``episode_steps``; vehicles that ended early wait (their transitions are not stored).

@@ -17,7 +17,8 @@ import numpy as np
 from revo_lite.core.files import load_torch
 from revo_lite.ddpg import DDPG, train
 from revo_lite.env import evaluate, evaluation_paths, make_env
-from revo_lite.experiments.protocol import ExperimentConfig, policy_fn, summarise, warmup_policy
+from revo_lite.experiments.config import ExperimentConfig
+from revo_lite.experiments.protocol import policy_fn, summarise, warmup_policy
 from revo_lite.experiments.rundir import run_dir
 from revo_lite.sim import Path
 from revo_lite.vod import velocity_limit_curve

@@ -25,13 +25,8 @@ from pathlib import Path as FsPath
 
 from revo_lite.core.files import RunFileError
 from revo_lite.experiments.further import single_path_experiment
-from revo_lite.experiments.protocol import (
-    ExperimentConfig,
-    eval_paths,
-    load_config,
-    train_run,
-    vod_baseline,
-)
+from revo_lite.experiments.config import ExperimentConfig, load_config
+from revo_lite.experiments.protocol import eval_paths, train_run, vod_baseline
 from revo_lite.experiments.rundir import run_dir
 
 
@@ -109,7 +104,7 @@ class SinglePathJob:
 def visible_config(out: str) -> ExperimentConfig:
     """The config of run directory `out`, as a worker sees it. A worker on another machine
     sees it only if the run directory is on storage that every node mounts at the same
-    path (README, "Running on a Ray cluster"); the error says so."""
+    path (README, "Beyond one machine: Ray"); the error says so."""
     if not (FsPath(out) / "config.json").exists():
         raise RunFileError(
             f"{out}/config.json is not visible on {socket.gethostname()}: every node of a "

@@ -1,13 +1,14 @@
-"""Run directories: the one module that knows their layout, locks, metrics and checkpoints.
+"""Run directories: the one module that knows their layout, their lock and their config.json.
 
 Layout of a run directory (every file written atomically, `revo_lite.core.files`)::
 
     config.json            ExperimentConfig + package version + git commit
     .lock                  held by the process writing the directory (`run_lock`)
     vod_eval.json          VOD on the evaluation paths
-    runs/<method>_seed<s>/ (`run_dir`) metrics.csv, latest.pt (full resumable state) and
-                           previous.pt (the checkpoint before it),
-                           policies/policy_<updates>.pt (actor + critic weights)
+    runs/<method>_seed<s>/ (`run_dir`) metrics.csv (`revo_lite.experiments.metrics`),
+                           latest.pt (full resumable state) and previous.pt (the
+                           checkpoint before it), policies/policy_<updates>.pt (actor +
+                           critic weights) (`revo_lite.experiments.checkpoints`)
     vod_factors.json, final.json, single_path.json, example.json
     figures/*.png, summary.md   (revo_lite.experiments.report)
     done                   written last: the run is finished
@@ -22,20 +23,13 @@ unreliable on some network file systems; run directories belong on a local disk.
 from __future__ import annotations
 
 import contextlib
-import csv
-import io
 import json
 import os
-import shutil
 import subprocess
-import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path as FsPath
 
-import numpy as np
-
 from revo_lite.core.files import (
-    LINK_TEMP_NAME,
     RunFileError,
     atomic_write_text,
     damaged,
@@ -45,7 +39,6 @@ from revo_lite.core.files import (
     write_json,
 )
 from revo_lite.core.version import __version__
-from revo_lite.ddpg import DDPG
 
 try:
     import fcntl
@@ -163,70 +156,6 @@ def remove_stale_temp_files(root: FsPath) -> list[FsPath]:
 
 
 # ---------------------------------------------------------------------------
-# The metrics CSV
-# ---------------------------------------------------------------------------
-
-METRIC_FIELDS = ("updates", "avg_speed", "norm_speed", "failure_rate", "failures", "return")
-FLOAT_FIELDS = ("avg_speed", "norm_speed", "failure_rate", "return")
-
-
-def read_metrics(path: FsPath) -> list[dict]:
-    """The rows of a metrics.csv (numbers converted); [] if there is no such file."""
-    path = FsPath(path)
-    try:
-        text = path.read_bytes().decode()
-    except FileNotFoundError:
-        return []
-    except UnicodeDecodeError:
-        raise damaged(path, "not text") from None
-    # write_metrics ends every file with a newline: without it the last row was cut short.
-    if not text.endswith("\n"):
-        raise damaged(path, "its last line is incomplete" if text else "empty, not even a header")
-    reader = csv.DictReader(io.StringIO(text))
-    if tuple(reader.fieldnames or ()) != METRIC_FIELDS:
-        raise damaged(path, f"its first line is not the header {','.join(METRIC_FIELDS)}")
-    rows = []
-    for line, r in enumerate(reader, start=2):
-        try:
-            if None in r or None in r.values():  # too many or too few fields
-                raise ValueError
-            r["updates"] = int(r["updates"])
-            for k in FLOAT_FIELDS:
-                r[k] = float(r[k])
-        except ValueError:
-            raise damaged(path, f"line {line} is not a row of numbers") from None
-        problem = _metrics_row_problem(r)
-        if problem:
-            raise damaged(path, f"line {line}: {problem}")
-        rows.append(r)
-    return rows
-
-
-def _metrics_row_problem(r: dict) -> str | None:
-    """What is out of range in a metrics row (None if nothing): a checkpoint is picked by
-    these numbers, so a failure rate of 5.0 or NaN must not reach the rule."""
-    if r["updates"] < 0:
-        return f"updates {r['updates']} < 0"
-    if not 0.0 <= r["failure_rate"] <= 1.0:  # False for NaN too
-        return f"failure_rate {r['failure_rate']} is not a rate in [0, 1]"
-    for k in ("avg_speed", "norm_speed"):  # NaN where every episode failed
-        if r[k] < 0 or r[k] == float("inf"):
-            return f"{k} {r[k]} is not a speed"
-    if not np.isfinite(r["return"]):
-        return f"return {r['return']} is not finite"
-    return None
-
-
-def write_metrics(path: FsPath, rows: list[dict]) -> None:
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=METRIC_FIELDS, lineterminator="\n")
-    writer.writeheader()
-    for r in rows:
-        writer.writerow({k: r[k] for k in METRIC_FIELDS})
-    atomic_write_text(path, buf.getvalue())
-
-
-# ---------------------------------------------------------------------------
 # Run directories
 # ---------------------------------------------------------------------------
 
@@ -295,10 +224,11 @@ def read_run_config(out: FsPath, parse: Callable[[dict], object]):
         raise damaged(path, f"its config is wrong: {exc}") from None
 
 
-def _foreign_entries(out: FsPath, known: frozenset[str] = frozenset()) -> list[str]:
-    """What is in `out` besides our lock and temp files (and the names in `known`)."""
-    ours = {LOCK_NAME, *known}
-    return [p.name for p in out.iterdir() if p.name not in ours and not is_stale_temp_file(p.name)]
+def _foreign_entries(out: FsPath) -> list[str]:
+    """What is in `out` besides our lock and temp files."""
+    return [
+        p.name for p in out.iterdir() if p.name != LOCK_NAME and not is_stale_temp_file(p.name)
+    ]
 
 
 @contextlib.contextmanager
@@ -308,20 +238,19 @@ def open_run_dir(
     resume: bool,
     parse: Callable[[dict], object] | None = None,
     marker: str = "config.json",
-    known: frozenset[str] = frozenset(),
 ) -> Iterator[FsPath]:
     """Hold run directory `out` for writing: create it with `marker` (config.json), or check
     that the existing one holds the same config (and is finished, or `resume` is set). With
-    `parse`, a stored config that `parse` refuses is reported as damaged, not as different.
-    A folder without `marker` is taken only if it is empty or holds nothing but `known`
-    names (the demo's figures of a version that wrote no marker).
+    `parse`, two configs are the same when they parse to the same object, and a stored
+    config that `parse` refuses is reported as damaged, not as different. A folder without
+    `marker` is taken only if it holds nothing but a lock and temp files of revo_lite.
 
     Everything is checked before anything is written; then the directory is locked
     (`run_lock`) for the whole block."""
     out = FsPath(out)
     if out.exists() and not out.is_dir():
         raise RunFileError(f"{out} is a file, not a folder; choose another --out")
-    if out.is_dir() and not (out / marker).exists() and _foreign_entries(out, known):
+    if out.is_dir() and not (out / marker).exists() and _foreign_entries(out):
         what = "run directory" if marker == "config.json" else f"{FsPath(marker).stem} folder"
         raise RunFileError(
             f"{out} exists and is not a revo_lite {what} (no {marker}); choose another --out"
@@ -329,9 +258,6 @@ def open_run_dir(
     with run_lock(out):
         if (out / marker).exists():
             stored = read_run_meta(out, marker)["config"]
-            # With `parse`, two configs are the same when they parse to the same object: a
-            # config.json written before an option was retired (`ExperimentConfig.from_dict`)
-            # still names the run it holds.
             same = read_run_config(out, parse) == parse(config) if parse else stored == config
             if not same:
                 raise RunFileError(f"{out} holds a different configuration; choose another --out")
@@ -341,101 +267,3 @@ def open_run_dir(
             meta = {"config": config, "version": __version__, "git_commit": git_commit()}
             write_json(out / marker, meta)
         yield out
-
-
-def prepare_dir(
-    out: FsPath, config: dict, resume: bool, parse: Callable[[dict], object] | None = None
-) -> None:
-    """`open_run_dir` without holding the lock afterwards (for scripts and notebooks)."""
-    with open_run_dir(out, config, resume, parse):
-        pass
-
-
-# ---------------------------------------------------------------------------
-# Checkpoints and the best one
-# ---------------------------------------------------------------------------
-
-CHECKPOINTS = ("latest.pt", "previous.pt")  # newest first
-
-
-def save_checkpoint(agent: DDPG, run_dir: FsPath) -> None:
-    """Write latest.pt, keeping the checkpoint before it as previous.pt.
-
-    A file can be damaged after it was written (a disk error, a copy cut short); then the
-    run resumes from previous.pt. The old latest.pt becomes previous.pt through a hard
-    link made *before* the new latest.pt replaces it, so at every instant latest.pt is a
-    complete checkpoint (file systems without hard links get a copy instead)."""
-    latest, previous = FsPath(run_dir) / CHECKPOINTS[0], FsPath(run_dir) / CHECKPOINTS[1]
-    if latest.exists():
-        link = previous.with_name(LINK_TEMP_NAME)  # a temp file: see core.files
-        link.unlink(missing_ok=True)
-        try:
-            os.link(latest, link)
-        except OSError:
-            shutil.copyfile(latest, link)
-        os.replace(link, previous)
-    agent.save(latest)
-
-
-def load_checkpoint(
-    run_dir: FsPath, expect_config=None, expect_obs_dim: int | None = None
-) -> DDPG | None:
-    """The newest checkpoint of `run_dir` that loads; None if there is none yet.
-
-    A damaged latest.pt is renamed latest.pt.damaged (kept for inspection; the next
-    checkpoint must not turn it into previous.pt) and the run resumes from previous.pt,
-    with a warning on stderr. If no checkpoint loads, a RunFileError says what to do."""
-    damaged = []
-    for name in CHECKPOINTS:
-        path = FsPath(run_dir) / name
-        if not path.exists():
-            continue
-        try:
-            agent = DDPG.load(path, expect_config, expect_obs_dim)
-        except RunFileError as exc:
-            damaged.append((path, exc))
-            continue
-        for bad, exc in damaged:
-            os.replace(bad, bad.with_name(bad.name + ".damaged"))
-            print(
-                f"revo-lite: warning: {exc}; resuming from {path.name} "
-                f"({agent.n_updates} updates) instead, {bad.name} kept as {bad.name}.damaged",
-                file=sys.stderr,
-            )
-        return agent
-    if damaged:
-        problems = "; ".join(exc.problem for _, exc in damaged)
-        names = " and ".join(p.name for p, _ in damaged)
-        raise RunFileError(
-            f"no checkpoint in {run_dir} loads ({problems}); delete {names} and run again "
-            "with --resume to train this run from the start"
-        )
-    return None
-
-
-def best_checkpoint(rows_by_seed: dict[int, list[dict]], max_failure: float = 0.01):
-    """(seed, updates) with the highest normalised speed among checkpoints failing on at most
-    `max_failure` of the evaluation paths (the least-failing ones if none qualifies)."""
-    cands = [(s, r) for s, rows in rows_by_seed.items() for r in rows]
-    lowest = min(r["failure_rate"] for _, r in cands)
-    # 1e-9 of slack: a rate is stored as 1 - successes / n, and 1 - 99/100 is
-    # 0.010000000000000009 in floats, which would exclude exactly 1 % from "<= 1 %".
-    bound = max(max_failure, lowest) + 1e-9
-    allowed = [(s, r) for s, r in cands if r["failure_rate"] <= bound]
-    s, r = max(allowed, key=lambda sr: (np.nan_to_num(sr[1]["norm_speed"]), -sr[1]["updates"]))
-    return s, r["updates"]
-
-
-def best_checkpoints(
-    out: FsPath, methods, seeds, max_failure: float = 0.01
-) -> dict[str, tuple[int, int]]:
-    """method -> (seed, updates) of `best_checkpoint` over the runs of `out` that have
-    metrics (methods without any are left out); `max_failure` as there (the protocol's:
-    `experiments.selection_bound`)."""
-    best = {}
-    for method in methods:
-        rows = {s: read_metrics(run_dir(out, method, s) / "metrics.csv") for s in seeds}
-        rows = {s: r for s, r in rows.items() if r}
-        if rows:
-            best[method] = best_checkpoint(rows, max_failure)
-    return best

@@ -22,14 +22,11 @@ from revo_lite.experiments.further import (
     vod_factor_experiment,
 )
 from revo_lite.experiments.jobs import SinglePathJob, TrainJob, pending_train_jobs
-from revo_lite.experiments.protocol import (
-    ExperimentConfig,
-    eval_paths,
-    selection_bound,
-    vod_baseline,
-)
+from revo_lite.experiments.checkpoints import best_checkpoints
+from revo_lite.experiments.config import ExperimentConfig
+from revo_lite.experiments.protocol import eval_paths, selection_bound, vod_baseline
 from revo_lite.experiments.report import write_report
-from revo_lite.experiments.rundir import best_checkpoints, open_run_dir
+from revo_lite.experiments.rundir import open_run_dir
 
 
 def open_run(out: FsPath, cfg: ExperimentConfig, resume: bool):

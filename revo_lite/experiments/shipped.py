@@ -29,9 +29,6 @@ observation includes the roll state (`EnvConfig.observe_roll`): evaluate them on
   on the 100 selection paths: 1.116x at 0 %). On 1000 fresh paths (seed 828,000) 1.117x the
   paper VOD's speed at 0.0 % failures (paper VOD 0.6 %), Welch p = 4e-85.
 
-The policies shipped before (from the `gamma95_avg` and `gamma95_avg_n3` runs, without the
-roll state) are in the git history; their runs' results stay shipped.
-
 The results of the full run they come from are shipped too, without the checkpoints
 (``shipped_results()``: config.json, every metrics.csv, the further experiments'
 JSON files, summary.md), so that lesson 04 shows the paper's figures without training:
@@ -39,6 +36,9 @@ JSON files, summary.md), so that lesson 04 shows the paper's figures without tra
     out = revo_lite.experiments.shipped_results()
     cfg = revo_lite.experiments.load_config(out)
     speed = revo_lite.experiments.learning_curves(out, cfg, "norm_speed")
+
+The results of the `gamma95_avg` and `gamma95_avg_n3` runs (without the roll state) are
+shipped too: ``shipped_results("gamma95_avg")``, ``shipped_results("gamma95_avg_n3")``.
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ import torch
 from revo_lite.core.files import atomic_torch_save, load_torch
 from revo_lite.ddpg import Actor
 from revo_lite.env import EnvConfig, check_method, make_env
-from revo_lite.experiments.protocol import ExperimentConfig
+from revo_lite.experiments.config import ExperimentConfig
 from revo_lite.experiments.rundir import training_run_config
 
 FOLDER = FsPath(__file__).parent.parent / "shipped"

@@ -1,6 +1,6 @@
 """`revo-lite sweep`: settings x methods x seeds, on the same backends as `reproduce`.
 
-A sweep asks the question of the learners issue: does a change of the DDPG or protocol
+A sweep asks: does a change of the DDPG or protocol
 settings (a remedy, a discount, ...) make the learners faster than VOD without failing
 more? It is step 1 of the protocol (training with checkpoints) for every setting, and one
 table: per setting and method, the best checkpoint by the protocol's rule
@@ -48,15 +48,11 @@ from revo_lite.core.files import atomic_write_text
 from revo_lite.experiments import plots
 from revo_lite.experiments.backends import LocalBackend, MissingExtraError, run_jobs
 from revo_lite.experiments.jobs import pending_train_jobs
-from revo_lite.experiments.protocol import (
-    ExperimentConfig,
-    eval_paths,
-    load_config,
-    read_vod_eval,
-    selection_bound,
-    vod_baseline,
-)
-from revo_lite.experiments.rundir import best_checkpoint, open_run_dir, read_metrics, run_dir
+from revo_lite.experiments.checkpoints import best_checkpoint
+from revo_lite.experiments.config import ExperimentConfig, load_config
+from revo_lite.experiments.metrics import read_metrics
+from revo_lite.experiments.protocol import eval_paths, read_vod_eval, selection_bound, vod_baseline
+from revo_lite.experiments.rundir import open_run_dir, run_dir
 
 SWEEP_KEYS = ("preset", "methods", "seeds", "base", "grid", "settings")
 OWN_KEYS = ("preset", "methods", "seeds")  # set by the sweep itself, not by overrides
