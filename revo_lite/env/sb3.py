@@ -1,7 +1,7 @@
 """Stable-Baselines3's VecEnv interface over the native vector environment.
 
-SB3 (not a dependency of revo_lite; ``pip install stable-baselines3``, or the ``bench``
-extra) trains on its own `VecEnv` type, not on Gymnasium's `VectorEnv`, and with its
+SB3 (not a dependency of revo_lite; ``pip install stable-baselines3``, or the ``dev`` or
+``bench`` extra) trains on its own `VecEnv` type, not on Gymnasium's `VectorEnv`, and with its
 own autoreset convention: ``step`` returns (obs, rewards, dones, infos) with
 dones = terminated | truncated, every done sub-environment already reset (obs is the
 first observation of its next episode), a list of one info dict per sub-environment,

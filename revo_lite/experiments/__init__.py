@@ -37,16 +37,6 @@ from revo_lite.experiments.backends import (
     run_jobs,
 )
 from revo_lite.experiments.batch_train import train_batched
-from revo_lite.experiments.further import (
-    FixedPath,
-    example_profiles,
-    final_evaluation,
-    load_policy,
-    single_path_experiment,
-    single_path_vod,
-    vod_factor_experiment,
-)
-from revo_lite.experiments.jobs import SinglePathJob, TrainJob, pending_train_jobs, run_job
 from revo_lite.experiments.checkpoints import (
     best_checkpoint,
     best_checkpoints,
@@ -60,6 +50,16 @@ from revo_lite.experiments.config import (
     ExperimentConfig,
     load_config,
 )
+from revo_lite.experiments.further import (
+    FixedPath,
+    example_profiles,
+    final_evaluation,
+    load_policy,
+    single_path_experiment,
+    single_path_vod,
+    vod_factor_experiment,
+)
+from revo_lite.experiments.jobs import SinglePathJob, TrainJob, pending_train_jobs, run_job
 from revo_lite.experiments.metrics import read_metrics, write_metrics
 from revo_lite.experiments.protocol import (
     eval_paths,

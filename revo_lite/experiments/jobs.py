@@ -24,8 +24,8 @@ from dataclasses import dataclass
 from pathlib import Path as FsPath
 
 from revo_lite.core.files import RunFileError
-from revo_lite.experiments.further import single_path_experiment
 from revo_lite.experiments.config import ExperimentConfig, load_config
+from revo_lite.experiments.further import single_path_experiment
 from revo_lite.experiments.protocol import eval_paths, train_run, vod_baseline
 from revo_lite.experiments.rundir import run_dir
 

@@ -18,7 +18,6 @@ import numpy as np
 
 from revo_lite.core.files import atomic_write_text, damaged
 
-
 METRIC_FIELDS = ("updates", "avg_speed", "norm_speed", "failure_rate", "failures", "return")
 FLOAT_FIELDS = ("avg_speed", "norm_speed", "failure_rate", "return")
 

@@ -51,7 +51,6 @@ from revo_lite.experiments.config import ExperimentConfig
 from revo_lite.experiments.metrics import read_metrics, write_metrics
 from revo_lite.sim import Path
 
-
 # ---------------------------------------------------------------------------
 # Summaries of evaluations
 # ---------------------------------------------------------------------------

@@ -31,7 +31,6 @@ from pathlib import Path as FsPath
 
 from revo_lite.core.files import (
     RunFileError,
-    atomic_write_text,
     damaged,
     ensure_dir,
     is_stale_temp_file,
@@ -226,9 +225,7 @@ def read_run_config(out: FsPath, parse: Callable[[dict], object]):
 
 def _foreign_entries(out: FsPath) -> list[str]:
     """What is in `out` besides our lock and temp files."""
-    return [
-        p.name for p in out.iterdir() if p.name != LOCK_NAME and not is_stale_temp_file(p.name)
-    ]
+    return [p.name for p in out.iterdir() if p.name != LOCK_NAME and not is_stale_temp_file(p.name)]
 
 
 @contextlib.contextmanager

@@ -15,6 +15,8 @@ from pathlib import Path as FsPath
 from revo_lite.core.files import atomic_write_text, write_json
 from revo_lite.core.progress import progress_bar
 from revo_lite.experiments.backends import LocalBackend, run_jobs
+from revo_lite.experiments.checkpoints import best_checkpoints
+from revo_lite.experiments.config import ExperimentConfig
 from revo_lite.experiments.further import (
     example_profiles,
     final_evaluation,
@@ -22,8 +24,6 @@ from revo_lite.experiments.further import (
     vod_factor_experiment,
 )
 from revo_lite.experiments.jobs import SinglePathJob, TrainJob, pending_train_jobs
-from revo_lite.experiments.checkpoints import best_checkpoints
-from revo_lite.experiments.config import ExperimentConfig
 from revo_lite.experiments.protocol import eval_paths, selection_bound, vod_baseline
 from revo_lite.experiments.report import write_report
 from revo_lite.experiments.rundir import open_run_dir

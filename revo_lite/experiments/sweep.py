@@ -47,9 +47,9 @@ import numpy as np
 from revo_lite.core.files import atomic_write_text
 from revo_lite.experiments import plots
 from revo_lite.experiments.backends import LocalBackend, MissingExtraError, run_jobs
-from revo_lite.experiments.jobs import pending_train_jobs
 from revo_lite.experiments.checkpoints import best_checkpoint
 from revo_lite.experiments.config import ExperimentConfig, load_config
+from revo_lite.experiments.jobs import pending_train_jobs
 from revo_lite.experiments.metrics import read_metrics
 from revo_lite.experiments.protocol import eval_paths, read_vod_eval, selection_bound, vod_baseline
 from revo_lite.experiments.rundir import open_run_dir, run_dir
