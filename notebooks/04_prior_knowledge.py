@@ -88,7 +88,7 @@ from matplotlib.animation import FuncAnimation
 
 import revo_lite
 from revo_lite import EnvConfig, evaluate, evaluation_paths, experiments, make_env
-from revo_lite.core.files import read_json
+from revo_lite.core import read_json
 from revo_lite.experiments import plots
 from revo_lite.experiments.further import example_profile_data
 
