@@ -277,8 +277,7 @@ class ExperimentConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> ExperimentConfig:
-        """Inverse of `to_dict`: tuples restored, the nested configs rebuilt; a field that
-        `d` does not name takes its default."""
+        """Inverse of `to_dict`: tuples restored, the nested configs rebuilt."""
         d = dict(d)
         baseline = d.pop("baseline_vod", None)
         e = dict(d.pop("env"))
