@@ -20,6 +20,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from revo_lite import experiments
+from revo_lite.core import read_json
 
 
 def main() -> None:
@@ -41,7 +42,7 @@ def run(parent: Path, n_envs: list[int], jobs: int) -> None:
         start = time.perf_counter()
         out = experiments.reproduce(parent / f"n_envs_{n}", cfg, jobs=jobs, progress=False)
         wall = time.perf_counter() - start
-        final = experiments.read_json(out / "final.json")
+        final = read_json(out / "final.json")
         vod = final["vod"]["avg_speed"]
         picks = "; ".join(
             f"{m} {final[m]['avg_speed'] / vod:.3f}x at {final[m]['failure_rate']:.1%}"

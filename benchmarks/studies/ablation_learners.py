@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from revo_lite import experiments
-from revo_lite.core.files import atomic_write_text
+from revo_lite.core.files import atomic_write_text, write_json
 from revo_lite.ddpg import DDPG
 from revo_lite.env.closed_loop import evaluate, evaluation_paths
 from revo_lite.vod import VODConfig
@@ -325,7 +325,7 @@ def run(arm_name: str, method: str, seed: int, out: Path, updates: int | None = 
         cfg = replace(cfg, updates=updates, eval_every=updates)
     run_dir = out / arm_name / f"{method}_seed{seed}"
     run_dir.mkdir(parents=True, exist_ok=True)
-    experiments.write_json(run_dir / "config.json", cfg.to_dict())
+    write_json(run_dir / "config.json", cfg.to_dict())
     paths = evaluation_paths(cfg.eval_paths, cfg.eval_seed, cfg.env)
     # The baseline VOD (the paper's, also when REVO+A's prior is another: cfg.baseline_vod).
     vod = experiments.summarise(evaluate(None, "vod", paths, cfg.baseline_env()))
@@ -364,7 +364,7 @@ def run(arm_name: str, method: str, seed: int, out: Path, updates: int | None = 
                 (r["updates"], float(hist[hist[:, 0] <= r["updates"], 2][-1:].sum())) for r in rows
             ],
         }
-    experiments.write_json(run_dir / "ablation.json", result)
+    write_json(run_dir / "ablation.json", result)
     write_arm_csv(out, arm_name)
     return result
 

@@ -45,6 +45,9 @@ JSON files, summary.md), so that lesson 04 shows the paper's figures without tra
     out = revo_lite.experiments.shipped_results()
     cfg = revo_lite.experiments.load_config(out)
     speed = revo_lite.experiments.learning_curves(out, cfg, "norm_speed")
+
+The results of the `gamma95_avg` and `gamma95_avg_n3` runs (without the roll state) are
+shipped too: ``shipped_results("gamma95_avg")``, ``shipped_results("gamma95_avg_n3")``.
 """
 
 from __future__ import annotations
@@ -57,7 +60,7 @@ import torch
 from revo_lite.core.files import atomic_torch_save, load_torch
 from revo_lite.ddpg import Actor
 from revo_lite.env import EnvConfig, check_method, make_env
-from revo_lite.experiments.protocol import ExperimentConfig
+from revo_lite.experiments.config import ExperimentConfig
 from revo_lite.experiments.rundir import training_run_config
 
 FOLDER = FsPath(__file__).parent.parent / "shipped"

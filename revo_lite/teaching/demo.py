@@ -22,7 +22,7 @@
    speed ratio and failure rates printed, and ``fig4_shipped.png``: VOD's and the trained
    REVO+A's velocity along the first of those paths (the paper's Fig. 4).
 
-Every drive goes through the package's one closed loop, `revo_lite.env.methods.evaluate`.
+Every drive goes through the package's one closed loop, `revo_lite.env.closed_loop.evaluate`.
 """
 
 from __future__ import annotations
@@ -50,13 +50,8 @@ from revo_lite.vod import VODConfig, optimal_velocity_profile, velocity_limit_cu
 # shipped policies' check sets (555,000 and 777,000), so the trained policy never saw them.
 FRESH_PATHS_SEED = 31_000
 
-# The demo's folder: demo.json (its options) marks it; DEMO_NAMES are what it writes there,
-# so that a folder written by a version without the marker is recognised as a demo's.
+# The demo's folder is marked by demo.json (its options).
 DEMO_MARKER = "demo.json"
-DEMO_NAMES = frozenset(
-    {"vod_profile.png", "vod_drive.png", "fig5_velocity.png", "fig4_example.png",
-     "fig4_shipped.png", "revo_a"}
-)  # fmt: skip
 
 
 def vod_demo(out: FsPath, seed: int = 0, roll_engine: str = "analytic") -> list[FsPath]:

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from revo_lite import vod, vod_batch
-from revo_lite.sim import pursuit, single
+from revo_lite import vod
+from revo_lite.sim import pursuit
 from revo_lite.sim.params import G, VehicleParams
 from revo_lite.sim.paths import curvature as menger_curvature
 from revo_lite.teaching.checking import Exercise, Mistake
@@ -195,7 +195,7 @@ BACKWARD_PASS = Exercise(
     reference=backward_pass_reference,
     package_answers=(
         vod.optimal_velocity_profile,
-        vod_batch.optimal_velocity_profile_batch,
+        vod.optimal_velocity_profile_batch,
     ),
     random_case=_random_limit_curve,
     # Stop at the end: the braking curve 0, 2, 2.83, 3.46, 4 m/s runs under the limit 10.
@@ -247,7 +247,7 @@ PURE_PURSUIT = Exercise(
     title="4. pure pursuit",
     lesson="Lesson 1",
     reference=pure_pursuit_reference,
-    package_answers=(pursuit.pure_pursuit_steer, single.pure_pursuit_steer),
+    package_answers=(pursuit.pure_pursuit_steer, pursuit.pure_pursuit_steer_single),
     random_case=lambda rng: (
         float(_rounded(rng, -1.2, 1.2, decimals=3)),
         float(_rounded(rng, 1.0, 20.0, decimals=1)),
