@@ -386,6 +386,44 @@ for row in rows:
     )
 
 # %% [markdown]
+# ## 8. A better model or more learning?
+#
+# REVO+A puts prior knowledge into the action. How good must the prior be? Section 4 showed
+# where the learner over the paper's VOD gains: on straights, where VOD plans to stop at the
+# end of its look-ahead. `VODConfig.identified()` is VOD with that knowledge built in by
+# hand: a plan that ends at the speed a 20 m straight beyond the look-ahead allows (the
+# random paths cannot sharpen faster), and a lateral limit identified from the simulator's
+# own closed-loop roll response at each speed, instead of one flat 30 % margin.
+# `revo_lite.pretrained("revo+a", prior="identified")` is REVO+A trained over it (the same
+# learner and updates as the shipped one). The cell drives all four on the same new paths,
+# every speed divided by the paper's VOD's.
+
+# %%
+better = revo_lite.pretrained("revo+a", prior="identified")
+drives = {
+    "VOD (the paper's)": vod,
+    "REVO+A over the paper's VOD": ours,
+    "VOD, identified": evaluate(None, "vod", test_paths, better.env_config),
+    "REVO+A over the identified VOD": evaluate(better, "revo+a", test_paths, better.env_config),
+}
+paper_speed = vod["avg_speed"][vod["success"]].mean()
+print(f"on {len(test_paths)} new paths, speeds divided by the paper VOD's {paper_speed:.2f} m/s:")
+for name, res in drives.items():
+    speed = res["avg_speed"][res["success"]].mean() / paper_speed
+    print(f"  {name:32s} {speed:.3f}x   failures {1 - res['success'].mean():.1%}")
+
+# %% [markdown]
+# Read the four lines as two comparisons. Learning over the paper's VOD (second line)
+# against a better model without any learning (third line): on 1000 fresh paths
+# (docs/results.md, section 4) the identified VOD alone drives 1.102x at 0.2 % failures,
+# more than the shipped learner over the paper's VOD reaches after 65,000 updates (1.074x).
+# And learning over the better model (fourth line) still adds a little on top (1.117x at
+# 0.0 % on another 1000): it starts where the model is and learns the curves. The bet on the straight road
+# is a fact about the path generator that a hand-made model states in one line, while the
+# learner must find it from rewards; the roll response in curves is where learning earns
+# its keep. Both numbers are measured against the paper's VOD, which stays the baseline.
+
+# %% [markdown]
 # ## Summary
 #
 # * The three learners differ only in where VOD enters: nowhere (REVO), in the action
@@ -397,6 +435,8 @@ for row in rows:
 #   reached here.
 # * A speed curve means nothing without its failure curve: survivors-only speeds and
 #   all-failed checkpoints are marked in Fig. 5.
+# * A better prior beats more learning here: the identified VOD alone drives faster than
+#   the learner over the paper's VOD, and a learner over it adds a little more.
 #
 # **Check yourself.**
 # 1. Why does REVO+A with an actor that outputs 0 drive *exactly* like VOD, and why does
