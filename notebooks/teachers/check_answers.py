@@ -306,19 +306,21 @@ def planted(subs):
 BUGS = {
     "no bug": [],
     "(1 - d) dropped": [
-        ("y = critic_target(reward, terminated, next_q, gamma)", "y = reward + gamma * next_q")
+        ("critic_target(t.reward, t.terminated,", "critic_target(t.reward, 0 * t.terminated,")
     ],
     "tau and 1 - tau swapped": [
-        ('(*track["critic_targ"], cfg.tau)', '(*track["critic_targ"], 1 - cfg.tau)'),
-        ('(*track["actor_targ"], cfg.tau)', '(*track["actor_targ"], 1 - cfg.tau)'),
+        ("self.track(name, self.config.tau)", "self.track(name, 1 - self.config.tau)"),
+        (
+            'self.track("actor_targ", self.config.tau)',
+            'self.track("actor_targ", 1 - self.config.tau)',
+        ),
     ],
-    "zero_grad forgotten": [
-        ("self.critic_opt.zero_grad(set_to_none=True)", "pass"),
-        ("self.actor_opt.zero_grad(set_to_none=True)", "pass"),
+    "zero_grad forgotten": [("optimizer.zero_grad(set_to_none=True)", "pass")],
+    "critic [B, 1]": [
+        ("q = self.critic(t.obs, t.act)\n", "q = self.critic(t.obs, t.act).unsqueeze(1)\n")
     ],
-    "critic [B, 1]": [("q = self.critic(obs, act)\n", "q = self.critic(obs, act).unsqueeze(1)\n")],
     "critic [B, 1], shape assert deleted": [
-        ("q = self.critic(obs, act)\n", "q = self.critic(obs, act).unsqueeze(1)\n"),
+        ("q = self.critic(t.obs, t.act)\n", "q = self.critic(t.obs, t.act).unsqueeze(1)\n"),
         ("assert q.shape == y.shape", "assert True or q.shape == y.shape"),
     ],
 }
@@ -426,13 +428,19 @@ def l3_q3():
         return agent
 
     ref = fifty_updates(DDPG)
-    freeze = "for p in self._critic_params:\n                p.requires_grad_(False)"
-    no_freeze = [(freeze, "for p in self._critic_params:\n                pass")]
+    freeze = "set_requires_grad(self.critic_params, False)"
+    no_freeze = [(freeze, "pass")]
     for name, subs in (
         ("critic not frozen", no_freeze),
         (
             "not frozen, no critic zero_grad",
-            [*no_freeze, ("self.critic_opt.zero_grad(set_to_none=True)", "pass")],
+            [
+                *no_freeze,
+                (
+                    "adam_step(self.critic_opt, loss)",
+                    "loss.backward()\n        self.critic_opt.step()",
+                ),
+            ],
         ),
     ):
         agent = fifty_updates(planted(subs))
@@ -502,14 +510,14 @@ def l3_hwa_misses():
             return np.zeros(1, np.float32), 1.0, self.t == 3, False, {}
 
     toy = replace(cfg, hidden_sizes=(32, 32), batch_size=128, warmup_steps=64, gamma=0.8,
-                  tau=0.05, eval_every=1500)  # fmt: skip
+                  tau=0.05)  # fmt: skip
     for name, agent_class in (
         ("package", DDPG),
         ("(1 - d) dropped", planted(BUGS["(1 - d) dropped"])),
     ):
         task = Terminating()
         agent = agent_class.from_env(task, toy, seed=0)
-        train(task, agent, 1500)
+        train(task, agent, 1500, eval_every=1500)
         with torch.no_grad():
             o = torch.zeros(1, 1)
             q = agent.critic(o, agent.actor(o)).item()
@@ -556,7 +564,6 @@ def l3_hwb():
         warmup_steps=64,
         gamma=gamma,
         tau=0.05,
-        eval_every=500,
     )
     print(
         f"closed forms: 1 / (1 - gamma) = {1 / (1 - gamma):.2f}, "
@@ -573,7 +580,7 @@ def l3_hwb():
                 o = torch.zeros(1, 1)
                 curve.append(f"{n}: {agent.critic(o, agent.actor(o)).item():.2f}")
 
-        train(env, agent, 6000, callback=record)
+        train(env, agent, 6000, callback=record, eval_every=500)
         print(f"{label:10s} Q by updates: {', '.join(curve)}")
 
 
