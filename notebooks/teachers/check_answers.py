@@ -327,7 +327,7 @@ BUGS = {
 
 
 def section5_check(DDPG) -> str:
-    """Lesson 3, section 5: one update by hand against the (planted) package, bitwise."""
+    """Lesson 3, section 7: one update by hand against the (planted) package, bitwise."""
     import gymnasium as gym
     import torch
 
@@ -386,19 +386,21 @@ def section5_check(DDPG) -> str:
 
 
 def pendulum(DDPG, seed: int = 0, **changes) -> str:
-    """Lesson 3, section 7 in full mode (RL Zoo's settings, 10k updates): evaluation return."""
+    """Lesson 3, section 9 in full mode (RL Zoo's settings with the lesson's 64/64 networks,
+    10k updates): evaluation return."""
     import gymnasium as gym
 
-    from revo_lite.ddpg import DDPGConfig, evaluate, train
+    from revo_lite.ddpg import DDPGConfig, evaluate_returns, train
 
     env = gym.make("Pendulum-v1")
-    agent = DDPG.from_env(env, replace(DDPGConfig.rl_zoo_pendulum(), **changes), seed=seed)
+    config = replace(DDPGConfig.rl_zoo_pendulum(), hidden_sizes=(64, 64), **changes)
+    agent = DDPG.from_env(env, config, seed=seed)
     start = time.process_time()
     try:
         train(env, agent, 10_000)
     except Exception as exc:  # noqa: BLE001
         return f"raises {type(exc).__name__}"
-    scores = evaluate(gym.make("Pendulum-v1"), agent, n_episodes=5)
+    scores = evaluate_returns(gym.make("Pendulum-v1"), agent, n_episodes=5)
     return (
         f"{np.mean(scores):.0f} +- {np.std(scores):.0f} ({time.process_time() - start:.0f} s CPU)"
     )
@@ -462,7 +464,7 @@ def l3_q3():
 @answer("L3-HWa")
 def l3_hwa_section5():
     for name, subs in BUGS.items():
-        print(f"{name:36s} section 5: {section5_check(planted(subs))}")
+        print(f"{name:36s} section 7: {section5_check(planted(subs))}")
 
 
 @answer("L3-HWa-misses")
@@ -496,7 +498,7 @@ def l3_hwa_misses():
         )
         print(f"zero_grad forgotten, {n} update(s): bitwise equal {same}")
 
-    class Terminating(gym.Env):  # lesson 3, section 6's toy, ending after 3 steps
+    class Terminating(gym.Env):  # lesson 3, section 8's toy, ending after 3 steps
         observation_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
         action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
 
@@ -522,14 +524,14 @@ def l3_hwa_misses():
             o = torch.zeros(1, 1)
             q = agent.critic(o, agent.actor(o)).item()
         print(
-            f"section 6's terminating toy, {name}: Q after 1500 updates {q:.2f} (closed form 2.14)"
+            f"section 8's terminating toy, {name}: Q after 1500 updates {q:.2f} (closed form 2.14)"
         )
 
 
 @answer("L3-HWa-training", slow=True)
 def l3_hwa_section7():
     for name, subs in BUGS.items():
-        print(f"{name:36s} section 7: {pendulum(planted(subs))}", flush=True)
+        print(f"{name:36s} section 9: {pendulum(planted(subs))}", flush=True)
 
 
 @answer("L3-HWb")
@@ -540,7 +542,7 @@ def l3_hwb():
 
     from revo_lite.ddpg import DDPG, DDPGConfig, train
 
-    class ConstantTask(gym.Env):  # lesson 3, section 6
+    class ConstantTask(gym.Env):  # lesson 3, section 8
         observation_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
         action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
 
