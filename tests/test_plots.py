@@ -7,7 +7,7 @@ import matplotlib
 matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 
-from revo_lite.experiments import plots  # noqa: E402
+from revo_lite.experiments import plots, vod_plots  # noqa: E402
 
 UPDATES = np.arange(0, 30_001, 5_000)
 # three seeds of REVO: at 5k all fail every episode (no speed), at 10k one seed survives on
@@ -83,7 +83,7 @@ def test_fig2_marks_the_papers_points_b_to_e_where_the_profile_does_what_the_pap
     v_limit = np.full_like(s, 30.0)
     v_limit[60:80], v_limit[150:165] = 8.0, 10.0
     profile = optimal_velocity_profile(v_limit, 1.0, 0.0)
-    points = plots.fig2_points(v_limit, profile)
+    points = vod_plots.fig2_points(v_limit, profile)
     assert list(points) == ["B", "C", "D", "E"]
     b, c, d, e = points.values()
     assert 0 < b < 60 <= c < 80 < d < e == 199
@@ -91,7 +91,7 @@ def test_fig2_marks_the_papers_points_b_to_e_where_the_profile_does_what_the_pap
     assert profile[c] == v_limit[c]  # C: braked onto the limit curve
     assert np.all(np.diff(profile[d:]) < 0) and profile[d] >= profile[d - 1]  # D: final braking
     path = Path(np.c_[s, np.zeros_like(s)])
-    fig = plots.velocity_profile_figure(path, v_limit, profile, np.full(200, "v_max"))
+    fig = vod_plots.velocity_profile_figure(path, v_limit, profile, np.full(200, "v_max"))
     for ax in fig.axes:  # the letters on the path and on the profile
         assert sorted(t.get_text() for t in ax.texts) == ["B", "C", "D", "E"]
 
@@ -99,7 +99,7 @@ def test_fig2_marks_the_papers_points_b_to_e_where_the_profile_does_what_the_pap
 def test_a_profile_that_never_brakes_before_the_end_has_only_b_and_e():
     s = np.arange(50.0)
     profile = np.sqrt(2 * 6.5 * np.minimum(s, 49 - s))  # up, then straight down to a stop
-    assert list(plots.fig2_points(np.full(50, 30.0), profile)) == ["B", "E"]
+    assert list(vod_plots.fig2_points(np.full(50, 30.0), profile)) == ["B", "E"]
 
 
 def test_the_four_methods_differ_in_line_style_as_well_as_colour():

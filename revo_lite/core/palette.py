@@ -10,7 +10,7 @@ grey print too, and a plot never pairs red with green by colour alone.
 * `METHOD_STYLE`: the four controllers' colour, line style and label, the same in every
   figure (VOD red, as in the paper).
 * `RC`: matplotlib settings (the cycle, larger text); `use()` sets them for a session
-  (the lessons call it once), `revo_lite.experiments.plots` draws inside them.
+  (the lessons call it once); `styled` draws a figure function inside them.
 """
 
 from __future__ import annotations
@@ -65,3 +65,17 @@ def use() -> None:
     import matplotlib as mpl
 
     mpl.rcParams.update(RC)
+
+
+def styled(figure_function):
+    """Draw the figure inside `RC`, whatever the caller's matplotlib settings are."""
+    import functools
+
+    import matplotlib.pyplot as plt
+
+    @functools.wraps(figure_function)
+    def draw(*args, **kwargs):
+        with plt.rc_context(RC):
+            return figure_function(*args, **kwargs)
+
+    return draw

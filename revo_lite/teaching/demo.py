@@ -34,13 +34,9 @@ import numpy as np
 
 from revo_lite.env import EnvConfig, evaluate, evaluation_paths
 from revo_lite.experiments.further import example_profile_data
-from revo_lite.experiments.plots import (
-    drive_figure,
-    example_profile_figure,
-    save,
-    velocity_profile_figure,
-)
+from revo_lite.experiments.plots import example_profile_figure, save
 from revo_lite.experiments.protocol import summarise
+from revo_lite.experiments.vod_plots import drive_figure, velocity_profile_figure
 from revo_lite.sim.params import VehicleParams
 from revo_lite.sim.paths import Path
 from revo_lite.sim.random_paths import random_path
