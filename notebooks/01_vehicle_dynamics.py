@@ -271,7 +271,8 @@ plt.show()
 #
 # Driving onto a 30 m radius arc at constant speed. In steady state the roll limit (4°)
 # is reached near $a_y \approx 6.5$ m/s², long before tip-over; with this abrupt entry
-# (no transition curve) the roll overshoot already fails at 5.6 m/s². On slippery ground
+# (no transition curve) the roll overshoot fails sooner: at the cell's 13 m/s (5.6 m/s²)
+# already, below the steady limit. On slippery ground
 # ($\mu = 0.3$, $\mu g$ = 2.9 m/s²) the tyres slide first. The paper's $\mu = 5$ is not
 # a road surface (dry asphalt is about 1): the paper calls it "arbitrarily high", chosen so
 # that the tyres never slide and the task is about rollover.

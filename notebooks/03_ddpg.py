@@ -312,8 +312,9 @@ plt.show()
 # the critic's weight decay, the fused Adam kernel), the soft updates. The package's
 # `DDPG.update_from_batch` then runs on the same minibatch, and the two agents' networks
 # are compared **bitwise**: the same operations on the same numbers in the same order give
-# the same floats, so any difference - an operation order, a missing `zero_grad`, a
-# forgotten $(1 - d_i)$ - would show. (A float tolerance would hide a small slip.)
+# the same floats, so any slip that changes this one update - an operation order, a wrong
+# target, a swapped $\tau$ - shows. (A float tolerance would hide a small slip. Not every
+# slip changes one update on Pendulum: homework (a) asks which ones do.)
 
 # %%
 env = gym.make("Pendulum-v1")
@@ -451,7 +452,7 @@ ax.axhline(q_terminated, color=vermillion, ls=":", lw=2,
            label=f"closed form 1 / (1 - 2 gamma / 3) = {q_terminated:.2f}")  # fmt: skip
 ax.set_xlabel("updates")
 ax.set_ylabel("critic's value Q(s, mu(s))")
-ax.set_ylim(0, 6)
+ax.set_ylim(0, 1.2 * q_time_limit)  # room for both closed forms, whatever gamma is
 ax.legend(fontsize=9, loc="lower right")
 plt.show()
 for label, curve in q_curves.items():
@@ -475,13 +476,11 @@ for label, curve in q_curves.items():
 # the lesson without `REVO_LITE_QUICK=1` to see DDPG learn.
 
 # %% mystnb={"image": {"alt": "Episode returns of the training episodes against environment steps, with the end of the random warm-up (dotted vertical line) and RL Zoo's return of about -150 (dashed horizontal line). During the warm-up the returns lie between about -1800 and -750. In the full run they climb within a few thousand steps after it to around -150, with an occasional worse episode; the quick run is too short and stays near a random policy's."}}
-from dataclasses import replace  # noqa: E402
-
 if QUICK:
-    config = replace(DDPGConfig.quick(), warmup_steps=500)
+    config = dataclasses.replace(DDPGConfig.quick(), warmup_steps=500)
     updates = 1500
 else:
-    config = replace(DDPGConfig.rl_zoo_pendulum(), hidden_sizes=(64, 64))
+    config = dataclasses.replace(DDPGConfig.rl_zoo_pendulum(), hidden_sizes=(64, 64))
     updates = 10_000
 agent = DDPG.from_env(env, config, seed=0)
 history = train(env, agent, updates, progress=True)

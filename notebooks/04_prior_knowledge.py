@@ -151,8 +151,8 @@ display(fig6)
 # %% [markdown]
 # (Fig. 5 is cut at 0.7: REVO and REVO+F start near 0. REVO's hollow points at 5k and
 # 10k are a few survivors; it reaches VOD's failure rate by 30,000 updates and VOD's
-# speed by about 55,000. Fig. 6 shows the failures: REVO+A and REVO+F end at 3-5 % on
-# these 100 paths, REVO at 0 %.)
+# speed by about 55,000. Fig. 6 shows the failures: at 90,000 updates REVO+A and REVO+F
+# fail on 5.4 % and 3.0 % of these 100 paths (means over the 5 seeds), REVO on 0.2 %.)
 #
 # **Best checkpoints on 1000 new episodes.** revo_lite's reading of the paper's rule (the
 # paper asks for "high velocity and low failure rates") picks, per method, the fastest
