@@ -1,4 +1,4 @@
-"""The command line on bad input and damaged run directories (issue 14, items 6-10).
+"""The command line on bad input and damaged run directories.
 
 The CLI promises one line on stderr and exit code 2 for any bad input, never a traceback,
 and never a half-written or changed file when it refuses. These tests damage the files of

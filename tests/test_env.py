@@ -247,7 +247,7 @@ def test_evaluation_of_the_methods_on_the_same_paths():
 
 
 # ---------------------------------------------------------------------------
-# Episode ends (issue 14, items 1-3)
+# Episode ends
 # ---------------------------------------------------------------------------
 
 ENV_ID = "revo_lite/VelocityControl-v0"

@@ -114,7 +114,7 @@ def test_random_path_refuses_sharper_than_the_vehicle():
 
 
 # ---------------------------------------------------------------------------
-# random_path over its whole configuration space (issue 14, item 4)
+# random_path over its whole configuration space
 # ---------------------------------------------------------------------------
 
 MIN_TURN = VehicleParams().min_turn_radius_m

@@ -107,7 +107,7 @@ def test_roll_step_response_matches_the_second_order_closed_form_at_the_default_
 
     Measured: largest error over 3 s 1.1e-4 of the steady roll (the cos/sin terms of (1),
     which scale with a_y^2), overshoot 25.34 % vs 25.38 %, peak at the sample nearest
-    pi / omega_d = 0.427 s. Semi-implicit Euler (before issue 17) gave 7.1e-2, 24.1 %
+    pi / omega_d = 0.427 s. A semi-implicit Euler roll step would give 7.1e-2, 24.1 %
     and 0.40 s. Tolerances: 5e-4 of steady roll; overshoot 0.2 percentage points (the
     sampled maximum is up to 0.1 pt below the true one); peak time within dt / 2.
     """
@@ -144,7 +144,7 @@ def test_lateral_transfer_follows_pymunk_over_the_whole_step_response():
     eq. (2) with the transient term -m_s h_r h' phi'': measured largest gap over 3 s 18 N
     (0.25 % of the 7252 N steady transfer; 35 / 70 / 139 N at 0.5 / 1 / 2 ms substeps);
     2643 vs 2647 N at the first sample (t = 0.02 s); peaks 9077 vs 9059 N. Without the
-    term (F_rc = m_s a_y, before issue 17): 999 N gap, 3646 N at the first sample, peak
+    term (F_rc = m_s a_y): 999 N gap, 3646 N at the first sample, peak
     8750 N (3.4 % low). Tolerance 75 N (1 % of the steady transfer).
     """
     dt, seconds, ay = 0.02, 3.0, 5.0

@@ -1,4 +1,4 @@
-"""Input checks (issue 14, item 5): every setting is validated early, by one shared rule,
+"""Input checks: every setting is validated early, by one shared rule,
 with a message naming the field and the allowed range."""
 
 import math

@@ -111,7 +111,7 @@ def test_step_steer_rise_time_matches_the_linear_bicycle_at_the_default_step(v0)
 
     Measured: -0.24 / -0.07 / +0.06 % at 10 / 15 / 25 m/s (the reference on a 0.1 ms grid;
     the simulator's crossings interpolated between its 0.02 s samples). Explicit Euler on
-    v_y and r (before issue 17) gave -9.0 / -6.5 / -4.8 %. Tolerance 1 %.
+    v_y and r would give -9.0 / -6.5 / -4.8 %. Tolerance 1 %.
     """
     t, r = step_steer(v0, 0.01)
     fine = np.linspace(0.0, t[-1], 30_001)
@@ -135,8 +135,8 @@ def test_step_steer_overshoot_matches_the_linear_bicycle_at_the_default_step():
 def test_roll_after_a_step_steer_is_converged_at_the_default_step():
     """Roll over 2 s after a 0.04 rad steering step at 20 m/s (peak 2.76 deg), 0.02 s
     against a 0.5 ms run of the same simulator. Measured: 0.0009 deg largest gap; explicit
-    Euler on v_y, r with semi-implicit Euler on the roll (before issue 17) 0.057 deg, and
-    0.039 deg with the new integrators but a_y taken at the step's start instead of its
+    Euler on v_y, r with semi-implicit Euler on the roll 0.057 deg, and
+    0.039 deg with these integrators but a_y taken at the step's start instead of its
     mean. Tolerance 0.005 deg."""
 
     def roll(dt: float) -> np.ndarray:
@@ -264,7 +264,7 @@ def test_the_narrow_projection_window_finds_the_same_closest_points(monkeypatch)
 
 
 # ---------------------------------------------------------------------------
-# Low-speed tyres (issue 14, item 3)
+# Low-speed tyres
 # ---------------------------------------------------------------------------
 
 
@@ -307,7 +307,7 @@ def test_the_low_speed_blend_leaves_the_dynamic_tyres_untouched_from_3_mps(vx, v
 
 
 def test_a_vehicle_driven_on_past_its_path_end_records_no_failure():
-    """DrivingSim's rule (issue 14, item 2): passing the end is `reached_end`, and a vehicle
+    """DrivingSim's rule: passing the end is `reached_end`, and a vehicle
     that keeps being stepped (here for 20 s, far beyond the 12 m extension) never fails."""
     s = np.arange(0.0, 61.0)
     sim = DrivingSim([Path(np.c_[s, 0 * s]), random_path(np.random.default_rng(0))], P)
