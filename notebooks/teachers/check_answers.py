@@ -406,22 +406,31 @@ def pendulum(DDPG, seed: int = 0, **changes) -> str:
     )
 
 
-@answer("L3-Q3")
-def l3_q3():
+def pendulum_batches(random_steps: int, n_batches: int):
+    """Pendulum-v1, the quick config and `n_batches` minibatches of 64 from a buffer filled
+    with `random_steps` random-action transitions (seeded: the same batches every run)."""
     import gymnasium as gym
-    import torch
 
     from revo_lite.ddpg import DDPG, DDPGConfig
 
     env, cfg = gym.make("Pendulum-v1"), DDPGConfig.quick()
     filler = DDPG.from_env(env, cfg, seed=0)
     obs, _ = env.reset(seed=0)
-    for _ in range(500):
+    for _ in range(random_steps):
         a = filler.random_action()
         obs2, r, term, trunc, _ = env.step(a)
         filler.buffer.add(obs, filler.env_to_unit(a), r, obs2, term)
         obs = obs2 if not (term or trunc) else env.reset()[0]
-    batches = [filler.buffer.sample(64, np.random.default_rng(i)) for i in range(50)]
+    return env, cfg, [filler.buffer.sample(64, np.random.default_rng(i)) for i in range(n_batches)]
+
+
+@answer("L3-Q3")
+def l3_q3():
+    import torch
+
+    from revo_lite.ddpg import DDPG
+
+    env, cfg, batches = pendulum_batches(500, 50)
 
     def fifty_updates(DDPG):
         agent = DDPG.from_env(env, cfg, seed=0)
@@ -472,17 +481,9 @@ def l3_hwa_misses():
     import gymnasium as gym
     import torch
 
-    from revo_lite.ddpg import DDPG, DDPGConfig, train
+    from revo_lite.ddpg import DDPG, train
 
-    env, cfg = gym.make("Pendulum-v1"), DDPGConfig.quick()
-    filler = DDPG.from_env(env, cfg, seed=0)
-    obs, _ = env.reset(seed=0)
-    for _ in range(300):
-        a = filler.random_action()
-        obs2, r, term, trunc, _ = env.step(a)
-        filler.buffer.add(obs, filler.env_to_unit(a), r, obs2, term)
-        obs = obs2 if not (term or trunc) else env.reset()[0]
-    batches = [filler.buffer.sample(64, np.random.default_rng(i)) for i in range(2)]
+    env, cfg, batches = pendulum_batches(300, 2)
     bug = planted(BUGS["zero_grad forgotten"])
     for n in (1, 2):
         ours, theirs = DDPG.from_env(env, cfg, seed=0), bug.from_env(env, cfg, seed=0)
