@@ -23,7 +23,7 @@ import numpy as np
 
 from revo_lite import experiments
 from revo_lite.ddpg import DDPG
-from revo_lite.ddpg.parts import Batch
+from revo_lite.ddpg.replay import Batch
 from revo_lite.ddpg.training import flush_denormals
 from revo_lite.env.closed_loop import evaluation_paths
 from revo_lite.env.environment import VelocityControlEnv

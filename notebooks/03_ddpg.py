@@ -37,8 +37,9 @@
 # 6 (the soft target update) in [`exercises/exercises.ipynb`](exercises/exercises.ipynb).
 #
 # All code is in `revo_lite/ddpg/`, with no RL framework: the paper's DDPG alone in
-# `agent.py`, its parts in `parts.py`, the loop in `training.py`; the remedies of the later
-# lessons layered on it in `td3.py`, `remedies.py` and `lagrangian.py`. Set `REVO_LITE_QUICK=1` to run the lesson in well under a minute.
+# `agent.py`, its parts in `parts.py` and `replay.py`, the loop in `training.py`; the
+# remedies of the later lessons layered on it in `td3.py`, `remedies.py`, `lagrangian.py` and
+# `prioritized.py`. Set `REVO_LITE_QUICK=1` to run the lesson in well under a minute.
 
 # %%
 import copy
@@ -244,7 +245,7 @@ print("          " + "  ".join("c" if x in CURVE else " " for x in range(N_CELLS
 # |---|---|---|
 # | [1] | initialise critic $Q(s,a\mid\theta^Q)$ and actor $\mu(s\mid\theta^\mu)$ | `agent.py`: `DDPG.__init__` (networks in `parts.py`: `Actor`, `Critic`) |
 # | [2] | targets $Q', \mu'$ with $\theta^{Q'} \leftarrow \theta^Q$, $\theta^{\mu'} \leftarrow \theta^\mu$ | `agent.py`: `DDPG.__init__` |
-# | [3] | initialise the replay buffer $R$ | `agent.py`: `DDPG.__init__` (`parts.py`: `ReplayBuffer`) |
+# | [3] | initialise the replay buffer $R$ | `agent.py`: `DDPG.__init__` (`replay.py`: `ReplayBuffer`) |
 # | [4] | for episode = 1..M | `training.py`: `train` (a new episode in `_start_episode`) |
 # | [5] | a random process $\mathcal N$ for exploration | `training.py`: `_start_episode` (`parts.py`: `OUNoise`, `GaussianNoise`) |
 # | [6] | receive the initial observation $s_1$ | `training.py`: `_start_episode` |

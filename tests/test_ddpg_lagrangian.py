@@ -15,7 +15,7 @@ import torch
 
 from revo_lite.ddpg import DDPG, DDPGConfig, train
 from revo_lite.ddpg.lagrangian import PIDLagrangian
-from revo_lite.ddpg.parts import Batch, ReplayBuffer
+from revo_lite.ddpg.replay import Batch, ReplayBuffer
 from revo_lite.experiments import ExperimentConfig
 
 TINY = dataclasses.replace(

@@ -255,6 +255,18 @@ def _g98avg_n3_roll() -> experiments.ExperimentConfig:
 
 
 @arm(
+    "per_n3_roll",
+    "gamma95_avg_n3_roll",
+    "prioritised replay (Schaul et al. 2016): alpha 0.6, beta 0.4 -> 1 over the 90k updates",
+)
+def _per_n3_roll() -> experiments.ExperimentConfig:
+    # The straight-road bet's transitions (fast on a straight, then the sharp curve after the
+    # look-ahead) are rare in the buffer and badly predicted: replay them by TD error.
+    return _ddpg(ARMS["gamma95_avg_n3_roll"][2](), replay_alpha=0.6, replay_beta0=0.4,
+                 replay_beta_updates=90_000)  # fmt: skip
+
+
+@arm(
     "lag_n3_roll",
     "gamma95_avg_n3_roll",
     "DDPG-Lagrangian: failures <= 0.005 per training episode (PID lambda: kp 10, ki 0.2)",

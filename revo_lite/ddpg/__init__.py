@@ -12,14 +12,15 @@ Usage::
     agent.save("ddpg.pt");  agent = DDPG.load("ddpg.pt")
 
 Read in this order: ``config.py`` (``DDPGConfig`` and presets), ``parts.py`` (networks,
-``ReplayBuffer``, ``OUNoise`` / ``GaussianNoise``, ``critic_target``, ``soft_update``),
+``OUNoise`` / ``GaussianNoise``, ``critic_target``, ``soft_update``), ``replay.py``
+(``ReplayBuffer``),
 ``agent.py`` (the paper's agent: ``act``, ``update`` in named steps, ``save`` / ``load``),
 ``training.py`` (``train``: Algorithm 1 as one loop; ``evaluate_returns``), then the
 remedies, each a subclass of ``DDPG`` that overrides the steps where it acts: ``td3.py``,
-``lagrangian.py``, ``remedies.py``. ``train_state.py`` (the loop's bookkeeping) and
-``checkpoint.py`` (the file format) support them. The public names are importable from here.
-This layer uses nothing of the vehicle: it learns on any Gymnasium env with a
-1-D Box observation and a Box action (lesson 03 trains it on Pendulum-v1).
+``lagrangian.py``, ``remedies.py``, ``prioritized.py``. ``train_state.py`` (the loop's
+bookkeeping) and ``checkpoint.py`` (the file format) support them. The public names are
+importable from here. This layer uses nothing of the vehicle: it learns on any Gymnasium env
+with a 1-D Box observation and a Box action (lesson 03 trains it on Pendulum-v1).
 
 Algorithm 1 of the paper (the tags [1]..[15] are repeated in the code):
 
@@ -59,7 +60,8 @@ What this implementation adds to Algorithm 1, and why:
   ``DDPGConfig.with_td3()`` switches on all three), ``DDPGLagrangian`` (``cost_budget``:
   failures as a constraint, with a cost critic and a PID-controlled multiplier; Stooke et
   al. 2020) and ``Remedies`` (``n_step``, ``policy_average_tau``, ``noise_decay_updates``,
-  ``actor_action_l2``, ``critic_warmup_updates``). Why they matter for the vehicle:
+  ``actor_action_l2``, ``critic_warmup_updates``) and ``Prioritized`` (``replay_alpha``:
+  prioritised replay, Schaul et al. 2016). Why they matter for the vehicle:
   docs/results.md, "Ablations".
 * Each env episode is reset with a seed drawn from the agent's RNG. Together with one numpy
   Generator for all randomness (noise, sampling, warm-up actions) and seeded initialisation,
@@ -71,17 +73,10 @@ What this implementation adds to Algorithm 1, and why:
 from revo_lite.ddpg.agent import DDPG, agent_class
 from revo_lite.ddpg.config import DDPGConfig
 from revo_lite.ddpg.lagrangian import DDPGLagrangian, PIDLagrangian
-from revo_lite.ddpg.parts import (
-    Actor,
-    Batch,
-    Critic,
-    GaussianNoise,
-    OUNoise,
-    ReplayBuffer,
-    critic_target,
-    soft_update,
-)
+from revo_lite.ddpg.parts import Actor, Critic, GaussianNoise, OUNoise, critic_target, soft_update
+from revo_lite.ddpg.prioritized import Prioritized
 from revo_lite.ddpg.remedies import Remedies
+from revo_lite.ddpg.replay import Batch, PrioritizedReplayBuffer, ReplayBuffer
 from revo_lite.ddpg.td3 import TD3
 from revo_lite.ddpg.train_state import TrainState
 from revo_lite.ddpg.training import (
@@ -96,8 +91,9 @@ from revo_lite.ddpg.training import (
 
 # The families DDPG(...) layers over DDPG, outermost first (Python's method order): so TD3's
 # second critic draws its initial weights before the cost critic does, and the prior's L2
-# term is added to the Lagrangian's actor loss.
-DDPG.remedy_families = (Remedies, DDPGLagrangian, TD3)
+# term is added to the Lagrangian's actor loss; prioritised replay draws the rows that the
+# n-step return is summed from.
+DDPG.remedy_families = (Remedies, DDPGLagrangian, TD3, Prioritized)
 
 __all__ = [
     "Actor",
@@ -109,6 +105,8 @@ __all__ = [
     "GaussianNoise",
     "OUNoise",
     "PIDLagrangian",
+    "Prioritized",
+    "PrioritizedReplayBuffer",
     "Remedies",
     "ReplayBuffer",
     "TD3",

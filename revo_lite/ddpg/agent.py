@@ -24,15 +24,14 @@ from revo_lite.ddpg import checkpoint
 from revo_lite.ddpg.config import DDPGConfig
 from revo_lite.ddpg.parts import (
     Actor,
-    Batch,
     Critic,
     GaussianNoise,
     OUNoise,
-    ReplayBuffer,
     critic_target,
     polyak_update,
     tracked_tensors,
 )
+from revo_lite.ddpg.replay import Batch, ReplayBuffer
 from revo_lite.ddpg.train_state import TrainState
 
 

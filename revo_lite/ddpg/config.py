@@ -126,6 +126,15 @@ class DDPGConfig:
     lagrangian_kp: float = 0.0  # proportional gain (Stooke et al.: damps the oscillation)
     lagrangian_kd: float = 0.0  # derivative gain, on rises of J_c only (Stooke et al.)
     lagrangian_window: int = 20  # J_c = failure rate of the last this many training episodes
+    # --- prioritised experience replay (Schaul, Quan, Antonoglou & Silver 2016) ---------------
+    # [11] draws transition i with probability P(i) ~ (|delta_i| + eps)^alpha, delta_i its
+    # last TD error, and [13] weights its squared error by w_i ~ (N P(i))^(-beta), beta
+    # annealed from replay_beta0 to 1 over replay_beta_updates updates (prioritized.py).
+    # Rare transitions the critic predicts badly - a failure, a fast straight before a
+    # sharp curve - are replayed more often. 0 = off (uniform replay, as in DDPG).
+    replay_alpha: float = 0.0  # Schaul et al.'s proportional variant: 0.6
+    replay_beta0: float = 0.4  # Schaul et al.: 0.4 (0.5 in their rank-based variant)
+    replay_beta_updates: int = 90_000  # the anneal's length: a run of the paper's protocol
     # --- schedule -------------------------------------------------------------------------
     warmup_steps: int = 0  # first env steps with random (or prior) actions and no updates
     updates_per_step: int = 2  # network updates after each env step once warm-up is over
@@ -173,12 +182,14 @@ class DDPGConfig:
                         "lagrangian_ki",
                         "lagrangian_kp",
                         "lagrangian_kd",
+                        "replay_alpha",
                     ),
                     NON_NEGATIVE,
                 ),  # fmt: skip
                 "gamma": UNIT_INTERVAL,
                 "tau": Range(0.0, 1.0, low_open=True),
                 "policy_average_tau": UNIT_INTERVAL,
+                "replay_beta0": UNIT_INTERVAL,
                 "batch_size": Range(1, MAX_BUFFER, integer=True),
                 "buffer_size": Range(self.batch_size, MAX_BUFFER, integer=True),
                 # theta * dt in (0, 2) keeps the discretised OU process x <- (1 - theta dt) x
@@ -186,7 +197,13 @@ class DDPGConfig:
                 "ou_theta": POSITIVE,
                 "policy_delay": Range(1, math.inf, integer=True),
                 **dict.fromkeys(
-                    ("critic_warmup_updates", "noise_decay_updates", "warmup_steps"), whole
+                    (
+                        "critic_warmup_updates",
+                        "noise_decay_updates",
+                        "warmup_steps",
+                        "replay_beta_updates",
+                    ),
+                    whole,
                 ),
                 "n_step": Range(1, math.inf, integer=True),
                 "updates_per_step": Range(1, math.inf, integer=True),

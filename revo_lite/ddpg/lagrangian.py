@@ -29,7 +29,8 @@ import torch
 
 from revo_lite.ddpg.agent import DDPG, adam_step, set_requires_grad, target_copy
 from revo_lite.ddpg.config import DDPGConfig
-from revo_lite.ddpg.parts import Batch, critic_target, tracked_tensors
+from revo_lite.ddpg.parts import critic_target, tracked_tensors
+from revo_lite.ddpg.replay import Batch
 
 
 class PIDLagrangian:

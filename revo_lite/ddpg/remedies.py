@@ -33,7 +33,8 @@ import torch
 
 from revo_lite.ddpg.agent import DDPG, target_copy
 from revo_lite.ddpg.config import DDPGConfig
-from revo_lite.ddpg.parts import Actor, Batch, tracked_tensors
+from revo_lite.ddpg.parts import Actor, tracked_tensors
+from revo_lite.ddpg.replay import Batch
 
 
 class Remedies(DDPG):

@@ -23,7 +23,8 @@ import torch
 
 from revo_lite.ddpg.agent import DDPG, target_copy
 from revo_lite.ddpg.config import DDPGConfig
-from revo_lite.ddpg.parts import Batch, tracked_tensors
+from revo_lite.ddpg.parts import tracked_tensors
+from revo_lite.ddpg.replay import Batch
 
 
 class TD3(DDPG):

@@ -1,0 +1,136 @@
+"""Tests of prioritised experience replay (Schaul et al. 2016, proportional): the draw follows
+P(i) = p_i^alpha / sum p^alpha, the weights are (N P(i))^-beta over their maximum, the
+critic's loss is weighted by them, the batch's priorities become |delta| + eps, and a run
+resumes bitwise. Off in every preset."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from revo_lite.ddpg import (
+    DDPG,
+    DDPGConfig,
+    Prioritized,
+    PrioritizedReplayBuffer,
+    Remedies,
+    agent_class,
+    critic_target,
+    train,
+)
+from revo_lite.ddpg.replay import PRIORITY_EPS
+
+TINY = dataclasses.replace(
+    DDPGConfig.quick(), hidden_sizes=(32, 32), batch_size=32, warmup_steps=64, buffer_size=5000
+)
+PER = dataclasses.replace(TINY, replay_alpha=0.6, replay_beta0=0.4, replay_beta_updates=100)
+
+
+def pendulum() -> gym.Env:
+    return gym.make("Pendulum-v1")
+
+
+def buffer_with_priorities(priorities) -> PrioritizedReplayBuffer:
+    buf = PrioritizedReplayBuffer(obs_dim=2, act_dim=1, capacity=len(priorities))
+    for i in range(len(priorities)):
+        buf.add(np.full(2, i), [0.0], 0.0, np.zeros(2), False)
+    buf.priority[:] = priorities
+    return buf
+
+
+def test_prioritised_replay_is_off_in_every_preset_and_layers_its_class_when_on():
+    for cfg in (DDPGConfig.paper(), DDPGConfig.quick(), DDPGConfig.rl_zoo_pendulum()):
+        assert cfg.replay_alpha == 0 and agent_class(cfg) is DDPG
+    assert agent_class(PER) is Prioritized
+    both = agent_class(dataclasses.replace(PER, n_step=3))
+    assert issubclass(both, Prioritized) and issubclass(both, Remedies)
+
+
+def test_prioritised_replay_refuses_what_it_does_not_weigh_and_bad_settings():
+    for fields in ({"twin_critics": True}, {"cost_budget": 0.01}):
+        with pytest.raises(ValueError, match="prioritised replay .* is for one critic"):
+            DDPG(3, -np.ones(1), np.ones(1), dataclasses.replace(PER, **fields), seed=0)
+    for fields in ({"replay_alpha": -0.1}, {"replay_beta0": 1.5}, {"replay_beta_updates": 0.5}):
+        with pytest.raises(ValueError, match="DDPGConfig.replay_"):
+            dataclasses.replace(PER, **fields)
+
+
+def test_draw_frequencies_follow_priority_to_the_alpha():
+    """200k stratified draws over 5 transitions: each frequency within 4 binomial standard
+    deviations (~0.004) of p_i^alpha / sum_k p_k^alpha."""
+    p = np.array([0.1, 1.0, 2.0, 0.5, 4.0])
+    buf, rng, alpha = buffer_with_priorities(p), np.random.default_rng(0), 0.6
+    idx = np.concatenate([buf.draw(64, rng, alpha, beta=1.0)[0] for _ in range(3125)])
+    expected = p**alpha / np.sum(p**alpha)
+    freq = np.bincount(idx, minlength=5) / idx.size
+    assert np.all(np.abs(freq - expected) < 4 * np.sqrt(expected * (1 - expected) / idx.size))
+
+
+def test_weights_are_n_p_to_the_minus_beta_over_the_largest_in_the_buffer():
+    p = np.array([0.1, 1.0, 2.0, 0.5, 4.0])
+    buf, alpha, beta = buffer_with_priorities(p), 0.7, 0.4
+    idx, w = buf.draw(256, np.random.default_rng(1), alpha, beta)
+    prob = p**alpha / np.sum(p**alpha)
+    np.testing.assert_allclose(w, (5 * prob[idx]) ** -beta / (5 * prob.min()) ** -beta, 1e-6)
+    assert w.max() <= 1.0 and set(idx) == set(range(5))
+    # equal priorities: uniform, and weight 1 for every draw whatever beta
+    idx, w = buffer_with_priorities(np.ones(5)).draw(64, np.random.default_rng(2), alpha, beta)
+    np.testing.assert_array_equal(w, np.ones(64, np.float32))
+
+
+def test_a_new_transition_gets_the_largest_priority_so_far():
+    buf = buffer_with_priorities(np.ones(4))
+    buf.set_priorities(np.array([0, 1]), np.array([-3.0, 0.5]))
+    assert buf.max_priority == pytest.approx(3.0 + PRIORITY_EPS)
+    buf.add(np.zeros(2), [0.0], 0.0, np.zeros(2), False)  # overwrites row 0 (ring buffer)
+    np.testing.assert_allclose(buf.priority, [3.0 + PRIORITY_EPS, 0.5 + PRIORITY_EPS, 1, 1])
+
+
+def test_update_weights_the_critic_loss_and_sets_the_batch_priorities_to_the_td_error():
+    env = pendulum()
+    agent = DDPG.from_env(env, PER, seed=3)
+    train(env, agent, total_updates=20)
+    state = agent.rng.bit_generator.state
+    batch = agent.sample()
+    t = [torch.from_numpy(x) for x in (batch.obs, batch.act, batch.reward, batch.next_obs)]
+    with torch.no_grad():  # the update's y and Q before its step, computed here on our own
+        y = critic_target(t[2], torch.from_numpy(batch.terminated),
+                          agent.critic_targ(t[3], agent.actor_targ(t[3])), PER.gamma)  # fmt: skip
+        q = agent.critic(t[0], t[1])
+        expected_loss = float(torch.mean(torch.from_numpy(batch.weight) * (y - q) ** 2))
+    agent.rng.bit_generator.state = state  # update() draws the same minibatch again
+    losses = agent.update()
+    assert losses["critic_loss"] == pytest.approx(expected_loss, rel=1e-5)
+    last = {i: k for k, i in enumerate(batch.index)}  # a row drawn twice keeps its last error
+    rows = np.array(sorted(last))
+    td = (y - q).numpy()[[last[i] for i in rows]]
+    np.testing.assert_allclose(agent.buffer.priority[rows], np.abs(td) + PRIORITY_EPS, 1e-5)
+    assert batch.weight.min() < 1.0  # the draw was not uniform: priorities had spread
+
+
+def test_beta_rises_linearly_to_one_over_replay_beta_updates():
+    agent = DDPG(3, -np.ones(1), np.ones(1), PER, seed=0)
+    for n, beta in ((0, 0.4), (50, 0.7), (100, 1.0), (500, 1.0)):
+        agent.n_updates = n
+        assert agent.beta() == pytest.approx(beta)
+
+
+def test_prioritised_run_with_n_step_returns_resumes_bitwise(tmp_path):
+    cfg = dataclasses.replace(PER, n_step=3)
+    full = DDPG.from_env(pendulum(), cfg, seed=5)
+    h_full = train(pendulum(), full, total_updates=240)
+    first = DDPG.from_env(pendulum(), cfg, seed=5)
+    train(pendulum(), first, total_updates=120)
+    first.save(tmp_path / "half.pt")
+    resumed = DDPG.load(tmp_path / "half.pt")
+    assert isinstance(resumed.buffer, PrioritizedReplayBuffer)
+    h_resumed = train(pendulum(), resumed, total_updates=240)
+    for key in h_full:
+        np.testing.assert_array_equal(h_full[key], h_resumed[key])
+    np.testing.assert_array_equal(full.buffer.priority, resumed.buffer.priority)
+    pairs = zip(full.actor.parameters(), resumed.actor.parameters(), strict=True)
+    assert all(torch.equal(p, q) for p, q in pairs)
