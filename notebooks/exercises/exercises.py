@@ -155,7 +155,7 @@ check.check_soft_update(soft_update)
 # REVO+A executes VOD's action plus $k$ times the agent's correction $a \in [-1, 1]$, kept
 # inside [-1, 1]. $k$ is the agent's *authority* (`EnvConfig.revo_a_authority`): $k = 1$ is
 # the paper's sum read literally; revo_lite uses $k = 2$, so that the agent can reach
-# full throttle even where VOD brakes fully (why: `docs/results.md`, section 4.2).
+# full throttle even where VOD brakes fully (why: `docs/results.md`, section 6, "The authority").
 
 
 # %%

@@ -25,7 +25,7 @@ Reinforcement Learning" and "Settings" of the paper:
   one leaning 1 deg and one 3.5 deg and still swinging out of an S-bend, and only the
   second rolls over. Without (phi, phi') the task is partially observable (Sutton &
   Barto 2018, Sec. 17.3; Kaelbling, Littman & Cassandra 1998), and the failures near the
-  speed frontier are exactly such roll overshoots (docs/results.md, section 4).
+  speed frontier are exactly such roll overshoots (docs/results.md, section 6).
 * **reward** (paper, "Settings")::
 
       r = -1              the state is not stable (episode terminates)

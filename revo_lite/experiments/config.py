@@ -146,7 +146,7 @@ class ExperimentConfig:
     def smoke(cls) -> ExperimentConfig:
         """The whole pipeline in minutes on a 2-core CPU: 6,000 updates, 2 seeds, checkpoints
         every 1,000 on 30 paths, the small DDPG. Far too short for a learner to beat VOD;
-        for trying the commands, the figures and exercises (docs/results.md section 1b)."""
+        for trying the commands, the figures and exercises (docs/results.md section 2)."""
         return cls(
             preset="smoke",
             seeds=(0, 1),
@@ -167,7 +167,7 @@ class ExperimentConfig:
         Checkpoints are selected on 300 paths of the protocol's set, not 100: on the first
         100, VOD itself rolls on 2, and the young REVO+A fails exactly where VOD does, so
         the <= 1 % rule there asks a pick to be safer than VOD; on 300 (VOD: 3 failures)
-        it asks it to be as safe (docs/results.md sections 1 and 4.9).
+        it asks it to be as safe (docs/results.md section 2).
         """
         learner = cls.gamma95_avg_n3_roll()
         return replace(
@@ -186,9 +186,9 @@ class ExperimentConfig:
         with the small DDPG and a discount of 0.95 instead of 0.99.
 
         Why 0.95: with 0.99 the critic's error against the returns the policy really gets
-        dwarfs the value it assigns to the agent's correction (docs/results.md section
-        4.4); 0.95 is a 4 s horizon instead of 20 s, enough to brake for any curve in the
-        look-ahead. Results: docs/results.md section 4.5.
+        dwarfs the value it assigns to the agent's correction (docs/results.md section 6,
+        "The discount"); 0.95 is a 4 s horizon instead of 20 s, enough to brake for any
+        curve in the look-ahead. Results: docs/results.md sections 2 and 6.
         """
         return cls(preset="gamma95", ddpg=replace(cls.small_ddpg(), gamma=0.95))
 
@@ -199,7 +199,7 @@ class ExperimentConfig:
 
         Exploration and learning are bitwise those of `gamma95` (the average only decides
         which actor is evaluated, checkpointed and shipped). Results: docs/results.md
-        section 4.6.
+        sections 2 and 6.
         """
         base = cls.gamma95()
         return replace(base, preset="gamma95_avg", ddpg=replace(base.ddpg, policy_average_tau=2e-4))
@@ -208,7 +208,7 @@ class ExperimentConfig:
     def gamma95_avg_n3(cls) -> ExperimentConfig:
         """`gamma95_avg` with 3-step returns in the critic's target (DDPGConfig.n_step = 3;
         Sutton & Barto 2018, Sec. 7.1; as in D4PG, Barth-Maron et al. 2018, without an
-        off-policy correction). Results: docs/results.md section 4.7.
+        off-policy correction). Results: docs/results.md sections 2 and 6.
         """
         base = cls.gamma95_avg()
         return replace(base, preset="gamma95_avg_n3", ddpg=replace(base.ddpg, n_step=3))
@@ -220,7 +220,7 @@ class ExperimentConfig:
         failures near the speed frontier are roll overshoots the agent cannot see).
 
         The paper's state has no roll: this is revo_lite's option. Results (the policies
-        `revo_lite.pretrained` ships come from its full run): docs/results.md section 4.8.
+        `revo_lite.pretrained` ships come from its full run): docs/results.md section 2.
         """
         base = cls.gamma95_avg_n3()
         return replace(base, preset="gamma95_avg_n3_roll", env=replace(base.env, observe_roll=True))
@@ -233,7 +233,7 @@ class ExperimentConfig:
         while speeds are still normalised by the paper's VOD (baseline_vod = VODConfig()).
 
         REVO+F sees the identified tau_VOD too; REVO does not use a prior. Results:
-        docs/results.md section 4.10.
+        docs/results.md sections 4 and 5.
         """
         base = cls.gamma95_avg_n3_roll()
         return replace(
