@@ -37,7 +37,7 @@
 # 90,000 updates, `revo-lite reproduce --preset gamma95_avg_n3_roll`, 1 h 08 min on 2
 # cores), shipped with the package: nothing here trains for long. (`gamma95_avg_n3_roll`:
 # the small networks of the smoke preset, discount 0.95, an averaged evaluation actor,
-# 3-step returns, and the roll state in the observation; docs/results.md, section 4, says
+# 3-step returns, and the roll state in the observation; docs/results.md, section 6, says
 # why each.) Set `REVO_LITE_QUICK=1` to run
 # the lesson in well under a minute (fewer paths, a shorter animation, a smaller run).
 #
@@ -186,16 +186,16 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 # | VOD scaled up by 5-20 % fails more and more (Fig. 7) | **reproduced**, steeper than the paper's (lesson 2) |
 # | the learners end ~10 % faster than VOD with < 1 % failures | **mostly**: 5-8 % faster, at fewer failures than VOD: REVO+A 1.075x at 0.4 %, REVO 1.064x at 0.0 %, REVO+F 1.054x at 0.2 % (VOD 0.9 %) |
 #
-# Why not quite the paper's 10 %? revo_lite's simulator leaves less room: a policy that
-# sees only the paper's state reaches about 1.065x VOD at VOD's failure rate
-# (docs/results.md, section 4.1); with the roll state a learner goes past that, and
-# checkpoints at 1.08x exist, but at 10-15 % failures. The paper's reward does not ask
+# Why not the paper's 10 %? Not for want of room: the identified VOD of section 8, which
+# sees only the paper's state, drives 1.102x VOD at 0.2 % failures (docs/results.md,
+# section 3). The learners over the paper's VOD take part of it: 1.04x without the roll
+# state, 1.075x with it, and checkpoints at 1.08x exist, but at 10-15 % failures. The paper's reward does not ask
 # for < 1 % failures: a penalty of $-1$ plus the lost rest of an episode costs less than
 # what 2-3 % more speed earns over many episodes, so the return prefers policies that
 # fail on a few per cent of the paths; the learners drift there late in training (Fig. 6),
 # and the best-checkpoint rule keeps the picks safe. What got the learners this far, one
 # change at a time with 3 seeds each: a shorter discount (0.95), an averaged evaluation
-# actor, 3-step returns, and the roll state; docs/results.md, section 4, has every remedy
+# actor, 3-step returns, and the roll state; docs/results.md, section 6, has every remedy
 # that was tried, including those that did not help. (The earlier runs, without the roll
 # state, are shipped too: `experiments.shipped_results("gamma95_avg_n3")` reached 1.042x.)
 #
@@ -461,9 +461,9 @@ for name, res in drives.items():
 # **Homework.** (a) Run `revo-lite reproduce --preset quick --out runs/q` (this lesson's
 # learner for 25,000 updates, 2 seeds, about 5 minutes on 2 cores) and interpret its
 # summary.md: which of the claims in section 3 can 25,000 updates show, and which not?
-# (docs/results.md, section 1, has one run of it.) Then `--preset smoke` (6,000 updates,
+# (docs/results.md, section 2, has one run of it.) Then `--preset smoke` (6,000 updates,
 # the small DDPG without the remedies, 2 minutes): what is missing there? (b) Evaluate the shipped REVO+A with VOD's look-ahead
 # doubled (`EnvConfig(horizon_points=51)`, for VOD alone: the learner's observation would change): how much of its gain is left?
 # (c) Change the failure reward to $-5$ (`EnvConfig(reward_unstable=-5.0)`) in the small
-# run of section 7 and compare its failure rates; docs/results.md (section 4) has what
+# run of section 7 and compare its failure rates; docs/results.md (section 6) has what
 # this did in the full protocol.
