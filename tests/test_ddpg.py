@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from ddpg_helpers import TINY, pendulum
 from gymnasium.wrappers import TimeLimit
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -27,11 +28,6 @@ from revo_lite.ddpg import (
     train,
 )
 from revo_lite.ddpg.parts import Critic
-
-# A small, fast configuration for tests: quick() with tiny nets and a short warm-up.
-TINY = dataclasses.replace(
-    DDPGConfig.quick(), hidden_sizes=(32, 32), batch_size=32, warmup_steps=64, buffer_size=5000
-)
 
 
 # ------------------------------------------------------------------------------ test envs
@@ -86,10 +82,6 @@ class ConstantEnv(gym.Env):
 def constant_env(terminate: bool) -> gym.Env:
     env = ConstantEnv(terminate)
     return env if terminate else TimeLimit(env, max_episode_steps=3)
-
-
-def pendulum() -> gym.Env:
-    return gym.make("Pendulum-v1")
 
 
 def assert_same_history(h1: dict, h2: dict) -> None:

@@ -12,15 +12,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from ddpg_helpers import TINY
 
 from revo_lite.ddpg import DDPG, DDPGConfig, train
 from revo_lite.ddpg.lagrangian import PIDLagrangian
 from revo_lite.ddpg.replay import Batch, ReplayBuffer
 from revo_lite.experiments import ExperimentConfig
 
-TINY = dataclasses.replace(
-    DDPGConfig.quick(), hidden_sizes=(32, 32), batch_size=32, warmup_steps=64, buffer_size=5000
-)
 LAG = dataclasses.replace(
     TINY, cost_budget=0.05, lagrangian_ki=0.5, lagrangian_kp=2.0, lagrangian_kd=1.0,
     lagrangian_window=5, n_step=3,

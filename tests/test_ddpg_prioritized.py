@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import dataclasses
 
-import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from ddpg_helpers import TINY, pendulum
 
 from revo_lite.ddpg import (
     DDPG,
@@ -24,14 +24,7 @@ from revo_lite.ddpg import (
 )
 from revo_lite.ddpg.replay import PRIORITY_EPS
 
-TINY = dataclasses.replace(
-    DDPGConfig.quick(), hidden_sizes=(32, 32), batch_size=32, warmup_steps=64, buffer_size=5000
-)
 PER = dataclasses.replace(TINY, replay_alpha=0.6, replay_beta0=0.4, replay_beta_updates=100)
-
-
-def pendulum() -> gym.Env:
-    return gym.make("Pendulum-v1")
 
 
 def buffer_with_priorities(priorities) -> PrioritizedReplayBuffer:

@@ -6,10 +6,10 @@ from __future__ import annotations
 import dataclasses
 import itertools
 
-import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from ddpg_helpers import TINY, pendulum
 
 from revo_lite.ddpg import (
     DDPG,
@@ -25,14 +25,7 @@ from revo_lite.env.closed_loop import evaluate, evaluation_paths
 from revo_lite.env.environment import EnvConfig
 from revo_lite.env.methods import make_env, revo_a_action
 
-TINY = dataclasses.replace(
-    DDPGConfig.quick(), hidden_sizes=(32, 32), batch_size=32, warmup_steps=64, buffer_size=5000
-)
 TD3_TINY = TINY.with_td3()
-
-
-def pendulum() -> gym.Env:
-    return gym.make("Pendulum-v1")
 
 
 def filled_agent(cfg: DDPGConfig, seed: int = 0) -> DDPG:
