@@ -75,7 +75,10 @@ def test_the_command_line_offers_every_preset():
     )
 
 
-@pytest.mark.parametrize("preset", ["gamma95_avg_n3_roll", "gamma95_avg_n3", "gamma95_avg"])
+SHIPPED_RUNS = ["gamma95_avg_n3_roll", "gamma95_avg_n3", "gamma95_avg", "identified_prior"]
+
+
+@pytest.mark.parametrize("preset", SHIPPED_RUNS)
 def test_a_shipped_full_run_holds_every_curve_of_5_seeds(preset):
     out = experiments.shipped_results(preset)
     cfg = experiments.load_config(out)
@@ -88,22 +91,34 @@ def test_a_shipped_full_run_holds_every_curve_of_5_seeds(preset):
 
 
 @pytest.mark.parametrize(
-    "preset, observation", [("gamma95_avg_n3_roll", "roll"), ("gamma95_avg_n3", "paper")]
+    "preset, prior, observation",
+    [
+        ("gamma95_avg_n3_roll", "paper", "roll"),
+        ("gamma95_avg_n3", "paper", "paper"),
+        ("identified_prior", "identified", "roll"),
+    ],
 )
-def test_the_shipped_policies_are_the_rule_picks_of_their_run(preset, observation):
+def test_the_shipped_policies_are_the_rule_picks_of_their_run(preset, prior, observation):
     out = experiments.shipped_results(preset)
     cfg = experiments.load_config(out)
     assert cfg.env.observe_roll == (observation == "roll")
     best = experiments.best_checkpoints(out, cfg.methods, cfg.seeds)
     files = experiments.shipped.FILES
-    shipped = {m for (m, p, o) in files if (p, o) == ("paper", observation)}
+    shipped = {m for (m, p, o) in files if (p, o) == (prior, observation)}
     for method, (seed, updates) in best.items():
         if method in shipped:
-            assert f"{cfg.preset}_seed{seed}_{updates}" in files[method, "paper", observation]
-    # REVO's pick at the paper's observation failed on 1.1 % of its 1000 new episodes
-    assert shipped == (
-        {"revo", "revo+a", "revo+f"} if observation == "roll" else {"revo+a", "revo+f"}
+            assert f"{cfg.preset}_seed{seed}_{updates}" in files[method, prior, observation]
+    # REVO's pick at the paper's observation failed on 1.1 % of its 1000 new episodes; REVO
+    # uses no prior, so there is no REVO over the identified VOD
+    expected = (
+        {"revo", "revo+a", "revo+f"}
+        if (prior, observation) == ("paper", "roll")
+        else {
+            "revo+a",
+            "revo+f",
+        }
     )
+    assert shipped == expected
 
 
 @pytest.mark.parametrize("method", ["revo+a", "revo+f"])
@@ -148,26 +163,46 @@ def test_pip_installs_every_shipped_file():
     assert files and files <= covered, sorted(str(p) for p in files - covered)
 
 
-@pytest.mark.parametrize("preset", ["gamma95_avg_n3_roll", "gamma95_avg_n3", "gamma95_avg"])
+@pytest.mark.parametrize("preset", SHIPPED_RUNS)
 def test_the_presets_are_still_the_configs_of_the_shipped_runs(preset):
     """Presets must not drift from the runs behind the shipped results."""
     cfg = experiments.load_config(experiments.shipped_results(preset))
     assert cfg == experiments.ExperimentConfig.preset_named(preset)
 
 
-def test_revo_a_over_the_identified_vod_beats_the_paper_vod_on_fresh_paths():
+# Measured at shipping, on 1000 fresh paths (seed 913,000, fixed before the identified_prior
+# run; the paper VOD 0.3 %): REVO+A 1.128x at 0.0 %, REVO+F 1.103x at 0.5 %. 60 paths vary by
+# about 1 %: the bars would catch a stack that fell back to its prior (the identified VOD
+# alone: 1.102x) by much or lost its safety.
+@pytest.mark.parametrize("method, min_ratio", [("revo+a", 1.09), ("revo+f", 1.06)])
+def test_a_stack_over_the_identified_vod_beats_the_paper_vod_on_fresh_paths(method, min_ratio):
     from revo_lite import evaluate, evaluation_paths, pretrained
     from revo_lite.experiments import summarise
     from revo_lite.vod import VODConfig
 
-    policy = pretrained("revo+a", prior="identified")
+    policy = pretrained(method, prior="identified")
     assert policy.env_config.vod == VODConfig.identified()  # it acts over its own prior
     paths = evaluation_paths(60, seed=929_000, config=policy.env_config)  # used nowhere else
     paper = replace(policy.env_config, vod=VODConfig())
     vod = summarise(evaluate(None, "vod", paths, paper))
-    ours = summarise(evaluate(policy, "revo+a", paths, policy.env_config), vod["avg_speed"])
-    # 1.117x at 0.0 % on 1000 fresh paths (docs/results.md 4.10); 60 paths vary by ~1 %
-    assert ours["norm_speed"] > 1.08 and ours["failure_rate"] <= 1 / 60
+    ours = summarise(evaluate(policy, method, paths, policy.env_config), vod["avg_speed"])
+    assert ours["norm_speed"] > min_ratio and ours["failure_rate"] <= 1 / 60
+
+
+def test_a_retired_pick_still_loads_by_its_file_name():
+    from revo_lite.experiments import load_shipped, pretrained
+    from revo_lite.experiments.shipped import FILES, RETIRED, shipped_policies
+
+    listed = {row["file"]: row["current"] for row in shipped_policies()}
+    assert listed == {f: True for f in FILES.values()} | {f: False for f in RETIRED}
+    for file, (method, prior, observation) in RETIRED.items():
+        old = load_shipped(file)
+        new = pretrained(method, prior, observation)
+        assert old.method == method and old.source != new.source
+        obs = np.zeros((2, old.obs_size), np.float32)
+        assert not np.array_equal(old(obs), new(obs))  # another actor, same interface
+    with pytest.raises(ValueError, match="no shipped policy file 'best.pt'; shipped: revo_a_"):
+        load_shipped("best.pt")
 
 
 def test_an_unknown_prior_or_a_missing_stack_is_a_value_error():

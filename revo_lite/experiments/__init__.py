@@ -73,7 +73,12 @@ from revo_lite.experiments.protocol import (
 from revo_lite.experiments.report import learning_curves, unfinished_note, write_report
 from revo_lite.experiments.rundir import check_run_dir, open_run_dir, run_dir, run_lock
 from revo_lite.experiments.runner import open_run, reproduce, train_single
-from revo_lite.experiments.shipped import PretrainedPolicy, pretrained, shipped_results
+from revo_lite.experiments.shipped import (
+    PretrainedPolicy,
+    load_shipped,
+    pretrained,
+    shipped_results,
+)
 from revo_lite.experiments.sweep import SweepConfig, load_sweep, sweep, sweep_rows
 
 __all__ = [
@@ -102,6 +107,7 @@ __all__ = [
     "load_checkpoint",
     "load_config",
     "load_policy",
+    "load_shipped",
     "load_sweep",
     "make_backend",
     "open_run",

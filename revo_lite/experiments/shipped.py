@@ -29,14 +29,23 @@ observation includes the roll state (`EnvConfig.observe_roll`): evaluate them on
   pick of that run failed on 1.1 % of the 1000 new episodes, so no REVO is shipped at the
   paper's observation.
 
-* ``pretrained("revo+a", prior="identified")``: REVO+A over the identified VOD (its
-  ``env_config`` holds `VODConfig.identified()`), ablation arm ``idvod_n3_roll``, seed 1,
-  70,000 updates: the protocol's pick over that arm's 3 seeds (fastest with <= 1 % failures
-  on the 100 selection paths).
+* ``pretrained(method, prior="identified")``: the stacks over the identified VOD (their
+  ``env_config`` holds `VODConfig.identified()`), from `revo-lite reproduce --preset
+  identified_prior` (docs/results.md, section 5); their speeds are still divided by the
+  paper VOD's. ``"revo+a"``: seed 4, 85,000 updates, 1.130x at 0.0 % on the run's 1000 new
+  episodes, 1.128x at 0.0 % on 1000 fresh paths (seed 913,000, fixed before the run; VOD
+  0.3 %). ``"revo+f"``: seed 2, 90,000 updates, 1.105x at 0.6 %, 1.103x at 0.5 % on the
+  fresh set. REVO uses no prior, so it has no stack of this kind: that run's REVO pick
+  (1.063x on the fresh set) is no faster than the one shipped above (1.064x).
 
 ``pretrained(method)`` without ``observation`` gives the faster of the two observations
 shipped for that method (`OBSERVATIONS` lists them fastest first). Their measured speeds and
 failure rates are in docs/results.md; `shipped_policies()` lists every file.
+
+Picks that a later run replaced stay shipped and load by file name, so that a lesson or
+an answer written against one still runs: ``load_shipped("revo_a_identified_prior_seed1_70000.pt")``
+is the REVO+A over the identified VOD shipped before the full run (ablation arm
+``idvod_n3_roll``, seed 1, 70,000 updates: 1.121x at 0.1 % on the seed-913,000 set).
 
 The results of the full run they come from are shipped too, without the checkpoints
 (``shipped_results()``: config.json, every metrics.csv, the further experiments'
@@ -46,8 +55,9 @@ JSON files, summary.md), so that lesson 04 shows the paper's figures without tra
     cfg = revo_lite.experiments.load_config(out)
     speed = revo_lite.experiments.learning_curves(out, cfg, "norm_speed")
 
-The results of the `gamma95_avg` and `gamma95_avg_n3` runs (without the roll state) are
-shipped too: ``shipped_results("gamma95_avg")``, ``shipped_results("gamma95_avg_n3")``.
+The results of the `gamma95_avg` and `gamma95_avg_n3` runs (without the roll state) and of
+the `identified_prior` run are shipped too: ``shipped_results("gamma95_avg")``,
+``shipped_results("gamma95_avg_n3")``, ``shipped_results("identified_prior")``.
 """
 
 from __future__ import annotations
@@ -76,14 +86,23 @@ FILES = {
     ("revo+f", "paper", "roll"): "revo_f_gamma95_avg_n3_roll_seed1_90000.pt",
     ("revo+a", "paper", "paper"): "revo_a_gamma95_avg_n3_seed2_70000.pt",
     ("revo+f", "paper", "paper"): "revo_f_gamma95_avg_n3_seed2_60000.pt",
-    ("revo+a", "identified", "roll"): "revo_a_identified_prior_seed1_70000.pt",
+    ("revo+a", "identified", "roll"): "revo_a_identified_prior_seed4_85000.pt",
+    ("revo+f", "identified", "roll"): "revo_f_identified_prior_seed2_90000.pt",
+}
+# Earlier picks a later run replaced: file -> (method, prior, observation); `load_shipped`.
+RETIRED = {
+    "revo_a_identified_prior_seed1_70000.pt": ("revo+a", "identified", "roll"),
 }
 
 
 def shipped_policies() -> list[dict]:
-    """Every shipped policy: method, prior, observation and file."""
+    """Every shipped policy: method, prior, observation, file, and whether `pretrained`
+    gives it (current) or only `load_shipped` by its file name (a retired pick)."""
+    current = [(key, f, True) for key, f in FILES.items()]
+    retired = [(key, f, False) for f, key in RETIRED.items()]
     return [
-        {"method": m, "prior": p, "observation": o, "file": f} for (m, p, o), f in FILES.items()
+        {"method": m, "prior": p, "observation": o, "file": f, "current": now}
+        for (m, p, o), f, now in current + retired
     ]
 
 
@@ -145,7 +164,17 @@ def pretrained(
             f"no pretrained {method!r} policy over the {prior} VOD{at}; "
             f"shipped: {', '.join(shipped)}"
         )
-    saved = load_torch(FOLDER / found[0])
+    return load_shipped(found[0])
+
+
+def load_shipped(file: str) -> PretrainedPolicy:
+    """The shipped policy in `file` (a name from `shipped_policies()`, current or retired);
+    ValueError naming the shipped files otherwise."""
+    methods = {f: key[0] for key, f in FILES.items()} | {f: key[0] for f, key in RETIRED.items()}
+    if file not in methods:
+        raise ValueError(f"no shipped policy file {file!r}; shipped: {', '.join(sorted(methods))}")
+    method = methods[file]
+    saved = load_torch(FOLDER / file)
     cfg = ExperimentConfig.from_dict(saved["config"])
     obs_size = make_env(method, cfg.env).observation_space.shape[0]
     actor = Actor(
