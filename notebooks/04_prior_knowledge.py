@@ -394,17 +394,23 @@ for row in rows:
 # hand: a plan that ends at the speed a 20 m straight beyond the look-ahead allows (the
 # random paths cannot sharpen faster), and a lateral limit identified from the simulator's
 # own closed-loop roll response at each speed, instead of one flat 30 % margin.
-# `revo_lite.pretrained("revo+a", prior="identified")` is REVO+A trained over it (the same
-# learner and updates as the shipped one). The cell drives all four on the same new paths,
-# every speed divided by the paper's VOD's.
+# `revo_lite.pretrained("revo+a", prior="identified")` is REVO+A trained over it, and
+# `pretrained("revo+f", prior="identified")` is REVO+F seeing its action: the rule's picks of
+# `revo-lite reproduce --preset identified_prior` (the shipped learner's settings, 5 seeds x
+# 90,000 updates, 53 min on 2 cores). The cell drives all five on the same new paths, every
+# speed divided by the paper's VOD's.
 
 # %%
 better = revo_lite.pretrained("revo+a", prior="identified")
+better_f = revo_lite.pretrained("revo+f", prior="identified")
 drives = {
     "VOD (the paper's)": vod,
     "REVO+A over the paper's VOD": ours,
     "VOD, identified": evaluate(None, "vod", test_paths, better.env_config),
     "REVO+A over the identified VOD": evaluate(better, "revo+a", test_paths, better.env_config),
+    "REVO+F seeing the identified VOD": evaluate(
+        better_f, "revo+f", test_paths, better_f.env_config
+    ),
 }
 paper_speed = vod["avg_speed"][vod["success"]].mean()
 print(f"on {len(test_paths)} new paths, speeds divided by the paper VOD's {paper_speed:.2f} m/s:")
@@ -413,12 +419,15 @@ for name, res in drives.items():
     print(f"  {name:32s} {speed:.3f}x   failures {1 - res['success'].mean():.1%}")
 
 # %% [markdown]
-# Read the four lines as two comparisons. Learning over the paper's VOD (second line)
+# Read the first four lines as two comparisons. Learning over the paper's VOD (second line)
 # against a better model without any learning (third line): on 1000 fresh paths
 # (docs/results.md, section 4) the identified VOD alone drives 1.102x at 0.2 % failures,
 # more than the shipped learner over the paper's VOD reaches after 65,000 updates (1.074x).
-# And learning over the better model (fourth line) still adds a little on top (1.117x at
-# 0.0 % on another 1000): it starts where the model is and learns the curves. The bet on the straight road
+# And learning over the better model (fourth line) still adds a little on top (1.128x at
+# 0.0 % on another 1000, docs/results.md section 5): it starts where the model is and
+# learns the curves. The fifth line is the same better model given as a feature: REVO+F
+# over it reaches 1.103x at 0.5 %, against 1.054x with the paper's VOD as its feature, but
+# it must first learn to drive, as REVO must. The bet on the straight road
 # is a fact about the path generator that a hand-made model states in one line, while the
 # learner must find it from rewards; the roll response in curves is where learning earns
 # its keep. Both numbers are measured against the paper's VOD, which stays the baseline.

@@ -12,6 +12,7 @@ def test_demo_writes_its_figures_and_compares_the_shipped_policy_with_vod(tmp_pa
     assert main(["demo", "--out", str(tmp_path), "--updates", "0"]) == 0
     out = capsys.readouterr().out
     assert "x VOD" in out and "50 fresh random paths" in out
+    assert "REVO+A over the identified VOD" in out
     for name in ("vod_profile.png", "vod_drive.png", "fig4_shipped.png"):
         assert (tmp_path / name).stat().st_size > 10_000
         assert str(tmp_path / name) in out

@@ -19,8 +19,10 @@
    swing down to 0.3x with 60 % failures at 1,500 updates.
 3. The REVO+A policy shipped with the package (`revo_lite.experiments.shipped`: 65,000
    updates of the ``gamma95_avg_n3_roll`` preset) against VOD on 50 fresh random paths, the
-   speed ratio and failure rates printed, and ``fig4_shipped.png``: VOD's and the trained
-   REVO+A's velocity along the first of those paths (the paper's Fig. 4).
+   speed ratio and failure rates printed, then the shipped REVO+A over the identified VOD
+   (``pretrained("revo+a", prior="identified")``) on the same paths, its speed still divided
+   by the paper VOD's; and ``fig4_shipped.png``: VOD's and the trained REVO+A's velocity
+   along the first of those paths (the paper's Fig. 4).
 
 Every drive goes through the package's one closed loop, `revo_lite.env.closed_loop.evaluate`.
 """
@@ -126,6 +128,14 @@ def shipped_demo(out: FsPath, n_paths: int = 50) -> list[FsPath]:
     print(
         f"  REVO+A {revo_a['avg_speed']:5.2f} m/s = {revo_a['norm_speed']:.3f} x VOD, "
         f"failures {revo_a['failure_rate']:.0%}"
+    )
+    # The same learner over a better prior, the identified VOD, on the same paths: a better
+    # model gains more than the learning over the paper's VOD (lesson 04, section 8).
+    stack = pretrained("revo+a", prior="identified")
+    over = summarise(evaluate(stack, "revo+a", paths, stack.env_config), vod["avg_speed"])
+    print(
+        f"  REVO+A over the identified VOD {over['avg_speed']:5.2f} m/s = "
+        f"{over['norm_speed']:.3f} x VOD, failures {over['failure_rate']:.0%}"
     )
     print("  (average speed over the successful episodes; 1000 paths: docs/results.md)")
     data = example_profile_data(paths[0], cfg, policy)
