@@ -299,6 +299,18 @@ def _idvod_n3_roll() -> experiments.ExperimentConfig:
 
 
 @arm(
+    "idvod_lag_n3_roll",
+    "idvod_n3_roll",
+    "DDPG-Lagrangian as in lag_n3_roll (budget 0.005, PID kp 10, ki 0.2) over the identified VOD",
+)
+def _idvod_lag_n3_roll() -> experiments.ExperimentConfig:
+    # Over the identified VOD REVO+A's median failures pass 5 % at 2 of 19 checkpoints of
+    # the identified_prior run: does the constraint keep it safe while it learns, as over
+    # the paper's VOD?
+    return _over_identified_vod(ARMS["lag_n3_roll"][2]())
+
+
+@arm(
     "idvod_n3",
     "gamma95_avg_n3",
     "REVO+A's prior the identified VOD (paper observation); speeds still vs the paper VOD",
