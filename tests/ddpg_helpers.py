@@ -1,12 +1,14 @@
-"""What the DDPG test modules share: a tiny learner and the Pendulum-v1 task it trains on."""
+"""What the DDPG test modules share: a tiny learner, the Pendulum-v1 task it trains on, and
+the check that an interrupted run resumes bitwise."""
 
 from __future__ import annotations
 
 import dataclasses
 
 import gymnasium as gym
+import numpy as np
 
-from revo_lite.ddpg import DDPGConfig
+from revo_lite.ddpg import DDPG, DDPGConfig, train
 
 # The small DDPG shrunk further, so that a few hundred updates run in a second.
 TINY = dataclasses.replace(
@@ -16,3 +18,18 @@ TINY = dataclasses.replace(
 
 def pendulum() -> gym.Env:
     return gym.make("Pendulum-v1")
+
+
+def run_and_resume(make_env, cfg: DDPGConfig, seed: int, total: int, half: int, folder):
+    """train(total) uninterrupted, and train(half); save; load; train(total) on a fresh env:
+    assert the two training histories equal bitwise, return (full, resumed) agents."""
+    full = DDPG.from_env(make_env(), cfg, seed=seed)
+    h_full = train(make_env(), full, total_updates=total)
+    first = DDPG.from_env(make_env(), cfg, seed=seed)
+    train(make_env(), first, total_updates=half)
+    first.save(folder / "half.pt")
+    resumed = DDPG.load(folder / "half.pt")
+    h_resumed = train(make_env(), resumed, total_updates=total)
+    for key in h_full:  # NaN losses (e.g. before a delayed actor update) compare equal
+        np.testing.assert_array_equal(h_full[key], h_resumed[key])
+    return full, resumed

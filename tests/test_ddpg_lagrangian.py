@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-from ddpg_helpers import TINY
+from ddpg_helpers import TINY, run_and_resume
 
 from revo_lite.ddpg import DDPG, DDPGConfig, train
 from revo_lite.ddpg.lagrangian import PIDLagrangian
@@ -199,15 +199,9 @@ def test_with_lambda_zero_the_lagrangian_learner_is_bitwise_plain_ddpg():
 
 
 def test_lagrangian_run_resumes_bitwise(tmp_path):
-    full = DDPG.from_env(FailingPendulum(), LAG, seed=2)
-    h_full = train(FailingPendulum(), full, total_updates=301)
-    first = DDPG.from_env(FailingPendulum(), LAG, seed=2)
-    train(FailingPendulum(), first, total_updates=151)
-    first.save(tmp_path / "half.pt")
-    resumed = DDPG.load(tmp_path / "half.pt")
-    h_resumed = train(FailingPendulum(), resumed, total_updates=301)
-    for key in h_full:
-        np.testing.assert_array_equal(h_full[key], h_resumed[key])
+    full, resumed = run_and_resume(
+        FailingPendulum, LAG, seed=2, total=301, half=151, folder=tmp_path
+    )
     for name in ("actor", "critic", "cost_critic", "cost_critic_targ", "actor_targ"):
         assert same_params(getattr(full, name), getattr(resumed, name))
     assert full.multiplier.history == resumed.multiplier.history

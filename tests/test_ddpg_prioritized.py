@@ -10,7 +10,7 @@ import dataclasses
 import numpy as np
 import pytest
 import torch
-from ddpg_helpers import TINY, pendulum
+from ddpg_helpers import TINY, pendulum, run_and_resume
 
 from revo_lite.ddpg import (
     DDPG,
@@ -114,16 +114,8 @@ def test_beta_rises_linearly_to_one_over_replay_beta_updates():
 
 def test_prioritised_run_with_n_step_returns_resumes_bitwise(tmp_path):
     cfg = dataclasses.replace(PER, n_step=3)
-    full = DDPG.from_env(pendulum(), cfg, seed=5)
-    h_full = train(pendulum(), full, total_updates=240)
-    first = DDPG.from_env(pendulum(), cfg, seed=5)
-    train(pendulum(), first, total_updates=120)
-    first.save(tmp_path / "half.pt")
-    resumed = DDPG.load(tmp_path / "half.pt")
+    full, resumed = run_and_resume(pendulum, cfg, seed=5, total=240, half=120, folder=tmp_path)
     assert isinstance(resumed.buffer, PrioritizedReplayBuffer)
-    h_resumed = train(pendulum(), resumed, total_updates=240)
-    for key in h_full:
-        np.testing.assert_array_equal(h_full[key], h_resumed[key])
     np.testing.assert_array_equal(full.buffer.priority, resumed.buffer.priority)
     pairs = zip(full.actor.parameters(), resumed.actor.parameters(), strict=True)
     assert all(torch.equal(p, q) for p, q in pairs)

@@ -9,7 +9,7 @@ import itertools
 import numpy as np
 import pytest
 import torch
-from ddpg_helpers import TINY, pendulum
+from ddpg_helpers import TINY, pendulum, run_and_resume
 
 from revo_lite.ddpg import (
     DDPG,
@@ -161,16 +161,7 @@ def test_target_smoothing_noise_is_clipped_and_drawn_from_the_agent_generator():
 
 
 def test_td3_run_resumes_bitwise(tmp_path):
-    env = pendulum()
-    full = DDPG.from_env(env, TD3_TINY, seed=2)
-    h_full = train(env, full, total_updates=301)
-    first = DDPG.from_env(pendulum(), TD3_TINY, seed=2)
-    train(pendulum(), first, total_updates=151)
-    first.save(tmp_path / "half.pt")
-    resumed = DDPG.load(tmp_path / "half.pt")
-    h_resumed = train(pendulum(), resumed, total_updates=301)
-    for key in h_full:  # NaN actor losses before the first delayed actor update compare equal
-        np.testing.assert_array_equal(h_full[key], h_resumed[key])
+    full, resumed = run_and_resume(pendulum, TD3_TINY, seed=2, total=301, half=151, folder=tmp_path)
     for name in ("actor", "critic2", "critic2_targ"):
         ours, theirs = getattr(full, name).parameters(), getattr(resumed, name).parameters()
         assert all(torch.equal(p, q) for p, q in zip(ours, theirs, strict=True))
