@@ -21,7 +21,7 @@ from revo_lite.sim import VehicleParams
 
 def pretrained(method: str, prior: str = "paper", observation: str | None = None):
     """A trained policy shipped with the package (see `revo_lite.experiments.shipped`):
-    ``prior="identified"``: REVO+A over the identified VOD; ``observation="paper"``: the
+    ``prior="identified"``: REVO+A or REVO+F over the identified VOD; ``observation="paper"``: the
     paper's state {v, P_s} without the roll state; by default the fastest shipped."""
     from revo_lite.experiments.shipped import pretrained as load
 
