@@ -42,10 +42,11 @@ observation includes the roll state (`EnvConfig.observe_roll`): evaluate them on
 shipped for that method (`OBSERVATIONS` lists them fastest first). Their measured speeds and
 failure rates are in docs/results.md; `shipped_policies()` lists every file.
 
-Picks that a later run replaced stay shipped and load by file name, so that a lesson or
-an answer written against one still runs: ``load_shipped("revo_a_identified_prior_seed1_70000.pt")``
-is the REVO+A over the identified VOD shipped before the full run (ablation arm
-``idvod_n3_roll``, seed 1, 70,000 updates: 1.121x at 0.1 % on the seed-913,000 set).
+Retired picks, slower than the policy `pretrained` gives for their key, stay shipped and
+load by file name, so that a lesson or an answer written against one still runs:
+``load_shipped("revo_a_identified_prior_seed1_70000.pt")`` is REVO+A over the identified
+VOD from ablation arm ``idvod_n3_roll``, seed 1, 70,000 updates (1.121x at 0.1 % on the
+seed-913,000 set).
 
 The results of the full run they come from are shipped too, without the checkpoints
 (``shipped_results()``: config.json, every metrics.csv, the further experiments'
@@ -89,7 +90,7 @@ FILES = {
     ("revo+a", "identified", "roll"): "revo_a_identified_prior_seed4_85000.pt",
     ("revo+f", "identified", "roll"): "revo_f_identified_prior_seed2_90000.pt",
 }
-# Earlier picks a later run replaced: file -> (method, prior, observation); `load_shipped`.
+# Retired picks, slower than FILES' policy for their key: file -> (method, prior, observation).
 RETIRED = {
     "revo_a_identified_prior_seed1_70000.pt": ("revo+a", "identified", "roll"),
 }
