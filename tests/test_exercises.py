@@ -8,25 +8,15 @@ import importlib.util
 import io
 import math
 import re
-from pathlib import Path
 
 import jupytext
 import numpy as np
 import pytest
 import torch
+from exercise_helpers import EXERCISES_DIR, load_solutions
 
 from revo_lite import VehicleParams
 from revo_lite.teaching import exercises
-
-EXERCISES_DIR = Path(__file__).parents[1] / "notebooks" / "exercises"
-
-
-def load_solutions():
-    spec = importlib.util.spec_from_file_location("solutions", EXERCISES_DIR / "solutions.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
 
 S = load_solutions()
 

@@ -6,27 +6,20 @@ The submissions are notebooks made from notebooks/exercises/exercises.py with so
 replaced, graded by the real command (otter run on each, in a fresh kernel)."""
 
 import csv
-import importlib.util
 import inspect
 import zipfile
 from pathlib import Path
 
 import jupytext
 import pytest
+from exercise_helpers import EXERCISES_DIR, load_solutions
 
 from revo_lite.teaching import exercises, grade, grading
 
 pytest.importorskip("otter", reason="the grade extra (otter-grader) is not installed")
 
-EXERCISES_DIR = Path(__file__).parents[1] / "notebooks" / "exercises"
+
 SOLUTION_HEADER = "import math\n\nG = 9.81\n\n\n"  # solutions.py's module-level names
-
-
-def load_solutions():
-    spec = importlib.util.spec_from_file_location("solutions", EXERCISES_DIR / "solutions.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 S = load_solutions()
