@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from revo_lite import experiments
-from revo_lite.ddpg import DDPG
+from revo_lite.ddpg import DDPG, make_agent
 from revo_lite.ddpg.replay import Batch
 from revo_lite.ddpg.training import flush_denormals
 from revo_lite.env.closed_loop import evaluation_paths
@@ -79,14 +79,14 @@ def bare_updates(
 ) -> float:
     """Seconds (of `clock`) for `updates` updates on a fixed random minibatch."""
     env = make_env(method, cfg.env)
-    agent = DDPG.from_env(env, cfg.ddpg, seed=0)
+    agent = make_agent(cfg.ddpg, env, seed=0)
     batch = random_batch(cfg.ddpg.batch_size, env.observation_space.shape[0])
     # As inside `train` (ddpg.training.flush_denormals): without it the fixed minibatch's
     # weights decay into denormals and the "bare" math runs 3-5x slower than in a run.
     with flush_denormals():
         t0 = clock()
         for _ in range(updates):
-            agent.update_from_batch(batch)
+            agent.update(batch)
         return clock() - t0
 
 

@@ -36,10 +36,12 @@
 # **Exercises** for this lesson: 5 (the critic target, with terminated and truncated) and
 # 6 (the soft target update) in [`exercises/exercises.ipynb`](exercises/exercises.ipynb).
 #
-# All code is in `revo_lite/ddpg/`, with no RL framework: the paper's DDPG alone in
-# `agent.py`, its parts in `parts.py` and `replay.py`, the loop in `training.py`; the
-# remedies of the later lessons layered on it in `td3.py`, `remedies.py`, `lagrangian.py` and
-# `prioritized.py`. Set `REVO_LITE_QUICK=1` to run the lesson in well under a minute.
+# All code is in `revo_lite/ddpg/`, with no RL framework: the paper's DDPG in `agent.py`
+# (one `update` in named steps), its parts in `parts.py` and `replay.py`, the loop in
+# `training.py`, and `make_agent` (`factory.py`), which builds the agent a config asks for.
+# The variants the ablations tried (TD3, DDPG-Lagrangian, prioritised replay, ...) are
+# subclasses in `extensions/`, which this course does not need. Set `REVO_LITE_QUICK=1` to
+# run the lesson in well under a minute.
 
 # %%
 import copy
@@ -52,11 +54,11 @@ import torch
 
 from revo_lite.core import palette
 from revo_lite.ddpg import (
-    DDPG,
     DDPGConfig,
     OUNoise,
     ReplayBuffer,
     evaluate_returns,
+    make_agent,
     train,
 )
 
@@ -253,11 +255,11 @@ print("          " + "  ".join("c" if x in CURVE else " " for x in range(N_CELLS
 # | [8] | $a_t = \mu(s_t\mid\theta^\mu) + \mathcal N_t$ | `training.py`: `select_action`, `agent.py`: `DDPG.act` |
 # | [9] | execute $a_t$, observe $r_t$, $s_{t+1}$ | `training.py`: `train` (`env.step`) |
 # | [10] | store $(s_t, a_t, r_t, s_{t+1})$ in $R$ | `training.py`: `train` (`ReplayBuffer.add`) |
-# | [11] | sample a minibatch of $N$ transitions | `agent.py`: `DDPG.update` (`ReplayBuffer.sample`) |
-# | [12] | $y_i = r_i + \gamma Q'(s_{i+1}, \mu'(s_{i+1}))$ | `agent.py`: `DDPG.target_action`, `DDPG.target_q` (`parts.py`: `critic_target`) |
-# | [13] | critic: minimise $L = \frac1N\sum_i (y_i - Q(s_i,a_i))^2$ | `agent.py`: `DDPG.compute_loss_q`, `DDPG.update_critic` |
-# | [14] | actor: the sampled policy gradient | `agent.py`: `DDPG.compute_loss_pi`, `DDPG.update_actor` |
-# | [15] | targets: $\theta' \leftarrow \tau\theta + (1-\tau)\theta'$ | `agent.py`: `DDPG.update_targets` (`parts.py`: `soft_update`) |
+# | [11] | sample a minibatch of $N$ transitions | `agent.py`: `DDPG.update`, `DDPG.sample` (`replay.py`: `ReplayBuffer.sample`) |
+# | [12] | $y_i = r_i + \gamma Q'(s_{i+1}, \mu'(s_{i+1}))$ | `agent.py`: `DDPG.update` (`DDPG.target_action`, `DDPG.target_q`; `parts.py`: `critic_target`) |
+# | [13] | critic: minimise $L = \frac1N\sum_i (y_i - Q(s_i,a_i))^2$ | `agent.py`: `DDPG.update` (`DDPG.compute_loss_q`) |
+# | [14] | actor: the sampled policy gradient | `agent.py`: `DDPG.update` (`DDPG.compute_loss_pi`) |
+# | [15] | targets: $\theta' \leftarrow \tau\theta + (1-\tau)\theta'$ | `agent.py`: `DDPG.update` (`DDPG.update_targets`; `parts.py`: `polyak_update`) |
 
 # %% [markdown]
 # ## 5. The replay buffer
@@ -311,7 +313,7 @@ plt.show()
 # Below, lines [12]-[15] are written out with plain torch on a copy of the agent: the
 # target, the two losses, one Adam step each with the package's settings (learning rates,
 # the critic's weight decay, the fused Adam kernel), the soft updates. The package's
-# `DDPG.update_from_batch` then runs on the same minibatch, and the two agents' networks
+# `DDPG.update` then runs on the same minibatch, and the two agents' networks
 # are compared **bitwise**: the same operations on the same numbers in the same order give
 # the same floats, so any slip that changes this one update - an operation order, a wrong
 # target, a swapped $\tau$ - shows. (A float tolerance would hide a small slip. Not every
@@ -323,8 +325,8 @@ config = DDPGConfig.quick()
 # The by-hand version is plain DDPG: none of the package's optional extras are on.
 assert not (config.batch_norm or config.twin_critics or config.target_noise > 0)
 assert config.policy_delay == 1 and config.critic_warmup_updates == 0
-assert config.actor_action_l2 == 0 and config.policy_average_tau == 0
-agent = DDPG.from_env(env, config, seed=0)
+assert config.actor_action_l2 == 0 and config.policy_average_tau == 0 and config.n_step == 1
+agent = make_agent(config, env, seed=0)
 obs, _ = env.reset(seed=0)
 for _ in range(200):
     action = agent.random_action()
@@ -363,7 +365,7 @@ with torch.no_grad():
         for p_targ, p in zip(target.parameters(), learned.parameters(), strict=True):
             p_targ.mul_(1.0 - config.tau).add_(p, alpha=config.tau)
 
-losses = agent.update_from_batch(batch)  # the package, same minibatch
+losses = agent.update(batch)  # the package, same minibatch
 print(f"critic loss {critic_loss.item():.4f} (package {losses['critic_loss']:.4f})")
 print(f"actor loss {actor_loss.item():.4f} (package {losses['actor_loss']:.4f})")
 for name in ("critic", "actor", "critic_targ", "actor_targ"):
@@ -423,7 +425,7 @@ toy = dataclasses.replace(
 
 def q_while_training(env_toy, updates):
     """(updates, the critic's Q(s, mu(s)) of the one state) every 100 updates."""
-    learner, curve = DDPG.from_env(env_toy, toy, seed=0), []
+    learner, curve = make_agent(toy, env_toy, seed=0), []
 
     def record(agent, n_updates):
         with torch.no_grad():
@@ -483,7 +485,7 @@ if QUICK:
 else:
     config = dataclasses.replace(DDPGConfig.rl_zoo_pendulum(), hidden_sizes=(64, 64))
     updates = 10_000
-agent = DDPG.from_env(env, config, seed=0)
+agent = make_agent(config, env, seed=0)
 history = train(env, agent, updates, progress=True)
 returns = history["episode_returns"]
 plt.plot(np.arange(1, len(returns) + 1) * 200, returns, "o-", label="training episodes (noise on)")

@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 
 from revo_lite import make_env
-from revo_lite.ddpg import DDPG, DDPGConfig
+from revo_lite.ddpg import DDPGConfig, make_agent
 
 ROOT = Path(__file__).parents[1]
 SCRIPT = ROOT / "notebooks" / "teachers" / "grade_capstone.py"
@@ -46,7 +46,7 @@ def test_a_prior_other_than_the_papers_vod_fails_unless_allowed(capsys):
 
 
 def test_a_random_initialised_policy_fails(tmp_path, capsys):
-    agent = DDPG.from_env(make_env("revo"), DDPGConfig.quick(), seed=0)
+    agent = make_agent(DDPGConfig.quick(), make_env("revo"), seed=0)
     agent.save(tmp_path / "agent.pt")
     argv = [tmp_path / "agent.pt", "--method", "revo", "--preset", "smoke", *LOW_BAR]
     rc, r = graded(capsys, argv)
@@ -66,7 +66,7 @@ def test_a_train_run_and_its_latest_checkpoint_are_graded_like_vod(finished_run,
 
 def test_bad_input_is_one_line_and_exit_code_2(tmp_path, capsys):
     assert grader().main([str(tmp_path / "missing.pt"), "--seed", "1"]) == 2
-    agent = DDPG.from_env(make_env("revo"), DDPGConfig.quick(), seed=0)
+    agent = make_agent(DDPGConfig.quick(), make_env("revo"), seed=0)
     agent.save(tmp_path / "agent.pt")
     assert grader().main([str(tmp_path / "agent.pt"), "--seed", "1"]) == 2  # no --method
     err = capsys.readouterr().err.strip().splitlines()

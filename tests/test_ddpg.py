@@ -20,10 +20,13 @@ from revo_lite.ddpg import (
     DDPG,
     DDPGConfig,
     GaussianNoise,
+    NStepReplayBuffer,
     OUNoise,
     ReplayBuffer,
     critic_target,
     evaluate_returns,
+    load_agent,
+    make_agent,
     soft_update,
     train,
 )
@@ -129,12 +132,12 @@ def test_a_saved_config_with_the_retired_eval_every_loads_and_is_checked(tmp_pat
     for bad in (0, 2.5, True):
         with pytest.raises(ValueError, match="DDPGConfig.eval_every"):
             DDPGConfig.from_dict({**saved, "eval_every": bad})
-    agent = DDPG.from_env(TargetEnv(), TINY, seed=0)
+    agent = make_agent(TINY, TargetEnv(), seed=0)
     agent.save(tmp_path / "new.pt")
     ckpt = torch.load(tmp_path / "new.pt", weights_only=True)
     ckpt["config"]["eval_every"] = 25  # a checkpoint written while DDPGConfig had the field
     torch.save(ckpt, tmp_path / "old.pt")
-    assert DDPG.load(tmp_path / "old.pt", expect_config=TINY).config == TINY
+    assert load_agent(tmp_path / "old.pt", expect_config=TINY).config == TINY
 
 
 def test_config_is_frozen():
@@ -206,7 +209,7 @@ def test_update_tracks_every_target_bitwise_as_soft_update_also_after_load(tmp_p
     per-tensor formula theta' <- theta' (1 - tau) + tau theta gives, for the TD3 twin and
     the averaged actor too."""
     cfg = dataclasses.replace(TINY, twin_critics=True, policy_average_tau=0.05)
-    agent = DDPG(3, -np.ones(1), np.ones(1), cfg, seed=0)
+    agent = make_agent(cfg, seed=0, obs_dim=3, action_low=-np.ones(1), action_high=np.ones(1))
     rng = np.random.default_rng(0)
     for _ in range(100):
         obs, act, next_obs = rng.normal(size=3), rng.uniform(-1, 1, 1), rng.normal(size=3)
@@ -219,7 +222,7 @@ def test_update_tracks_every_target_bitwise_as_soft_update_also_after_load(tmp_p
         "actor_targ": ("actor", cfg.tau),
         "actor_avg": ("actor", cfg.policy_average_tau),
     }
-    for a in (agent, DDPG.load(tmp_path / "agent.pt")):
+    for a in (agent, load_agent(tmp_path / "agent.pt")):
         before = {t: [p.clone() for p in getattr(a, t).parameters()] for t in pairs}
         a.update()
         for target, (online, tau) in pairs.items():
@@ -264,17 +267,17 @@ def n_step_reference(transitions, start, n, gamma):
 @given(
     capacity=st.integers(1, 12),
     ends=st.lists(st.sampled_from(["", "terminated", "truncated"]), min_size=1, max_size=30),
-    n_step=st.integers(2, 5),
+    n_step=st.integers(1, 5),
 )
 def test_n_step_returns_stop_at_episode_ends_and_at_the_newest_transition(capacity, ends, n_step):
     """Every sampled row equals the return computed by walking the transitions in order."""
     gamma = 0.9
-    buf, transitions = ReplayBuffer(1, 1, capacity), []
+    buf, transitions = NStepReplayBuffer(1, 1, capacity, n_step, gamma), []
     for i, end in enumerate(ends):
         t = (float(i), float(i % 7) - 3.0, float(i) + 0.5, end == "terminated", end == "truncated")
         buf.add([t[0]], [0.0], t[1], [t[2]], t[3], t[4])
         transitions.append(t)
-    b = buf.sample(200, np.random.default_rng(0), n_step=n_step, gamma=gamma)
+    b = buf.sample(200, np.random.default_rng(0))
     oldest = len(transitions) - len(buf)
     for obs, ret, next_obs, terminated, discount in zip(
         b.obs[:, 0], b.reward, b.next_obs[:, 0], b.terminated, b.discount, strict=True
@@ -286,13 +289,18 @@ def test_n_step_returns_stop_at_episode_ends_and_at_the_newest_transition(capaci
         assert discount == pytest.approx(want[3], rel=1e-6)
 
 
-def test_one_step_sampling_is_unchanged_by_the_n_step_code():
-    buf = ReplayBuffer(1, 1, 10)
+def test_the_paper_buffer_draws_uniform_one_step_rows_as_the_n_step_buffer_does_for_n_1():
+    buf, one = ReplayBuffer(1, 1, 10), NStepReplayBuffer(1, 1, 10, n_step=1, gamma=0.9)
     for i in range(10):
-        buf.add([i], [0.0], float(i), [i + 1], i == 4)
+        for b in (buf, one):
+            b.add([i], [0.0], float(i), [i + 1], i == 4, i == 7)
     b = buf.sample(32, np.random.default_rng(3))
     assert b.discount is None  # the target then uses gamma itself, as plain DDPG
     np.testing.assert_array_equal(b.obs[:, 0], np.random.default_rng(3).integers(0, 10, 32))
+    b1 = one.sample(32, np.random.default_rng(3))
+    for k in ("obs", "act", "reward", "next_obs", "terminated"):
+        np.testing.assert_array_equal(getattr(b, k), getattr(b1, k))
+    np.testing.assert_array_equal(b1.discount, np.full(32, 0.9, np.float32))
 
 
 @settings(max_examples=60, deadline=None)
@@ -356,13 +364,13 @@ def test_actions_always_inside_the_action_box(noise):
 
 def test_warmup_actions_random_or_prior_and_clipped():
     env = TargetEnv()
-    agent = DDPG.from_env(env, dataclasses.replace(TINY, warmup_steps=200), seed=0)
+    agent = make_agent(dataclasses.replace(TINY, warmup_steps=200), env, seed=0)
     train(env, agent, total_updates=0)  # nothing to do: no steps
     assert agent.train_state.env_steps == 0
     train(env, agent, total_updates=1)  # 200 warm-up steps, then one update
     a = agent.unit_to_env(agent.buffer.act[:200])
     assert np.all((a >= -2) & (a <= 1)) and a.std() > 0.5  # uniform over [-2, 1]: std 0.87
-    agent2 = DDPG.from_env(env, dataclasses.replace(TINY, warmup_steps=200), seed=0)
+    agent2 = make_agent(dataclasses.replace(TINY, warmup_steps=200), env, seed=0)
     train(env, agent2, total_updates=1, warmup_policy=lambda obs: np.array([5.0]))
     np.testing.assert_allclose(agent2.unit_to_env(agent2.buffer.act[:200]), 1.0)  # clipped
 
@@ -371,7 +379,7 @@ def test_warmup_actions_random_or_prior_and_clipped():
 def test_buffer_stores_terminated_not_truncated():
     for terminate in (False, True):
         env = constant_env(terminate)
-        agent = DDPG.from_env(env, TINY, seed=0)
+        agent = make_agent(TINY, env, seed=0)
         train(env, agent, total_updates=1)
         done = agent.buffer.terminated[: len(agent.buffer)]
         expected = np.tile([0.0, 0.0, 1.0 if terminate else 0.0], len(done) // 3 + 1)
@@ -392,7 +400,7 @@ def test_truncation_bootstraps_termination_does_not(n_step):
     q = {}
     for terminate in (False, True):
         env = constant_env(terminate)
-        agent = DDPG.from_env(env, cfg, seed=0)
+        agent = make_agent(cfg, env, seed=0)
         train(env, agent, total_updates=1500)
         n = len(agent.buffer)
         with torch.no_grad():
@@ -415,11 +423,11 @@ RESUME_CFG = dataclasses.replace(TINY, noise="ou", noise_sigma=0.2, updates_per_
 
 def test_save_load_round_trip_is_exact(tmp_path):
     env = pendulum()
-    agent = DDPG.from_env(env, RESUME_CFG, seed=3)
+    agent = make_agent(RESUME_CFG, env, seed=3)
     train(env, agent, total_updates=301)  # odd: stops between the two updates of a step
     path = tmp_path / "agent.pt"
     agent.save(path)
-    loaded = DDPG.load(path)
+    loaded = load_agent(path)
     assert loaded.config == agent.config and loaded.n_updates == agent.n_updates == 301
     for name in ("actor", "critic", "actor_targ", "critic_targ"):
         sd, sd2 = getattr(agent, name).state_dict(), getattr(loaded, name).state_dict()
@@ -448,15 +456,15 @@ def test_resume_equals_uninterrupted_run(tmp_path):
     301 updates end mid-episode (Pendulum: 200 steps) and between the 2 updates of a step.
     """
     env = pendulum()
-    full = DDPG.from_env(env, RESUME_CFG, seed=1)
+    full = make_agent(RESUME_CFG, env, seed=1)
     h_full = train(env, full, total_updates=600)
 
-    first = DDPG.from_env(pendulum(), RESUME_CFG, seed=1)
+    first = make_agent(RESUME_CFG, pendulum(), seed=1)
     train(pendulum(), first, total_updates=301)
     assert 0 < len(first.train_state.episode_actions) < 200
     first.save(tmp_path / "half.pt")
     del first
-    resumed = DDPG.load(tmp_path / "half.pt")
+    resumed = load_agent(tmp_path / "half.pt")
     h_resumed = train(pendulum(), resumed, total_updates=600)
 
     assert len(h_full["critic_loss"]) == 600 and len(h_full["episode_returns"]) >= 1
@@ -468,7 +476,7 @@ def test_resume_equals_uninterrupted_run(tmp_path):
 def test_same_seed_same_curve_other_seed_other_curve():
     def run(seed):
         env = pendulum()
-        agent = DDPG.from_env(env, RESUME_CFG, seed=seed)
+        agent = make_agent(RESUME_CFG, env, seed=seed)
         return train(env, agent, total_updates=400)
 
     h0 = run(0)
@@ -478,7 +486,7 @@ def test_same_seed_same_curve_other_seed_other_curve():
 
 def test_save_is_atomic(tmp_path, monkeypatch):
     env = TargetEnv()
-    agent = DDPG.from_env(env, TINY, seed=0)
+    agent = make_agent(TINY, env, seed=0)
     path = tmp_path / "agent.pt"
     agent.save(path)
     before = path.read_bytes()
@@ -496,7 +504,7 @@ def test_save_is_atomic(tmp_path, monkeypatch):
 
 def test_callback_every_eval_every_updates():
     env = TargetEnv()
-    agent = DDPG.from_env(env, TINY, seed=0)
+    agent = make_agent(TINY, env, seed=0)
     calls = []
     record = lambda a, n: calls.append((a is agent, n, a.n_updates))  # noqa: E731
     train(env, agent, 100, callback=record, eval_every=25)
@@ -510,7 +518,7 @@ def test_callback_every_eval_every_updates():
 def test_batch_norm_variant_trains_acts_and_round_trips(tmp_path):
     cfg = dataclasses.replace(TINY, batch_norm=True, critic_action_layer=2)
     env = pendulum()
-    agent = DDPG.from_env(env, cfg, seed=0)
+    agent = make_agent(cfg, env, seed=0)
     assert any(isinstance(m, torch.nn.BatchNorm1d) for m in agent.critic.obs_net)
     train(env, agent, total_updates=50)
     assert agent.act(np.zeros(3), explore=False).shape == (1,)
@@ -520,7 +528,7 @@ def test_batch_norm_variant_trains_acts_and_round_trips(tmp_path):
     assert not torch.equal(bn_t.running_mean, torch.zeros(3))
     assert not torch.equal(bn_t.running_mean, bn.running_mean)
     agent.save(tmp_path / "bn.pt")
-    loaded = DDPG.load(tmp_path / "bn.pt")
+    loaded = load_agent(tmp_path / "bn.pt")
     assert torch.equal(loaded.actor_targ.net[0].running_var, bn_t.running_var)
     assert agent.update() == loaded.update()
 
@@ -530,7 +538,7 @@ def test_learns_a_one_dimensional_target_task():
     """quick() solves a 1-D contextual task within 3000 updates (a random policy: MSE ~1)."""
     env = TargetEnv()
     cfg = dataclasses.replace(DDPGConfig.quick(), warmup_steps=500)
-    agent = DDPG.from_env(env, cfg, seed=0)
+    agent = make_agent(cfg, env, seed=0)
     train(env, agent, total_updates=3000)
     x = np.linspace(-1, 1, 101, dtype=np.float32)[:, None]
     mse = np.mean((agent.act(x, explore=False) - TargetEnv.target(x)) ** 2)
@@ -545,7 +553,7 @@ def test_pendulum_rl_zoo_anchor():
     scores = []
     for seed in range(3):
         env = pendulum()
-        agent = DDPG.from_env(env, cfg, seed=seed)
+        agent = make_agent(cfg, env, seed=seed)
         train(env, agent, total_updates=(20_000 - cfg.warmup_steps) * cfg.updates_per_step)
         scores.append(np.mean(evaluate_returns(pendulum(), agent, n_episodes=10, seed=10_000)))
     assert np.median(scores) >= -200, scores
@@ -558,7 +566,7 @@ def test_train_flushes_denormals_only_while_it_runs():
     seen = []
     cfg = dataclasses.replace(DDPGConfig.quick(), warmup_steps=64)
     env = gym.make("Pendulum-v1")
-    agent = DDPG.from_env(env, cfg, seed=0)
+    agent = make_agent(cfg, env, seed=0)
     record = lambda a, n: seen.append(float((tiny * 1.0)[0]))  # noqa: E731
     train(env, agent, 10, callback=record, eval_every=10)
     assert seen == [0.0]  # flushed inside

@@ -14,9 +14,9 @@ import pytest
 import torch
 from ddpg_helpers import TINY, run_and_resume
 
-from revo_lite.ddpg import DDPG, DDPGConfig, train
-from revo_lite.ddpg.lagrangian import PIDLagrangian
-from revo_lite.ddpg.replay import Batch, ReplayBuffer
+from revo_lite.ddpg import DDPG, DDPGConfig, load_agent, make_agent, train
+from revo_lite.ddpg.extensions.lagrangian import CostReplayBuffer, DDPGLagrangian, PIDLagrangian
+from revo_lite.ddpg.replay import Batch, NStepReplayBuffer
 from revo_lite.experiments import ExperimentConfig
 
 LAG = dataclasses.replace(
@@ -108,24 +108,33 @@ def test_config_refuses_bad_lagrangian_settings_with_a_clear_error():
 def test_n_step_cost_return_is_gamma_to_the_steps_before_the_failure():
     """Episode of 4 steps failing on its last; C_t = gamma^(3 - t) if the failure is within
     n = 3 steps of t, else 0; the cost is sampled without drawing extra random numbers."""
-    buf, gamma = ReplayBuffer(1, 1, 10), 0.9
+    gamma = 0.9
+    buf, plain, one = (
+        CostReplayBuffer(1, 1, 10, 3, gamma),
+        NStepReplayBuffer(1, 1, 10, 3, gamma),
+        CostReplayBuffer(1, 1, 10, 1, gamma),
+    )
     for t in range(4):
-        buf.add([t], [0.0], 1.0, [t + 1], terminated=t == 3)
+        for b in (buf, plain, one):
+            b.add([t], [0.0], 1.0, [t + 1], terminated=t == 3)
     idx = np.random.default_rng(3).integers(0, 4, size=50)
-    b = buf.sample(50, np.random.default_rng(3), n_step=3, gamma=gamma, with_cost=True)
-    plain = buf.sample(50, np.random.default_rng(3), n_step=3, gamma=gamma)
+    b = buf.sample(50, np.random.default_rng(3))
+    without = plain.sample(50, np.random.default_rng(3))
     expected = np.array([gamma ** (3 - t) if 3 - t < 3 else 0.0 for t in range(4)])
     np.testing.assert_allclose(b.cost, expected[idx], rtol=1e-6)
     for k in ("obs", "reward", "next_obs", "terminated", "discount"):
-        np.testing.assert_array_equal(getattr(b, k), getattr(plain, k))
-    one = buf.sample(50, np.random.default_rng(3), with_cost=True)
-    np.testing.assert_array_equal(one.cost, (idx == 3).astype(np.float32))
+        np.testing.assert_array_equal(getattr(b, k), getattr(without, k))
+    assert without.cost is None
+    np.testing.assert_array_equal(one.sample(50, np.random.default_rng(3)).cost,
+                                  (idx == 3).astype(np.float32))  # fmt: skip
 
 
 def test_cost_critic_target_on_a_hand_made_batch_matches_a_hand_computation():
     """y_c = C + gamma^m (1 - terminated) Q_c'(s', mu'(s')); the cost critic's loss is
     mean (Q_c(s, a) - y_c)^2 before its Adam step."""
-    agent = DDPG(3, np.array([-1.0]), np.array([1.0]), dataclasses.replace(LAG, batch_size=4), 0)
+    agent = DDPGLagrangian(
+        3, np.array([-1.0]), np.array([1.0]), dataclasses.replace(LAG, batch_size=4), 0
+    )
     rng = np.random.default_rng(0)
     obs, next_obs = rng.normal(size=(2, 4, 3)).astype(np.float32)
     act = rng.uniform(-1, 1, (4, 1)).astype(np.float32)
@@ -139,14 +148,14 @@ def test_cost_critic_target_on_a_hand_made_batch_matches_a_hand_computation():
         qc = agent.cost_critic(torch.from_numpy(obs), torch.from_numpy(act)).numpy()
     y_c = cost + discount * (1 - terminated) * qc2  # by hand
     assert y_c[1] == 1.0 and y_c[2] == pytest.approx(0.9)  # failures: no bootstrap
-    losses = agent.update_from_batch(batch)
+    losses = agent.update(batch)
     assert losses["cost_critic_loss"] == pytest.approx(float(np.mean((qc - y_c) ** 2)), rel=1e-5)
     with pytest.raises(ValueError, match="costs"):
-        agent.update_from_batch(batch._replace(cost=None))
+        agent.update(batch._replace(cost=None))
 
 
 def test_actor_loss_is_q_minus_lambda_qc_over_one_plus_lambda():
-    agent = DDPG(3, np.array([-1.0]), np.array([1.0]), LAG, 0)
+    agent = DDPGLagrangian(3, np.array([-1.0]), np.array([1.0]), LAG, 0)
     agent.multiplier.value = 2.5
     obs = torch.from_numpy(np.random.default_rng(1).normal(size=(8, 3)).astype(np.float32))
     with torch.no_grad():
@@ -167,10 +176,10 @@ def test_every_preset_has_the_lagrangian_off():
 
 
 def test_without_a_budget_the_lagrangian_gains_change_nothing_bitwise(tmp_path):
-    plain = DDPG.from_env(FailingPendulum(), TINY, seed=3)
+    plain = make_agent(TINY, FailingPendulum(), seed=3)
     h_plain = train(FailingPendulum(), plain, total_updates=200)
     cfg = dataclasses.replace(TINY, lagrangian_kp=5.0, lagrangian_ki=1.0, lagrangian_window=3)
-    other = DDPG.from_env(FailingPendulum(), cfg, seed=3)
+    other = make_agent(cfg, FailingPendulum(), seed=3)
     h_other = train(FailingPendulum(), other, total_updates=200)
     for key in h_plain:
         np.testing.assert_array_equal(h_plain[key], h_other[key])
@@ -184,9 +193,9 @@ def test_without_a_budget_the_lagrangian_gains_change_nothing_bitwise(tmp_path):
 def test_with_lambda_zero_the_lagrangian_learner_is_bitwise_plain_ddpg():
     """Pendulum never fails, so lambda stays 0 and (Q - 0 Q_c) / 1 = Q: actor, critic and
     history are those of plain DDPG; the only difference is the lambda-weighted term."""
-    plain = DDPG.from_env(gym.make("Pendulum-v1"), TINY, seed=5)
+    plain = make_agent(TINY, gym.make("Pendulum-v1"), seed=5)
     h_plain = train(gym.make("Pendulum-v1"), plain, total_updates=200)
-    lag = DDPG.from_env(gym.make("Pendulum-v1"), dataclasses.replace(TINY, cost_budget=0.0), 5)
+    lag = make_agent(dataclasses.replace(TINY, cost_budget=0.0), gym.make("Pendulum-v1"), seed=5)
     h_lag = train(gym.make("Pendulum-v1"), lag, total_updates=200)
     for key in h_plain:
         np.testing.assert_array_equal(h_plain[key], h_lag[key])
@@ -211,12 +220,12 @@ def test_lagrangian_run_resumes_bitwise(tmp_path):
 
 
 def test_old_checkpoints_without_the_lagrangian_fields_still_load(tmp_path):
-    agent = DDPG.from_env(gym.make("Pendulum-v1"), TINY, seed=1)
+    agent = make_agent(TINY, gym.make("Pendulum-v1"), seed=1)
     train(gym.make("Pendulum-v1"), agent, total_updates=5)
     agent.save(tmp_path / "new.pt")
     ckpt = torch.load(tmp_path / "new.pt", weights_only=True)
     for key in [k for k in ckpt["config"] if k == "cost_budget" or k.startswith("lagrangian")]:
         del ckpt["config"][key]  # as written before DDPG-Lagrangian existed
     torch.save(ckpt, tmp_path / "old.pt")
-    old = DDPG.load(tmp_path / "old.pt")
+    old = load_agent(tmp_path / "old.pt")
     assert type(old) is DDPG and same_params(old.actor, agent.actor)

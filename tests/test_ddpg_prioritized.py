@@ -15,38 +15,42 @@ from ddpg_helpers import TINY, pendulum, run_and_resume
 from revo_lite.ddpg import (
     DDPG,
     DDPGConfig,
-    Prioritized,
-    PrioritizedReplayBuffer,
-    Remedies,
+    NStepReplayBuffer,
     agent_class,
     critic_target,
+    make_agent,
     train,
 )
-from revo_lite.ddpg.replay import PRIORITY_EPS
+from revo_lite.ddpg.extensions.prioritized import (
+    PRIORITY_EPS,
+    PrioritizedDDPG,
+    PrioritizedReplayBuffer,
+)
 
 PER = dataclasses.replace(TINY, replay_alpha=0.6, replay_beta0=0.4, replay_beta_updates=100)
 
 
-def buffer_with_priorities(priorities) -> PrioritizedReplayBuffer:
-    buf = PrioritizedReplayBuffer(obs_dim=2, act_dim=1, capacity=len(priorities))
+def buffer_with_priorities(priorities, alpha: float = 0.6) -> PrioritizedReplayBuffer:
+    buf = PrioritizedReplayBuffer(2, 1, len(priorities), n_step=1, gamma=0.99, alpha=alpha)
     for i in range(len(priorities)):
         buf.add(np.full(2, i), [0.0], 0.0, np.zeros(2), False)
     buf.priority[:] = priorities
     return buf
 
 
-def test_prioritised_replay_is_off_in_every_preset_and_layers_its_class_when_on():
+def test_prioritised_replay_is_off_in_every_preset_and_has_its_class_when_on():
     for cfg in (DDPGConfig.paper(), DDPGConfig.quick(), DDPGConfig.rl_zoo_pendulum()):
         assert cfg.replay_alpha == 0 and agent_class(cfg) is DDPG
-    assert agent_class(PER) is Prioritized
-    both = agent_class(dataclasses.replace(PER, n_step=3))
-    assert issubclass(both, Prioritized) and issubclass(both, Remedies)
+    assert agent_class(PER) is PrioritizedDDPG
+    agent = make_agent(dataclasses.replace(PER, n_step=3), pendulum(), seed=0)
+    assert type(agent) is PrioritizedDDPG and isinstance(agent.buffer, NStepReplayBuffer)
+    assert agent.buffer.n_step == 3
 
 
 def test_prioritised_replay_refuses_what_it_does_not_weigh_and_bad_settings():
     for fields in ({"twin_critics": True}, {"cost_budget": 0.01}):
-        with pytest.raises(ValueError, match="prioritised replay .* is for one critic"):
-            DDPG(3, -np.ones(1), np.ones(1), dataclasses.replace(PER, **fields), seed=0)
+        with pytest.raises(ValueError, match="prioritised replay .* no agent here combines"):
+            make_agent(dataclasses.replace(PER, **fields), pendulum(), seed=0)
     for fields in ({"replay_alpha": -0.1}, {"replay_beta0": 1.5}, {"replay_beta_updates": 0.5}):
         with pytest.raises(ValueError, match="DDPGConfig.replay_"):
             dataclasses.replace(PER, **fields)
@@ -57,7 +61,7 @@ def test_draw_frequencies_follow_priority_to_the_alpha():
     deviations (~0.004) of p_i^alpha / sum_k p_k^alpha."""
     p = np.array([0.1, 1.0, 2.0, 0.5, 4.0])
     buf, rng, alpha = buffer_with_priorities(p), np.random.default_rng(0), 0.6
-    idx = np.concatenate([buf.draw(64, rng, alpha, beta=1.0)[0] for _ in range(3125)])
+    idx = np.concatenate([buf.sample(64, rng).index for _ in range(3125)])
     expected = p**alpha / np.sum(p**alpha)
     freq = np.bincount(idx, minlength=5) / idx.size
     assert np.all(np.abs(freq - expected) < 4 * np.sqrt(expected * (1 - expected) / idx.size))
@@ -65,13 +69,16 @@ def test_draw_frequencies_follow_priority_to_the_alpha():
 
 def test_weights_are_n_p_to_the_minus_beta_over_the_largest_in_the_buffer():
     p = np.array([0.1, 1.0, 2.0, 0.5, 4.0])
-    buf, alpha, beta = buffer_with_priorities(p), 0.7, 0.4
-    idx, w = buf.draw(256, np.random.default_rng(1), alpha, beta)
+    alpha, beta = 0.7, 0.4
+    buf = buffer_with_priorities(p, alpha)
+    idx = buf.sample(256, np.random.default_rng(1)).index
+    w = buf.weights(idx, beta)
     prob = p**alpha / np.sum(p**alpha)
     np.testing.assert_allclose(w, (5 * prob[idx]) ** -beta / (5 * prob.min()) ** -beta, 1e-6)
     assert w.max() <= 1.0 and set(idx) == set(range(5))
     # equal priorities: uniform, and weight 1 for every draw whatever beta
-    idx, w = buffer_with_priorities(np.ones(5)).draw(64, np.random.default_rng(2), alpha, beta)
+    buf = buffer_with_priorities(np.ones(5), alpha)
+    w = buf.weights(buf.sample(64, np.random.default_rng(2)).index, beta)
     np.testing.assert_array_equal(w, np.ones(64, np.float32))
 
 
@@ -85,18 +92,16 @@ def test_a_new_transition_gets_the_largest_priority_so_far():
 
 def test_update_weights_the_critic_loss_and_sets_the_batch_priorities_to_the_td_error():
     env = pendulum()
-    agent = DDPG.from_env(env, PER, seed=3)
+    agent = make_agent(PER, env, seed=3)
     train(env, agent, total_updates=20)
-    state = agent.rng.bit_generator.state
-    batch = agent.sample()
+    batch = agent.sample()  # the draw of [11], with its weights
     t = [torch.from_numpy(x) for x in (batch.obs, batch.act, batch.reward, batch.next_obs)]
     with torch.no_grad():  # the update's y and Q before its step, computed here on our own
         y = critic_target(t[2], torch.from_numpy(batch.terminated),
                           agent.critic_targ(t[3], agent.actor_targ(t[3])), PER.gamma)  # fmt: skip
         q = agent.critic(t[0], t[1])
         expected_loss = float(torch.mean(torch.from_numpy(batch.weight) * (y - q) ** 2))
-    agent.rng.bit_generator.state = state  # update() draws the same minibatch again
-    losses = agent.update()
+    losses = agent.update(batch)
     assert losses["critic_loss"] == pytest.approx(expected_loss, rel=1e-5)
     last = {i: k for k, i in enumerate(batch.index)}  # a row drawn twice keeps its last error
     rows = np.array(sorted(last))
@@ -106,10 +111,9 @@ def test_update_weights_the_critic_loss_and_sets_the_batch_priorities_to_the_td_
 
 
 def test_beta_rises_linearly_to_one_over_replay_beta_updates():
-    agent = DDPG(3, -np.ones(1), np.ones(1), PER, seed=0)
+    agent = PrioritizedDDPG(3, -np.ones(1), np.ones(1), PER, seed=0)
     for n, beta in ((0, 0.4), (50, 0.7), (100, 1.0), (500, 1.0)):
-        agent.n_updates = n
-        assert agent.beta() == pytest.approx(beta)
+        assert agent.beta(n) == pytest.approx(beta)
 
 
 def test_prioritised_run_with_n_step_returns_resumes_bitwise(tmp_path):

@@ -1,5 +1,6 @@
 """Tests of the learning remedies: TD3's three changes, the prior-regularised residual,
-the critic's LayerNorm, and REVO+A's authority. Each is off in the paper preset."""
+the critic warm-up, the averaged actor, annealed noise, the critic's LayerNorm, and REVO+A's
+authority. Each is off in the paper preset (which class runs which: test_ddpg_factory.py)."""
 
 from __future__ import annotations
 
@@ -11,16 +12,7 @@ import pytest
 import torch
 from ddpg_helpers import TINY, pendulum, run_and_resume
 
-from revo_lite.ddpg import (
-    DDPG,
-    TD3,
-    DDPGConfig,
-    DDPGLagrangian,
-    Remedies,
-    agent_class,
-    critic_target,
-    train,
-)
+from revo_lite.ddpg import DDPG, DDPGConfig, critic_target, load_agent, make_agent, train
 from revo_lite.env.closed_loop import evaluate, evaluation_paths
 from revo_lite.env.environment import EnvConfig
 from revo_lite.env.methods import make_env, revo_a_action
@@ -30,7 +22,7 @@ TD3_TINY = TINY.with_td3()
 
 def filled_agent(cfg: DDPGConfig, seed: int = 0) -> DDPG:
     env = pendulum()
-    agent = DDPG.from_env(env, cfg, seed=seed)
+    agent = make_agent(cfg, env, seed=seed)
     train(env, agent, total_updates=1)  # fills the buffer with the warm-up, one update
     return agent
 
@@ -49,33 +41,6 @@ def test_every_remedy_is_off_in_the_paper_and_quick_presets():
         0.5,
         2,
     )
-
-
-def test_ddpg_builds_the_paper_agent_or_layers_the_families_its_config_switches_on():
-    assert type(DDPG(3, -np.ones(1), np.ones(1), DDPGConfig.paper(), seed=0)) is DDPG
-    assert type(DDPG(3, -np.ones(1), np.ones(1), TD3_TINY, seed=0)) is TD3
-    for fields, families in [
-        ({"twin_critics": True}, {TD3}),
-        ({"target_noise": 0.1}, {TD3}),
-        ({"policy_delay": 2}, {TD3}),
-        ({"cost_budget": 0.01}, {DDPGLagrangian}),
-        ({"n_step": 3}, {Remedies}),
-        ({"policy_average_tau": 0.01}, {Remedies}),
-        ({"noise_decay_updates": 10}, {Remedies}),
-        ({"actor_action_l2": 0.1}, {Remedies}),
-        ({"critic_warmup_updates": 10}, {Remedies}),
-        ({"critic_layer_norm": True}, set()),  # a part of the network, not of the update
-        ({"n_step": 2, "cost_budget": 0.0, "policy_delay": 3}, {TD3, DDPGLagrangian, Remedies}),
-    ]:
-        cls = agent_class(dataclasses.replace(TINY, **fields))
-        assert {f for f in (TD3, DDPGLagrangian, Remedies) if issubclass(cls, f)} == families
-        assert issubclass(cls, DDPG) and (cls is DDPG) == (not families)
-    both = dataclasses.replace(TD3_TINY, cost_budget=0.01)
-    assert agent_class(both) is agent_class(both)  # one class per combination
-    agent = TD3(3, -np.ones(1), np.ones(1), both, seed=0)  # a family builds the whole class
-    assert isinstance(agent, DDPGLagrangian) and agent.multiplier.value == 0.0
-    with pytest.raises(ValueError, match="DDPGLagrangian cannot run this config"):
-        DDPGLagrangian(3, -np.ones(1), np.ones(1), TINY, seed=0)
 
 
 def test_twin_critics_target_is_the_smaller_of_the_two_target_critics():
@@ -101,7 +66,7 @@ def test_twin_critics_target_is_the_smaller_of_the_two_target_critics():
         expected = ((agent.critic(obs, act) - y) ** 2).mean() + (
             (agent.critic2(obs, act) - y) ** 2
         ).mean()
-    assert agent.update_from_batch(batch)["critic_loss"] == pytest.approx(expected.item(), 1e-6)
+    assert agent.update(batch)["critic_loss"] == pytest.approx(expected.item(), 1e-6)
 
 
 def test_policy_delay_moves_actor_and_targets_only_every_kth_update():
@@ -147,7 +112,7 @@ def test_target_smoothing_noise_is_clipped_and_drawn_from_the_agent_generator():
     cfg = dataclasses.replace(TINY, target_noise=5.0, target_noise_clip=0.1)
     a1, a2 = filled_agent(cfg), filled_agent(cfg)
     batch = a1.buffer.sample(cfg.batch_size, np.random.default_rng(1))
-    assert a1.update_from_batch(batch) == a2.update_from_batch(batch)
+    assert a1.update(batch) == a2.update(batch)
     # With clip 0.1 the perturbed target action stays within 0.1 of mu'(s'): reproduce the
     # target by hand with the same draws.
     state = a1.rng.bit_generator.state
@@ -157,7 +122,7 @@ def test_target_smoothing_noise_is_clipped_and_drawn_from_the_agent_generator():
     eps = np.clip(a1.rng.normal(0.0, 5.0, tuple(mu2.shape)), -0.1, 0.1)
     assert np.all(np.abs(eps) <= 0.1) and np.mean(np.abs(eps) == 0.1) > 0.9
     a1.rng.bit_generator.state = state  # the update draws the same numbers
-    a1.update_from_batch(batch)
+    a1.update(batch)
 
 
 def test_td3_run_resumes_bitwise(tmp_path):
@@ -170,10 +135,10 @@ def test_td3_run_resumes_bitwise(tmp_path):
 def test_policy_average_changes_only_the_evaluated_actor_not_what_is_learned(tmp_path):
     """Same seed with and without the averaged actor: bitwise the same online networks and
     history; act(explore=False) uses mu_avg, which is the exponential average of mu."""
-    plain = DDPG.from_env(pendulum(), TINY, seed=4)
+    plain = make_agent(TINY, pendulum(), seed=4)
     h_plain = train(pendulum(), plain, total_updates=200)
     cfg = dataclasses.replace(TINY, policy_average_tau=0.05)
-    avg = DDPG.from_env(pendulum(), cfg, seed=4)
+    avg = make_agent(cfg, pendulum(), seed=4)
     h_avg = train(pendulum(), avg, total_updates=200)
     for key in h_plain:
         np.testing.assert_array_equal(h_plain[key], h_avg[key])
@@ -187,7 +152,7 @@ def test_policy_average_changes_only_the_evaluated_actor_not_what_is_learned(tmp
     assert np.abs(mu_avg - mu).max() > 1e-3  # the average lags the online actor
     np.testing.assert_array_equal(avg.act(obs, explore=False), avg.unit_to_env(mu_avg))
     avg.save(tmp_path / "avg.pt")  # the average is part of the checkpoint
-    loaded = DDPG.load(tmp_path / "avg.pt")
+    loaded = load_agent(tmp_path / "avg.pt")
     np.testing.assert_array_equal(loaded.act(obs, explore=False), avg.act(obs, explore=False))
 
 
@@ -196,7 +161,7 @@ def test_noise_anneal_scales_the_noise_linearly_to_its_final_value():
     cfg = dataclasses.replace(
         TINY, noise_sigma=0.2, noise_decay_updates=1000, noise_sigma_final=0.05
     )
-    agent = DDPG.from_env(pendulum(), cfg, seed=0)
+    agent = make_agent(cfg, pendulum(), seed=0)
     obs = np.zeros((3,), np.float32)
     with torch.no_grad():  # mu(s) = 0, so a = N_t exactly (unclipped for these sigmas)
         for p in agent.actor.parameters():
@@ -222,14 +187,14 @@ def test_actor_action_l2_pulls_the_action_towards_zero_when_q_is_flat():
         before = agent.actor(obs).abs().mean().item()
     batch = agent.buffer.sample(cfg.batch_size, np.random.default_rng(0))
     for _ in range(20):
-        agent.update_from_batch(batch)
+        agent.update(batch)
     with torch.no_grad():
         after = agent.actor(obs).abs().mean().item()
     assert after < 0.7 * before, (before, after)
 
 
 def test_critic_layer_norm_adds_one_layernorm_per_hidden_layer_of_the_critic_only():
-    agent = DDPG.from_env(pendulum(), dataclasses.replace(TINY, critic_layer_norm=True), seed=0)
+    agent = make_agent(dataclasses.replace(TINY, critic_layer_norm=True), pendulum(), seed=0)
     norms = [m for m in agent.critic.modules() if isinstance(m, torch.nn.LayerNorm)]
     assert len(norms) == len(TINY.hidden_sizes)
     assert not any(isinstance(m, torch.nn.LayerNorm) for m in agent.actor.modules())
@@ -279,7 +244,7 @@ def _batched(tmp_path=None, stop=None, total=120, resume_from=None, ddpg=TINY):
 
     cfg = EnvConfig(episode_steps=12)
     env = make_env("revo+a", cfg)
-    agent = DDPG.load(resume_from) if resume_from else DDPG.from_env(env, ddpg, seed=4)
+    agent = load_agent(resume_from) if resume_from else make_agent(ddpg, env, seed=4)
     history = train_batched(
         agent, "revo+a", cfg, 3, stop or total, warmup_policy=warmup_policy("revo+a")
     )
@@ -322,7 +287,9 @@ def test_batched_training_makes_updates_per_step_updates_per_stored_transition()
     from revo_lite.experiments.batch_train import train_batched
 
     cfg = EnvConfig(episode_steps=12)
-    agent = DDPG.from_env(make_env("revo+a", cfg), dataclasses.replace(TINY, updates_per_step=2), 4)
+    agent = make_agent(
+        dataclasses.replace(TINY, updates_per_step=2), make_env("revo+a", cfg), seed=4
+    )
     log = []
     add, update = agent.buffer.add, agent.update
     agent.buffer.add = lambda *args: (log.append("t"), add(*args))[1]
@@ -341,6 +308,6 @@ def test_batched_training_makes_updates_per_step_updates_per_stored_transition()
 def test_batched_training_refuses_ou_noise():
     from revo_lite.experiments.batch_train import train_batched
 
-    agent = DDPG.from_env(make_env("revo"), dataclasses.replace(TINY, noise="ou"), seed=0)
+    agent = make_agent(dataclasses.replace(TINY, noise="ou"), make_env("revo"), seed=0)
     with pytest.raises(ValueError, match="OU noise"):
         train_batched(agent, "revo", EnvConfig(), 2, 10)

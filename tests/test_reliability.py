@@ -454,7 +454,7 @@ def test_a_crafted_checkpoint_is_refused_before_it_allocates(run, field, value, 
     import torch
 
     from revo_lite.core.files import RunFileError
-    from revo_lite.ddpg import DDPG
+    from revo_lite.ddpg import load_agent
 
     folder = run / "runs" / "revo+a_seed0"
     for name in ("latest.pt", "previous.pt"):
@@ -465,7 +465,7 @@ def test_a_crafted_checkpoint_is_refused_before_it_allocates(run, field, value, 
             ckpt["config"][field] = value
         torch.save(ckpt, folder / name)
     with pytest.raises(RunFileError, match="latest.pt is damaged"):
-        DDPG.load(folder / "latest.pt")  # sized before allocating, even without a run
+        load_agent(folder / "latest.pt")  # sized before allocating, even without a run
     for done in [run / "done", *run.glob("runs/*/done")]:
         done.unlink()
     argv = ["train", "--method", "revo+a", "--out", run, *TINY, "--quiet", "--resume"]

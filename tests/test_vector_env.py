@@ -296,12 +296,12 @@ def test_a_cleanrl_style_ddpg_loop_runs_on_the_vector_env():
     parts. With NEXT_STEP autoreset the step after a done is no transition (its obs is the
     new episode's first, its reward 0): store only where the last step was not a done.
     Truncations (time limit, path end) bootstrap; only failures are terminal."""
-    from revo_lite.ddpg import DDPG, DDPGConfig
+    from revo_lite.ddpg import DDPGConfig, make_agent
 
     n = 4
     envs = gym.make_vec(ID, num_envs=n, method="revo+a", episode_steps=10)
     cfg = dataclasses.replace(DDPGConfig.quick(), hidden_sizes=(16, 16), batch_size=16)
-    agent = DDPG.from_env(envs, cfg, seed=0)
+    agent = make_agent(cfg, envs, seed=0)
     obs, _ = envs.reset(seed=0)
     was_done = np.zeros(n, dtype=bool)
     stored = skipped = updates = 0

@@ -31,7 +31,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from revo_lite.ddpg import DDPG, DDPGConfig, evaluate_returns, train
+from revo_lite.ddpg import DDPGConfig, evaluate_returns, make_agent, train
 
 EVAL_SEED = 10_000  # evaluation episodes use env seeds 10000..10009, unseen in training
 ANCHOR = -200.0
@@ -40,7 +40,7 @@ ANCHOR = -200.0
 def run_revo(seed: int, steps: int) -> tuple[float, float]:
     cfg = DDPGConfig.rl_zoo_pendulum()
     env = gym.make("Pendulum-v1")
-    agent = DDPG.from_env(env, cfg, seed=seed)
+    agent = make_agent(cfg, env, seed=seed)
     t0 = time.perf_counter()
     train(env, agent, total_updates=(steps - cfg.warmup_steps) * cfg.updates_per_step)
     wall = time.perf_counter() - t0

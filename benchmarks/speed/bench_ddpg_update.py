@@ -19,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from revo_lite.ddpg import DDPG, DDPGConfig, train
+from revo_lite.ddpg import DDPG, DDPGConfig, make_agent, train
 
 PRESETS = ("quick", "paper", "rl_zoo_pendulum")
 LOOP_UPDATES = {"quick": 3000, "paper": 1000, "rl_zoo_pendulum": 600}
@@ -70,7 +70,7 @@ def loop_breakdown(preset: str, updates: int) -> dict:
     cfg = getattr(DDPGConfig, preset)()
     cfg = dataclasses.replace(cfg, warmup_steps=cfg.batch_size, torch_threads=1)
     env = gym.make("Pendulum-v1")
-    agent = DDPG.from_env(env, cfg, seed=0)
+    agent = make_agent(cfg, env, seed=0)
     # Instance attributes shadow the methods: train() calls these timed wrappers.
     agent.update, agent.act = Timed(agent.update), Timed(agent.act)
     env.step = Timed(env.step)

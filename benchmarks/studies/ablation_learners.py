@@ -34,7 +34,7 @@ import numpy as np
 
 from revo_lite import experiments
 from revo_lite.core.files import atomic_write_text, write_json
-from revo_lite.ddpg import DDPG
+from revo_lite.ddpg import load_agent
 from revo_lite.env.closed_loop import evaluate, evaluation_paths
 from revo_lite.vod import VODConfig
 
@@ -362,7 +362,7 @@ def run(arm_name: str, method: str, seed: int, out: Path, updates: int | None = 
     vod_held = evaluate(None, "vod", held, cfg.baseline_env())
     res = evaluate(experiments.policy_fn(agent), method, held, cfg.env)
     vod_speed = float(np.mean(vod_held["avg_speed"][vod_held["success"]]))
-    last = DDPG.load(run_dir / "latest.pt")
+    last = load_agent(run_dir / "latest.pt")
     lengths = np.asarray(last.train_state.episode_lengths)
     result = {
         "arm": arm_name,

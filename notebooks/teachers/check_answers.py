@@ -309,10 +309,13 @@ BUGS = {
         ("critic_target(t.reward, t.terminated,", "critic_target(t.reward, 0 * t.terminated,")
     ],
     "tau and 1 - tau swapped": [
-        ("self.track(name, self.config.tau)", "self.track(name, 1 - self.config.tau)"),
         (
-            'self.track("actor_targ", self.config.tau)',
-            'self.track("actor_targ", 1 - self.config.tau)',
+            "polyak_update(*self.critic_tracked, self.config.tau)",
+            "polyak_update(*self.critic_tracked, 1 - self.config.tau)",
+        ),
+        (
+            "polyak_update(*self.actor_tracked, self.config.tau)",
+            "polyak_update(*self.actor_tracked, 1 - self.config.tau)",
         ),
     ],
     "zero_grad forgotten": [("optimizer.zero_grad(set_to_none=True)", "pass")],
@@ -368,7 +371,7 @@ def section5_check(DDPG) -> str:
             for pt, p in zip(target.parameters(), net.parameters(), strict=True):
                 pt.mul_(1.0 - config.tau).add_(p, alpha=config.tau)
     try:
-        agent.update_from_batch(batch)
+        agent.update(batch)
     except Exception as exc:  # noqa: BLE001 - what the student would see
         return f"raises {type(exc).__name__}"
     names = ("critic", "actor", "critic_targ", "actor_targ")
@@ -411,10 +414,10 @@ def pendulum_batches(random_steps: int, n_batches: int):
     with `random_steps` random-action transitions (seeded: the same batches every run)."""
     import gymnasium as gym
 
-    from revo_lite.ddpg import DDPG, DDPGConfig
+    from revo_lite.ddpg import DDPGConfig, make_agent
 
     env, cfg = gym.make("Pendulum-v1"), DDPGConfig.quick()
-    filler = DDPG.from_env(env, cfg, seed=0)
+    filler = make_agent(cfg, env, seed=0)
     obs, _ = env.reset(seed=0)
     for _ in range(random_steps):
         a = filler.random_action()
@@ -435,7 +438,7 @@ def l3_q3():
     def fifty_updates(DDPG):
         agent = DDPG.from_env(env, cfg, seed=0)
         for b in batches:
-            agent.update_from_batch(b)
+            agent.update(b)
         return agent
 
     ref = fifty_updates(DDPG)
@@ -448,8 +451,8 @@ def l3_q3():
             [
                 *no_freeze,
                 (
-                    "adam_step(self.critic_opt, loss)",
-                    "loss.backward()\n        self.critic_opt.step()",
+                    "adam_step(self.critic_opt, loss_q)",
+                    "loss_q.backward()\n        self.critic_opt.step()",
                 ),
             ],
         ),
@@ -481,15 +484,15 @@ def l3_hwa_misses():
     import gymnasium as gym
     import torch
 
-    from revo_lite.ddpg import DDPG, train
+    from revo_lite.ddpg import DDPG, make_agent, train
 
     env, cfg, batches = pendulum_batches(300, 2)
     bug = planted(BUGS["zero_grad forgotten"])
     for n in (1, 2):
-        ours, theirs = DDPG.from_env(env, cfg, seed=0), bug.from_env(env, cfg, seed=0)
+        ours, theirs = make_agent(cfg, env, seed=0), bug.from_env(env, cfg, seed=0)
         for b in batches[:n]:
-            ours.update_from_batch(b)
-            theirs.update_from_batch(b)
+            ours.update(b)
+            theirs.update(b)
         same = all(
             torch.equal(p, q)
             for name in ("critic", "actor")
@@ -541,7 +544,7 @@ def l3_hwb():
     import torch
     from gymnasium.wrappers import TimeLimit
 
-    from revo_lite.ddpg import DDPG, DDPGConfig, train
+    from revo_lite.ddpg import DDPGConfig, make_agent, train
 
     class ConstantTask(gym.Env):  # lesson 3, section 8
         observation_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
@@ -576,7 +579,7 @@ def l3_hwb():
         ("truncated", TimeLimit(ConstantTask(False), max_episode_steps=3)),
         ("terminated", ConstantTask(True)),
     ):
-        agent, curve = DDPG.from_env(env, toy, seed=0), []
+        agent, curve = make_agent(toy, env, seed=0), []
 
         def record(agent, n, curve=curve):
             with torch.no_grad():

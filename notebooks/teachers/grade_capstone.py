@@ -41,7 +41,7 @@ import torch
 from scipy.stats import ttest_ind
 
 from revo_lite import EnvConfig, evaluate, evaluation_paths, make_env
-from revo_lite.ddpg import DDPG, Actor
+from revo_lite.ddpg import Actor, load_agent
 from revo_lite.experiments import (
     ExperimentConfig,
     best_checkpoints,
@@ -129,7 +129,7 @@ def load_submission(args):
         method = args.method
     obs_dim = make_env(method, cfg.env).observation_space.shape[0]
     if "format" in saved:  # DDPG.save
-        agent = DDPG.load(sub, expect_obs_dim=obs_dim)
+        agent = load_agent(sub, expect_obs_dim=obs_dim)
         what = f"{sub.name}, {agent.n_updates} updates"
         return policy_fn(agent), method, cfg, what, agent.policy_actor.state_dict()
     if "actor" not in saved:

@@ -6,21 +6,23 @@ D. Wierstra, "Continuous control with deep reinforcement learning", arXiv:1509.0
 Usage::
 
     env = gymnasium.make("Pendulum-v1")
-    agent = DDPG.from_env(env, DDPGConfig.rl_zoo_pendulum(), seed=0)
+    agent = make_agent(DDPGConfig.rl_zoo_pendulum(), env, seed=0)
     history = train(env, agent, total_updates=10_000)   # 10k warm-up steps + 10k updates
     print(evaluate_returns(gymnasium.make("Pendulum-v1"), agent, n_episodes=10))
-    agent.save("ddpg.pt");  agent = DDPG.load("ddpg.pt")
+    agent.save("ddpg.pt");  agent = load_agent("ddpg.pt")
 
 Read in this order: ``config.py`` (``DDPGConfig`` and presets), ``parts.py`` (networks,
 ``OUNoise`` / ``GaussianNoise``, ``critic_target``, ``soft_update``), ``replay.py``
-(``ReplayBuffer``),
-``agent.py`` (the paper's agent: ``act``, ``update`` in named steps, ``save`` / ``load``),
-``training.py`` (``train``: Algorithm 1 as one loop; ``evaluate_returns``), then the
-remedies, each a subclass of ``DDPG`` that overrides the steps where it acts: ``td3.py``,
-``lagrangian.py``, ``remedies.py``, ``prioritized.py``. ``train_state.py`` (the loop's
-bookkeeping) and ``checkpoint.py`` (the file format) support them. The public names are
-importable from here. This layer uses nothing of the vehicle: it learns on any Gymnasium env
-with a 1-D Box observation and a Box action (lesson 03 trains it on Pendulum-v1).
+(``ReplayBuffer``, the paper's; ``NStepReplayBuffer``), ``agent.py`` (the paper's agent:
+``act``, ``update`` in named steps, ``state_dict`` / ``save``), ``training.py`` (``train``:
+Algorithm 1 as one loop; ``evaluate_returns``) and ``factory.py`` (``make_agent``,
+``load_agent``: which class a config gets). ``train_state.py`` (the loop's bookkeeping) and
+``checkpoint.py`` (the file format) support them. The variants that no preset and no lesson
+uses - TD3, DDPG-Lagrangian, prioritised replay, the residual remedies, annealed noise -
+are in ``extensions/``, each a subclass of ``DDPG`` that overrides the hooks where it acts.
+The public names are importable from here. This layer uses nothing of the vehicle: it
+learns on any Gymnasium env with a 1-D Box observation and a Box action (lesson 03 trains
+it on Pendulum-v1).
 
 Algorithm 1 of the paper (the tags [1]..[15] are repeated in the code):
 
@@ -54,15 +56,17 @@ What this implementation adds to Algorithm 1, and why:
 * A warm-up of ``config.warmup_steps`` env steps with uniform random actions (or a given
   ``warmup_policy``, e.g. a prior controller) and no updates; then ``updates_per_step``
   repetitions of [11]-[15] after every env step.
-* Remedies, each a ``DDPGConfig`` field, all off in the ``paper`` preset; ``DDPG(...)``
-  layers the class of each family that its config uses over ``DDPG``:
+* Two options the presets use, both off in the ``paper`` preset: n-step returns in [12]
+  (``n_step``: ``replay.NStepReplayBuffer``) and a Polyak-averaged actor that is
+  evaluated and shipped (``policy_average_tau``: ``agent.py``). The other remedies, each a
+  ``DDPGConfig`` field and all off in every preset, are the variants of ``extensions/``:
   ``TD3`` (Fujimoto et al. 2018: ``twin_critics``, ``target_noise``, ``policy_delay``;
   ``DDPGConfig.with_td3()`` switches on all three), ``DDPGLagrangian`` (``cost_budget``:
   failures as a constraint, with a cost critic and a PID-controlled multiplier; Stooke et
-  al. 2020) and ``Remedies`` (``n_step``, ``policy_average_tau``, ``noise_decay_updates``,
-  ``actor_action_l2``, ``critic_warmup_updates``) and ``Prioritized`` (``replay_alpha``:
-  prioritised replay, Schaul et al. 2016). Why they matter for the vehicle:
-  docs/results.md, "Ablations".
+  al. 2020), ``PrioritizedDDPG`` (``replay_alpha``: Schaul et al. 2016), ``ResidualDDPG``
+  (``actor_action_l2``, ``critic_warmup_updates``) and ``AnnealedNoiseDDPG``
+  (``noise_decay_updates``). ``make_agent`` builds the one a config switches on (one at a
+  time). Why they matter for the vehicle: docs/results.md, "Ablations".
 * Each env episode is reset with a seed drawn from the agent's RNG. Together with one numpy
   Generator for all randomness (noise, sampling, warm-up actions) and seeded initialisation,
   this makes a run bitwise reproducible on CPU, and lets a checkpoint resume mid-episode: the
@@ -70,14 +74,11 @@ What this implementation adds to Algorithm 1, and why:
   (this needs an env that is deterministic given its reset seed; ``train`` checks it).
 """
 
-from revo_lite.ddpg.agent import DDPG, agent_class
+from revo_lite.ddpg.agent import DDPG
 from revo_lite.ddpg.config import DDPGConfig
-from revo_lite.ddpg.lagrangian import DDPGLagrangian, PIDLagrangian
+from revo_lite.ddpg.factory import agent_class, load_agent, make_agent
 from revo_lite.ddpg.parts import Actor, Critic, GaussianNoise, OUNoise, critic_target, soft_update
-from revo_lite.ddpg.prioritized import Prioritized
-from revo_lite.ddpg.remedies import Remedies
-from revo_lite.ddpg.replay import Batch, PrioritizedReplayBuffer, ReplayBuffer
-from revo_lite.ddpg.td3 import TD3
+from revo_lite.ddpg.replay import Batch, NStepReplayBuffer, ReplayBuffer
 from revo_lite.ddpg.train_state import TrainState
 from revo_lite.ddpg.training import (
     evaluate_returns,
@@ -89,32 +90,23 @@ from revo_lite.ddpg.training import (
     use_torch_threads,
 )
 
-# The families DDPG(...) layers over DDPG, outermost first (Python's method order): so TD3's
-# second critic draws its initial weights before the cost critic does, and the prior's L2
-# term is added to the Lagrangian's actor loss; prioritised replay draws the rows that the
-# n-step return is summed from.
-DDPG.remedy_families = (Remedies, DDPGLagrangian, TD3, Prioritized)
-
 __all__ = [
     "Actor",
     "Batch",
     "Critic",
     "DDPG",
     "DDPGConfig",
-    "DDPGLagrangian",
     "GaussianNoise",
+    "NStepReplayBuffer",
     "OUNoise",
-    "PIDLagrangian",
-    "Prioritized",
-    "PrioritizedReplayBuffer",
-    "Remedies",
     "ReplayBuffer",
-    "TD3",
     "TrainState",
     "agent_class",
     "critic_target",
     "evaluate_returns",
     "flush_denormals",
+    "load_agent",
+    "make_agent",
     "owed_updates",
     "schedule_updates",
     "select_action",

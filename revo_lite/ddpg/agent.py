@@ -1,20 +1,36 @@
 """The DDPG agent of Algorithm 1 (Lillicrap et al. 2015; listed in ``revo_lite.ddpg``).
 
-[1]-[3] are in ``DDPG.__init__``, [8] in ``act``, [11] in ``update``, [12]-[15] in
-``update_from_batch``: one named step per line, as in Spinning Up's ddpg.py
-(``compute_loss_q``, ``compute_loss_pi``, ``update``). The loop around them is
-``training.py``. This class is the paper's DDPG and nothing else: the remedies are its
-subclasses (``td3.TD3``, ``lagrangian.DDPGLagrangian``, ``remedies.Remedies``), each
-overriding the steps where it acts. ``DDPG(...)``, ``DDPG.from_env`` and ``DDPG.load``
-build the class a config asks for (``agent_class``). Checkpoints hold everything, so
-``train(N)`` == ``train(N/2); save; load; train(N)`` bitwise.
+Read top to bottom: [1]-[3] are in ``DDPG.__init__``, [8] in ``act``, [11]-[15] in
+``update``, one named step per line, as Spinning Up's ddpg.py (``compute_loss_q``,
+``compute_loss_pi``, ``update``) and Stable-Baselines3's td3.py shape them. The loop
+around them is ``training.py``.
+
+Two options the presets use are part of this agent, each a few lines:
+
+* n-step returns (``DDPGConfig.n_step`` > 1): the buffer of [3] is a
+  ``replay.NStepReplayBuffer``, whose minibatches carry the n-step return and its
+  discount gamma^m (``update`` is the same: [12] takes the batch's discount);
+* a Polyak-averaged evaluation actor (``policy_average_tau`` tau_avg > 0):
+  mu_avg <- tau_avg mu + (1 - tau_avg) mu_avg on every actor step ([15]), and the
+  deterministic policy - ``act(explore=False)``, evaluations, checkpoints, shipped
+  policies - is mu_avg; exploration still uses mu, so what is learned is unchanged. An
+  average over ~1/tau_avg updates smooths the swings of the online actor between
+  checkpoints (Polyak & Juditsky 1992; in deep RL Nikishin, Izmailov, Athiwaratkun et
+  al. 2018, "Improving stability in deep reinforcement learning with weight averaging").
+
+The variants are subclasses in ``revo_lite.ddpg.extensions`` (``TD3``, ``DDPGLagrangian``,
+...), each overriding the hooks where it acts and calling ``super()``: ``make_buffer``,
+``sample`` ([11]), ``target_action`` and ``target_q`` ([12]), ``compute_loss_q`` and
+``after_critic_step`` ([13]), ``actor_turn``, ``actor_objective`` and ``compute_loss_pi``
+([14]), ``update_targets`` ([15]). ``make_agent(config, ...)`` (``factory.py``) builds the
+one a config asks for. A checkpoint holds everything (``state_dict``), so ``train(N)`` ==
+``train(N/2); save; load_agent; train(N)`` bitwise.
 """
 
 from __future__ import annotations
 
 import copy
-import functools
-from typing import ClassVar
+import os
 
 import gymnasium as gym
 import numpy as np
@@ -31,7 +47,7 @@ from revo_lite.ddpg.parts import (
     polyak_update,
     tracked_tensors,
 )
-from revo_lite.ddpg.replay import Batch, ReplayBuffer
+from revo_lite.ddpg.replay import Batch, NStepReplayBuffer, ReplayBuffer
 from revo_lite.ddpg.train_state import TrainState
 
 
@@ -52,27 +68,29 @@ def adam_step(optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
     optimizer.step()
 
 
-class DDPG(checkpoint.Checkpointed):
-    """DDPG: actor, critic, their targets, optimisers, replay buffer and noise (and, from
-    ``checkpoint.Checkpointed``, ``save`` / ``load``)."""
+def critic_adam(config: DDPGConfig, *critics: Critic) -> torch.optim.Adam:
+    """One Adam over the parameters of ``critics``, with the critic's lr and L2: weight_decay
+    c adds c theta to the gradient, the gradient of the paper's L2 penalty (c / 2) |theta|^2.
+    fused=True: the whole step in one kernel."""
+    params = [p for critic in critics for p in critic.parameters()]
+    return torch.optim.Adam(params, config.critic_lr, weight_decay=config.critic_weight_decay,
+                            fused=True)  # fmt: skip
 
-    # The families of remedies DDPG(...) may layer over this class, outermost first (set in
-    # revo_lite/ddpg/__init__.py, where all are imported; see ``agent_class``).
-    remedy_families: ClassVar[tuple[type[DDPG], ...]] = ()
 
-    def __new__(cls, obs_dim=None, action_low=None, action_high=None, config=None, seed=None):
-        """An instance of ``agent_class(config)`` (of ``cls`` itself for copy.deepcopy)."""
-        if config is None:
-            return super().__new__(cls)
-        chosen = agent_class(config)
-        if not issubclass(chosen, cls):
-            raise ValueError(f"{cls.__name__} cannot run this config: it needs {chosen.__name__}")
-        return super().__new__(chosen)
+def as_tensors(b: Batch, gamma: float) -> Batch:
+    """A numpy minibatch as tensors; ``discount`` is [12]'s gamma (per row: gamma^m)."""
+    t = Batch(*(x if x is None else torch.from_numpy(x) for x in b))
+    return t._replace(discount=gamma if t.discount is None else t.discount)
+
+
+class DDPG:
+    """DDPG: actor, critic, their targets, optimisers, replay buffer and noise."""
 
     def __init__(self, obs_dim: int, action_low, action_high, config: DDPGConfig, seed: int):
         self.action_low = np.asarray(action_low).reshape(-1)
         self.action_high = np.asarray(action_high).reshape(-1)
         checkpoint.check_arguments(obs_dim, self.action_low, self.action_high, config)
+        check_runs(self, config)
         self.obs_dim, self.act_dim = int(obs_dim), self.action_low.size
         self.config, self.seed = config, int(seed)
         cfg = config
@@ -82,48 +100,64 @@ class DDPG(checkpoint.Checkpointed):
         self.init_gen = torch.Generator().manual_seed(seed)  # network init, no global torch state
 
         # [1] actor mu(s | theta_mu) and critic Q(s, a | theta_Q)
-        self.actor = Actor(
-            self.obs_dim, self.act_dim, cfg.hidden_sizes, cfg.batch_norm, cfg.final_layer_init,
-            self.init_gen,
-        ).eval()  # fmt: skip  # batch norm uses running stats except inside update_from_batch
-        self.critic = self.make_critic()
-        # [2] target networks Q', mu' with theta' <- theta
+        self.actor, self.critic = self.make_actor(), self.make_critic()
+        # [2] target networks Q', mu' with theta' <- theta; their tensors [15] moves, collected once
         self.critic_targ, self.actor_targ = target_copy(self.critic), target_copy(self.actor)
-        # The networks [15] moves, each as (its tensors, the online network's) collected once,
-        # and which of them track a critic; what a checkpoint holds; what learns in update.
-        self.tracking = {"critic_targ": tracked_tensors(self.critic_targ, self.critic)}
-        self.tracking["actor_targ"] = tracked_tensors(self.actor_targ, self.actor)
-        self.critic_targets = ["critic_targ"]
-        self.saved = ["actor", "critic", "actor_targ", "critic_targ", "actor_opt", "critic_opt"]
-        self.learners = [self.actor, self.critic]
+        self.critic_tracked = tracked_tensors(self.critic_targ, self.critic)
+        self.actor_tracked = tracked_tensors(self.actor_targ, self.actor)
         self.critic_params = list(self.critic.parameters())  # frozen in [14], listed once
+        # mu_avg, the evaluated actor (policy_average_tau > 0), starts as mu
+        self.actor_avg = target_copy(self.actor) if cfg.policy_average_tau > 0 else None
+        if self.actor_avg is not None:
+            self.avg_tracked = tracked_tensors(self.actor_avg, self.actor)
 
-        # Adam; the critic's weight_decay c adds c theta to the gradient, the gradient of the
-        # paper's L2 penalty (c / 2) |theta_Q|^2. fused=True: the whole step in one kernel.
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr, fused=True)
-        self.critic_opt = self.critic_optimizer(self.critic)
-        self.buffer = ReplayBuffer(self.obs_dim, self.act_dim, cfg.buffer_size)  # [3]
+        self.critic_opt = critic_adam(cfg, self.critic)
+        self.buffer = self.make_buffer()  # [3]
         if cfg.noise == "ou":  # [5]'s random process N
             self.noise = OUNoise(self.act_dim, self.rng, cfg.ou_theta, cfg.noise_sigma, cfg.ou_dt)
         else:
             self.noise = GaussianNoise(self.act_dim, self.rng, cfg.noise_sigma)
-        self.n_updates = 0
+        self.n_updates = 0  # updates done (the current one included, inside `update`)
         self.last_actor_loss = float("nan")  # the actor's loss of its last step
         self.train_state = TrainState()
 
+    # ------------------------------------------------------------------ what it is built of
+    def make_actor(self) -> Actor:
+        """[1] a new actor mu(s), initialised from the agent's init generator (batch norm, if
+        on, uses running statistics except inside ``update``)."""
+        cfg = self.config
+        return Actor(
+            self.obs_dim, self.act_dim, cfg.hidden_sizes, cfg.batch_norm, cfg.final_layer_init,
+            self.init_gen,
+        ).eval()  # fmt: skip
+
     def make_critic(self) -> Critic:
-        """A new critic Q(s, a), initialised from the agent's init generator."""
+        """[1] a new critic Q(s, a), initialised from the agent's init generator."""
         cfg = self.config
         return Critic(
             self.obs_dim, self.act_dim, cfg.hidden_sizes, cfg.critic_action_layer,
             cfg.batch_norm, cfg.final_layer_init, self.init_gen, cfg.critic_layer_norm,
         ).eval()  # fmt: skip
 
-    def critic_optimizer(self, *critics: Critic) -> torch.optim.Adam:
-        """One Adam over the parameters of ``critics``, with the critic's lr and L2."""
-        params, cfg = [p for critic in critics for p in critic.parameters()], self.config
-        return torch.optim.Adam(params, cfg.critic_lr, weight_decay=cfg.critic_weight_decay,
-                                fused=True)  # fmt: skip
+    def make_buffer(self) -> ReplayBuffer:
+        """[3] the replay buffer R: one-step transitions, or n-step returns (n_step > 1)."""
+        cfg = self.config
+        if cfg.n_step > 1:
+            return NStepReplayBuffer(self.obs_dim, self.act_dim, cfg.buffer_size, cfg.n_step,
+                                     cfg.gamma)  # fmt: skip
+        return ReplayBuffer(self.obs_dim, self.act_dim, cfg.buffer_size)
+
+    def learners(self) -> list[torch.nn.Module]:
+        """The networks ``update`` trains."""
+        return [self.actor, self.critic]
+
+    def learning(self, on: bool) -> None:
+        """Batch norm (if on) uses batch statistics while the learners learn, running ones
+        otherwise (when acting and in the targets)."""
+        if self.config.batch_norm:
+            for net in self.learners():
+                net.train(on)
 
     @classmethod
     def from_env(cls, env: gym.Env | gym.vector.VectorEnv, config: DDPGConfig, seed: int) -> DDPG:
@@ -159,8 +193,8 @@ class DDPG(checkpoint.Checkpointed):
 
     @property
     def policy_actor(self) -> Actor:
-        """The actor of the deterministic policy (evaluations, checkpoints): mu."""
-        return self.actor
+        """The actor of the deterministic policy (evaluations, checkpoints): mu, or mu_avg."""
+        return self.actor if self.actor_avg is None else self.actor_avg
 
     def exploration_noise(self, n: int | None) -> np.ndarray:
         """N_t: one sample of the noise process (n None), or n i.i.d. (Gaussian) samples."""
@@ -187,34 +221,43 @@ class DDPG(checkpoint.Checkpointed):
         return a_env[0] if single else a_env
 
     # ----------------------------------------------------------------------------- update
-    def update(self) -> dict[str, float]:
-        """One update, lines [11]-[15]. Returns the losses and the mean Q."""
-        return self.update_from_batch(self.sample())
+    def update(self, batch: Batch | None = None) -> dict[str, float]:
+        """One update, lines [11]-[15], on a sampled minibatch (or on ``batch``: lesson 03
+        does one update by hand on the same minibatch). Returns the losses and the mean Q."""
+        self.n_updates += 1  # this is update number n_updates (TD3's delay counts them)
+        t = as_tensors(self.sample() if batch is None else batch, self.config.gamma)  # [11]
+        self.learning(True)  # batch norm (if on): batch statistics while learning
 
-    def sample(self, **options) -> Batch:
-        """[11] sample a random minibatch of N transitions from R."""
-        return self.buffer.sample(self.config.batch_size, self.rng, **options)
-
-    def update_from_batch(self, b: Batch) -> dict[str, float]:
-        """Lines [12]-[15] on a given minibatch (``update`` without the sampling)."""
-        if self.config.batch_norm:  # batch statistics while learning, running ones when acting
-            for net in self.learners:
-                net.train()
-        # as tensors; `discount` is [12]'s gamma (per row: gamma^m of an m-step return)
-        t = Batch(*(x if x is None else torch.from_numpy(x) for x in b))
-        t = t._replace(discount=self.config.gamma if t.discount is None else t.discount)
+        # [12] y_i = r_i + gamma (1 - terminated_i) Q'(s_{i+1}, mu'(s_{i+1})), no gradient
         with torch.no_grad():
-            next_act = self.target_action(t.next_obs)  # [12] mu'(s_{i+1})
-        losses = self.update_critic(t, next_act)  # [12]-[13]
-        self.n_updates += 1
+            next_act = self.target_action(t.next_obs)
+            y = critic_target(t.reward, t.terminated, self.target_q(t.next_obs, next_act),
+                              t.discount)  # fmt: skip
+        # [13] one Adam step of the critic on L = 1/N sum_i (y_i - Q(s_i, a_i))^2
+        loss_q, q = self.compute_loss_q(t, y)
+        adam_step(self.critic_opt, loss_q)
+        info = {"critic_loss": loss_q.item(), "q_mean": q.mean().item()}
+        info |= self.after_critic_step(t, next_act, y, q)  # DDPG: nothing more
+
+        # [14] one Adam step of the actor on -1/N sum_i Q(s_i, mu(s_i)), on its turns; the
+        # critic is frozen meanwhile: it only passes the gradient through
         actor_turn = self.actor_turn()
         if actor_turn:
-            self.last_actor_loss = self.update_actor(t.obs)  # [14]
-        self.update_targets(actor_turn)  # [15]
-        if self.config.batch_norm:
-            for net in self.learners:
-                net.eval()
-        return {**losses, "actor_loss": self.last_actor_loss}
+            set_requires_grad(self.critic_params, False)
+            loss_pi = self.compute_loss_pi(t.obs, self.actor(t.obs))
+            adam_step(self.actor_opt, loss_pi)
+            set_requires_grad(self.critic_params, True)
+            self.last_actor_loss = loss_pi.item()
+        # [15] the targets follow: theta' <- tau theta + (1 - tau) theta'
+        self.update_targets(actor_turn)
+
+        self.learning(False)
+        return {**info, "actor_loss": self.last_actor_loss}
+
+    # ------------------------------------------------------------- the update's hooks
+    def sample(self) -> Batch:
+        """[11] sample a random minibatch of N transitions from R."""
+        return self.buffer.sample(self.config.batch_size, self.rng)
 
     def target_action(self, next_obs: torch.Tensor) -> torch.Tensor:
         """[12]'s a' = mu'(s') of the target actor."""
@@ -230,65 +273,88 @@ class DDPG(checkpoint.Checkpointed):
         assert q.shape == y.shape == (self.config.batch_size,), (q.shape, y.shape)  # [B] vs [B, 1]
         return ((q - y) ** 2).mean(), q
 
-    def update_critic(self, t: Batch, next_act: torch.Tensor) -> dict[str, float]:
-        """[12] y_i = r_i + gamma (1 - terminated_i) Q'(s_{i+1}, mu'(s_{i+1})), no gradient;
-        [13] one Adam step of the critic on L."""
-        with torch.no_grad():
-            y = critic_target(t.reward, t.terminated, self.target_q(t.next_obs, next_act),
-                              t.discount)  # fmt: skip
-        loss, q = self.compute_loss_q(t, y)
-        adam_step(self.critic_opt, loss)
-        return {"critic_loss": loss.item(), "q_mean": q.mean().item()}
+    def after_critic_step(
+        self, t: Batch, next_act: torch.Tensor, y: torch.Tensor, q: torch.Tensor
+    ) -> dict[str, float]:
+        """What a variant learns from the minibatch once the critic has stepped (a cost
+        critic, new priorities), with [12]'s a' and y and [13]'s Q; DDPG: nothing."""
+        return {}
 
     def actor_turn(self) -> bool:
         """Whether this update moves the actor ([14]) and the targets ([15]): every one."""
         return True
 
+    def actor_objective(self, obs: torch.Tensor, mu: torch.Tensor) -> torch.Tensor:
+        """[14]'s objective per state, Q(s_i, mu(s_i)): the actor climbs it."""
+        return self.critic(obs, mu)
+
     def compute_loss_pi(self, obs: torch.Tensor, mu: torch.Tensor) -> torch.Tensor:
         """[14]'s loss -1/N sum_i Q(s_i, mu(s_i)): minimising it lets autograd form exactly
         the sampled policy gradient grad_a Q * grad_theta mu."""
-        return -self.critic(obs, mu).mean()
-
-    def update_actor(self, obs: torch.Tensor) -> float:
-        """[14] one Adam step of the actor on ``compute_loss_pi``. The critic is frozen
-        meanwhile: it only passes the gradient through."""
-        set_requires_grad(self.critic_params, False)
-        loss = self.compute_loss_pi(obs, self.actor(obs))
-        adam_step(self.actor_opt, loss)
-        set_requires_grad(self.critic_params, True)
-        return loss.item()
+        return -self.actor_objective(obs, mu).mean()
 
     def update_targets(self, actor_turn: bool) -> None:
-        """[15] theta' <- tau theta + (1 - tau) theta' for the critics' and the actor's
-        targets, on the actor's turns."""
+        """[15] theta' <- tau theta + (1 - tau) theta' for the critic's and the actor's
+        targets on the actor's turns, and mu_avg <- tau_avg mu + (1 - tau_avg) mu_avg."""
         if actor_turn:
-            self.update_critic_targets()
-            self.track("actor_targ", self.config.tau)
-
-    def update_critic_targets(self) -> None:
-        for name in self.critic_targets:
-            self.track(name, self.config.tau)
-
-    def track(self, name: str, tau: float) -> None:
-        """Soft update of network ``name`` towards its online network (``parts.soft_update``)."""
-        polyak_update(*self.tracking[name], tau)
+            polyak_update(*self.critic_tracked, self.config.tau)
+            polyak_update(*self.actor_tracked, self.config.tau)
+            if self.actor_avg is not None:
+                polyak_update(*self.avg_tracked, self.config.policy_average_tau)
 
     def update_multiplier(self, episode_cost: float) -> None:
         """After a training episode with cost ``episode_cost``: nothing (DDPG-Lagrangian
         moves its multiplier here)."""
 
+    # ------------------------------------------------------------------------ checkpoints
+    def state_dict(self) -> dict:
+        """Everything: config, networks, optimisers, RNG, noise, buffer, the loop's state
+        (tensors and plain values only: ``checkpoint.py`` writes and reads it)."""
+        networks = ["actor", "critic", "actor_targ", "critic_targ", "actor_opt", "critic_opt"]
+        if self.actor_avg is not None:
+            networks.append("actor_avg")
+        return {
+            "config": self.config.to_dict(),
+            "obs_dim": self.obs_dim,
+            "action_low": torch.from_numpy(self.action_low.copy()),
+            "action_high": torch.from_numpy(self.action_high.copy()),
+            "seed": self.seed,
+            **{name: getattr(self, name).state_dict() for name in networks},
+            "last_actor_loss": self.last_actor_loss,
+            "n_updates": self.n_updates,
+            "rng": self.rng.bit_generator.state,
+            "noise": self.noise.state_dict(),
+            "buffer": self.buffer.state_dict(),
+            "train_state": self.train_state.state_dict(self.act_dim, self.action_low.dtype),
+        }
 
-@functools.cache
-def _layered(families: tuple[type[DDPG], ...]) -> type[DDPG]:
-    if len(families) == 1:
-        return families[0]
-    name = "+".join(f.__name__ for f in reversed(families))
-    return type(name, families, {"__module__": __name__, "__doc__": f"{name} over DDPG."})
+    def load_state_dict(self, state: dict) -> None:
+        """The inverse of ``state_dict``, on an agent built with the same config."""
+        for name in ("actor", "critic", "actor_targ", "critic_targ", "actor_opt", "critic_opt"):
+            getattr(self, name).load_state_dict(state[name])
+        if self.actor_avg is not None:
+            self.actor_avg.load_state_dict(state["actor_avg"])
+        self.last_actor_loss, self.n_updates = state["last_actor_loss"], state["n_updates"]
+        self.rng.bit_generator.state = state["rng"]  # noise objects share this generator
+        self.noise.load_state_dict(state["noise"])
+        self.buffer.load_state_dict(state["buffer"])
+        self.train_state = TrainState.from_state_dict(state["train_state"])
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the complete agent + training state to ``path`` atomically (read it back
+        with ``load_agent``)."""
+        checkpoint.write(self.state_dict(), path)
 
 
-def agent_class(config: DDPGConfig) -> type[DDPG]:
-    """The class of an agent with ``config``: DDPG, with every family of remedies whose
-    ``used_by(config)`` holds layered over it (one class of them: Python's method order,
-    outermost first, is ``DDPG.remedy_families``'s)."""
-    used = tuple(f for f in DDPG.remedy_families if f.used_by(config))
-    return _layered(used) if used else DDPG
+def check_runs(agent: DDPG, config: DDPGConfig) -> None:
+    """Refuse to build ``agent`` for a config whose variant it is not (``DDPG(td3_config)``
+    would silently run plain DDPG): ``make_agent`` builds the config's class. Every class
+    runs a config without variant fields (TD3's with all three off is DDPG)."""
+    from revo_lite.ddpg.factory import agent_class  # the factory imports this module
+
+    needed = agent_class(config)
+    if needed is not DDPG and not isinstance(agent, needed):
+        raise ValueError(
+            f"{type(agent).__name__} cannot run this config: it needs {needed.__name__} "
+            "(make_agent(config, ...) builds it)"
+        )

@@ -1,4 +1,4 @@
-"""The checkpoint file of a DDPG agent (``agent.save(path)`` / ``DDPG.load(path)``) and the
+"""The checkpoint file of a DDPG agent (``agent.save(path)`` / ``load_agent(path)``) and the
 limits every agent is checked against.
 
 The file is ``agent.state_dict()`` (see there: config, networks, optimisers, update count,
@@ -15,9 +15,8 @@ import os
 import numpy as np
 import torch
 
-from revo_lite.core.files import atomic_write, load_torch  # atomic writes, checked reads
+from revo_lite.core.files import atomic_write  # atomic writes
 from revo_lite.ddpg.config import DDPGConfig
-from revo_lite.ddpg.train_state import TrainState
 
 FORMAT = "revo_lite.ddpg/1"
 MAX_OBS_DIM = 100_000  # the task's observation has 51-54 numbers
@@ -44,49 +43,6 @@ def check_arguments(obs_dim, action_low: np.ndarray, action_high: np.ndarray, co
         )
 
 
-class Checkpointed:
-    """``save`` / ``load`` of ``agent.DDPG``: what its checkpoint holds (``state_dict``) and
-    how it is written and read back (a subclass that adds state, e.g. DDPG-Lagrangian's
-    multiplier, extends ``state_dict`` and ``load_state_dict``)."""
-
-    def state_dict(self) -> dict:
-        """Everything: config, networks, optimisers, RNG, noise, buffer, the loop's state."""
-        return {
-            "config": self.config.to_dict(),
-            "obs_dim": self.obs_dim,
-            "action_low": torch.from_numpy(self.action_low.copy()),
-            "action_high": torch.from_numpy(self.action_high.copy()),
-            "seed": self.seed,
-            **{name: getattr(self, name).state_dict() for name in self.saved},
-            "last_actor_loss": self.last_actor_loss,
-            "n_updates": self.n_updates,
-            "rng": self.rng.bit_generator.state,
-            "noise": self.noise.state_dict(),
-            "buffer": self.buffer.state_dict(),
-            "train_state": self.train_state.state_dict(self.act_dim, self.action_low.dtype),
-        }
-
-    def load_state_dict(self, state: dict) -> None:
-        """The inverse of ``state_dict``, on an agent built with the same config."""
-        for name in self.saved:
-            getattr(self, name).load_state_dict(state[name])
-        self.last_actor_loss, self.n_updates = state["last_actor_loss"], state["n_updates"]
-        self.rng.bit_generator.state = state["rng"]  # noise objects share this generator
-        self.noise.load_state_dict(state["noise"])
-        self.buffer.load_state_dict(state["buffer"])
-        self.train_state = TrainState.from_state_dict(state["train_state"])
-
-    def save(self, path: str | os.PathLike) -> None:
-        """Write the complete agent + training state to ``path`` atomically."""
-        write(self.state_dict(), path)
-
-    @classmethod
-    def load(cls, path: str | os.PathLike, expect_config=None, expect_obs_dim=None):
-        """The agent saved by ``save``, bitwise identical, ready to act, update or train on
-        (``read`` below: what it checks, ``expect_config`` / ``expect_obs_dim``)."""
-        return read(cls, path, expect_config, expect_obs_dim)
-
-
 def write(state: dict, path: str | os.PathLike) -> None:
     """Write an agent's ``state_dict()`` to ``path``. Atomic: a crash mid-save leaves the
     previous checkpoint intact, never half a file."""
@@ -94,31 +50,16 @@ def write(state: dict, path: str | os.PathLike) -> None:
     atomic_write(path, lambda f: torch.save(ckpt, f))
 
 
-def read(
-    cls,
-    path: str | os.PathLike,
-    expect_config: DDPGConfig | None = None,
-    expect_obs_dim: int | None = None,
-):
-    """The agent (of class ``cls``, e.g. DDPG: it builds the config's class) saved at ``path``.
-
-    A damaged or foreign file raises ``RunFileError`` (a ValueError) naming it. With
-    ``expect_config`` / ``expect_obs_dim`` (a run's config.json), a checkpoint made with
-    other settings is refused too - before anything is allocated for it."""
-    return load_torch(path, use=lambda ckpt: from_checkpoint(cls, ckpt, expect_config,
-                                                             expect_obs_dim))  # fmt: skip
-
-
-def from_checkpoint(cls, ckpt: dict, expect_config=None, expect_obs_dim=None):
+def config_of(ckpt: dict, expect_config=None, expect_obs_dim=None) -> tuple[DDPGConfig, int]:
+    """The config and obs_dim of a checkpoint's contents, checked: its format tag, its config
+    (validated: widths and buffer are capped) and, if given, against ``expect_config`` /
+    ``expect_obs_dim`` (a run's config.json), before anything is allocated for it."""
     if ckpt.get("format") != FORMAT:
         raise ValueError(f"not a {FORMAT} checkpoint")
-    config = DDPGConfig.from_dict(ckpt["config"])  # validated: widths and buffer are capped
+    config = DDPGConfig.from_dict(ckpt["config"])
     if expect_config is not None and config != expect_config:
         raise ValueError("its DDPGConfig is not the run's (config.json)")
     obs_dim = ckpt["obs_dim"]
     if expect_obs_dim is not None and obs_dim != expect_obs_dim:
         raise ValueError(f"its obs_dim {obs_dim} is not the environment's {expect_obs_dim}")
-    low, high = ckpt["action_low"].numpy(), ckpt["action_high"].numpy()
-    agent = cls(obs_dim, low, high, config, ckpt["seed"])
-    agent.load_state_dict(ckpt)
-    return agent
+    return config, obs_dim

@@ -58,89 +58,34 @@ class DDPGConfig:
     noise_sigma: float = 0.2  # noise scale in unit-action space (OU sigma or Gaussian std)
     ou_theta: float = 0.15  # OU mean-reversion rate theta (ignored for Gaussian noise)
     ou_dt: float = 1.0  # OU time step dt of the Euler-Maruyama discretisation (one env step)
-    # Annealed exploration: the noise scale falls linearly from noise_sigma to
-    # noise_sigma_final over the first noise_decay_updates updates, then stays there. The
-    # critic learns the value of the policy that *explores*; the less it explores late in
-    # training, the closer that is to the deterministic policy being evaluated ("greedy in
-    # the limit": Singh, Jaakkola, Littman, Szepesvari 2000). 0 = off (constant noise_sigma).
-    noise_decay_updates: int = 0
-    noise_sigma_final: float = 0.0
-    # --- TD3 remedies (Fujimoto, van Hoof, Meger 2018, arXiv:1802.09477); all off = DDPG -----
-    twin_critics: bool = False  # clipped double Q: two critics, y = r + gamma min(Q1', Q2')
-    target_noise: float = 0.0  # target policy smoothing: a' = mu'(s') + clip(N(0, this^2), +-c)
-    target_noise_clip: float = 0.5  # c above, in unit-action space (TD3: 0.5)
-    policy_delay: int = 1  # actor and target updates every this many critic updates (TD3: 2)
-    # --- regularisation towards a prior ----------------------------------------------------
-    # actor loss = -mean Q(s, mu(s)) + this * mean |mu(s)|^2: pulls the unit action towards
-    # 0 unless the critic's gradient says otherwise. For REVO+A, a = 0 *is* VOD, so this is a
-    # prior-regularised residual (the behaviour-cloning term of TD3+BC, Fujimoto & Gu 2021,
-    # arXiv:2106.06860, with VOD as the behaviour). 0 = off (plain DDPG).
-    actor_action_l2: float = 0.0
-    # The first this many updates train the critic only; actor and targets wait (residual
-    # RL's critic warm-up: Silver et al. 2018, arXiv:1812.06298; Johannink et al. 2019,
-    # arXiv:1812.03201). The actor then starts on a critic that already knows the prior's
-    # values, instead of following the gradient of a random critic. 0 = off.
-    critic_warmup_updates: int = 0
-    # --- the critic's target ----------------------------------------------------------------
-    # n-step returns: y = r_t + gamma r_{t+1} + ... + gamma^(n-1) r_{t+n-1}
-    #                     + gamma^n (1 - terminated) Q'(s_{t+n}, mu'(s_{t+n})),
-    # cut short where the episode ended (Sutton & Barto 2018, Sec. 7.1). A reward - the
-    # speed now, a failure 2 s from now - reaches the value of the state that caused it in
-    # 1/n of the updates. The n - 1 later actions are the exploring ones that were taken,
-    # not mu's, and no correction is made, as in D4PG (Barth-Maron et al. 2018,
-    # arXiv:1804.08617) and Rainbow (Hessel et al. 2018): the target then leans towards the
-    # value of the noisy policy, which near a roll-over cliff is the more cautious one
-    # (Sutton & Barto's cliff walk: on-policy values keep a margin). 1 = off (DDPG).
-    n_step: int = 1
-    # --- the policy that is evaluated ------------------------------------------------------
-    # Polyak averaging of the actor: mu_avg <- tau_avg mu + (1 - tau_avg) mu_avg after every
-    # actor step, and act(explore=False) - evaluations, checkpoints, shipped policies - uses
-    # mu_avg; exploration still uses the online mu. An average over ~1/tau_avg updates
-    # smooths the swings of the online actor between checkpoints (Polyak & Juditsky 1992;
-    # in deep RL: Nikishin, Izmailov, Athiwaratkun et al. 2018, "Improving stability in deep
-    # reinforcement learning with weight averaging"). It does not change what is learned.
-    # 0 = off (the online actor is evaluated, as in plain DDPG).
-    policy_average_tau: float = 0.0
-    # --- failures as a constraint: DDPG-Lagrangian (a constrained MDP, Altman 1999) ----------
-    # maximise J_r subject to J_c <= cost_budget, where J_c = E[sum_t c_t] is the expected
-    # cost per episode and c_t = 1 on the step that fails, else 0. For revo_lite's envs
-    # c_t is exactly the `terminated` flag (an episode ends by itself only on a failure),
-    # so the replay buffer stores nothing new: a task with other costs would store c_t
-    # next to r_t. Lagrangian relaxation: max_mu min_{lambda >= 0} J_r - lambda (J_c - d)
-    # (Ray, Achiam & Amodei 2019, "Benchmarking Safe Exploration in Deep RL"; OmniSafe's
-    # DDPGLag, Ji et al. 2024, is the off-policy pattern):
-    #   * a cost critic Q_c(s, a) (same architecture, own target net and Adam) learns
-    #     y_c = c + gamma (1 - terminated) Q_c'(s', mu'(s')), n-step like the reward critic;
-    #   * the actor minimises -(Q(s, mu(s)) - lambda Q_c(s, mu(s))) / (1 + lambda);
-    #   * after every training episode lambda follows the failure rate J_c of the last
-    #     `lagrangian_window` training episodes against d = cost_budget with a PID
-    #     controller (Stooke, Achiam & Abbeel 2020, arXiv:2007.03964, Algorithm 2):
-    #       e = J_c - d,  I <- max(0, I + ki e),  D = max(0, J_c - J_c,prev),
-    #       lambda = max(0, kp e + I + kd D);
-    #     kp = kd = 0 is the plain projected gradient ascent lambda <- max(0, lambda + ki e).
-    # The training episodes explore, so the budget is on the *exploring* policy's failures;
-    # the deterministic policy that is evaluated fails less. None = off (plain DDPG).
-    cost_budget: float | None = None  # d: allowed failures per training episode (e.g. 0.005)
-    lagrangian_init: float = 0.0  # lambda (and the integral I) before the first episode
-    lagrangian_ki: float = 0.1  # integral gain = the multiplier's learning rate
-    lagrangian_kp: float = 0.0  # proportional gain (Stooke et al.: damps the oscillation)
-    lagrangian_kd: float = 0.0  # derivative gain, on rises of J_c only (Stooke et al.)
-    lagrangian_window: int = 20  # J_c = failure rate of the last this many training episodes
-    # --- prioritised experience replay (Schaul, Quan, Antonoglou & Silver 2016) ---------------
-    # [11] draws transition i with probability P(i) ~ (|delta_i| + eps)^alpha, delta_i its
-    # last TD error, and [13] weights its squared error by w_i ~ (N P(i))^(-beta), beta
-    # annealed from replay_beta0 to 1 over replay_beta_updates updates (prioritized.py).
-    # Rare transitions the critic predicts badly - a failure, a fast straight before a
-    # sharp curve - are replayed more often. 0 = off (uniform replay, as in DDPG).
-    replay_alpha: float = 0.0  # Schaul et al.'s proportional variant: 0.6
-    replay_beta0: float = 0.4  # Schaul et al.: 0.4 (0.5 in their rank-based variant)
-    replay_beta_updates: int = 90_000  # the anneal's length: a run of the paper's protocol
+    noise_decay_updates: int = 0  # noise anneal's length in updates (annealed_noise.py); 0 = off
+    noise_sigma_final: float = 0.0  # ... the noise scale it ends at
+    # --- TD3 (extensions/td3.py); all off = DDPG ------------------------------------------
+    twin_critics: bool = False  # clipped double Q: two critics, the target takes the smaller
+    target_noise: float = 0.0  # target policy smoothing: noise std on mu'(s'); 0 = off
+    target_noise_clip: float = 0.5  # ... clipped to +-this, in unit-action space (TD3: 0.5)
+    policy_delay: int = 1  # actor and targets move every this many updates (TD3: 2)
+    # --- residual RL (extensions/residual.py) ---------------------------------------------
+    actor_action_l2: float = 0.0  # weight of mean |mu(s)|^2 in the actor's loss; 0 = off
+    critic_warmup_updates: int = 0  # the actor waits this many updates; 0 = off
+    # --- the options the presets use (replay.NStepReplayBuffer; agent.py) -----------------
+    n_step: int = 1  # n-step returns in the critic's target; 1 = off (DDPG)
+    policy_average_tau: float = 0.0  # rate of the Polyak-averaged evaluated actor; 0 = off
+    # --- DDPG-Lagrangian (extensions/lagrangian.py) ---------------------------------------
+    cost_budget: float | None = None  # allowed failures per training episode; None = off
+    lagrangian_init: float = 0.0  # the multiplier lambda (and its integral) at the start
+    lagrangian_ki: float = 0.1  # PID integral gain (the multiplier's learning rate)
+    lagrangian_kp: float = 0.0  # PID proportional gain
+    lagrangian_kd: float = 0.0  # PID derivative gain (on rises of the failure rate only)
+    lagrangian_window: int = 20  # the failure rate is over the last this many episodes
+    # --- prioritised replay (extensions/prioritized.py) -----------------------------------
+    replay_alpha: float = 0.0  # priority exponent alpha (Schaul et al.: 0.6); 0 = off
+    replay_beta0: float = 0.4  # importance-sampling exponent beta at the start (0.4)
+    replay_beta_updates: int = 90_000  # beta rises to 1 over this many updates
     # --- schedule -------------------------------------------------------------------------
     warmup_steps: int = 0  # first env steps with random (or prior) actions and no updates
     updates_per_step: int = 2  # network updates after each env step once warm-up is over
-    torch_threads: int | None = (
-        1  # torch.set_num_threads() in train(); None: leave (docs/benchmarks.md)
-    )
+    torch_threads: int | None = 1  # torch.set_num_threads() in train(); None: leave it
 
     def __post_init__(self) -> None:
         # Validated here, with the package's one style (`revo_lite.core.checks`: exact types,

@@ -1,6 +1,8 @@
 """Replay buffer R of Algorithm 1 ([3], [10], [11]): transitions stored in time order and
-drawn as minibatches, uniformly (``ReplayBuffer``, the paper's) or by priority
-(``PrioritizedReplayBuffer``, for ``prioritized.Prioritized``).
+drawn as minibatches. ``ReplayBuffer`` is the paper's (uniform one-step draws);
+``NStepReplayBuffer`` returns n-step returns (``DDPGConfig.n_step``). The variants'
+buffers build on them: costs (``extensions.lagrangian.CostReplayBuffer``) and priorities
+(``extensions.prioritized.PrioritizedReplayBuffer``).
 
 Shapes: B = batch size, obs_dim / act_dim = observation / action dimension; actions are
 unit actions in [-1, 1]^act_dim (see ``revo_lite.ddpg.config``).
@@ -13,19 +15,15 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-PRIORITY_EPS = 1e-6  # prioritised replay's eps in p_i = |delta_i| + eps: every i can be drawn
-
 
 class Batch(NamedTuple):
     """A minibatch of transitions (s_i, a_i, r_i, s_{i+1}, terminated_i), float32 arrays.
 
-    With n-step returns (``ReplayBuffer.sample(..., n_step=n)``) ``reward`` is the
-    discounted sum of up to n rewards, ``next_obs`` the state after them and ``discount``
-    gamma^m for the m <= n steps summed; for one-step transitions ``discount`` is None
-    (the target then uses the config's gamma). ``cost`` (only when sampled with
-    ``with_cost``, for DDPG-Lagrangian) is the cost return summed like ``reward``, with the
-    failure indicator c_t = terminated_t as the per-step cost.
-    ``weight`` and ``index`` are set by prioritised replay only (``prioritized.py``).
+    From ``NStepReplayBuffer`` ``reward`` is the discounted sum of up to n rewards,
+    ``next_obs`` the state after them and ``discount`` gamma^m for the m <= n steps summed;
+    from ``ReplayBuffer`` ``discount`` is None (the target then uses the config's gamma).
+    ``cost`` is set by DDPG-Lagrangian's buffer only (the cost return, summed like
+    ``reward``), ``weight`` and ``index`` by prioritised replay's only.
     """
 
     obs: np.ndarray  # [B, obs_dim]
@@ -43,7 +41,8 @@ class ReplayBuffer:
     """Replay buffer R: a preallocated numpy ring buffer of the last ``capacity`` transitions.
 
     ``ptr`` is where the next transition goes; once full, it overwrites the oldest one.
-    Sampling is uniform with replacement over the stored transitions.
+    Sampling is uniform with replacement over the stored transitions. ``episode_end`` marks
+    where an episode ended (terminated or truncated): n-step returns stop there.
     """
 
     _STORED = ("obs", "act", "reward", "next_obs", "terminated", "episode_end")
@@ -81,68 +80,16 @@ class ReplayBuffer:
         self.ptr = (self.ptr + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
-    def sample(
-        self,
-        batch_size: int,
-        rng: np.random.Generator,
-        n_step: int = 1,
-        gamma: float = 1.0,
-        with_cost: bool = False,
-        index: np.ndarray | None = None,
-    ) -> Batch:
-        """A minibatch of ``batch_size`` transitions drawn uniformly (with replacement), or
-        the rows ``index`` (prioritised replay draws them: ``prioritized.py``).
-
-        ``n_step > 1``: each drawn s_t comes with the n-step return of the transitions that
-        followed it in the same episode (Sutton & Barto 2018, Sec. 7.1),
-
-            R_t = r_t + gamma r_{t+1} + ... + gamma^(m-1) r_{t+m-1},   s' = s_{t+m},
-
-        with m = n, or fewer where the episode ended (terminated or truncated) or the
-        newest stored transition is reached; ``discount`` = gamma^m. The transitions must
-        have been added in time order, one trajectory at a time (a single env).
-
-        ``with_cost``: also the cost return C_t = c_t + ... + gamma^(m-1) c_{t+m-1} over the
-        same steps, with c_t = terminated_t (the failure indicator: the cost of this task).
-        It draws no random numbers, so the rest of the batch is the same either way.
-        """
-        cost_per_step = self.terminated  # c_t; a task with other costs would store its own
+    def sample(self, batch_size: int, rng: np.random.Generator) -> Batch:
+        """[11] a minibatch of ``batch_size`` transitions, drawn uniformly with replacement."""
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
-        idx = rng.integers(0, self.size, size=batch_size) if index is None else index
-        if n_step == 1:
-            return Batch(
-                self.obs[idx],
-                self.act[idx],
-                self.reward[idx],
-                self.next_obs[idx],
-                self.terminated[idx],
-                cost=cost_per_step[idx] if with_cost else None,
-            )
-        # how many transitions were stored after idx (ptr - 1 is the newest one)
-        newer = (self.ptr - 1 - idx) % self.capacity
-        ret = self.reward[idx].astype(np.float64)
-        cost = cost_per_step[idx].astype(np.float64) if with_cost else None
-        discount = np.full(batch_size, gamma)
-        last = idx.copy()
-        going = self.episode_end[idx] == 0  # does the episode go on after step t + k - 1?
-        for k in range(1, n_step):
-            j = (idx + k) % self.capacity
-            going &= k <= newer
-            ret += np.where(going, gamma**k * self.reward[j], 0.0)
-            if with_cost:
-                cost += np.where(going, gamma**k * cost_per_step[j], 0.0)
-            discount = np.where(going, gamma ** (k + 1), discount)
-            last = np.where(going, j, last)
-            going &= self.episode_end[j] == 0
+        return self.rows(rng.integers(0, self.size, size=batch_size))
+
+    def rows(self, idx: np.ndarray) -> Batch:
+        """The transitions stored at rows ``idx``."""
         return Batch(
-            self.obs[idx],
-            self.act[idx],
-            ret.astype(np.float32),
-            self.next_obs[last],
-            self.terminated[last],
-            discount.astype(np.float32),
-            None if cost is None else cost.astype(np.float32),
+            self.obs[idx], self.act[idx], self.reward[idx], self.next_obs[idx], self.terminated[idx]
         )
 
     def state_dict(self) -> dict:
@@ -163,45 +110,56 @@ class ReplayBuffer:
         self.ptr, self.size = state["ptr"], n
 
 
-class PrioritizedReplayBuffer(ReplayBuffer):
-    """``ReplayBuffer`` with a priority p_i per stored transition (0 where nothing is stored)."""
+class NStepReplayBuffer(ReplayBuffer):
+    """``ReplayBuffer`` whose minibatches carry n-step returns (``DDPGConfig.n_step`` n > 1).
 
-    _STORED = (*ReplayBuffer._STORED, "priority")
+    Each drawn s_t comes with the return of the transitions that followed it in the same
+    episode (Sutton & Barto 2018, Sec. 7.1; as in D4PG, Barth-Maron et al. 2018,
+    arXiv:1804.08617, and Rainbow, Hessel et al. 2018), and [12] bootstraps from the state
+    after them:
 
-    def __init__(self, obs_dim: int, act_dim: int, capacity: int) -> None:
+        R_t = r_t + gamma r_{t+1} + ... + gamma^(m-1) r_{t+m-1},   s' = s_{t+m},
+        y   = R_t + gamma^m (1 - terminated_{t+m-1}) Q'(s_{t+m}, mu'(s_{t+m})),
+
+    with m = n, or fewer where the episode ended (terminated or truncated) or the newest
+    stored transition is reached; the batch's ``discount`` is gamma^m. A reward - the speed
+    now, a failure 2 s from now - reaches the value of the state that caused it in 1/n of
+    the updates. The n - 1 later actions are the exploring ones that were taken, not mu's,
+    and no correction is made (as in D4PG and Rainbow): the target leans towards the value
+    of the noisy policy, which near a roll-over cliff is the more cautious one (Sutton &
+    Barto's cliff walk: on-policy values keep a margin).
+
+    The transitions must have been added in time order, one trajectory at a time (a single
+    env). With n = 1 the batch is the one-step batch, with ``discount`` = gamma per row.
+    """
+
+    def __init__(self, obs_dim: int, act_dim: int, capacity: int, n_step: int, gamma: float):
         super().__init__(obs_dim, act_dim, capacity)
-        self.priority = np.zeros(capacity, dtype=np.float64)
-        self.max_priority = 1.0  # the largest p_i so far: a new transition's priority
+        self.n_step, self.gamma = n_step, gamma
 
-    def add(self, *args, **kwargs) -> None:
-        """Store a transition (``ReplayBuffer.add``) with the largest priority so far."""
-        self.priority[self.ptr] = self.max_priority
-        super().add(*args, **kwargs)
+    def rows(self, idx: np.ndarray) -> Batch:
+        """The n-step transitions starting at rows ``idx``."""
+        reward, discount, last = self.discounted_sum(self.reward, idx)
+        return Batch(
+            self.obs[idx], self.act[idx], reward, self.next_obs[last], self.terminated[last],
+            discount,
+        )  # fmt: skip
 
-    def draw(
-        self, batch_size: int, rng: np.random.Generator, alpha: float, beta: float
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Indices i ~ P(i) (stratified) and their importance-sampling weights w_i."""
-        if self.size == 0:
-            raise ValueError("cannot sample from an empty replay buffer")
-        scaled = self.priority[: self.size] ** alpha  # p_i^alpha
-        cdf = np.cumsum(scaled)
-        total = cdf[-1]
-        u = (np.arange(batch_size) + rng.uniform(0.0, 1.0, batch_size)) * (total / batch_size)
-        idx = np.minimum(np.searchsorted(cdf, u, side="right"), self.size - 1)
-        prob = scaled / total
-        weight = (self.size * prob[idx]) ** -beta / (self.size * prob.min()) ** -beta
-        return idx, weight.astype(np.float32)
-
-    def set_priorities(self, idx: np.ndarray, td_error: np.ndarray) -> None:
-        """p_i <- |delta_i| + eps for the transitions of the last minibatch."""
-        p = np.abs(td_error.astype(np.float64)) + PRIORITY_EPS
-        self.priority[idx] = p
-        self.max_priority = max(self.max_priority, float(p.max()))
-
-    def state_dict(self) -> dict:
-        return {**super().state_dict(), "max_priority": self.max_priority}
-
-    def load_state_dict(self, state: dict) -> None:
-        super().load_state_dict(state)
-        self.max_priority = state["max_priority"]
+    def discounted_sum(
+        self, per_step: np.ndarray, idx: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """sum_{k<m} gamma^k x_{t+k} of the stored ``per_step`` values x (rewards, or costs),
+        gamma^m and the last row t + m - 1 summed, for every t in ``idx``."""
+        newer = (self.ptr - 1 - idx) % self.capacity  # rows stored after t (ptr - 1: newest)
+        total = per_step[idx].astype(np.float64)
+        discount = np.full(len(idx), self.gamma)
+        last = idx.copy()
+        going = self.episode_end[idx] == 0  # does the episode go on after step t + k - 1?
+        for k in range(1, self.n_step):
+            j = (idx + k) % self.capacity
+            going &= k <= newer
+            total += np.where(going, self.gamma**k * per_step[j], 0.0)
+            discount = np.where(going, self.gamma ** (k + 1), discount)
+            last = np.where(going, j, last)
+            going &= self.episode_end[j] == 0
+        return total.astype(np.float32), discount.astype(np.float32), last

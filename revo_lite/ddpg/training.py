@@ -138,7 +138,7 @@ def train(
 ) -> dict[str, list]:
     """Train ``agent`` on ``env`` until ``agent.n_updates == total_updates``; return the history.
 
-    ``total_updates`` is a *total*, not an increment: after ``DDPG.load`` the same call
+    ``total_updates`` is a *total*, not an increment: after ``load_agent`` the same call
     continues an interrupted run where it stopped. Env steps = warmup_steps + updates /
     updates_per_step. ``callback(agent, n_updates)`` runs after every ``eval_every``-th
     update (to evaluate or ``agent.save``); it must not step ``env`` - use another env to

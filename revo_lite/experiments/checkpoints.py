@@ -18,7 +18,7 @@ from pathlib import Path as FsPath
 import numpy as np
 
 from revo_lite.core.files import LINK_TEMP_NAME, RunFileError
-from revo_lite.ddpg import DDPG
+from revo_lite.ddpg import DDPG, load_agent
 from revo_lite.experiments.metrics import read_metrics
 from revo_lite.experiments.rundir import run_dir
 
@@ -58,7 +58,7 @@ def load_checkpoint(
         if not path.exists():
             continue
         try:
-            agent = DDPG.load(path, expect_config, expect_obs_dim)
+            agent = load_agent(path, expect_config, expect_obs_dim)
         except RunFileError as exc:
             damaged.append((path, exc))
             continue

@@ -15,7 +15,7 @@ import gymnasium as gym
 import numpy as np
 
 from revo_lite.core.files import load_torch
-from revo_lite.ddpg import DDPG, train
+from revo_lite.ddpg import DDPG, make_agent, train
 from revo_lite.env import evaluate, evaluation_paths, make_env
 from revo_lite.experiments.config import ExperimentConfig
 from revo_lite.experiments.protocol import policy_fn, summarise, warmup_policy
@@ -27,7 +27,7 @@ from revo_lite.vod import velocity_limit_curve
 def load_policy(run_dir: FsPath, method: str, updates: int, cfg: ExperimentConfig) -> DDPG:
     """A DDPG agent with the networks saved at `updates` (for evaluation only)."""
     env = make_env(method, cfg.env)
-    agent = DDPG.from_env(env, replace(cfg.ddpg, buffer_size=cfg.ddpg.batch_size), seed=0)
+    agent = make_agent(replace(cfg.ddpg, buffer_size=cfg.ddpg.batch_size), env, seed=0)
 
     def use(weights: dict) -> DDPG:
         agent.policy_actor.load_state_dict(weights["actor"])
@@ -107,7 +107,7 @@ def single_path_experiment(cfg: ExperimentConfig, method: str, seed: int = 0) ->
     path = evaluation_paths(1, cfg.single_path_seed, cfg.env)[0]
     env = FixedPath(make_env(method, cfg.env), path)
     wanted = max(cfg.single_path_episodes)
-    agent = DDPG.from_env(env, cfg.ddpg, seed=seed)
+    agent = make_agent(cfg.ddpg, env, seed=seed)
 
     def stop_when_done(agent: DDPG, n_updates: int) -> None:
         if len(env.episodes) > wanted:  # episode `wanted` is complete once the next began

@@ -42,7 +42,7 @@ from revo_lite.core.files import (
     write_json,
 )
 from revo_lite.core.progress import progress_bar
-from revo_lite.ddpg import DDPG, train
+from revo_lite.ddpg import DDPG, make_agent, train
 from revo_lite.env import check_method, evaluate, evaluation_paths, make_env
 from revo_lite.experiments.batch_train import train_batched
 from revo_lite.experiments.checkpoints import load_checkpoint, save_checkpoint
@@ -141,7 +141,7 @@ def train_run(
         return read_metrics(metrics_file)
     env = make_env(method, cfg.env)
     obs_dim = env.observation_space.shape[0]
-    agent = load_checkpoint(run_dir, cfg.ddpg, obs_dim) or DDPG.from_env(env, cfg.ddpg, seed=seed)
+    agent = load_checkpoint(run_dir, cfg.ddpg, obs_dim) or make_agent(cfg.ddpg, env, seed=seed)
     # Rows newer than the checkpoint belong to work that is lost: drop, then redo them.
     rows = [r for r in read_metrics(metrics_file) if r["updates"] <= agent.n_updates]
     if agent.n_updates > 0 and not rows:

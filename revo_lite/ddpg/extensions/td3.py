@@ -1,7 +1,8 @@
 """TD3's three remedies on DDPG (Fujimoto, van Hoof, Meger 2018, arXiv:1802.09477, Sec. 4-5).
 
-Each is a ``DDPGConfig`` field, all off in DDPG's presets; ``DDPGConfig.with_td3()``
-switches on all three. Each overrides the step of ``agent.DDPG`` where it acts:
+Each is a ``DDPGConfig`` field, all off in every preset (the ablation arms ``td3`` and
+``td3_p1`` and examples/sweep_remedies.json switch them on); ``DDPGConfig.with_td3()``
+switches on all three. Each overrides the hook of ``agent.DDPG`` where it acts:
 
 * clipped double Q (``twin_critics``): a second critic Q_2 with its own target, trained on
   the same target y (the loss of [13] is the sum of the two), and [12]'s
@@ -21,29 +22,26 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from revo_lite.ddpg.agent import DDPG, target_copy
-from revo_lite.ddpg.config import DDPGConfig
-from revo_lite.ddpg.parts import tracked_tensors
+from revo_lite.ddpg.agent import DDPG, critic_adam, target_copy
+from revo_lite.ddpg.parts import polyak_update, tracked_tensors
 from revo_lite.ddpg.replay import Batch
 
 
 class TD3(DDPG):
-    """DDPG with TD3's remedies (those of its config that are on)."""
-
-    @staticmethod
-    def used_by(config: DDPGConfig) -> bool:
-        return config.twin_critics or config.target_noise > 0 or config.policy_delay > 1
+    """DDPG with TD3's remedies, those of its config that are on: with all three off (a
+    plain config) it is DDPG, bitwise, as SB3's ``DDPG`` is its ``TD3`` with them off."""
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         if self.config.twin_critics:  # [1]-[2] for Q_2; one Adam for both (their loss is a sum)
             self.critic2 = self.make_critic()
             self.critic2_targ = target_copy(self.critic2)
-            self.tracking["critic2_targ"] = tracked_tensors(self.critic2_targ, self.critic2)
-            self.critic_targets.append("critic2_targ")
-            self.saved += ["critic2", "critic2_targ"]
-            self.learners.append(self.critic2)
-            self.critic_opt = self.critic_optimizer(self.critic, self.critic2)
+            self.critic2_tracked = tracked_tensors(self.critic2_targ, self.critic2)
+            self.critic_opt = critic_adam(self.config, self.critic, self.critic2)
+
+    def learners(self) -> list[torch.nn.Module]:
+        twin = [self.critic2] if self.config.twin_critics else []
+        return [*super().learners(), *twin]
 
     def target_action(self, next_obs: torch.Tensor) -> torch.Tensor:
         """Target policy smoothing: clipped noise from the agent's generator on mu'(s')."""
@@ -72,3 +70,22 @@ class TD3(DDPG):
     def actor_turn(self) -> bool:
         """Delayed policy updates: the actor and the targets move every policy_delay-th update."""
         return super().actor_turn() and self.n_updates % self.config.policy_delay == 0
+
+    def update_targets(self, actor_turn: bool) -> None:
+        """[15], and Q_2' follows Q_2 like Q' follows Q."""
+        super().update_targets(actor_turn)
+        if actor_turn and self.config.twin_critics:
+            polyak_update(*self.critic2_tracked, self.config.tau)
+
+    def state_dict(self) -> dict:
+        state = super().state_dict()
+        if self.config.twin_critics:
+            state["critic2"] = self.critic2.state_dict()
+            state["critic2_targ"] = self.critic2_targ.state_dict()
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        super().load_state_dict(state)
+        if self.config.twin_critics:
+            self.critic2.load_state_dict(state["critic2"])
+            self.critic2_targ.load_state_dict(state["critic2_targ"])

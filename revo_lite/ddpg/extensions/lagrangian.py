@@ -6,18 +6,24 @@ envs c_t is exactly the ``terminated`` flag (an episode ends by itself only on a
 so the replay buffer stores nothing new. Lagrangian relaxation,
 max_mu min_{lambda >= 0} J_r - lambda (J_c - d) (Ray, Achiam & Amodei 2019; OmniSafe's
 DDPGLag, Ji et al. 2024, is the off-policy pattern), as short differences from
-``agent.DDPG``:
+``agent.DDPG``, each a hook it overrides:
 
 * [1]-[2]: a cost critic Q_c(s, a) (the critic's architecture), its target Q_c' and Adam;
-* [11]-[13]: the batch also carries the (n-step) cost return C, and Q_c learns
-  y_c = C + gamma (1 - terminated) Q_c'(s', a') like the critic, with [12]'s a';
-* [14]: the actor minimises -(Q(s, mu(s)) - lambda Q_c(s, mu(s))) / (1 + lambda);
+* [3], [11]: the buffer (``CostReplayBuffer``) adds the (n-step) cost return C to every
+  minibatch;
+* [12]-[13]: Q_c learns y_c = C + gamma (1 - terminated) Q_c'(s', a') like the critic,
+  with [12]'s a' (``after_critic_step``);
+* [14]: the actor minimises -(Q(s, mu(s)) - lambda Q_c(s, mu(s))) / (1 + lambda)
+  (``actor_objective``);
 * [15]: Q_c' tracks Q_c like Q' tracks Q;
 * after every training episode lambda >= 0 follows the recent failure rate against d
   (``PIDLagrangian``; Stooke, Achiam & Abbeel 2020, arXiv:2007.03964).
 
 The training episodes explore, so the budget is on the *exploring* policy's failures; the
-deterministic policy that is evaluated fails less.
+deterministic policy that is evaluated fails less. No preset uses it; the ablation arms
+``lag_n3_roll``, ``lag_i_n3_roll``, ``lag03_n3_roll`` and ``idvod_lag_n3_roll`` do
+(docs/results.md, "Ablations"). The config's fields: ``cost_budget`` d, ``lagrangian_init``,
+``lagrangian_kp`` / ``_ki`` / ``_kd`` (the PID gains) and ``lagrangian_window``.
 """
 
 from __future__ import annotations
@@ -27,10 +33,25 @@ from collections import deque
 import numpy as np
 import torch
 
-from revo_lite.ddpg.agent import DDPG, adam_step, set_requires_grad, target_copy
-from revo_lite.ddpg.config import DDPGConfig
-from revo_lite.ddpg.parts import critic_target, tracked_tensors
-from revo_lite.ddpg.replay import Batch
+from revo_lite.ddpg.agent import DDPG, adam_step, critic_adam, set_requires_grad, target_copy
+from revo_lite.ddpg.parts import critic_target, polyak_update, tracked_tensors
+from revo_lite.ddpg.replay import Batch, NStepReplayBuffer
+
+
+class CostReplayBuffer(NStepReplayBuffer):
+    """``NStepReplayBuffer`` whose minibatches also carry the cost return
+
+        C_t = c_t + gamma c_{t+1} + ... + gamma^(m-1) c_{t+m-1}
+
+    over the same m <= n steps as the reward return (n = 1: C_t = c_t), with the failure
+    indicator c_t = terminated_t as the cost of a step: revo_lite's episodes end by
+    themselves only on a failure, so the buffer stores nothing new (a task with other
+    costs would store c_t next to r_t). Summing the costs draws no random numbers: the
+    rest of the batch is the n-step batch."""
+
+    def rows(self, idx: np.ndarray) -> Batch:
+        cost, _, _ = self.discounted_sum(self.terminated, idx)
+        return super().rows(idx)._replace(cost=cost)
 
 
 class PIDLagrangian:
@@ -91,39 +112,35 @@ class PIDLagrangian:
 class DDPGLagrangian(DDPG):
     """DDPG with a cost critic and a Lagrange multiplier (``config.cost_budget`` set)."""
 
-    @staticmethod
-    def used_by(config: DDPGConfig) -> bool:
-        return config.cost_budget is not None
-
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         cfg = self.config
+        if cfg.cost_budget is None:
+            raise ValueError("DDPGLagrangian needs DDPGConfig.cost_budget (failures allowed "
+                             "per training episode)")  # fmt: skip
         # [1]-[2] the cost critic Q_c(s, a | theta_C) and its target Q_c' <- Q_c
         self.cost_critic = self.make_critic()
         self.cost_critic_targ = target_copy(self.cost_critic)
-        self.tracking["cost_critic_targ"] = tracked_tensors(self.cost_critic_targ, self.cost_critic)
-        self.critic_targets.append("cost_critic_targ")
-        self.cost_critic_opt = self.critic_optimizer(self.cost_critic)
-        self.saved += ["cost_critic", "cost_critic_targ", "cost_critic_opt"]
-        self.learners.append(self.cost_critic)
+        self.cost_critic_tracked = tracked_tensors(self.cost_critic_targ, self.cost_critic)
+        self.cost_critic_opt = critic_adam(cfg, self.cost_critic)
         self.cost_critic_params = list(self.cost_critic.parameters())  # frozen in [14]
         self.multiplier = PIDLagrangian(
             cfg.cost_budget, cfg.lagrangian_kp, cfg.lagrangian_ki, cfg.lagrangian_kd,
             cfg.lagrangian_init, cfg.lagrangian_window,
         )  # fmt: skip
 
-    def sample(self, **options) -> Batch:
-        """[11], with the cost return C of every transition (it draws no random numbers)."""
-        return super().sample(with_cost=True, **options)
+    def make_buffer(self) -> CostReplayBuffer:
+        """[3], with the cost return C of every transition (n-step like the reward's)."""
+        cfg = self.config
+        return CostReplayBuffer(self.obs_dim, self.act_dim, cfg.buffer_size, cfg.n_step,
+                                cfg.gamma)  # fmt: skip
 
-    def update_critic(self, t: Batch, next_act: torch.Tensor) -> dict[str, float]:
-        """[12]-[13] for the critic, then for the cost critic."""
-        losses = super().update_critic(t, next_act)
-        losses["cost_critic_loss"] = self.update_cost_critic(t, next_act)
-        losses["multiplier"] = self.multiplier.value
-        return losses
+    def learners(self) -> list[torch.nn.Module]:
+        return [*super().learners(), self.cost_critic]
 
-    def update_cost_critic(self, t: Batch, next_act: torch.Tensor) -> float:
+    def after_critic_step(
+        self, t: Batch, next_act: torch.Tensor, y: torch.Tensor, q: torch.Tensor
+    ) -> dict[str, float]:
         """[12]-[13] for the cost critic, with [12]'s a' = mu'(s') and gamma (gamma^m):
 
             y_c = C + gamma^m (1 - terminated) Q_c'(s', a'),   L_c = 1/N sum_i (y_c - Q_c(s, a))^2
@@ -131,17 +148,18 @@ class DDPGLagrangian(DDPG):
         C is the (m-step) cost return, c_t = 1 on the failing step (``Batch.cost``). One
         cost critic even with twin reward critics: a minimum of two cost estimates would be
         optimistic about the failures."""
+        info = super().after_critic_step(t, next_act, y, q)
         if t.cost is None:
-            raise ValueError("DDPG-Lagrangian needs a batch with costs (sample with_cost=True)")
+            raise ValueError("DDPG-Lagrangian needs a batch with costs (CostReplayBuffer)")
         with torch.no_grad():
             next_qc = self.cost_critic_targ(t.next_obs, next_act)
             y_c = critic_target(t.cost, t.terminated, next_qc, t.discount)
         loss = ((self.cost_critic(t.obs, t.act) - y_c) ** 2).mean()
         adam_step(self.cost_critic_opt, loss)
-        return loss.item()
+        return {**info, "cost_critic_loss": loss.item(), "multiplier": self.multiplier.value}
 
-    def compute_loss_pi(self, obs: torch.Tensor, mu: torch.Tensor) -> torch.Tensor:
-        """[14]'s loss of the Lagrangian: -mean (Q(s, mu(s)) - lambda Q_c(s, mu(s))) / (1 + lambda).
+    def actor_objective(self, obs: torch.Tensor, mu: torch.Tensor) -> torch.Tensor:
+        """[14]'s objective of the Lagrangian: (Q(s, mu(s)) - lambda Q_c(s, mu(s))) / (1 + lambda).
 
         Dividing by 1 + lambda (as OmniSafe's DDPGLag does) keeps the gradient's size that of
         a mix of grad Q and grad Q_c, whatever lambda is: Adam's second-moment estimate
@@ -151,9 +169,17 @@ class DDPGLagrangian(DDPG):
         critic, only passes the gradient through."""
         lam = self.multiplier.value
         set_requires_grad(self.cost_critic_params, False)
-        objective = (self.critic(obs, mu) - lam * self.cost_critic(obs, mu)) / (1.0 + lam)
+        objective = (super().actor_objective(obs, mu) - lam * self.cost_critic(obs, mu)) / (
+            1.0 + lam
+        )
         set_requires_grad(self.cost_critic_params, True)
-        return -objective.mean()
+        return objective
+
+    def update_targets(self, actor_turn: bool) -> None:
+        """[15], and Q_c' follows Q_c like Q' follows Q."""
+        super().update_targets(actor_turn)
+        if actor_turn:
+            polyak_update(*self.cost_critic_tracked, self.config.tau)
 
     def update_multiplier(self, episode_cost: float) -> None:
         """After a training episode with cost ``episode_cost`` (for revo_lite: 1 if it
@@ -161,8 +187,15 @@ class DDPGLagrangian(DDPG):
         self.multiplier.update(episode_cost, self.n_updates)
 
     def state_dict(self) -> dict:
-        return {**super().state_dict(), "lagrangian": self.multiplier.state_dict()}
+        cost = ("cost_critic", "cost_critic_targ", "cost_critic_opt")
+        return {
+            **super().state_dict(),
+            **{name: getattr(self, name).state_dict() for name in cost},
+            "lagrangian": self.multiplier.state_dict(),
+        }
 
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
+        for name in ("cost_critic", "cost_critic_targ", "cost_critic_opt"):
+            getattr(self, name).load_state_dict(state[name])
         self.multiplier.load_state_dict(state["lagrangian"])
