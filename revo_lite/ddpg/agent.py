@@ -350,10 +350,10 @@ def check_runs(agent: DDPG, config: DDPGConfig) -> None:
     """Refuse to build ``agent`` for a config whose variant it is not (``DDPG(td3_config)``
     would silently run plain DDPG): ``make_agent`` builds the config's class. Every class
     runs a config without variant fields (TD3's with all three off is DDPG)."""
-    from revo_lite.ddpg.factory import agent_class  # the factory imports this module
+    from revo_lite.ddpg import factory  # (imported here: the factory imports this module)
 
-    needed = agent_class(config)
-    if needed is not DDPG and not isinstance(agent, needed):
+    needed = factory.agent_class(config)
+    if needed is not factory.DDPG and not isinstance(agent, needed):
         raise ValueError(
             f"{type(agent).__name__} cannot run this config: it needs {needed.__name__} "
             "(make_agent(config, ...) builds it)"
