@@ -270,7 +270,8 @@ class DDPG:
     def compute_loss_q(self, t: Batch, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """[13] L = 1/N sum_i (y_i - Q(s_i, a_i))^2, and Q(s_i, a_i)."""
         q = self.critic(t.obs, t.act)
-        assert q.shape == y.shape == (self.config.batch_size,), (q.shape, y.shape)  # [B] vs [B, 1]
+        assert q.shape == y.shape and q.shape[-1] == self.config.batch_size, (q.shape, y.shape)
+        # (a [B, 1] Q against the [B] y would broadcast to [B, B]: lesson 03's planted bug)
         return ((q - y) ** 2).mean(), q
 
     def after_critic_step(
