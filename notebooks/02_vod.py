@@ -25,7 +25,7 @@
 # 2. compute the time-optimal profile with the forward/backward bang-bang passes, and
 #    check it against a linear program;
 # 3. use it as a receding-horizon controller (VOD) and explain why stopping at the end of
-#    a 25 m horizon costs speed;
+#    its 24 m look-ahead (25 points, 1 m apart) costs speed;
 # 4. reproduce the paper's Fig. 2 and Fig. 7 (scaled-up VOD fails).
 #
 # **Exercises** for this lesson: 2 (the velocity limit curve) and 3 (VOD's backward pass)
@@ -272,8 +272,8 @@ print("failure rates:", ", ".join(f"{f:.2f}: {r:.0%}" for f, r in zip(factors, r
 # velocity limit curve and the bang-bang passes; E. Velenis & P. Tsiotras 2008,
 # *Minimum-Time Travel for a Vehicle with Acceleration Limits* (J. Optim. Theory Appl.);
 # H. Pham & Q.-C. Pham 2018, *A New Approach to Time-Optimal Path Parameterization Based
-# on Reachability Analysis* (TOPP-RA; `benchmarks/bench_vod_toppra.py` checks VOD against
-# it); T. D. Gillespie 1992, *Fundamentals of Vehicle Dynamics* (ch. 6, cornering).
+# on Reachability Analysis* (TOPP-RA; `benchmarks/speed/bench_vod_toppra.py` checks VOD
+# against it); T. D. Gillespie 1992, *Fundamentals of Vehicle Dynamics* (ch. 6, cornering).
 #
 # **Homework.** (a) *Margin sweep*: evaluate VOD with
 # `EnvConfig(vod=VODConfig(lateral_margin=m))` for m

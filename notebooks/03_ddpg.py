@@ -69,8 +69,10 @@ palette.use()  # the course's colour-blind-safe colours and line styles
 # **The task as an MDP.** At every step $t$ the agent sees a state $s_t$, chooses an
 # action $a_t$, and the environment answers with a reward $r_t = r(s_t, a_t)$ and the next
 # state $s_{t+1} \sim P(\cdot \mid s_t, a_t)$. "Markov" means that $s_t$ holds
-# everything about the past that matters for the future. The vehicle task of this package
-# (the paper's "Settings"):
+# everything about the past that matters for the future. The vehicle task of this package,
+# after the paper's "Settings" (which name two failures, a roll above 4° and more than 2 m
+# off the path; revo_lite also ends an episode when the tyres slide or a wheel lifts off,
+# lesson 1 §6):
 #
 # | | the vehicle task |
 # |---|---|
@@ -279,7 +281,7 @@ print("a minibatch of 5:", sorted(buf.sample(5, np.random.default_rng(0)).reward
 # Lillicrap et al. use an Ornstein–Uhlenbeck process (the paper names no noise process; it
 # adopts Lillicrap's settings), $x_{t+1} = x_t - \theta x_t + \sigma
 # \epsilon_t$: noise that wanders smoothly rather than jumping every step. (This $\theta$
-# is the OU's mean-reversion rate, not the network weights $\theta_\mu, \theta_Q$ of
+# is the OU's mean-reversion rate, not the network weights $\theta^\mu, \theta^Q$ of
 # Algorithm 1.) Its $\sigma$ is the size of each *step*, not of the noise: the process's
 # stationary standard deviation is $\sigma / \sqrt{\theta(2 - \theta)}$ = 0.38 for
 # $\sigma = 0.2$, twice the Gaussian's below.

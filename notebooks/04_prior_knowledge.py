@@ -224,9 +224,8 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 # run) and VOD on the first evaluation path (the paper's Fig. 4), then both on new paths,
 # with every step grouped by the curvature under the vehicle. Read the bars with the
 # cruise-speed cap in mind: on straights VOD is held at about 16.5 m/s by its look-ahead,
-# and that is where the learner gains most (the bars print the gain); in curves it gains
-# less, and the
-# gain varies from path set to path set (the bars' brackets), by braking later into them and
+# and that is where the learner gains most (the brackets on REVO+A's bars give its gain in
+# each group, on these paths); in curves it gains less, by braking later into them and
 # carrying more speed through, as in Fig. 4 at about 220 m. Most of the distance is driven
 # on straights and gentle curves.
 
@@ -291,14 +290,18 @@ plt.show()
 #
 # The paper trains REVO and REVO+F on one fixed path and looks at the training episodes
 # themselves (exploration on) at episodes 5, 155, 205 and 405, against VOD's profile
-# (red). Read each row left to right: at episode 5 both crawl, at 8-12 m/s, and cover
-# about 165 m of the path in the 20 s without failing (the paper's episode 5 differs: both
-# accelerate until they roll over); REVO+F sees $\tau_{VOD}$ and by episode 155 copies
-# VOD's profile closely (with the exploration noise on top), while REVO by then is slower
-# than VOD on the straights (about 13-15 against 16.5 m/s) and about as fast in the
+# (solid). Read each row left to right. Episode 5 is not learning yet: it is the last of
+# the 500 random warm-up steps (`DDPGConfig.warmup_steps`, five episodes of 100 steps)
+# that fill the replay buffer before the first update, and REVO and REVO+F, seeded alike,
+# drive the same uniformly random throttle there: their two traces are bitwise identical.
+# On random throttle and brake both wander at 8-12 m/s and cover 164 m of the path in the
+# 20 s without failing (the paper's episode 5 differs: both accelerate until they roll
+# over). From the first update on they part: REVO+F sees $\tau_{VOD}$ and by episode 155
+# copies VOD's profile closely (with the exploration noise on top), while REVO by then is
+# slower than VOD on the straights (about 13-15 against 16.5 m/s) and about as fast in the
 # curves, and by episode 405 overshoots VOD on the straights.
 
-# %% mystnb={"image": {"alt": "The paper's Fig. 8: a grid of 8 panels, speed against distance on one path, REVO in the top row and REVO+F in the bottom row at training episodes 5, 155, 205 and 405, each with VOD's profile (solid) for comparison. At episode 5 both crawl at 8-12 m/s and cover about 165 m. From episode 155 on REVO+F (dotted) follows VOD's profile closely with some noise on top; REVO (dashed) is slower than VOD on the straights at episodes 155 and 205 and overshoots it at episode 405."}}
+# %% mystnb={"image": {"alt": "The paper's Fig. 8: a grid of 8 panels, speed against distance on one path, REVO in the top row and REVO+F in the bottom row at training episodes 5, 155, 205 and 405, each with VOD's profile (solid) for comparison. At episode 5, the last of the random warm-up, the two rows show the same trace: 8-12 m/s, 164 m covered. From episode 155 on REVO+F (dotted) follows VOD's profile closely with some noise on top; REVO (dashed) is slower than VOD on the straights at episodes 155 and 205 and overshoots it at episode 405."}}
 single = read_json(run / "single_path.json")
 plots.single_path_figure(single, cfg.single_path_episodes)
 plt.show()

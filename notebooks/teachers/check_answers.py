@@ -12,6 +12,7 @@ lessons' own, cut down to the number asked for.
 
 from __future__ import annotations
 
+import argparse
 import copy
 import sys
 import time
@@ -287,6 +288,71 @@ def l3_q1():
         print(
             f"gamma {g}: 1 / (1 - gamma) = {1 / (1 - g):.0f} steps = {0.2 / (1 - g):.0f} s; "
             f"weight of a reward 3 s (15 steps) ahead gamma^15 = {g**15:.2f}"
+        )
+
+
+def braking_table(gamma: float):
+    """Lesson 3, section 2's road of 12 cells (curve in cells 6-8, speed 1 at most there):
+    (the model {(x, v, a): (r, x', v', d)}, Q* by value iteration at this discount)."""
+    n_cells, v_max, curve, actions = 12, 3, (6, 7, 8), (-1, 0, +1)
+
+    def step(x, v, a):
+        v_next = min(max(v + actions[a], 0), v_max)
+        passed = [(x + k) % n_cells for k in range(1, v_next + 1)]
+        if v_next > 1 and any(cell in curve for cell in passed):
+            return -1.0, x, v, True
+        return (0.2 * v_next / v_max if v_next > 0 else -0.2), (x + v_next) % n_cells, v_next, False
+
+    model = {(x, v, a): step(x, v, a) for x in range(n_cells) for v in range(v_max + 1)
+             for a in range(3)}  # fmt: skip
+    q, change = np.zeros((n_cells, v_max + 1, 3)), np.inf
+    while change > 1e-12:
+        q_next = np.empty_like(q)
+        for (x, v, a), (r, x2, v2, d) in model.items():
+            q_next[x, v, a] = r + gamma * (1 - d) * q[x2, v2].max()
+        change, q = np.abs(q_next - q).max(), q_next
+    return model, q
+
+
+def reckless_states(gamma: float) -> list[tuple[int, int]]:
+    """States (x, v) that some action could save but from which the greedy policy of Q*
+    fails within 40 steps."""
+    model, q = braking_table(gamma)
+    doomed = q.max(axis=-1) == -1.0  # every action fails
+    lost = []
+    for x0, v0 in zip(*np.nonzero(~doomed), strict=True):
+        x, v = int(x0), int(v0)
+        for _ in range(40):
+            _, x, v, d = model[x, v, int(q[x, v].argmax())]
+            if d:
+                lost.append((int(x0), int(v0)))
+                break
+    return lost
+
+
+@answer("L3-Q5")
+def l3_q5():
+    for gamma in (0.9, 0.3, 0.1, 0.05):
+        _, q = braking_table(gamma)
+        rows = {
+            v: "".join("x" if q[x, v].max() == -1.0 else "-0+"[q[x, v].argmax()] for x in range(12))
+            for v in (3, 2)
+        }
+        savable = int((q.max(axis=-1) > -1.0).sum())
+        print(
+            f"gamma {gamma:4.2f}: speed 3 {rows[3]}, speed 2 {rows[2]} (cells 0-11); the greedy "
+            f"policy fails from {len(reckless_states(gamma))} of the {savable} savable states"
+        )
+    lo, hi = 0.05, 0.1  # reckless at lo, safe at hi: bisect the switch
+    for _ in range(40):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if reckless_states(mid) else (lo, mid)
+    print(f"the greedy policy turns reckless below gamma = {hi:.4f}")
+    for gamma in (0.1, 0.05):  # cell 2 at speed 2: accelerate into cell 5 at speed 3, or hold
+        _, q = braking_table(gamma)
+        print(
+            f"gamma {gamma:4.2f}, cell 2 at speed 2: accelerate (0.2 now, -1 next step) "
+            f"{q[2, 2, 2]:.4f}, hold (0.133, then brake for the curve) {q[2, 2, 1]:.4f}"
         )
 
 
@@ -609,6 +675,15 @@ def l4_q1():
             f"k = {k:.0f}: from tau_VOD = -1 the most is {reach[0]:+.0f}, from +1 the least "
             f"{reach[1]:+.0f}; zero actor: {float(revo_a_action(np.array([0.37]), [0.0], k)[0])}"
         )
+    from revo_lite.vod import VODController
+
+    straight = np.c_[np.arange(25.0), np.zeros(25)]  # the 25-point look-ahead on a straight
+    speeds = np.arange(15.0, 20.01, 0.5)
+    tau = VODController()(speeds, np.broadcast_to(straight, (len(speeds), 25, 2)))
+    print(
+        "tau_VOD on a straight: "
+        + ", ".join(f"{v:.1f} m/s {float(t):+.2f}" for v, t in zip(speeds, np.ravel(tau), strict=True))
+    )
 
 
 @answer("L4-Q2")
@@ -711,20 +786,43 @@ def l4_hwc():
             )
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse with its errors on one line, like the `revo-lite` command's (`--help` has the
+    usage)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def parse(argv: list[str]) -> argparse.Namespace:
+    """The options, checked before anything is computed: a misspelled option or an unknown
+    ID is one line on stderr and exit code 2."""
+    parser = OneLineParser(
+        prog="check_answers.py",
+        description="Recompute the numbers of notebooks/teachers/answers.md, one answer per ID.",
+    )
+    parser.add_argument(
+        "ids", nargs="*", metavar="ID", help="answers to recompute (default: all fast ones)"
+    )
+    parser.add_argument("--all", action="store_true", help="also the slow ones (the trainings)")
+    parser.add_argument("--list", action="store_true", help="list the IDs and exit")
+    args = parser.parse_args(argv)
+    unknown = [key for key in args.ids if key not in ANSWERS]
+    if unknown:
+        parser.error(f"unknown answer {', '.join(unknown)}; --list shows them")
+    return args
+
+
 def main(argv: list[str]) -> int:
+    args = parse(argv)
+    if args.list:
+        print("\n".join(f"{k}{' (slow)' if slow else ''}" for k, (slow, _) in ANSWERS.items()))
+        return 0
     import torch
 
     torch.set_num_threads(1)
-    if "--list" in argv:
-        print("\n".join(f"{k}{' (slow)' if slow else ''}" for k, (slow, _) in ANSWERS.items()))
-        return 0
-    keys = [a for a in argv if not a.startswith("--")]
-    unknown = [k for k in keys if k not in ANSWERS]
-    if unknown:
-        print(f"unknown answer {', '.join(unknown)}; --list shows them", file=sys.stderr)
-        return 2
-    for key in keys or [k for k, (slow, _) in ANSWERS.items() if "--all" in argv or not slow]:
-        print(f"== {key}")
+    for key in args.ids or [k for k, (slow, _) in ANSWERS.items() if args.all or not slow]:
+        print(f"== {key}", flush=True)
         ANSWERS[key][1]()
     return 0
 

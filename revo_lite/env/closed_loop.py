@@ -159,8 +159,8 @@ def evaluate(
     on every path at once, without exploration, for one episode each.
 
     This is the package's one closed loop outside the environment: the experiments, the
-    demo, lesson 02 and benchmarks/bench_vod.py drive the simulator through it (the
-    batched training steps `MethodBatch` itself, between its updates). What varies is
+    demo, lesson 02 and benchmarks/studies/vod_scaled_up.py drive the simulator through it
+    (the batched training steps `MethodBatch` itself, between its updates). What varies is
     set in `config` (e.g. ``horizon_points`` for a longer look-ahead, ``vod`` for a scaled
     VOD, ``episode_steps`` for another length); a policy that reads speed and look-ahead
     reads them from the observation (`revo_lite.env.environment.observe`).

@@ -41,9 +41,9 @@ class VODConfig:
     curve entries (+13-15 % lateral acceleration measured), together a factor
     of about 1 / (1.25 * 1.14) = 0.70. With no margin VOD failed on 98 % of
     100 random paths (the tuning set); with 0.3 it fails, on 200 fresh paths
-    (`benchmarks/bench_vod.py`), on 0.5 % at speed factor 1.00, 10.5 % at 1.05,
-    50 % at 1.10 and 97.5 % at 1.20: the paper's "near optimality of VOD", with
-    a steeper rise than the paper's (3 % at 1.05, ~50 % at 1.20).
+    (`python -m benchmarks.studies.vod_scaled_up`), on 0.5 % at speed factor 1.00,
+    10.5 % at 1.05, 52 % at 1.10 and 97.5 % at 1.20: the paper's "near optimality of
+    VOD", with a steeper rise than the paper's (3 % at 1.05, ~50 % at 1.20).
 
     Two options go further (both off by default, which is the VOD above bit for bit;
     `VODConfig.identified()` turns both on):
