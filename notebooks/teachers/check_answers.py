@@ -344,7 +344,7 @@ def l3_q5():
             f"policy fails from {len(reckless_states(gamma))} of the {savable} savable states"
         )
     lo, hi = 0.05, 0.1  # reckless at lo, safe at hi: bisect the switch
-    for _ in range(40):
+    for _ in range(16):
         mid = (lo + hi) / 2
         lo, hi = (mid, hi) if reckless_states(mid) else (lo, mid)
     print(f"the greedy policy turns reckless below gamma = {hi:.4f}")
@@ -682,7 +682,9 @@ def l4_q1():
     tau = VODController()(speeds, np.broadcast_to(straight, (len(speeds), 25, 2)))
     print(
         "tau_VOD on a straight: "
-        + ", ".join(f"{v:.1f} m/s {float(t):+.2f}" for v, t in zip(speeds, np.ravel(tau), strict=True))
+        + ", ".join(
+            f"{v:.1f} m/s {float(t):+.2f}" for v, t in zip(speeds, np.ravel(tau), strict=True)
+        )
     )
 
 

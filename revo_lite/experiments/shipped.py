@@ -11,7 +11,7 @@ for REVO+A the authority k matters). Only the actor is kept: acting needs nothin
 Shipped policies are safe examples: the paper's best-checkpoint rule (fastest with <= 1 %
 failures on the protocol's 100 paths, over 5 seeds), kept only if it also fails on <= 1 %
 of the run's own 1000 new episodes. All three come from
-`revo-lite reproduce --preset gamma95_avg_n3_roll` (docs/results.md, section 4.8), whose
+`revo-lite reproduce --preset gamma95_avg_n3_roll` (docs/results.md, section 2), whose
 observation includes the roll state (`EnvConfig.observe_roll`): evaluate them on
 ``policy.env_config``, not on the default EnvConfig.
 

@@ -1,0 +1,73 @@
+"""notebooks/teachers/check_answers.py: its options are checked before anything is computed."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "notebooks" / "teachers" / "check_answers.py"
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.run(
+        [sys.executable, str(SCRIPT), *args], capture_output=True, text=True, env=env, timeout=120
+    )
+
+
+def test_help_prints_the_usage_and_recomputes_nothing():
+    done = run("--help")
+    assert done.returncode == 0
+    assert "usage: check_answers.py" in done.stdout and "--all" in done.stdout
+    assert "==" not in done.stdout  # no answer ran
+
+
+def test_a_misspelled_option_is_one_line_naming_it_with_exit_code_2():
+    done = run("--alll")
+    assert done.returncode == 2
+    assert done.stdout == ""
+    assert done.stderr.count("\n") == 1 and "--alll" in done.stderr
+
+
+def test_an_option_it_does_not_have_is_named_even_with_a_negative_value():
+    done = run("--seed", "-1")
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr.count("\n") == 1 and "--seed" in done.stderr
+
+
+def test_an_unknown_answer_id_is_refused_before_any_answer_runs():
+    done = run("L1-Q1", "L9-Q9")
+    assert done.returncode == 2 and done.stdout == ""
+    assert "L9-Q9" in done.stderr and "--list" in done.stderr
+
+
+def check_yourself_questions(lesson: Path) -> int:
+    """How many numbered questions the lesson's "Check yourself." block has."""
+    block = lesson.read_text().split("**Check yourself.**")[1].split("**Further reading.**")[0]
+    return len(re.findall(r"^# (\d+)\. ", block, re.MULTILINE))
+
+
+def test_the_guide_answers_every_check_yourself_question_and_counts_them_right():
+    answers = (ROOT / "notebooks" / "teachers" / "answers.md").read_text()
+    total = 0
+    for n, lesson in enumerate(sorted((ROOT / "notebooks").glob("0[1-4]_*.py")), start=1):
+        questions = check_yourself_questions(lesson)
+        assert questions >= 4, lesson.name
+        total += questions
+        for q in range(1, questions + 1):
+            assert f"**L{n}-Q{q}." in answers, f"answers.md has no answer to L{n}-Q{q}"
+    guide = (ROOT / "notebooks" / "TEACHERS.md").read_text()
+    assert f'"check yourself" question ({total})' in guide
+
+
+def test_l3_q5_prints_the_discount_below_which_the_guide_says_the_policy_is_reckless():
+    done = run("L3-Q5")
+    assert done.returncode == 0
+    assert "turns reckless below gamma = 0.062" in done.stdout
+    assert "gamma 0.05: speed 3 000-xxxx0000" in done.stdout  # holds in cells 1-2 at speed 3
+    answers = (ROOT / "notebooks" / "teachers" / "answers.md").read_text()
+    assert "The switch lies at gamma = 0.062" in answers
