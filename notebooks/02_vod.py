@@ -44,8 +44,8 @@ from scipy.optimize import linprog
 
 from revo_lite import EnvConfig, VehicleParams, evaluate
 from revo_lite.core import palette
-from revo_lite.experiments.plots import vod_factor_figure
-from revo_lite.experiments.vod_plots import fig2_points, velocity_profile_figure
+from revo_lite.figures.plots import vod_factor_figure
+from revo_lite.figures.vod_plots import fig2_points, velocity_profile_figure
 from revo_lite.sim.paths import Path
 from revo_lite.sim.random_paths import random_path
 from revo_lite.vod import (

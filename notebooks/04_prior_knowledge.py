@@ -89,8 +89,8 @@ from matplotlib.animation import FuncAnimation
 import revo_lite
 from revo_lite import EnvConfig, evaluate, evaluation_paths, experiments, make_env
 from revo_lite.core import palette, read_json
-from revo_lite.experiments import plots
 from revo_lite.experiments.further import example_profile_data
+from revo_lite.figures import plots
 
 QUICK = os.environ.get("REVO_LITE_QUICK", "0") == "1"
 palette.use()  # the course's colour-blind-safe colours, a line style per colour

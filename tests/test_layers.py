@@ -17,9 +17,10 @@ LAYERS = (
     ("core", "revo_lite.core"),  # checks, files, palette, progress, version: no revo_lite imports
     ("sim", "revo_lite.sim"),  # the vehicle on a path
     ("vod", "revo_lite.vod"),  # the model-based controller: limits, profile, controller
+    ("figures", "revo_lite.figures"),  # plots, vod_plots: matplotlib on core, sim and vod only
     ("env", "revo_lite.env"),  # the Gymnasium environment and the four methods
     ("ddpg", "revo_lite.ddpg"),  # the learner (it needs only core)
-    ("experiments", "revo_lite.experiments"),  # protocol, run directories, report, plots
+    ("experiments", "revo_lite.experiments"),  # protocol, run directories, report
     ("teaching", "revo_lite.teaching"),  # demo, exercises
     ("cli", "revo_lite.cli"),  # the revo-lite command
     ("front", "revo_lite"),  # revo_lite/__init__.py: the public front

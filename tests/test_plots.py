@@ -7,7 +7,7 @@ import matplotlib
 matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 
-from revo_lite.experiments import plots, vod_plots  # noqa: E402
+from revo_lite.figures import plots, vod_plots  # noqa: E402
 
 UPDATES = np.arange(0, 30_001, 5_000)
 # three seeds of REVO: at 5k all fail every episode (no speed), at 10k one seed survives on

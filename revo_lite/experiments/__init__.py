@@ -18,7 +18,7 @@ Read in this order:
 * `runner`: `train_single` (`revo-lite train`) and `reproduce` (everything, in parallel).
 * `sweep`: settings x methods x seeds from a sweep file, and the table of their best
   checkpoints (`revo-lite sweep`).
-* `report`, `plots`: figures and summary.md from the saved results.
+* `report`: figures (drawn by `revo_lite.figures`) and summary.md from the saved results.
 * `shipped`: the trained policies shipped with the package (`revo_lite.pretrained`) and
   the results of their full run (`shipped_results`).
 

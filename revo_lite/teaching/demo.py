@@ -36,9 +36,9 @@ import numpy as np
 
 from revo_lite.env import EnvConfig, evaluate, evaluation_paths
 from revo_lite.experiments.further import example_profile_data
-from revo_lite.experiments.plots import example_profile_figure, save
 from revo_lite.experiments.protocol import summarise
-from revo_lite.experiments.vod_plots import drive_figure, velocity_profile_figure
+from revo_lite.figures.plots import example_profile_figure, save
+from revo_lite.figures.vod_plots import drive_figure, velocity_profile_figure
 from revo_lite.sim.params import VehicleParams
 from revo_lite.sim.paths import Path
 from revo_lite.sim.random_paths import random_path
@@ -84,8 +84,8 @@ def vod_demo(out: FsPath, seed: int = 0, roll_engine: str = "analytic") -> list[
 def revo_a_demo(out: FsPath, updates: int = 2000, progress: bool = True) -> list[FsPath]:
     """A short REVO+A training against VOD, with the Fig. 4 and Fig. 5 style figures."""
     from revo_lite import experiments
-    from revo_lite.experiments.plots import learning_curve_figure
     from revo_lite.experiments.runner import train_single
+    from revo_lite.figures.plots import learning_curve_figure
 
     cfg = replace(
         experiments.ExperimentConfig.smoke(),

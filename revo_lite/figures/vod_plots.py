@@ -1,6 +1,6 @@
 """The vehicle's and VOD's figures (matplotlib, Agg-safe): one drive (path, speed, roll,
 wheel loads) and the paper's Fig. 2 (the limit curve, the optimal profile, its points B-E).
-Each function returns the Figure; `revo_lite.experiments.plots.save` writes it.
+Each function returns the Figure; `revo_lite.figures.plots.save` writes it.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The experiments' figures (the paper's Fig. 4-8, sweeps; matplotlib, Agg-safe). One
 function per figure; each returns the Figure. The vehicle's and VOD's figures (a drive,
-Fig. 2) are in `revo_lite.experiments.vod_plots`.
+Fig. 2) are in `revo_lite.figures.vod_plots`.
 
 Every figure is drawn with the course's colours, line styles and text sizes
 (`revo_lite.core.palette`: Okabe-Ito colours, a line style per colour), whatever the
