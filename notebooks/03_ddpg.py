@@ -302,8 +302,9 @@ plt.show()
 #
 # With a minibatch $(s_i, a_i, r_i, s'_i, d_i)$, $d_i$ = terminated:
 #
-# $$y_i = r_i + \gamma (1 - d_i)\, Q'(s'_i, \mu'(s'_i)),\qquad
-# L_Q = \tfrac1N \textstyle\sum_i (y_i - Q(s_i, a_i))^2,\qquad
+# $$y_i = r_i + \gamma (1 - d_i)\, Q'(s'_i, \mu'(s'_i)),$$
+#
+# $$L_Q = \tfrac1N \textstyle\sum_i (y_i - Q(s_i, a_i))^2,\qquad
 # L_\mu = -\tfrac1N \sum_i Q(s_i, \mu(s_i))$$
 #
 # then the targets follow slowly: $\theta' \leftarrow \tau\theta + (1-\tau)\theta'$.
@@ -472,8 +473,8 @@ for label, curve in q_curves.items():
 # log passes -200 (the usual bar for "solved") at about 15k steps. The full run here takes
 # those settings with 64/64 networks instead of 400/300: one update then costs about a
 # quarter of the time, and the agent still reaches RL Zoo's level: on seeds 0-4 its
-# deterministic return, averaged over 20 evaluation episodes, ends between -150 and -154
-# (measured for this lesson; the cell prints seed 0's over 5 episodes). Quick mode trains
+# deterministic return, averaged over 20 evaluation episodes, ends between -135 and -138
+# (measured with this cell's settings; the cell prints seed 0's over 5 episodes, -141). Quick mode trains
 # the `quick` preset for 2,000 steps only: a smoke run (the code runs end to end) whose
 # return stays near a random policy's; run
 # the lesson without `REVO_LITE_QUICK=1` to see DDPG learn.

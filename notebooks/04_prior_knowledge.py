@@ -114,13 +114,15 @@ print("tau_VOD at the start:", info["tau_vod"])
 # Read the two together. A speed point is only worth something if its failure rate
 # stays near VOD's line: where most episodes fail, the speed is that of the few that
 # survived (drawn **hollow**: REVO+F reads 0.98 at 5,000 updates while failing on 77 %
-# of the paths, REVO's 0.85 there is the one survivor of one seed), and where every
+# of the paths, REVO's 0.85 there is the one survivor of one seed). A hollow point has no
+# error bar: its seeds' speeds are a handful of survivors each (REVO at 10,000 updates:
+# 0.98, 1.00, 0.17, 0.95 and none), a spread of luck, not of the policy. Where every
 # episode of every seed failed there is no speed at all (an **x** on the bottom axis;
 # none in this run). REVO+A starts at 1 with VOD's failure rate (its actor
 # starts near 0, so it *is* VOD); REVO and REVO+F start from a random actor and first
 # have to learn to drive at all.
 
-# %% mystnb={"image": {"alt": "The paper's Fig. 5 from the shipped full run: average velocity relative to VOD's against policy updates, 0 to 90,000, mean over 5 seeds with plus-minus one standard deviation bars, the y axis from 0.7 to 1.1. REVO+A (dash-dot) starts at 1.0 and rises steadily to about 1.06; REVO+F (dotted) starts hollow at 0.98 at 5,000 updates, where most episodes failed, and climbs to about 1.05; REVO (dashed) has hollow points at 0.85 and 0.77 at 5,000 and 10,000 updates, reaches VOD's level (solid line at 1.0) by about 55,000 and ends at about 1.05."}}
+# %% mystnb={"image": {"alt": "The paper's Fig. 5 from the shipped full run: average velocity relative to VOD's against policy updates, 0 to 90,000, mean over 5 seeds with plus-minus one standard deviation bars (none on the hollow points), the y axis from 0.7 to 1.1. REVO+A (dash-dot) starts at 1.0 and rises steadily to about 1.06; REVO+F (dotted) starts hollow at 0.98 at 5,000 updates, where most episodes failed, and climbs to about 1.05; REVO (dashed) has hollow points at 0.85 and 0.77 at 5,000 and 10,000 updates, then a bar of about plus-minus 0.04 from 15,000 on, reaches VOD's level (solid line at 1.0) by about 55,000 and ends at about 1.05."}}
 run = experiments.shipped_results()  # the full run (read-only)
 cfg = experiments.load_config(run)
 print(f"preset {cfg.preset}: seeds {cfg.seeds}, {cfg.updates} updates, {cfg.eval_paths} paths")
@@ -129,10 +131,11 @@ fails = experiments.learning_curves(run, cfg, "failure_rate")
 for method, (_, values) in speed.items():
     print(f"{method}: {values.shape[0]} seeds x {values.shape[1]} checkpoints")
 vod_eval = read_json(run / "vod_eval.json")
-fig5, fig6 = plots.training_figures(speed, fails, vod_eval["failure_rate"])
+# Fig. 5 from 0.7 up (REVO's 0.77 at 10k is the lowest point after 0; both learners without
+# the prior start near 0); an error bar past the axis would be cut and marked there
+fig5, fig6 = plots.training_figures(speed, fails, vod_eval["failure_rate"], speed_ylim=(0.7, 1.1))
 fig5.axes[0].set_title("Fig. 5: average velocity during training, relative to VOD")
 fig6.axes[0].set_title("Fig. 6: failure rate during training")
-fig5.axes[0].set_ylim(0.7, 1.1)  # from REVO's 0.77 at 10k up; REVO and REVO+F start near 0
 plt.close(fig6)  # shown in the next cell, with its own description
 plt.show()
 updates_axis = speed["revo"][0]
@@ -207,13 +210,19 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 #
 # VOD plans to stop at the end of its $d = 24$ m look-ahead. Braking at $a_{max} = F_{max}
 # / m$ = 21 kN / 3200 kg = 6.56 m/s$^2$ it could stop from $\sqrt{2\,a_{max}\,d} = 17.7$
-# m/s, and there it brakes
-# fully. But it keeps each action for $\Delta t = 0.2$ s before it plans again, and
-# covers $v\,\Delta t$ of the look-ahead meanwhile, so it only accelerates while
-# $$v^2 \le 2\,a_{max}\,(d - v\,\Delta t) \quad\Longrightarrow\quad
-# v \le -a_{max}\Delta t + \sqrt{(a_{max}\Delta t)^2 + 2\,a_{max}\,d} \approx 16.5
-# \text{ m/s}$$ (the cell below prints it from the parameters),
-# the speed at which it cruises on every straight (the flat red stretches below). A
+# m/s, and there it brakes fully. But it keeps each action for $\Delta t = 0.2$ s before
+# it plans again, and covers $v\,\Delta t$ of the look-ahead meanwhile, so it only
+# accelerates while
+#
+# $$v^2 \le 2\,a_{max}\,(d - v\,\Delta t),$$
+#
+# that is, solving the quadratic for $v$,
+#
+# $$v \le -a_{max}\Delta t + \sqrt{(a_{max}\Delta t)^2 + 2\,a_{max}\,d} \approx 16.5
+# \text{ m/s}$$
+#
+# (the cell below prints it from the parameters), the speed at which it cruises on every
+# straight (the flat stretches of VOD's solid line below). A
 # learner that has seen many paths "knows" the road rarely ends: the random paths'
 # curvature can only grow at 0.002 1/m$^2$, so a curve beyond the look-ahead comes into
 # view in time to brake. So on straights it holds more speed than VOD. In curves VOD
@@ -290,7 +299,8 @@ plt.show()
 #
 # The paper trains REVO and REVO+F on one fixed path and looks at the training episodes
 # themselves (exploration on) at episodes 5, 155, 205 and 405, against VOD's profile
-# (solid). Read each row left to right. Episode 5 is not learning yet: it is the last of
+# (solid). Each row is one episode, REVO on the left, REVO+F on the right (the paper has
+# the two methods as rows). Episode 5 is not learning yet: it is the last of
 # the 500 random warm-up steps (`DDPGConfig.warmup_steps`, five episodes of 100 steps)
 # that fill the replay buffer before the first update, and REVO and REVO+F, seeded alike,
 # drive the same uniformly random throttle there: their two traces are bitwise identical.
@@ -301,7 +311,7 @@ plt.show()
 # slower than VOD on the straights (about 13-15 against 16.5 m/s) and about as fast in the
 # curves, and by episode 405 overshoots VOD on the straights.
 
-# %% mystnb={"image": {"alt": "The paper's Fig. 8: a grid of 8 panels, speed against distance on one path, REVO in the top row and REVO+F in the bottom row at training episodes 5, 155, 205 and 405, each with VOD's profile (solid) for comparison. At episode 5, the last of the random warm-up, the two rows show the same trace: 8-12 m/s, 164 m covered. From episode 155 on REVO+F (dotted) follows VOD's profile closely with some noise on top; REVO (dashed) is slower than VOD on the straights at episodes 155 and 205 and overshoots it at episode 405."}}
+# %% mystnb={"image": {"alt": "The paper's Fig. 8: a grid of 8 panels, speed against distance on one path, one row per training episode (5, 155, 205 and 405), REVO on the left and REVO+F on the right, each with VOD's profile (solid) for comparison. At episode 5, the last of the random warm-up, the two rows show the same trace: 8-12 m/s, 164 m covered. From episode 155 on REVO+F (dotted) follows VOD's profile closely with some noise on top; REVO (dashed) is slower than VOD on the straights at episodes 155 and 205 and overshoots it at episode 405."}}
 single = read_json(run / "single_path.json")
 plots.single_path_figure(single, cfg.single_path_episodes)
 plt.show()
@@ -334,7 +344,8 @@ for name, res, marker in (("VOD", vod, "s"), ("REVO+A", ours, "o")):
     (dot,) = ax_map.plot([], [], marker, ms=9, color=style["color"], label=name)
     (line,) = ax_v.plot([], [], color=style["color"], ls=style["ls"], lw=2, label=name)
     drawn[name] = (res, dot, line)
-ax_map.legend(loc="upper left")
+# above the map, not on it: the vehicles start wherever the path does
+ax_map.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=3, frameon=False)
 ax_v.legend(loc="lower right")
 
 

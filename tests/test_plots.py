@@ -119,3 +119,44 @@ def test_figures_use_the_palette_whatever_the_callers_settings():
             palette.METHOD_STYLE["revo"]["color"],
         ]
         assert ax.lines[0].get_linestyle() != ax.lines[1].get_linestyle()
+
+
+def bar_ends(ax, container: int = 0) -> dict[float, tuple[float, float]]:
+    """{updates: (lower, upper end)} of the error bars of the `container`-th errorbar call
+    (a checkpoint without a mean has no bar)."""
+    segments = ax.containers[container].lines[2][0].get_segments()
+    return {seg[0, 0]: (seg[0, 1], seg[1, 1]) for seg in segments if len(seg)}
+
+
+def test_a_hollow_survivors_only_point_has_no_error_bar():
+    fig5, _ = plots.training_figures(SPEED, FAILURES, 0.02)
+    bars = bar_ends(fig5.axes[0])
+    lower, upper = bars[10_000]  # mean failures 95 %: drawn hollow
+    assert lower == upper
+    lower, upper = bars[15_000]  # mean failures 43 %: a real bar
+    assert upper - lower > 0.01
+
+
+def test_a_bar_past_the_zoomed_axis_is_cut_there_and_marked_on_the_axis():
+    # three seeds; means 0.73, 0.97, 1.03, std 0.38, 0.05, 0.05
+    values = np.array([[0.2, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 0.9, 1.1]])
+    mean, std = values.mean(axis=0), values.std(axis=0)
+    curves = {"revo": (UPDATES[:3], values)}
+    (ax,) = plots.learning_curve_figure(curves, "norm_speed", "speed", 1.0, ylim=(0.7, 1.05)).axes
+    assert ax.get_ylim() == (0.7, 1.05)
+    lower, upper = np.array(list(bar_ends(ax).values())).T
+    np.testing.assert_allclose(lower, [0.7, mean[1] - std[1], mean[2] - std[2]])
+    np.testing.assert_allclose(upper, [1.05, mean[1] + std[1], 1.05])
+    marks = [
+        (ln.get_marker(), ln.get_xdata().tolist()) for ln in markers(ax, "v") + markers(ax, "^")
+    ]
+    assert marks == [("v", [0]), ("^", [0, 10_000])]
+
+
+def test_fig8_has_one_row_per_episode_and_a_column_per_learner():
+    line = {"distance": [0, 10], "speed": [0, 5]}
+    data = {"vod": line, "revo": {"5": line, "155": line}, "revo+f": {"5": line, "155": line}}
+    fig = plots.single_path_figure(data, (5, 155))
+    titles = [ax.get_title() for ax in fig.axes]
+    assert titles == ["REVO, episode 5", "REVO+F, episode 5", "REVO, episode 155",
+                      "REVO+F, episode 155"]  # fmt: skip

@@ -43,24 +43,44 @@ def learning_curve_figure(
     *,
     failures: dict | None = None,
     bounds: tuple[float, float] = (-np.inf, np.inf),
+    ylim: tuple[float, float] | None = None,
 ):
     """Fig. 5 / Fig. 6: `key` vs updates, mean over seeds with +-1 std bars.
 
     `curves[method]` = (updates (C,), values (S, C)) for S seeds and C checkpoints. A
     checkpoint where every seed failed every episode has no speed (NaN): it is marked with
     an x on the bottom axis instead of leaving a silent gap. With `failures` (the failure
-    rates in the same layout) a speed point is drawn hollow where more than half of the
-    episodes failed: it is the speed of the few that survived, not of the policy. The
-    error bars are cut at `bounds` (e.g. a failure rate stays within 0-100 %).
+    rates in the same layout) a speed point is drawn hollow, without an error bar, where
+    more than half of the episodes failed: it is the speed of the few that survived, not of
+    the policy, and its spread over seeds is that of a handful of survivors per seed (REVO
+    at 10k updates in the shipped run: 0.17 to 1.00), not a spread of the policy's speed.
+    The error bars are cut at `bounds` (e.g. a failure rate stays within 0-100 %).
+
+    `ylim` zooms in on the y axis. An error bar that still runs past it is cut at the axis
+    and marked there by a triangle in the method's colour, pointing out of the axes.
     """
     fig, ax = plt.subplots(figsize=(8.5, 4.5), constrained_layout=True)
-    marked = {"x": False, "hollow": False}
+    marked = {"x": False, "hollow": False, "cut": False}
     for method, (updates, values) in curves.items():
         style = METHOD_STYLE[method]
         with warnings.catch_warnings():  # a checkpoint where every seed failed is NaN
             warnings.simplefilter("ignore", RuntimeWarning)
             mean, std = np.nanmean(values, axis=0), np.nanstd(values, axis=0)
+        mostly_failed = np.zeros(len(mean), bool)
+        if failures is not None and method in failures:
+            mostly_failed = (np.nanmean(failures[method][1], axis=0) > 0.5) & ~np.isnan(mean)
+        std[mostly_failed] = 0.0  # survivors only: no error bar
         lo, hi = np.maximum(mean - std, bounds[0]), np.minimum(mean + std, bounds[1])
+        if ylim is not None:
+            shown = (mean >= ylim[0]) & (mean <= ylim[1])
+            for end, edge, marker, y_axes in ((lo, ylim[0], "v", 0.0), (hi, ylim[1], "^", 1.0)):
+                cut = shown & ((end < edge) if marker == "v" else (end > edge))
+                end[cut] = edge
+                if cut.any():  # y in axes units: on the axis whatever its range
+                    ax.plot(updates[cut], np.full(cut.sum(), y_axes), marker, ms=7,
+                            color=style["color"], transform=ax.get_xaxis_transform(),
+                            clip_on=False)  # fmt: skip
+                    marked["cut"] = True
         ax.errorbar(
             updates,
             mean,
@@ -73,18 +93,16 @@ def learning_curve_figure(
             capsize=3,
             lw=1.5,
         )
-        if failures is not None and method in failures:
-            mostly_failed = (np.nanmean(failures[method][1], axis=0) > 0.5) & ~np.isnan(mean)
-            if mostly_failed.any():
-                ax.plot(
-                    updates[mostly_failed],
-                    mean[mostly_failed],
-                    "o",
-                    ms=7,
-                    mfc="white",
-                    mec=style["color"],
-                )
-                marked["hollow"] = True
+        if mostly_failed.any():
+            ax.plot(
+                updates[mostly_failed],
+                mean[mostly_failed],
+                "o",
+                ms=7,
+                mfc="white",
+                mec=style["color"],
+            )
+            marked["hollow"] = True
         none_left = np.isnan(mean)
         if none_left.any():  # x data, y at the bottom of the axes: visible whatever the limits
             ax.plot(
@@ -103,9 +121,14 @@ def learning_curve_figure(
         ax.axhline(vod_level, color=vod["color"], ls=vod["ls"], lw=1.5, label="VOD")
     # legend entries for the markings, in grey: they apply to every method's colour
     if marked["hollow"]:
-        ax.plot([], [], "o", ms=7, mfc="white", mec="0.3", label="> 50 % failed: survivors only")
+        label = "> 50 % failed: survivors only, no bar"
+        ax.plot([], [], "o", ms=7, mfc="white", mec="0.3", label=label)
     if marked["x"]:
         ax.plot([], [], "x", ms=8, mew=2, color="0.3", label="every episode failed")
+    if marked["cut"]:
+        ax.plot([], [], "v", ms=7, color="0.3", label="error bar cut at the axis")
+    if ylim is not None:
+        ax.set_ylim(*ylim)
     ax.set_xlabel("policy updates")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
@@ -114,14 +137,20 @@ def learning_curve_figure(
 
 
 @styled
-def training_figures(speed: dict, failures: dict, vod_failure_rate: float | None):
+def training_figures(
+    speed: dict,
+    failures: dict,
+    vod_failure_rate: float | None,
+    speed_ylim: tuple[float, float] | None = None,
+):
     """Fig. 5 (velocity / VOD's) and Fig. 6 (failure rate in %) of one run, as a pair.
 
     `speed` and `failures` are `experiments.learning_curves(out, cfg, key)` for the keys
     "norm_speed" and "failure_rate"; `vod_failure_rate` is VOD's on the same paths (0-1).
+    `speed_ylim` zooms Fig. 5 in (`learning_curve_figure`'s `ylim`).
     """
     fig5 = learning_curve_figure(
-        speed, "norm_speed", "average velocity / VOD's", 1.0, failures=failures
+        speed, "norm_speed", "average velocity / VOD's", 1.0, failures=failures, ylim=speed_ylim
     )
     pct = {m: (u, 100 * v) for m, (u, v) in failures.items()}
     vod_pct = None if vod_failure_rate is None else 100 * vod_failure_rate
@@ -209,27 +238,30 @@ def line_style(method: str, lw: float = 1.5) -> dict:
 
 @styled
 def single_path_figure(data: dict, episodes):
-    """Fig. 8: training snapshots on one path, REVO (top) and REVO+F (bottom) vs VOD."""
+    """Fig. 8: training snapshots on one path against VOD, one row per episode, REVO on
+    the left and REVO+F on the right (the paper has the transpose, 2 x 4 panels; two per
+    row stay readable at a page's width)."""
     methods = [m for m in ("revo", "revo+f") if m in data]
     fig, axes = plt.subplots(
-        len(methods),
         len(episodes),
-        figsize=(3.2 * len(episodes), 2.6 * len(methods)),
+        len(methods),
+        figsize=(4.3 * len(methods), 2.3 * len(episodes) + 0.5),
         sharex=True,
         sharey=True,
         constrained_layout=True,
         squeeze=False,
     )
     vod = data["vod"]
-    for row, method in enumerate(methods):
-        for col, ep in enumerate(episodes):
+    for row, ep in enumerate(episodes):
+        for col, method in enumerate(methods):
             ax = axes[row, col]
             ax.plot(vod["distance"], vod["speed"], **line_style("vod"))
             tr = data[method].get(str(ep))
             if tr:
                 ax.plot(tr["distance"], tr["speed"], **line_style(method))
-            ax.set_title(f"{METHOD_STYLE[method]['label']}, episode {ep}", fontsize=10)
-            if row == len(methods) - 1:
+            ax.set_title(f"{METHOD_STYLE[method]['label']}, episode {ep}")
+            ax.grid(alpha=0.3)
+            if row == len(episodes) - 1:
                 ax.set_xlabel("distance [m]")
             if col == 0:
                 ax.set_ylabel("speed [m/s]")
