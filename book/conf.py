@@ -73,6 +73,8 @@ MATHJAX_ES5 = Path(mathjax.__file__).parent / "static" / "mathjax" / "es5"
 MATHJAX_PARTS = ["tex-chtml.js", "input", "output/chtml", "a11y", "ui"]
 
 html_theme = "sphinx_book_theme"
+html_static_path = ["_static"]  # book/_static: course.css, code in tables wraps
+html_css_files = ["course.css"]
 html_title = "revo_lite course"
 html_copy_source = True
 html_sourcelink_suffix = ""
@@ -165,7 +167,19 @@ def copy_mathjax_and_open_the_front_page(app, exception):
                 copy_asset(str(source), str(destination.parent))
 
 
+def quiet_kernels(app):
+    """The lessons' kernels read an IPython profile of the build's own (in the doctree
+    folder): its one setting keeps ipykernel from logging, once per lesson, that it "is
+    running over TCP without encryption" (the kernels listen on localhost only), and no
+    user's startup files run in the lessons."""
+    profile = Path(app.doctreedir) / "ipython" / "profile_default"
+    profile.mkdir(parents=True, exist_ok=True)
+    (profile / "ipython_kernel_config.py").write_text('c.IPKernelApp.log_level = "ERROR"\n')
+    os.environ["IPYTHONDIR"] = str(profile.parent)
+
+
 def setup(app):
+    app.connect("builder-inited", quiet_kernels)
     app.connect("source-read", drop_missing_teachers_guide)
     app.connect("doctree-read", repository_files_stay_in_the_repository, priority=400)
     app.connect("doctree-read", offline_html_outputs)

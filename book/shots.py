@@ -7,8 +7,10 @@ Chromium is driven over its DevTools pipe (``--remote-debugging-pipe``: JSON mes
 file descriptors 3 and 4, no port opened), so each page is shot at its own full height
 once MathJax has typeset it. For every page it prints the height, the typeset formulas,
 the images (and how many failed to load), the requests that left the machine and the
-script errors; it exits with 1 if a page loaded anything from the network, showed a
-broken image, left a formula untypeset or threw a script error.
+script errors, the display formulas wider than their box (clipped or scrolling, named by
+their section) and the tables wider than the text column (named by their first cell); it
+exits with 1 if a page loaded anything from the network, showed a broken image, left a
+formula untypeset, threw a script error, clipped a formula or hid a table's columns.
 """
 
 from __future__ import annotations
@@ -50,6 +52,18 @@ SURVEY = """(async () => {
     images: imgs.length,
     broken: imgs.filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src),
     icons: document.querySelectorAll("svg.svg-inline--fa").length,
+    // a display formula wider than its box is clipped (or scrolls): its box's text
+    clipped: [...document.querySelectorAll("mjx-container[display='true']")]
+      .filter(m => m.scrollWidth > m.clientWidth + 1
+        || m.parentElement.scrollWidth > m.parentElement.clientWidth + 1)
+      .map(m => (m.closest("section")?.querySelector("h1,h2,h3")?.textContent ?? "")
+        .replace("#", "").trim()),
+    // a table wider than the page's text column hides its last columns
+    wide_tables: [...document.querySelectorAll("article table")]
+      .filter(t => t.getBoundingClientRect().right
+        > document.querySelector("article").getBoundingClientRect().right + 1
+        || t.parentElement.scrollWidth > t.parentElement.clientWidth + 1)
+      .map(t => t.querySelector("th,td")?.textContent.trim() ?? ""),
   });
 })()"""
 
@@ -174,14 +188,16 @@ def main(html: Path, out: Path) -> int:
             png = out / (name.replace("/", "__").removesuffix(".html") + ".png")
             f = shoot(chrome, page, png)
             bad = f["external"] or f["broken"] or f["untypeset"] or f["errors"]
+            bad = bad or f["clipped"] or f["wide_tables"]
             failed |= bool(bad)
             print(
                 f"{'FAIL' if bad else 'ok  '} {name}: {f['height']} px, {f['formulas']} formulas"
                 f" ({f['untypeset']} untypeset), {f['images']} images ({len(f['broken'])} broken),"
                 f" {f['icons']} icons, {len(f['external'])} network requests,"
-                f" {len(f['errors'])} script errors -> {png}"
+                f" {len(f['errors'])} script errors, {len(f['clipped'])} clipped formulas,"
+                f" {len(f['wide_tables'])} tables wider than the page -> {png}"
             )
-            for key in ("external", "broken", "errors"):
+            for key in ("external", "broken", "errors", "clipped", "wide_tables"):
                 for item in f[key]:
                     print(f"     {key}: {item}")
     finally:

@@ -101,8 +101,9 @@ palette.use()  # the course's colour-blind-safe colours and line styles
 # policy takes the best action everywhere, and its values $Q^*$ obey the *Bellman
 # optimality equation*
 #
-# $$Q^*(s, a) = \mathbb E_{s'}\,[\,r(s, a) + \gamma\,(1 - d)\,\max_{a'} Q^*(s', a')\,],
-# \qquad d = 1 \text{ if } s' \text{ is terminal, else } 0.$$
+# $$Q^*(s, a) = \mathbb E_{s'}\,[\,r(s, a) + \gamma\,(1 - d)\,\max_{a'} Q^*(s', a')\,],$$
+#
+# with $d = 1$ if $s'$ is terminal, else $d = 0$.
 #
 # Once $Q^*$ is known, acting is easy: $\mu^*(s) = \arg\max_a Q^*(s, a)$.
 

@@ -245,7 +245,7 @@ def single_path_figure(data: dict, episodes):
     fig, axes = plt.subplots(
         len(episodes),
         len(methods),
-        figsize=(4.3 * len(methods), 2.3 * len(episodes) + 0.5),
+        figsize=(3.5 * len(methods), 2.1 * len(episodes) + 0.5),
         sharex=True,
         sharey=True,
         constrained_layout=True,
