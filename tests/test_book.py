@@ -151,6 +151,14 @@ def test_the_site_builds_without_a_warning(site):
 
 
 @ONLY_EXECUTED
+def test_the_lessons_kernels_print_nothing_while_the_site_builds(site):
+    """ipykernel logs "Kernel is running over TCP without encryption" once per kernel;
+    book/conf.py gives the kernels a profile that keeps them quiet."""
+    printed = site.build.stdout + site.build.stderr
+    assert "without encryption" not in printed, printed[-2000:]
+
+
+@ONLY_EXECUTED
 @pytest.mark.parametrize("lesson", LESSONS)
 def test_a_lesson_page_shows_every_figure_of_its_executed_notebook(site, lesson):
     executed = json.loads((site.out / "jupyter_execute/notebooks" / f"{lesson}.ipynb").read_text())

@@ -1,6 +1,6 @@
 """Recompute every number in the teacher's guide's answers (notebooks/teachers/answers.md).
 
-    python notebooks/teachers/check_answers.py            # the fast ones (about 1 min)
+    python notebooks/teachers/check_answers.py            # the fast ones (8 min on a loaded 2-core machine)
     python notebooks/teachers/check_answers.py L2-HWa     # one answer
     python notebooks/teachers/check_answers.py --all      # also the trainings (20-30 min)
     python notebooks/teachers/check_answers.py --list
