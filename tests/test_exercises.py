@@ -16,7 +16,7 @@ import torch
 from exercise_helpers import EXERCISES_DIR, load_solutions
 
 from revo_lite import VehicleParams
-from revo_lite.teaching import exercises
+from revo_lite.teaching import exercises, grading
 
 S = load_solutions()
 
@@ -39,6 +39,28 @@ def _v_lim(kappa, params, alpha_max, signed=False, cap=True, only_sliding=False,
     with np.errstate(divide="ignore", invalid="ignore"):
         v = np.sqrt(a_lat / (kappa if signed else np.abs(kappa)))
     return np.minimum(v, params.v_max_mps) if cap else v
+
+
+def _v_lim_cap_on_straights_only(kappa, params):
+    a_lat = min(
+        params.mu * 9.81,
+        params.tipover_accel_mps2,
+        params.alpha_max_rad / params.roll_gradient_rad_per_mps2,
+    )
+    # the mistake: v_max only where sqrt(a / |kappa|) is infinite, not on gentle curves
+    return np.array([params.v_max_mps if k == 0 else math.sqrt(a_lat / abs(k)) for k in kappa])
+
+
+def _v_lim_paper_numbers(kappa, params, track=None, height=None, roll_gradient=None, v_max=None):
+    """A velocity limit that takes some of the vehicle's numbers from the paper's car (2.1 m,
+    0.9 m, 30 m/s, the default roll gradient) instead of `params`: the mistake."""
+    track = params.track_m if track is None else track
+    height = params.cg_height_m if height is None else height
+    g_phi = params.roll_gradient_rad_per_mps2 if roll_gradient is None else roll_gradient
+    v_max = params.v_max_mps if v_max is None else v_max
+    a_lat = min(params.mu * 9.81, 9.81 * track / (2 * height), params.alpha_max_rad / g_phi)
+    with np.errstate(divide="ignore"):
+        return np.minimum(np.sqrt(a_lat / np.abs(kappa)), v_max)
 
 
 def _backward(v_limit, ds, a_brake, factor=2.0, from_limit=False):
@@ -81,6 +103,37 @@ def _soft_returns_new(target, net, tau):
     return new
 
 
+def _backward_in_place(v_limit, ds, a_brake):
+    v = v_limit  # the mistake: a second name for the caller's array, not a copy
+    for i in range(len(v) - 2, -1, -1):
+        v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2 * a_brake * ds[i]))
+    return v
+
+
+def _backward_in_place_minimum(v_limit, ds, a_brake):
+    for i in range(len(v_limit) - 2, -1, -1):  # the mistake: writes into the caller's array
+        v_limit[i] = min(v_limit[i], math.sqrt(v_limit[i + 1] ** 2 + 2 * a_brake * ds[i]))
+    return v_limit.copy()
+
+
+def _critic_in_place(r, d, t, q, g):
+    r += g * (1 - d) * q  # the mistake: adds into the caller's reward tensor
+    return r
+
+
+def _soft_scales_online(target, net, tau):
+    with torch.no_grad():
+        for t, p in zip(target.parameters(), net.parameters(), strict=True):
+            t.mul_(1 - tau).add_(p.mul_(tau))  # the mistake: p.mul_ scales the online p
+
+
+def _soft_through_online(target, net, tau):
+    with torch.no_grad():
+        for t, p in zip(target.parameters(), net.parameters(), strict=True):
+            p.mul_(tau).add_((1 - tau) * t)  # the mistake: the blend computed in p...
+            t.copy_(p)  # ...then copied: the target is right, the online network lost
+
+
 def _backward_end_zero(v_limit, ds, a_brake):
     v = np.array(v_limit, dtype=float)
     v[-1] = 0.0  # the mistake: the end speed hard-coded
@@ -103,6 +156,22 @@ WRONG = [
     ("velocity_limit", "degrees", lambda k, p: _v_lim(k, p, p.alpha_max_deg)),
     ("velocity_limit", "only_sliding", lambda k, p: _v_lim(k, p, 0.0, only_sliding=True)),
     ("velocity_limit", "no_roll_limit", lambda k, p: _v_lim(k, p, 0.0, roll=False)),
+    ("velocity_limit", "v_max_only_on_straights", _v_lim_cap_on_straights_only),
+    (
+        "velocity_limit",
+        "paper_rollover",
+        lambda k, p: _v_lim_paper_numbers(k, p, track=2.1, height=0.9),
+    ),
+    (
+        "velocity_limit",
+        "paper_roll_gradient",
+        lambda k, p: _v_lim_paper_numbers(
+            k, p, roll_gradient=VehicleParams().roll_gradient_rad_per_mps2
+        ),
+    ),
+    ("velocity_limit", "paper_v_max", lambda k, p: _v_lim_paper_numbers(k, p, v_max=30.0)),
+    ("backward_pass", "in_place", _backward_in_place),
+    ("backward_pass", "in_place", _backward_in_place_minimum),
     ("backward_pass", "end_zero", _backward_end_zero),
     ("backward_pass", "factor_2", lambda v, ds, a: _backward(v, ds, a, factor=1.0)),
     ("backward_pass", "forward", _forward),
@@ -121,11 +190,26 @@ WRONG = [
     ("critic_target", "sum_of_flags", lambda r, d, t, q, g: r + g * (1 - (d + t)) * q),
     ("critic_target", "flags_swapped", lambda r, d, t, q, g: r + g * (1 - t) * q),
     ("critic_target", "column", lambda r, d, t, q, g: (r + g * (1 - d) * q).unsqueeze(-1)),
+    ("critic_target", "numpy", lambda r, d, t, q, g: (r + g * (1 - d) * q).numpy()),
+    (
+        "critic_target",
+        "numpy",
+        lambda r, d, t, q, g: r.numpy() + g * (1 - d.numpy()) * q.numpy(),
+    ),
+    (
+        "critic_target",
+        "list",
+        lambda r, d, t, q, g: [float(r[i] + g * (1 - d[i]) * q[i]) for i in range(len(r))],
+    ),
+    ("critic_target", "list", lambda r, d, t, q, g: (r + g * (1 - d) * q).tolist()),
+    ("critic_target", "in_place", _critic_in_place),
     ("soft_update", "swapped", _soft_swapped),
     ("soft_update", "hard_copy", _soft_copy),
     ("soft_update", "unchanged", _soft_rebinds),
     ("soft_update", "unchanged", _soft_returns_new),
     ("soft_update", "no_grad", _soft_without_no_grad),
+    ("soft_update", "online_changed", _soft_scales_online),
+    ("soft_update", "online_changed", _soft_through_online),
     ("revo_a_action", "no_clip", lambda t, a, k: t + k * a),
     ("revo_a_action", "no_authority", lambda t, a, k: max(-1.0, min(1.0, t + a))),
     ("revo_a_action", "clipped_correction", lambda t, a, k: t + max(-1.0, min(1.0, k * a))),
@@ -195,10 +279,19 @@ def test_the_printed_call_reproduces_the_failure(name, mistake, wrong, capsys):
     args = eval(call, namespace | {call.split("(")[0]: capture})
     assert all(same_input(a, b) for a, b in zip(args, exercises.case(name, i), strict=True))
     raised = re.search(r"raised (\w+):", out)
+    changed = re.search(r"changed its argument `(\w+)`", out)
+    returned = re.search(r"returned a ([\w.]+) where a ([\w.]+) is asked", out)
     if raised:
         with pytest.raises(Exception) as error:
             ex.call(wrong, args)
         assert type(error.value).__name__ == raised.group(1)
+    elif changed:  # the pasted call changes that argument of the student's own input
+        k = ex.arg_names.index(changed.group(1))
+        before = copy.deepcopy(args)
+        wrong(*args)
+        assert not same_input(args[k], before[k])
+    elif returned:
+        assert type(ex.call(wrong, args)).__name__ == returned.group(1).split(".")[-1]
     else:
         expected = np.asarray(ex.call(ex.reference, args), dtype=float)
         got = np.asarray(ex.call(wrong, args), dtype=float)
@@ -293,3 +386,42 @@ def test_the_packages_own_function_is_not_an_answer(name, reference, capsys):
     fn = getattr(importlib.import_module(module), attr)
     assert exercises.ALL_CHECKERS[name](fn) is False
     assert "the package's own function" in capsys.readouterr().out
+
+
+# --- The notebook's check is the grader's check ---------------------------------------------
+
+ANSWERS = [(name, "solution", getattr(S, name)) for name in exercises.EXERCISES] + WRONG
+ANSWER_IDS = [f"{name}-solution" for name in exercises.EXERCISES] + WRONG_IDS
+
+
+def full_marks(name, fn) -> bool:
+    """Does `fn` get exercise `name`'s points? What each otter test file calls decides it."""
+    try:
+        grading.assert_passes(name, fn)
+    except AssertionError:
+        return False
+    return True
+
+
+@pytest.mark.parametrize("name, mistake, answer", ANSWERS, ids=ANSWER_IDS)
+def test_the_notebooks_pass_is_the_exercises_full_marks(name, mistake, answer, capsys):
+    """[PASS] in the notebook <=> full marks: the solutions pass and score, each wrong
+    answer fails and scores nothing (a velocity limit capped at v_max on straights only
+    showed [PASS] in the notebook and lost its 3 points when grading checked other cases)."""
+    shown = exercises.ALL_CHECKERS[name](answer)
+    assert capsys.readouterr().out.startswith("[PASS]" if shown else "[FAIL]")
+    assert shown == full_marks(name, answer) == (mistake == "solution")
+
+
+def test_a_function_fitted_to_the_hand_picked_cases_fails_on_the_random_ones(capsys):
+    """Answers looked up from the hand-picked cases (the ones a failure prints first) pass
+    those and fail the first random case, in the notebook and in the grade alike."""
+    ex = exercises.EXERCISES["pure_pursuit"]
+    answers = {args: ex.reference(*args) for args in ex.fixed_cases}
+
+    def pure_pursuit(alpha, lookahead, wheelbase):
+        return answers.get((alpha, lookahead, wheelbase), 0.0)
+
+    assert exercises.check_pure_pursuit(pure_pursuit) is False
+    assert f", case {len(ex.fixed_cases)}:" in capsys.readouterr().out
+    assert not full_marks("pure_pursuit", pure_pursuit)

@@ -195,21 +195,6 @@ def test_the_student_release_holds_the_unsolved_notebook_only(release):
     assert tests == sorted(f"tests/{name}.py" for name in exercises.EXERCISES)
 
 
-def test_a_function_fitted_to_the_cases_the_notebook_shows_fails_the_grading():
-    """The grade checks unseen cases too (seed 1): answers looked up from the seed-0 cases
-    pass the notebook's checker and fail the grade."""
-    ex = exercises.EXERCISES["pure_pursuit"]
-    seen = {exercises.case("pure_pursuit", i): None for i in range(ex.n_cases)}
-    answers = {args: ex.reference(*args) for args in seen}
-
-    def pure_pursuit(alpha, lookahead, wheelbase):
-        return answers.get((alpha, lookahead, wheelbase), 0.0)
-
-    assert exercises.check_pure_pursuit(pure_pursuit) is True
-    with pytest.raises(AssertionError, match=r"^\[FAIL\] 4. pure pursuit .*case"):
-        grading.assert_passes("pure_pursuit", pure_pursuit)
-
-
 def test_a_missing_function_is_named():
     with pytest.raises(AssertionError, match="defines no function `soft_update`"):
         grading.assert_passes("soft_update", None)

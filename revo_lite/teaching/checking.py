@@ -2,16 +2,32 @@
 exercises themselves).
 
 An `Exercise` says what the student's function must compute: the reference answer, how its
-inputs are made (a few hand-picked cases, then random ones) and the common mistakes, each
-with its hint. `verdict(ex, fn)` runs the student's `fn` on every case and returns one
-verdict, `[PASS]` or the first `[FAIL]`; it never raises.
+inputs are made (a few hand-picked cases, then random ones), what else the function must
+respect (the type it returns, the arguments it must leave as they were) and the common
+mistakes, each with its hint. `verdict(ex, fn)` runs the student's `fn` on every case and
+returns one verdict, `[PASS]` or the first `[FAIL]`; it never raises.
+
+`verdict` is the only check: the notebook prints it and grading (`revo_lite.teaching.grading`)
+gives an exercise its points exactly when it passes, so a `[PASS]` in the notebook is the
+exercise's full marks. The cases are no secret (`case()` rebuilds any of them); there are many
+of them, 40 random ones by default, so that a near miss (a cap forgotten on gentle curves, a
+vehicle parameter taken from the default car) meets a case that shows it.
+
+A function passes a case when, on a private copy of the case's input:
+
+- its output agrees with the reference's (same shape, within `rtol`/`atol`), and is of the
+  type the exercise asks for (`Exercise.returns`: a tensor for the critic target);
+- it left every argument as it was, except those it is meant to change (`Exercise.changes`:
+  the soft update's target network). A backward pass that overwrites the caller's `v_limit`,
+  or a soft update that moves the online network, fails even when its output is right.
 
 A `[FAIL]` verdict is reproducible and, where it can be, explained:
 
 - ``call:`` is the failing call, ready to paste into a cell: the input in full, or, when it
   cannot be printed (two networks), the ``check.case(name, i, seed)`` that regenerates it.
 - ``hint:`` names a common mistake when the output equals what that mistake gives on this
-  input, or when the error raised is the one that mistake causes; otherwise a generic hint.
+  input, when the error raised is the one that mistake causes, when the argument changed or
+  the type returned is the one that mistake gives; otherwise a generic hint.
 
 The package's own answer is no answer: a function of revo_lite itself fails, and so does a
 function that calls one of the exercise's `package_answers` (or its reference) while it runs,
@@ -35,13 +51,17 @@ from revo_lite.sim.params import VehicleParams
 
 
 class Mistake(NamedTuple):
-    """A common mistake: recognised when the student's output equals `answer`'s on the
-    failing input, or when the error the student's function raised contains `error`."""
+    """A common mistake, recognised by one of: the student's output equals `answer`'s on the
+    failing input; the error the student's function raised contains `error`; the function
+    changed its argument named `changed`; it returned an instance of `returned` where the
+    exercise asks for another type."""
 
     name: str
     hint: str
     answer: Callable | None = None
     error: str | None = None
+    changed: str | None = None
+    returned: type | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,19 +75,31 @@ class Exercise:
     random_case: Callable[[np.random.Generator], tuple]
     fixed_cases: tuple[tuple, ...] = ()
     mistakes: tuple[Mistake, ...] = ()
-    n_random: int = 20
+    n_random: int = 40
     rtol: float = 1e-6
     atol: float = 1e-9
     literal_input: bool = True  # False: the input cannot be printed, `case()` regenerates it
     read_output: Callable[[Any, tuple], Any] | None = None  # (returned, args) -> the output
     element: str = "element"  # what one number of the output is, for the verdict
     package_answers: tuple[Callable, ...] = ()  # revo_lite's functions that do the exercise
+    returns: type | None = None  # the type the output must have (None: any numbers)
+    changes: tuple[str, ...] = ()  # the arguments fn is meant to change; the others must not
 
-    def call(self, fn: Callable, args: tuple) -> Any:
-        """fn's output on a private copy of `args` (a student may modify the inputs)."""
+    def run(self, fn: Callable, args: tuple) -> tuple[Any, tuple]:
+        """fn's output on a private copy of `args`, and that copy after the call (a student
+        may modify the inputs; `verdict` compares the copy with `args`)."""
         args = copy.deepcopy(args)
         out = fn(*args)
-        return self.read_output(out, args) if self.read_output else out
+        return (self.read_output(out, args) if self.read_output else out), args
+
+    def call(self, fn: Callable, args: tuple) -> Any:
+        """fn's output on a private copy of `args`."""
+        return self.run(fn, args)[0]
+
+    @property
+    def arg_names(self) -> list[str]:
+        """The names of the arguments, as the reference answer calls them."""
+        return list(inspect.signature(self.reference).parameters)
 
     @property
     def n_cases(self) -> int:
@@ -103,7 +135,8 @@ def rounded(rng: np.random.Generator, low: float, high: float, size=None, decima
 
 
 def verdict(ex: Exercise, fn: Callable, seed: int = 0) -> Verdict:
-    """Run `fn` on every case of `ex`: [PASS], or the first failure with its call and hint."""
+    """Run `fn` on every case of `ex`: [PASS], or the first failure with its call and hint.
+    The one check there is: the notebook prints it, grading marks it (seed 0 in both)."""
     head = f"{ex.title} ({ex.lesson})"
     if (getattr(fn, "__module__", None) or "").split(".")[0] == "revo_lite":
         own = f"{getattr(fn, '__qualname__', fn)} is the package's own function"
@@ -114,7 +147,7 @@ def verdict(ex: Exercise, fn: Callable, seed: int = 0) -> Verdict:
         expected = _to_array(ex.call(ex.reference, args))
         try:
             with _CallWatch(watched) as watch:
-                out = ex.call(fn, args)
+                out, after = ex.run(fn, args)
         except NotImplementedError:
             return Verdict(False, f"[FAIL] {head}: not implemented yet (the stub raises it)")
         except Exception as exc:  # a student's bug: report it, don't crash the notebook
@@ -130,11 +163,60 @@ def verdict(ex: Exercise, fn: Callable, seed: int = 0) -> Verdict:
                 return _fail(ex, fn, i, seed, args, "returned None", ["end with `return ...`"])
             problem = f"returned a {type(out).__name__}, not numbers"
             return _fail(ex, fn, i, seed, args, problem, ["return a number or an array"])
+        if ex.returns is not None and not isinstance(out, ex.returns):
+            asked = _type_name(ex.returns)
+            problem = f"returned a {_type_name(type(out))} where a {asked} is asked"
+            hints = [m.hint for m in ex.mistakes if m.returned and isinstance(out, m.returned)]
+            return _fail(ex, fn, i, seed, args, problem, hints or [f"return a {asked}"])
         if not _agrees(got, expected, ex):
             hints = [m.hint for m in ex.mistakes if m.answer and _matches(ex, m, args, got)]
             problem = _difference(expected, got, ex)
             return _fail(ex, fn, i, seed, args, problem, hints or [GENERIC_HINT], expected, got)
+        changed = _changed_argument(ex, args, after)
+        if changed is not None:
+            problem = f"changed its argument `{changed}`: the caller's {changed} is not as it was"
+            hints = [m.hint for m in ex.mistakes if m.changed == changed]
+            default = f"leave `{changed}` as it was: compute on a copy of it"
+            return _fail(ex, fn, i, seed, args, problem, hints or [default])
     return Verdict(True, f"[PASS] {head}: all {ex.n_cases} cases agree with the reference")
+
+
+def _changed_argument(ex: Exercise, before: tuple, after: tuple) -> str | None:
+    """The name of the first argument that the call changed and was not meant to change."""
+    for name, a, b in zip(ex.arg_names, before, after, strict=True):
+        if name not in ex.changes and not _same_value(a, b):
+            return name
+    return None
+
+
+def _same_value(a: Any, b: Any) -> bool:
+    """Equal in type, shape and every number (NaN equals NaN); networks by their state."""
+    if isinstance(a, torch.nn.Module):
+        sa, sb = a.state_dict(), b.state_dict()
+        return sa.keys() == sb.keys() and all(_same_value(sa[k], sb[k]) for k in sa)
+    if isinstance(a, torch.Tensor):
+        return (
+            isinstance(b, torch.Tensor)
+            and a.dtype == b.dtype
+            and a.shape == b.shape
+            and bool(torch.equal(a.isnan(), b.isnan()))
+            and bool(torch.equal(a.nan_to_num(), b.nan_to_num()))
+        )
+    if isinstance(a, np.ndarray):
+        return (
+            isinstance(b, np.ndarray)
+            and a.dtype == b.dtype
+            and a.shape == b.shape
+            and bool(np.array_equal(a, b, equal_nan=a.dtype.kind in "fc"))
+        )
+    if isinstance(a, float) and isinstance(b, float) and a != a:
+        return b != b  # NaN
+    return type(a) is type(b) and a == b
+
+
+def _type_name(t: type) -> str:
+    module = t.__module__
+    return t.__qualname__ if module == "builtins" else f"{module.split('.')[0]}.{t.__qualname__}"
 
 
 # --- Watching for the package's own answer -------------------------------------------------

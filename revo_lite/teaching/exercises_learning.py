@@ -59,7 +59,29 @@ CRITIC_TARGET = Exercise(
     ),
     rtol=1e-5,
     atol=1e-6,
+    # A tensor, as the inputs are: the critic's loss compares it with Q(s, a), a tensor, and
+    # a numpy array or a list there breaks the loss or its gradient.
+    returns=torch.Tensor,
     mistakes=(
+        Mistake(
+            "numpy",
+            "return a torch tensor, not a numpy array: the critic's loss compares y with "
+            "Q(s, a), a tensor; compute with the input tensors themselves (no .numpy(), no np.*)",
+            returned=np.ndarray,
+        ),
+        Mistake(
+            "list",
+            "return one torch tensor for the whole batch, not a list: tensor arithmetic works "
+            "on every row at once, reward + gamma * (1 - terminated) * next_q",
+            returned=list,
+        ),
+        Mistake(
+            "in_place",
+            "`reward += gamma * (1 - terminated) * next_q` (or .add_) changes the caller's "
+            "reward tensor, the rewards of the replay batch: compute a new tensor, "
+            "y = reward + gamma * (1 - terminated) * next_q",
+            changed="reward",
+        ),
         Mistake(
             "truncated_as_terminal",
             "truncation is not termination: a time-limit cut (truncated) must keep the "
@@ -137,13 +159,21 @@ SOFT_UPDATE = Exercise(
         _small_network(rng),
         float(rng.choice([0.005, 0.01, 0.05, 0.1, 0.2])),
     ),
-    n_random=10,
+    n_random=20,
     rtol=1e-5,
     atol=1e-7,
     literal_input=False,
     read_output=_parameters,
     element="target parameter (flattened)",
+    changes=("target_net",),  # and only the target: the online network must stay as it was
     mistakes=(
+        Mistake(
+            "online_changed",
+            "the online network changed: only the target moves. Read net's parameters, "
+            "never write them: p.mul_(tau) scales p itself, tau * p makes a new tensor, "
+            "p_targ.mul_(1 - tau).add_(tau * p)",
+            changed="net",
+        ),
         Mistake(
             "swapped",
             "tau and 1 - tau are swapped: the target moves a small step tau towards the "
@@ -193,7 +223,7 @@ REVO_A_ACTION = Exercise(
     ),
     # Each shows one mistake alone: k matters; the sum saturates; k a alone exceeds 1.
     fixed_cases=((0.2, 0.3, 2.0), (-0.2, 0.8, 2.0), (0.9, 0.5, 1.0), (-0.8, -0.7, 1.0)),
-    n_random=30,
+    n_random=60,
     mistakes=(
         Mistake(
             "no_clip",

@@ -90,16 +90,58 @@ def velocity_limit_reference(kappa: np.ndarray, params: VehicleParams) -> np.nda
     return velocity_limit_curve(np.asarray(kappa, dtype=float), params)
 
 
+# The vehicles of the random cases: the paper's car and others, heavier or lighter, lower or
+# higher, narrower or wider, softer or stiffer in roll, slower or faster, so that a function
+# that takes any of these numbers from the paper's car instead of `params` meets a case where
+# it matters. (Each combination is a valid VehicleParams: the roll stiffness exceeds
+# m_s g h' for the heaviest and highest of them.)
+MASSES_KG = (1500.0, 3200.0, 8000.0)  # sprung mass 7/8 of it, as the paper's car's
+TRACKS_M = (1.6, 2.1, 2.5)
+CG_HEIGHTS_M = (0.6, 0.9, 1.3)
+ROLL_STIFFNESSES_NM_PER_RAD = (165_000.0, 300_000.0, 600_000.0)
+V_MAXES_MPS = (20.0, 30.0, 40.0)
+
+
+def _random_vehicle(rng: np.random.Generator) -> VehicleParams:
+    mass = float(rng.choice(MASSES_KG))
+    return VehicleParams(
+        mass_kg=mass,
+        sprung_mass_kg=0.875 * mass,
+        width_m=float(rng.choice(TRACKS_M)),
+        cg_height_m=float(rng.choice(CG_HEIGHTS_M)),
+        roll_stiffness_nm_per_rad=float(rng.choice(ROLL_STIFFNESSES_NM_PER_RAD)),
+        v_max_mps=float(rng.choice(V_MAXES_MPS)),
+        mu=float(rng.choice([0.3, 0.8, 5.0])),
+        alpha_max_deg=float(rng.choice([4.0, 30.0])),
+    )
+
+
 def _random_curvatures(rng: np.random.Generator) -> tuple:
     kappa = _rounded(rng, -0.2, 0.2, int(rng.integers(2, 8)), decimals=3)
     kappa[rng.random(kappa.shape) < 0.2] = 0.0
-    mu, alpha = float(rng.choice([0.3, 0.8, 5.0])), float(rng.choice([4.0, 30.0]))
-    return kappa, VehicleParams(mu=mu, alpha_max_deg=alpha)
+    return kappa, _random_vehicle(rng)
 
 
-def _lateral_limit(p: VehicleParams, alpha_max: float) -> float:
-    """The smallest lateral acceleration limit [m/s^2]: sliding, rollover, roll limit."""
-    return min(p.mu * G, p.tipover_accel_mps2, alpha_max / p.roll_gradient_rad_per_mps2)
+def _lateral_limit(p: VehicleParams, alpha_max: float, tipover=None, roll_gradient=None) -> float:
+    """The smallest lateral acceleration limit [m/s^2]: sliding, rollover, roll limit (with
+    the rollover limit or the roll gradient given in place of the vehicle's, for a mistake)."""
+    tipover = p.tipover_accel_mps2 if tipover is None else tipover
+    roll_gradient = p.roll_gradient_rad_per_mps2 if roll_gradient is None else roll_gradient
+    return min(p.mu * G, tipover, alpha_max / roll_gradient)
+
+
+def _speed(a_lat: float, kappa, v_max: float) -> np.ndarray:
+    with np.errstate(divide="ignore"):
+        return np.minimum(np.sqrt(a_lat / np.abs(kappa)), v_max)
+
+
+PAPER_CAR = VehicleParams()
+
+
+def _v_max_only_on_straights(kappa, p: VehicleParams) -> np.ndarray:
+    a_lat = _lateral_limit(p, p.alpha_max_rad)
+    with np.errstate(divide="ignore"):
+        return np.where(kappa == 0, p.v_max_mps, np.sqrt(a_lat / np.abs(kappa)))
 
 
 VELOCITY_LIMIT = Exercise(
@@ -112,10 +154,18 @@ VELOCITY_LIMIT = Exercise(
     # First a roll limit of 0.1 deg, where leaving the roll limit out (the rollover limit
     # 11.45 m/s^2 binds) and taking it in degrees (0.1 / G_phi = 9.33 m/s^2) give different
     # speeds; then the default parameters, where the roll limit binds: a straight, a left
-    # and a right turn.
+    # and a right turn; then gentle curves, where sqrt(6.51 / |kappa|) = 36 and 40 m/s
+    # exceed v_max = 30 m/s. Then three other vehicles, each showing one number taken from the
+    # paper's car: a narrow high one (width 1.6 m, CoG 1.3 m, roll limit 30 deg: its rollover
+    # limit 6.04 m/s^2 binds, the paper's car's is 11.45); a heavier one (4000 kg: its roll
+    # gradient gives 5.07 m/s^2 at 4 deg, the paper's car's 6.51); a slower one (v_max 20).
     fixed_cases=(
         (np.array([0.05, -0.02]), VehicleParams(alpha_max_deg=0.1)),
         (np.array([0.0, 0.05, -0.1, 0.2]), VehicleParams()),
+        (np.array([0.005, -0.004, 0.0]), VehicleParams()),
+        (np.array([0.1, -0.05]), VehicleParams(width_m=1.6, cg_height_m=1.3, alpha_max_deg=30.0)),
+        (np.array([0.1, -0.05]), VehicleParams(mass_kg=4000.0, sprung_mass_kg=3500.0)),
+        (np.array([0.0, 0.01]), VehicleParams(v_max_mps=20.0)),
     ),
     mistakes=(
         Mistake(
@@ -123,15 +173,19 @@ VELOCITY_LIMIT = Exercise(
             "the roll limit alpha_max / G_phi (params.alpha_max_rad / "
             "params.roll_gradient_rad_per_mps2) caps the lateral acceleration too, besides "
             "sliding and rollover",
-            lambda k, p: np.minimum(
-                np.sqrt(min(p.mu * G, p.tipover_accel_mps2) / np.abs(k)), p.v_max_mps
-            ),
+            lambda k, p: _speed(min(p.mu * G, p.tipover_accel_mps2), k, p.v_max_mps),
         ),
         Mistake(
             "no_v_max",
             "cap at v_max (params.v_max_mps): on a straight (kappa = 0) every "
             "sqrt(a / |kappa|) is infinite",
-            lambda k, p: np.sqrt(_lateral_limit(p, p.alpha_max_rad) / np.abs(k)),
+            lambda k, p: _speed(_lateral_limit(p, p.alpha_max_rad), k, np.inf),
+        ),
+        Mistake(
+            "v_max_only_on_straights",
+            "cap every point at v_max, not only the straights: on a gentle curve "
+            "sqrt(a / |kappa|) exceeds v_max too, v_lim = min(sqrt(a / |kappa|), v_max)",
+            _v_max_only_on_straights,
         ),
         Mistake(
             "signed",
@@ -142,15 +196,41 @@ VELOCITY_LIMIT = Exercise(
         Mistake(
             "degrees",
             "alpha_max in radians (params.alpha_max_rad), not degrees: G_phi is in rad/(m/s^2)",
-            lambda k, p: np.minimum(
-                np.sqrt(_lateral_limit(p, p.alpha_max_deg) / np.abs(k)), p.v_max_mps
-            ),
+            lambda k, p: _speed(_lateral_limit(p, p.alpha_max_deg), k, p.v_max_mps),
         ),
         Mistake(
             "only_sliding",
             "take the smallest of the three lateral limits: sliding mu g, rollover "
             "g t / (2 h) (params.tipover_accel_mps2) and the roll limit alpha_max / G_phi",
-            lambda k, p: np.minimum(np.sqrt(p.mu * G / np.abs(k)), p.v_max_mps),
+            lambda k, p: _speed(p.mu * G, k, p.v_max_mps),
+        ),
+        Mistake(
+            "paper_rollover",
+            "the rollover limit g t / (2 h) of the vehicle passed in: params.track_m and "
+            "params.cg_height_m (or params.tipover_accel_mps2), not the paper's 2.1 m and 0.9 m",
+            lambda k, p: _speed(
+                _lateral_limit(p, p.alpha_max_rad, tipover=PAPER_CAR.tipover_accel_mps2),
+                k,
+                p.v_max_mps,
+            ),
+        ),
+        Mistake(
+            "paper_roll_gradient",
+            "the roll gradient G_phi of the vehicle passed in, "
+            "params.roll_gradient_rad_per_mps2: it changes with the mass, the CoG height and "
+            "the roll stiffness, so it is not the paper's car's",
+            lambda k, p: _speed(
+                _lateral_limit(
+                    p, p.alpha_max_rad, roll_gradient=PAPER_CAR.roll_gradient_rad_per_mps2
+                ),
+                k,
+                p.v_max_mps,
+            ),
+        ),
+        Mistake(
+            "paper_v_max",
+            "the speed cap of the vehicle passed in, params.v_max_mps, not the paper's 30 m/s",
+            lambda k, p: _speed(_lateral_limit(p, p.alpha_max_rad), k, PAPER_CAR.v_max_mps),
         ),
     ),
 )
@@ -206,6 +286,13 @@ BACKWARD_PASS = Exercise(
     ),
     mistakes=(
         Mistake(
+            "in_place",
+            "the pass wrote into the caller's v_limit (`v = v_limit` names the same array, it "
+            "does not copy it): start from a copy, v = np.array(v_limit, dtype=float) "
+            "(or v_limit.copy())",
+            changed="v_limit",
+        ),
+        Mistake(
             "end_zero",
             "the last point keeps its own limit v_limit[-1] (the end speed): it is 0 only "
             "where the plan must stop there",
@@ -254,7 +341,7 @@ PURE_PURSUIT = Exercise(
         float(_rounded(rng, 2.0, 4.0)),
     ),
     fixed_cases=((0.3, 10.0, 3.0),),
-    n_random=30,
+    n_random=60,
     mistakes=(
         Mistake(
             "factor_2",

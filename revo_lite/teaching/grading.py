@@ -1,12 +1,13 @@
 """Grading the exercises with otter-grader: points, the student release, a folder of
 submitted notebooks into one CSV (the command: `revo_lite.teaching.grade`).
 
-Each exercise is worth its `POINTS`, all or nothing: it scores when the exercise's checker
-(`revo_lite.teaching.checking.verdict`) passes on the cases the student saw (seed 0) and on
-as many fresh ones (seed 1), so that the hints and the refusal of the package's own answer
-count in the grade as in the notebook. The autograder holds one otter test file per
-exercise, generated from `POINTS` (`otter_test_file`); each one calls `assert_passes`, whose
-failure message is the checker's verdict, hint included.
+Each exercise is worth its `POINTS`, all or nothing: it scores exactly when the exercise's
+checker (`revo_lite.teaching.checking.verdict`) passes, the same call on the same cases as
+the notebook's check, so a `[PASS]` in the notebook is the exercise's full marks, and the
+hints and the refusal of the package's own answer count in the grade as in the notebook.
+The autograder holds one otter test file per exercise, generated from `POINTS`
+(`otter_test_file`); each one calls `assert_passes`, whose failure message is the checker's
+verdict, hint included.
 
 Grading runs `otter run` (no Docker) on each submission in its own process, with a time
 limit: the notebook is executed in a fresh kernel, then the test files run in it. The
@@ -40,7 +41,6 @@ POINTS = {
     "soft_update": 2,
     "revo_a_action": 1,
 }
-GRADING_SEEDS = (0, 1)  # the cases the notebook's checker shows, then as many unseen ones
 TIMEOUT_S = 600  # per submission: executing the notebook and grading it
 STUDENT_FILES = ("exercises.ipynb",)  # what the release holds, from notebooks/exercises
 OTTER_MISSING = "otter-grader is not installed: pip install -e '.[grade]' \"torch==2.13.0\""
@@ -50,14 +50,13 @@ OTTER_MISSING = "otter-grader is not installed: pip install -e '.[grade]' \"torc
 
 
 def assert_passes(name: str, fn: Callable | None) -> None:
-    """Raise AssertionError with the checker's verdict unless `fn` passes exercise `name`
-    on every grading seed."""
+    """Raise AssertionError with the checker's verdict unless `fn` passes exercise `name`:
+    the notebook's own check (`checking.verdict`, the same cases)."""
     if not callable(fn):
         raise AssertionError(f"[FAIL] the notebook defines no function `{name}`")
-    for seed in GRADING_SEEDS:
-        passed, text = checking.verdict(EXERCISES[name], fn, seed)
-        if not passed:  # the newline keeps a hint's closing quote (otter strips quotes)
-            raise AssertionError(text + "\n")
+    passed, text = checking.verdict(EXERCISES[name], fn)
+    if not passed:  # the newline keeps a hint's closing quote (otter strips quotes)
+        raise AssertionError(text + "\n")
 
 
 def otter_test_file(name: str) -> str:
