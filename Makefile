@@ -87,15 +87,16 @@ $(VENV)/.installed-lab: $(VENV)/.installed-run
 lab: $(VENV)/.installed-lab
 	$(VENV)/bin/jupyter lab notebooks/ $(if $(filter 0,$(shell id -u)),--allow-root) $(LAB_ARGS)
 
-# The exercises (notebooks/exercises/README.md): the student's copy and the autograder in
-# dist/exercises; then every notebook in SUBMISSIONS graded into GRADES (a CSV) and a
-# feedback file per submission.
+# The release (revo_lite/teaching/release.py): dist/student, what students get (the lessons,
+# the unsolved exercises notebook, the package as a wheel; no solution, answer or guide), and
+# dist/autograder; it replaces only folders an earlier release wrote. Then every notebook in
+# SUBMISSIONS graded into GRADES (a CSV) and a feedback file per submission.
 $(VENV)/.installed-grade: $(VENV)/.installed-run
 	$(PY) -m pip install --quiet -e ".[grade]" "$(TORCH_SPEC)"
 	touch $@
 
 release: $(VENV)/.installed-grade
-	$(PY) -m revo_lite.teaching.grade release --out dist/exercises
+	$(PY) -m revo_lite.teaching.grade release --out dist
 
 GRADES ?= grades.csv
 grade: $(VENV)/.installed-grade

@@ -1,13 +1,12 @@
 """Grading the exercises: the solutions get full marks, the unsolved notebook zero, a typical
 mistake loses its exercise's points (named, with its hint in the feedback), the package's own
-function scores nothing, and the student release holds no solution.
+function scores nothing (tests/test_release.py: the student bundle holds no solution).
 
 The submissions are notebooks made from notebooks/exercises/exercises.py with some stubs
 replaced, graded by the real command (otter run on each, in a fresh kernel)."""
 
 import csv
 import inspect
-import zipfile
 from pathlib import Path
 
 import jupytext
@@ -104,14 +103,13 @@ def hint_of(name, mistake):
 
 
 @pytest.fixture(scope="module")
-def release(tmp_path_factory):
-    out = tmp_path_factory.mktemp("release")
-    assert grade.main(["release", "--out", str(out)]) == 0
-    return out
+def autograder(tmp_path_factory):
+    """An autograder as `release` writes it (tests/test_release.py tests the release)."""
+    return grading.write_autograder(tmp_path_factory.mktemp("release") / "autograder")
 
 
 @pytest.fixture(scope="module")
-def graded(release, tmp_path_factory):
+def graded(autograder, tmp_path_factory):
     """{submission: its CSV row}, and the feedback folder, from one `grade` command."""
     folder = tmp_path_factory.mktemp("submissions")
     write_submission(folder / "unsolved.ipynb", None)
@@ -119,8 +117,7 @@ def graded(release, tmp_path_factory):
     for name, answers in SUBMISSIONS.items():
         write_submission(folder / f"{name}.ipynb", answers)
     out = folder.parent / "grades.csv"
-    zip_path = release / "autograder" / "autograder.zip"
-    argv = ["grade", str(folder), "--out", str(out), "--autograder", str(zip_path)]
+    argv = ["grade", str(folder), "--out", str(out), "--autograder", str(autograder)]
     assert grade.main([*argv, "--jobs", "2"]) == 0
     with out.open() as f:
         rows = {Path(row["submission"]).stem: row for row in csv.DictReader(f)}
@@ -178,21 +175,6 @@ def test_the_packages_own_function_scores_nothing(graded):
     text = (feedback / "packages_own.txt").read_text()
     assert "curvature is the package's own function" in text
     assert "calls the package's own function revo_lite.env.methods.revo_a_action" in text
-
-
-def test_the_student_release_holds_the_unsolved_notebook_only(release):
-    student = sorted(p.name for p in (release / "student").rglob("*"))
-    assert student == ["exercises.ipynb"]  # no solutions.py, no TEACHERS.md
-    nb = jupytext.read(release / "student" / "exercises.ipynb")
-    code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
-    assert code.count("raise NotImplementedError") == len(exercises.EXERCISES)
-    for name in exercises.EXERCISES:  # no line of any solution's body
-        body = inspect.getsource(getattr(S, name))
-        for line in body.splitlines()[2:]:
-            assert line.strip() == "" or line not in code
-    with zipfile.ZipFile(release / "autograder" / "autograder.zip") as z:
-        tests = sorted(n for n in z.namelist() if n.startswith("tests/"))
-    assert tests == sorted(f"tests/{name}.py" for name in exercises.EXERCISES)
 
 
 def test_a_missing_function_is_named():

@@ -1,15 +1,19 @@
-"""The grading command (needs the `grade` extra, otter-grader):
+"""The grading command (`grade` needs the `grade` extra, otter-grader; so does `release`,
+for the autograder):
 
-    python -m revo_lite.teaching.grade release [--out dist/exercises]
+    python -m revo_lite.teaching.grade release [--out dist] [--repository .]
     python -m revo_lite.teaching.grade grade SUBMISSIONS [--out grades.csv]
 
-`release` writes the student's copy (`student/exercises.ipynb`, nothing else) and the
-autograder (`autograder/autograder.zip`, for `otter run`). `grade` grades every *.ipynb in
-the folder SUBMISSIONS into one CSV, a row per submission (points per exercise, total, the
-exercises failed), and a feedback file per submission with each lost exercise's verdict,
-hint included (`--feedback`, by default the CSV's name without .csv, plus `_feedback`).
-Without `--autograder` it makes one from the installed revo_lite first. The points:
-`revo_lite.teaching.grading.POINTS`. Bad input prints one line and exits with code 2.
+`release` writes the student bundle (`student/`: the lessons, the unsolved exercises
+notebook, the package as a wheel, a README; no solution, answer or guide) and the autograder
+(`autograder/autograder.zip`, for `otter run`), see `revo_lite.teaching.release`. It replaces
+only folders an earlier `release` wrote, and checks everything before it writes anything.
+`grade` grades every *.ipynb in the folder SUBMISSIONS into one CSV, a row per submission
+(points per exercise, total, the exercises failed), and a feedback file per submission with
+each lost exercise's verdict, hint included (`--feedback`, by default the CSV's name without
+.csv, plus `_feedback`). Without `--autograder` it makes one from the installed revo_lite
+first. The points: `revo_lite.teaching.grading.POINTS`. Bad input prints one line and exits
+with code 2.
 """
 
 from __future__ import annotations
@@ -19,9 +23,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from revo_lite.teaching import grading
-
-EXERCISES_DIR = Path(__file__).parents[2] / "notebooks" / "exercises"
+from revo_lite.teaching import grading, release
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -29,9 +31,11 @@ def build_parser() -> argparse.ArgumentParser:
         prog="python -m revo_lite.teaching.grade", description="Grade the revo_lite exercises."
     )
     sub = parser.add_subparsers(dest="command", required=True)
-    rel = sub.add_parser("release", help="the student's copy and the autograder")
-    rel.add_argument("--out", type=Path, default=Path("dist/exercises"))
-    rel.add_argument("--exercises", type=Path, default=EXERCISES_DIR, help="notebooks/exercises")
+    rel = sub.add_parser("release", help="the student bundle and the autograder")
+    rel.add_argument("--out", type=Path, default=Path("dist"), help="holds student/, autograder/")
+    rel.add_argument(
+        "--repository", type=Path, default=release.REPOSITORY, help="the revo_lite checkout"
+    )
     grade = sub.add_parser("grade", help="a folder of submitted notebooks into one CSV")
     grade.add_argument("submissions", type=Path, help="folder of submitted .ipynb files")
     grade.add_argument("--out", type=Path, default=Path("grades.csv"))
@@ -46,8 +50,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         if args.command == "release":
-            student, autograder = grading.release(args.exercises, args.out)
-            print(f"student release: {student}\nautograder: {autograder / 'autograder.zip'}")
+            student, autograder = release.write_release(args.repository, args.out)
+            print(f"student bundle: {student}\nautograder: {autograder / 'autograder.zip'}")
             return 0
         return grade(args)
     except (RuntimeError, ValueError, OSError) as exc:

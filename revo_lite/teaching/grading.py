@@ -1,5 +1,5 @@
-"""Grading the exercises with otter-grader: points, the student release, a folder of
-submitted notebooks into one CSV (the command: `revo_lite.teaching.grade`).
+"""Grading the exercises with otter-grader: points, the autograder, a folder of submitted
+notebooks into one CSV (the command: `revo_lite.teaching.grade`).
 
 Each exercise is worth its `POINTS`, all or nothing: it scores exactly when the exercise's
 checker (`revo_lite.teaching.checking.verdict`) passes, the same call on the same cases as
@@ -10,8 +10,8 @@ The autograder holds one otter test file per exercise, generated from `POINTS`
 verdict, hint included.
 
 Grading runs `otter run` (no Docker) on each submission in its own process, with a time
-limit: the notebook is executed in a fresh kernel, then the test files run in it. The
-release holds only `STUDENT_FILES`, so the solutions and the teacher's guide never reach it.
+limit: the notebook is executed in a fresh kernel, then the test files run in it. What the
+students get is `revo_lite.teaching.release`'s: no solution or guide reaches them.
 """
 
 from __future__ import annotations
@@ -42,7 +42,6 @@ POINTS = {
     "revo_a_action": 1,
 }
 TIMEOUT_S = 600  # per submission: executing the notebook and grading it
-STUDENT_FILES = ("exercises.ipynb",)  # what the release holds, from notebooks/exercises
 OTTER_MISSING = "otter-grader is not installed: pip install -e '.[grade]' \"torch==2.13.0\""
 
 
@@ -80,19 +79,7 @@ def test_{name}({name}):
 '''
 
 
-# --- The release: the student's copy and the autograder ------------------------------------
-
-
-def release(exercises_dir: Path, out: Path) -> tuple[Path, Path]:
-    """Write `out/student/` (only `STUDENT_FILES`) and `out/autograder/` (see
-    `write_autograder`); return the two folders."""
-    student = out / "student"
-    if student.exists():
-        shutil.rmtree(student)
-    student.mkdir(parents=True)
-    for name in STUDENT_FILES:
-        shutil.copy2(exercises_dir / name, student / name)
-    return student, write_autograder(out / "autograder").parent
+# --- The autograder (`revo_lite.teaching.release` writes it beside the student bundle) -----
 
 
 def write_autograder(folder: Path) -> Path:
