@@ -11,7 +11,7 @@ PY := $(VENV)/bin/python
 TORCH_SPEC ?= torch==2.13.0
 export MPLBACKEND := Agg
 
-.PHONY: demo test test-all lint format bench clean book book-shots lab release grade
+.PHONY: demo test test-all lint format bench clean book book-teacher book-shots lab release grade
 
 $(VENV)/.installed-run: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -61,17 +61,27 @@ bench: $(VENV)/.installed-dev
 		echo "== $$m" | tee -a runs/bench/results.txt; \
 		$(PY) -m $$m 2>&1 | tee -a runs/bench/results.txt || exit 1; done
 
-# The course site in build/book/html (open build/book/html/index.html): the four lessons
-# executed, the exercises unsolved, the teacher's guide, the results; offline, MathJax
-# included. Full mode by default (about 4 min on 2 idle cores); `REVO_LITE_QUICK=1 make book`
-# for the quick mode the test builds. Any Sphinx warning fails the build.
+# The student site in build/book/html (open build/book/html/index.html): the four lessons
+# executed, the exercises unsolved, the results; offline, MathJax included; no page of the
+# teacher's guide. Full mode by default (about 4 min on 2 idle cores);
+# `REVO_LITE_QUICK=1 make book` for the quick mode the test builds. Any Sphinx warning fails
+# the build. `make book-teacher`: the teacher's site in build/book-teacher/html, the same plus
+# the guide (notebooks/TEACHERS.md, the answers, the exam bank, the capstone), for teachers
+# only: do not publish it where students can read it.
 BOOK := build/book
+BOOK_TEACHER := build/book-teacher
+SPHINX := $(VENV)/bin/sphinx-build -E -W --keep-going -q -b html -c book
 book: $(VENV)/.installed-dev
-	$(VENV)/bin/sphinx-build -E -W --keep-going -q -b html -c book -d $(BOOK)/doctrees . $(BOOK)/html
-	@echo "The course site: $(BOOK)/html/index.html"
+	$(SPHINX) -d $(BOOK)/doctrees . $(BOOK)/html
+	@echo "The student site: $(BOOK)/html/index.html"
 
-# One full-page PNG per page of the site in build/book-shots, by headless Chromium (Debian's
-# package, installed here if missing; needs root). Builds the site first if it is not there.
+book-teacher: $(VENV)/.installed-dev
+	$(SPHINX) -t teacher -d $(BOOK_TEACHER)/doctrees . $(BOOK_TEACHER)/html
+	@echo "The teacher's site: $(BOOK_TEACHER)/html/index.html"
+
+# One full-page PNG per page of the student site in build/book-shots, by headless Chromium
+# (Debian's package, installed here if missing; needs root). Builds the site first if it is
+# not there.
 book-shots: $(VENV)/.installed-dev
 	test -f $(BOOK)/html/index.html || $(MAKE) book
 	command -v chromium >/dev/null || { apt-get update && apt-get install -y chromium; }

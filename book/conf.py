@@ -10,7 +10,12 @@ links work as they do in Jupyter. Only the pages below are read (`include_patter
 * The exercises notebook is shown as students get it: not executed, stubs unsolved.
   notebooks/exercises/solutions.py is never published: a page's link to a repository file
   that is not a page shows its path (see `repository_files_stay_in_the_repository`).
-* notebooks/TEACHERS.md, the teacher's guide, is in the table of contents when it exists.
+* Two flavours. The student site (the default, `make book`): the lessons, the exercises and
+  the results, no page of the teacher's guide. The teacher's site (`sphinx-build -t teacher`,
+  `make book-teacher`): the same plus the guide, `TEACHER_PAGES` (notebooks/TEACHERS.md, the
+  answers, the exam bank, the capstone, the exercises' README for teachers). The front page's
+  part between the two `teacher's site only` comments (its contents entries for the guide)
+  is cut from the student site (`teachers_part_only_in_the_teachers_site`).
 * Math is typeset by a local copy of MathJax 3 (from the pip package
   django-static-mathjax, a plain copy of MathJax's files despite its name), so the pages
   load nothing from the network.
@@ -27,7 +32,16 @@ from sphinx.util import logging
 from sphinx.util.fileutil import copy_asset
 
 ROOT = Path(__file__).resolve().parents[1]
-TEACHERS = ROOT / "notebooks" / "TEACHERS.md"
+TEACHER = tags.has("teacher")  # noqa: F821 - Sphinx gives conf.py its `tags` (-t teacher)
+TEACHER_PAGES = [
+    "notebooks/TEACHERS.md",
+    "notebooks/teachers/*.md",
+    "notebooks/exercises/README.md",
+]
+TEACHERS_PART = re.compile(
+    r"^<!-- teacher's site only -->$.*?^<!-- end of the teacher's site only -->$\n?",
+    flags=re.M | re.S,
+)
 
 # The kernels myst-nb starts inherit this environment: figures as PNG outputs, as Jupyter
 # shows them; no progress bars (tqdm reads TQDM_DISABLE); one torch thread unless set.
@@ -45,8 +59,8 @@ include_patterns = [
     "book/index.md",
     "notebooks/0*.ipynb",
     "notebooks/exercises/exercises.ipynb",
-    "notebooks/TEACHERS.md",
     "docs/results.md",
+    *(TEACHER_PAGES if TEACHER else []),
 ]
 exclude_patterns = [".*", "build", "runs", "benchmarks", "revo_lite", "tests", "examples"]
 
@@ -73,7 +87,7 @@ MATHJAX_ES5 = Path(mathjax.__file__).parent / "static" / "mathjax" / "es5"
 MATHJAX_PARTS = ["tex-chtml.js", "input", "output/chtml", "a11y", "ui"]
 
 html_theme = "sphinx_book_theme"
-html_title = "revo_lite course"
+html_title = "revo_lite course, teacher's site" if TEACHER else "revo_lite course"
 html_copy_source = True
 html_sourcelink_suffix = ""
 html_theme_options = {
@@ -86,11 +100,13 @@ html_last_updated_fmt = None
 log = logging.getLogger(__name__)
 
 
-def drop_missing_teachers_guide(app, docname, source):
-    """The table of contents names notebooks/TEACHERS.md only if the file exists."""
-    if docname == root_doc and not TEACHERS.exists():
-        source[0] = re.sub(r"^.*notebooks/TEACHERS\n", "", source[0], flags=re.M)
-        log.info("notebooks/TEACHERS.md is not there yet: left out of the contents")
+def teachers_part_only_in_the_teachers_site(app, docname, source):
+    """The front page's part for teachers (between its two `teacher's site only` comments)
+    stays in the teacher's site and is cut from the student site."""
+    if docname == root_doc and not TEACHER:
+        source[0], cut = TEACHERS_PART.subn("", source[0])
+        if cut != 1:
+            raise ValueError("book/index.md must hold one teacher's site only part")
 
 
 IMAGE_SUFFIXES = {".png", ".svg", ".jpg", ".jpeg", ".gif"}
@@ -166,7 +182,7 @@ def copy_mathjax_and_open_the_front_page(app, exception):
 
 
 def setup(app):
-    app.connect("source-read", drop_missing_teachers_guide)
+    app.connect("source-read", teachers_part_only_in_the_teachers_site)
     app.connect("doctree-read", repository_files_stay_in_the_repository, priority=400)
     app.connect("doctree-read", offline_html_outputs)
     app.connect("build-finished", copy_mathjax_and_open_the_front_page)

@@ -2,10 +2,13 @@
 without a warning: every lesson page shows the figures of its executed notebook, no page
 shows an error, a traceback or a progress bar, every internal link and image resolves,
 every image has alt text, nothing is loaded from the network (MathJax is served by the site
-itself), and the exercises are shown unsolved.
+itself), and the exercises are shown unsolved. The student site holds no page of the
+teacher's guide and no passage of any answer file; the teacher's site (`make book-teacher`)
+holds the guide.
 
-Two builds: the lessons executed in quick mode (the tests marked `slow`, run by
-`make test-all`), and not executed (`make test`: links, offline, the contents, no solutions).
+Three builds: the student site with the lessons executed in quick mode (the tests marked
+`slow`, run by `make test-all`), and not executed (`make test`: links, offline, the
+contents, no answers); the teacher's site, not executed.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
 import pytest
+from answer_helpers import ANSWER_FILES, passages, student_sources, words, words_of_folder
 
 pytest.importorskip("myst_nb", reason="the book extra: pip install -e '.[book]'")
 
@@ -114,7 +118,8 @@ BUILDS: dict[str, Site] = {}
 
 @pytest.fixture
 def site(request, tmp_path_factory) -> Site:
-    """The site built once per session, with the lessons executed (quick mode) or not."""
+    """The site built once per session: the student site with the lessons executed (quick
+    mode) or not, or the teacher's site (`-t teacher`), not executed."""
     mode = request.param
     if mode not in BUILDS:
         out = tmp_path_factory.mktemp(f"book_{mode}")
@@ -122,8 +127,10 @@ def site(request, tmp_path_factory) -> Site:
         env.pop("TQDM_DISABLE", None)  # book/conf.py switches the bars off itself
         command = [sys.executable, "-m", "sphinx", "-E", "-q", "-b", "html", "-c", "book"]
         command += ["-d", str(out / "doctrees"), "-w", str(out / "warnings.txt")]
-        if mode == "unexecuted":
+        if mode in ("unexecuted", "teacher"):
             command += ["-D", "nb_execution_mode=off"]
+        if mode == "teacher":
+            command += ["-t", "teacher"]
         command += [".", str(out / "html")]
         build = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
         BUILDS[mode] = Site(out, build)
@@ -135,6 +142,10 @@ EXECUTED = pytest.param("executed", marks=pytest.mark.slow)
 BOTH = pytest.mark.parametrize("site", ["unexecuted", EXECUTED], indirect=True)
 ONLY_EXECUTED = pytest.mark.parametrize("site", [EXECUTED], indirect=True)
 ONLY_UNEXECUTED = pytest.mark.parametrize("site", ["unexecuted"], indirect=True)
+EVERY_FLAVOUR = pytest.mark.parametrize("site", ["unexecuted", EXECUTED, "teacher"], indirect=True)
+TEACHERS_SITE = pytest.mark.parametrize("site", ["teacher"], indirect=True)
+GUIDE_PAGES = ["notebooks/TEACHERS.html", "notebooks/exercises/README.html"]
+GUIDE_PAGES += [f"notebooks/teachers/{name}.html" for name in ("answers", "exam", "capstone")]
 
 
 def resolve(page: Path, url: str) -> tuple[Path, str]:
@@ -143,7 +154,7 @@ def resolve(page: Path, url: str) -> tuple[Path, str]:
     return target, parts.fragment
 
 
-@BOTH
+@EVERY_FLAVOUR
 def test_the_site_builds_without_a_warning(site):
     assert site.build.returncode == 0, site.build.stderr[-5000:]
     warnings = (site.out / "warnings.txt").read_text()
@@ -190,7 +201,7 @@ def test_every_formula_is_typeset_as_math_not_shown_as_tex(site):
     assert shown == []
 
 
-@BOTH
+@EVERY_FLAVOUR
 def test_every_internal_link_and_image_resolves(site):
     broken = []
     for path, page in site.pages.items():
@@ -252,13 +263,56 @@ def test_the_exercises_are_unsolved_and_no_solution_or_other_repository_file_is_
 
 
 @ONLY_UNEXECUTED
-def test_the_contents_list_the_lessons_exercises_results_and_teachers_guide(site):
+def test_the_student_sites_contents_list_the_lessons_exercises_and_results_and_no_guide(site):
     front = site.page("book/index.html")
     linked = {resolve(front.path, a["href"])[0] for a in front.all("a") if "href" in a}
     expected = [f"notebooks/{lesson}.html" for lesson in LESSONS]
     expected += ["notebooks/exercises/exercises.html", "docs/results.html"]
-    if (ROOT / "notebooks/TEACHERS.md").exists():
-        expected.append("notebooks/TEACHERS.html")
     for name in expected:
         assert (site.html / name).resolve() in linked, name
     assert site.page("index.html").all("meta")[0]["content"].endswith("book/index.html")
+    published = [p.relative_to(site.html) for p in site.html.rglob("*")]
+    published = [str(p) for p in published if p.parts[0] != "_static"]
+    assert not [p for p in published if "TEACHERS" in p or "teachers" in p or "README" in p]
+    assert "For teachers" not in "".join(front.text)
+
+
+@TEACHERS_SITE
+def test_the_teachers_site_adds_the_guide_to_the_contents(site):
+    front = site.page("book/index.html")
+    linked = {resolve(front.path, a["href"])[0] for a in front.all("a") if "href" in a}
+    expected = [f"notebooks/{lesson}.html" for lesson in LESSONS] + GUIDE_PAGES
+    expected += ["notebooks/exercises/exercises.html", "docs/results.html"]
+    for name in expected:
+        assert (site.html / name).resolve() in linked, name
+    assert not [p for p in site.html.rglob("*solutions*")]
+
+
+@pytest.fixture(scope="module")
+def allowed() -> str:
+    return words("\n".join(p.read_text(encoding="utf-8") for p in student_sources()))
+
+
+@BOTH
+@pytest.mark.parametrize("answer_file", ANSWER_FILES, ids=lambda p: p.name)
+def test_no_passage_of_an_answer_file_is_in_the_student_site(site, allowed, answer_file):
+    """Every file of the student site (its pages' text, the sources it copies, the search
+    index) holds no passage of the solutions, the guide, the answers, the exam or the
+    capstone."""
+    published = words_of_folder(site.html, skip=("_static",))
+    found = passages(answer_file, allowed)
+    assert len(found) >= 20, "too few passages to tell the file"
+    assert [p for p in found if f" {p} " in published] == []
+
+
+@TEACHERS_SITE
+@pytest.mark.parametrize(
+    "answer_file", [p for p in ANSWER_FILES if p.suffix == ".md"], ids=lambda p: p.name
+)
+def test_the_teachers_pages_show_the_guides_passages(site, allowed, answer_file):
+    """The search above finds a guide page's passages in its HTML page (not only in the
+    copied source): at least 90 % of them, the rest being runs across a link's address."""
+    pages = words_of_folder(site.html, skip=("_static", "_sources"))
+    found = passages(answer_file, allowed)
+    shown = [p for p in found if f" {p} " in pages]
+    assert len(shown) >= 0.9 * len(found), (answer_file.name, len(shown), len(found))
