@@ -137,6 +137,14 @@ def test_a_folder_that_no_release_wrote_is_refused_and_left_as_it_was(tmp_path, 
     assert files_under(out) == {"student/notes.txt": b"mine\n"}
 
 
+def test_an_out_that_is_a_file_is_refused(tmp_path, capsys):
+    out = tmp_path / "dist"
+    out.write_text("a file\n")
+    err = refused(["release", "--out", str(out)], capsys)
+    assert err == f"grade: error: --out {out} is a file, not a folder\n"
+    assert out.read_text() == "a file\n"
+
+
 def test_a_bad_repository_is_refused_before_anything_is_touched(tmp_path, capsys):
     out = tmp_path / "dist"
     earlier_release(out)

@@ -66,7 +66,8 @@ class Mistake(NamedTuple):
 
 @dataclasses.dataclass(frozen=True)
 class Exercise:
-    """One exercise: the reference answer, how its cases are made, its common mistakes."""
+    """One exercise: the reference answer, how its cases are made, what else the function
+    must respect (`returns`, `changes`), its common mistakes."""
 
     name: str  # the key of EXERCISES and the stub's name in the notebook
     title: str

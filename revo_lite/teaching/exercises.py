@@ -16,7 +16,12 @@ A ``[FAIL]`` verdict is reproducible and, where it can be, explained:
   input (a flipped sign, degrees for radians, truncation taken for termination, ...) or when
   the error raised is the one that mistake causes; otherwise a generic hint.
 
-The package's own function is no answer, nor is a function that calls it.
+A right output is not enough: the function must leave its inputs as they were (only the
+soft update's target network is meant to change) and return the type asked (a tensor for the
+critic target). The package's own function is no answer, nor is a function that calls it.
+
+The same check grades: an exercise scores its points exactly when its checker passes
+(`revo_lite.teaching.grading`), so a notebook's ``[PASS]`` is that exercise's full marks.
 
 This module is the index: the engine is `revo_lite.teaching.checking`, the exercises
 themselves (reference answers, cases, mistakes) are in `exercises_vehicle` (1-4) and
