@@ -2,6 +2,7 @@
 headless Chromium, and a check of what each page shows.
 
     python book/shots.py build/book/html build/book-shots
+    python book/shots.py build/book-teacher/html build/book-teacher-shots
 
 Chromium is driven over its DevTools pipe (``--remote-debugging-pipe``: JSON messages on
 file descriptors 3 and 4, no port opened), so each page is shot at its own full height
@@ -32,8 +33,13 @@ PAGES = [
     "notebooks/03_ddpg.html",
     "notebooks/04_prior_knowledge.html",
     "notebooks/exercises/exercises.html",
-    "notebooks/TEACHERS.html",  # once the teacher's guide is there
     "docs/results.html",
+    # the teacher's site only (`make book-teacher`); skipped in the student site
+    "notebooks/TEACHERS.html",
+    "notebooks/teachers/answers.html",
+    "notebooks/teachers/exam.html",
+    "notebooks/teachers/capstone.html",
+    "notebooks/exercises/README.html",
 ]
 WIDTH_PX = 1280
 
