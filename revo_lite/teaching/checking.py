@@ -102,27 +102,31 @@ def rounded(rng: np.random.Generator, low: float, high: float, size=None, decima
     return np.round(rng.uniform(low, high, size), decimals)
 
 
-def verdict(ex: Exercise, fn: Callable, seed: int = 0) -> Verdict:
-    """Run `fn` on every case of `ex`: [PASS], or the first failure with its call and hint."""
+def verdict(ex: Exercise, fn: Callable, seed: int = 0, run: Callable | None = None) -> Verdict:
+    """Run `fn` on every case of `ex`: [PASS], or the first failure with its call and hint.
+
+    `run(ex, fn, args) -> (output, the package function fn called or None)` makes each call:
+    `watched_call` by default, here; grading passes one that calls `fn` in the submission's
+    own process (`revo_lite.teaching.grading`), so that this function, which decides, never
+    runs a submission's code."""
     head = f"{ex.title} ({ex.lesson})"
     if (getattr(fn, "__module__", None) or "").split(".")[0] == "revo_lite":
         own = f"{getattr(fn, '__qualname__', fn)} is the package's own function"
         return Verdict(False, f"[FAIL] {head}: {own}, not your answer: {OWN_ANSWER}")
-    watched = _code_objects((ex.reference, *ex.package_answers))
+    run = run or watched_call
     for i in range(ex.n_cases):
         args = case(ex, i, seed)
         expected = _to_array(ex.call(ex.reference, args))
         try:
-            with _CallWatch(watched) as watch:
-                out = ex.call(fn, args)
+            out, called = run(ex, fn, args)
         except NotImplementedError:
             return Verdict(False, f"[FAIL] {head}: not implemented yet (the stub raises it)")
         except Exception as exc:  # a student's bug: report it, don't crash the notebook
             hints = [m.hint for m in ex.mistakes if m.error and m.error in str(exc)]
             problem = f"raised {type(exc).__name__}: {exc}"
             return _fail(ex, fn, i, seed, args, problem, hints or [TRACEBACK_HINT])
-        if watch.called is not None:
-            own = f"{_name(fn, ex)} calls the package's own function {watch.called}"
+        if called is not None:
+            own = f"{_name(fn, ex)} calls the package's own function {called}"
             return Verdict(False, f"[FAIL] {head}: {own}, not your answer: {OWN_ANSWER}")
         got = _to_array(out)
         if got is None:
@@ -138,6 +142,20 @@ def verdict(ex: Exercise, fn: Callable, seed: int = 0) -> Verdict:
 
 
 # --- Watching for the package's own answer -------------------------------------------------
+
+
+def watched_call(ex: Exercise, fn: Callable, args: tuple) -> tuple[Any, str | None]:
+    """fn's output on `args` (`Exercise.call`) and the first of the exercise's reference and
+    package answers that fn called while it ran (None: none)."""
+    with package_watch(ex) as watch:
+        out = ex.call(fn, args)
+    return out, watch.called
+
+
+def package_watch(ex: Exercise) -> _CallWatch:
+    """A context in which `called` becomes the name of the first of ex's reference and
+    package answers called."""
+    return _CallWatch(_code_objects((ex.reference, *ex.package_answers)))
 
 
 def _code_objects(functions) -> dict:

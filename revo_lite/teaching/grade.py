@@ -1,73 +1,121 @@
-"""The grading command (needs the `grade` extra, otter-grader):
+"""The grading command (no extra package needed):
 
     python -m revo_lite.teaching.grade release [--out dist/exercises]
-    python -m revo_lite.teaching.grade grade SUBMISSIONS [--out grades.csv]
+    python -m revo_lite.teaching.grade grade SUBMISSIONS [--out grades.csv] [--jobs N]
+        [--timeout S] [--feedback DIR]
 
-`release` writes the student's copy (`student/exercises.ipynb`, nothing else) and the
-autograder (`autograder/autograder.zip`, for `otter run`). `grade` grades every *.ipynb in
-the folder SUBMISSIONS into one CSV, a row per submission (points per exercise, total, the
-exercises failed), and a feedback file per submission with each lost exercise's verdict,
-hint included (`--feedback`, by default the CSV's name without .csv, plus `_feedback`).
-Without `--autograder` it makes one from the installed revo_lite first. The points:
-`revo_lite.teaching.grading.POINTS`. Bad input prints one line and exits with code 2.
+`release` writes the student's copy (`student/exercises.ipynb`, nothing else). `grade`
+grades every *.ipynb in the folder SUBMISSIONS, each in a sandbox of its own
+(`revo_lite.teaching.grading`, `revo_lite.teaching.sandbox`), into one CSV, a row per
+submission (points per exercise, total, the exercises failed), and a feedback file per
+submission with each lost exercise's verdict, hint included (`--feedback`, by default the
+CSV's name without .csv, plus `_feedback`). The points: `revo_lite.teaching.grading.POINTS`.
+
+Bad input - an option out of range, a SUBMISSIONS that is not a folder or holds no
+notebook, an --out that is a folder - prints one line and exits with code 2 before any
+submission is graded; nothing is written then. Ctrl-C or SIGTERM kills every sandbox,
+removes their files, prints one line and exits with code 130; nothing is written then either.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import signal
 import sys
-import tempfile
+import threading
 from pathlib import Path
 
+from revo_lite.cli import OneLineParser, interrupted, positive_int
 from revo_lite.teaching import grading
 
 EXERCISES_DIR = Path(__file__).parents[2] / "notebooks" / "exercises"
+MAX_JOBS = 32
+
+
+class Parser(OneLineParser):
+    """revo-lite's one-line errors, named `grade` as every other error of this command."""
+
+    def error(self, message: str):
+        self.exit(2, f"grade: error: {message} (see --help)\n")
+
+
+def timeout_seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of seconds, got {text!r}") from None
+    if not (math.isfinite(value) and 0 < value <= grading.MAX_TIMEOUT_S):
+        limit = grading.MAX_TIMEOUT_S
+        raise argparse.ArgumentTypeError(f"must be more than 0 and at most {limit} s, got {text}")
+    return value
+
+
+def jobs_count(text: str) -> int:
+    value = positive_int(text)
+    if value > MAX_JOBS:
+        raise argparse.ArgumentTypeError(f"must be at most {MAX_JOBS}, got {value}")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="python -m revo_lite.teaching.grade", description="Grade the revo_lite exercises."
     )
-    sub = parser.add_subparsers(dest="command", required=True)
-    rel = sub.add_parser("release", help="the student's copy and the autograder")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    rel = sub.add_parser("release", help="the student's copy")
     rel.add_argument("--out", type=Path, default=Path("dist/exercises"))
     rel.add_argument("--exercises", type=Path, default=EXERCISES_DIR, help="notebooks/exercises")
     grade = sub.add_parser("grade", help="a folder of submitted notebooks into one CSV")
     grade.add_argument("submissions", type=Path, help="folder of submitted .ipynb files")
     grade.add_argument("--out", type=Path, default=Path("grades.csv"))
     grade.add_argument("--feedback", type=Path, help="folder of one feedback file each")
-    grade.add_argument("--autograder", type=Path, help="autograder.zip (default: a new one)")
-    grade.add_argument("--jobs", type=int, default=1, help="submissions graded at a time")
-    grade.add_argument("--timeout", type=float, default=grading.TIMEOUT_S, help="s each")
+    grade.add_argument(
+        "--jobs", type=jobs_count, default=1, help=f"submissions graded at a time (1-{MAX_JOBS})"
+    )
+    grade.add_argument(
+        "--timeout",
+        type=timeout_seconds,
+        default=grading.TIMEOUT_S,
+        help=f"seconds each exercise's checks may take (default {grading.TIMEOUT_S})",
+    )
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
+    try:  # SIGTERM as Ctrl-C, as in revo-lite (revo_lite.cli): one line, exit code 130
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, interrupted)
+        args = build_parser().parse_args(argv)
         if args.command == "release":
-            student, autograder = grading.release(args.exercises, args.out)
-            print(f"student release: {student}\nautograder: {autograder / 'autograder.zip'}")
+            student = grading.release(args.exercises, args.out)
+            print(f"student release: {student}")
             return 0
         return grade(args)
     except (RuntimeError, ValueError, OSError) as exc:
-        print(f"grade: error: {exc}", file=sys.stderr)
+        print(f"grade: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("grade: interrupted: every sandbox killed, nothing written", file=sys.stderr)
+        return 130
 
 
 def grade(args) -> int:
+    """Check everything, grade, then write the CSV and the feedback."""
+    feedback = args.feedback or args.out.with_name(args.out.stem + "_feedback")
     if not args.submissions.is_dir():
         raise ValueError(f"{args.submissions} is not a folder")
-    if args.jobs < 1:
-        raise ValueError(f"--jobs must be at least 1, got {args.jobs}")
-    with tempfile.TemporaryDirectory(prefix="revo_lite_autograder_") as tmp:
-        autograder = args.autograder
-        if autograder is None:
-            autograder = grading.write_autograder(Path(tmp) / "autograder")
-        elif not autograder.is_file():
-            raise ValueError(f"{autograder} is not a file")
-        grades = grading.grade_folder(args.submissions, autograder, args.timeout, args.jobs)
-    feedback = args.feedback or args.out.with_name(args.out.stem + "_feedback")
+    if not any(p.is_file() for p in args.submissions.glob("*.ipynb")):
+        raise ValueError(f"{args.submissions} holds no .ipynb submission")
+    if args.out.is_dir():
+        raise ValueError(f"--out {args.out} is a folder: name the CSV file")
+    if feedback.exists() and not feedback.is_dir():
+        raise ValueError(f"--feedback {feedback} is a file: name a folder")
+
+    def warn(text: str) -> None:
+        print(f"grade: warning: {text}", file=sys.stderr)
+
+    grades = grading.grade_folder(args.submissions, args.timeout, args.jobs, on_warning=warn)
     grading.write_csv(grades, args.out)
     grading.write_feedback(grades, feedback)
     possible = sum(grading.POINTS.values())

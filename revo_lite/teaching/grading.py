@@ -1,32 +1,54 @@
-"""Grading the exercises with otter-grader: points, the student release, a folder of
-submitted notebooks into one CSV (the command: `revo_lite.teaching.grade`).
+"""Grading the exercises: points, and a folder of submitted notebooks into one CSV (the
+command: `revo_lite.teaching.grade`).
 
-Each exercise is worth its `POINTS`, all or nothing: it scores when the exercise's checker
-(`revo_lite.teaching.checking.verdict`) passes on the cases the student saw (seed 0) and on
-as many fresh ones (seed 1), so that the hints and the refusal of the package's own answer
-count in the grade as in the notebook. The autograder holds one otter test file per
-exercise, generated from `POINTS` (`otter_test_file`); each one calls `assert_passes`, whose
-failure message is the checker's verdict, hint included.
+Each exercise is worth its `POINTS`, all or nothing: it scores when its checker passes -
+`checking.verdict`, the very function the notebook's check calls - on the cases the student
+saw (seed 0) and on as many fresh ones (seed 1), so that the hints and the refusal of the
+package's own answer count in the grade as in the notebook (`exercise_verdict`).
 
-Grading runs `otter run` (no Docker) on each submission in its own process, with a time
-limit: the notebook is executed in a fresh kernel, then the test files run in it. The
-release holds only `STUDENT_FILES`, so the solutions and the teacher's guide never reach it.
+How one submission is graded (`grade_submission`), so that nothing it defines, patches or
+prints changes a mark:
+
+1. The grader reads the notebook as JSON and takes from its code cells what the seven
+   functions need (`definitions`): their definitions and, transitively, the imports,
+   functions, classes and assignments they use. Nothing else of the notebook runs: no
+   check cell, no print, no loop, no other statement at the top of a cell.
+2. A sandbox process runs those definitions (`revo_lite.teaching.sandbox`: a fresh folder
+   holding a copy of the notebook only, its own user when grading runs as root, Landlock,
+   resource limits, its own session).
+3. The checker runs in the grader, which never runs submission code: each call of the
+   student's function is sent to the sandbox (`RemoteFunction`), which sends back what the
+   function returned and what it did to its inputs, as numbers (no pickle). The grader
+   compares them with the reference.
+4. Each exercise has `timeout_s` seconds; one that runs out (a function that loops
+   forever) scores 0 and its sandbox is killed: the next exercise gets a new one. At the
+   end every process of the sandbox is killed, then its folder is removed; the CSV and the
+   feedback are written after that, by the grader.
 """
 
 from __future__ import annotations
 
+import ast
+import contextlib
 import csv
+import io
 import json
+import os
+import queue
 import shutil
-import subprocess
-import sys
+import signal
+import symtable
 import tempfile
+import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
-from revo_lite.teaching import checking
+from revo_lite.core.files import atomic_write_text
+from revo_lite.teaching import checking, sandbox
+from revo_lite.teaching.checking import Verdict
 from revo_lite.teaching.exercises import EXERCISES
 
 # Points per exercise (15 in all): the VOD exercises and the critic target, where the
@@ -41,100 +63,248 @@ POINTS = {
     "revo_a_action": 1,
 }
 GRADING_SEEDS = (0, 1)  # the cases the notebook's checker shows, then as many unseen ones
-TIMEOUT_S = 600  # per submission: executing the notebook and grading it
-STUDENT_FILES = ("exercises.ipynb",)  # what the release holds, from notebooks/exercises
-OTTER_MISSING = "otter-grader is not installed: pip install -e '.[grade]' \"torch==2.13.0\""
+TIMEOUT_S = 60  # per exercise, for its checks (and for running the definitions)
+MAX_TIMEOUT_S = 3600
+MAX_NOTEBOOK_BYTES = 50 << 20
+# What the students' code must not read: the key, in the repository revo_lite comes from
+SECRETS = (sandbox.PACKAGE_DIR.parent / "notebooks" / "exercises" / "solutions.py",)
 
 
-# --- What a test file checks ---------------------------------------------------------------
+# --- The verdict that decides the points ---------------------------------------------------
+
+
+def exercise_verdict(name: str, fn: Callable | None, run: Callable | None = None) -> Verdict:
+    """[PASS] when `fn` passes exercise `name`'s checker on every grading seed, else the
+    first [FAIL]: the verdict that gives or takes the exercise's points. `run`: see
+    `checking.verdict`."""
+    if not callable(fn):
+        return Verdict(False, f"[FAIL] the notebook defines no function `{name}`")
+    for seed in GRADING_SEEDS:
+        result = checking.verdict(EXERCISES[name], fn, seed, run)
+        if not result.passed:
+            return result
+    return result
 
 
 def assert_passes(name: str, fn: Callable | None) -> None:
-    """Raise AssertionError with the checker's verdict unless `fn` passes exercise `name`
-    on every grading seed."""
-    if not callable(fn):
-        raise AssertionError(f"[FAIL] the notebook defines no function `{name}`")
-    for seed in GRADING_SEEDS:
-        passed, text = checking.verdict(EXERCISES[name], fn, seed)
-        if not passed:  # the newline keeps a hint's closing quote (otter strips quotes)
-            raise AssertionError(text + "\n")
+    """Raise AssertionError with the verdict unless `fn` scores exercise `name`'s points."""
+    passed, text = exercise_verdict(name, fn)
+    if not passed:
+        raise AssertionError(text)
 
 
-def otter_test_file(name: str) -> str:
-    """The source of the otter test file of exercise `name` (exception-based format)."""
-    ex = EXERCISES[name]
-    return f'''"""{ex.title} ({ex.lesson}): {POINTS[name]} points, all or nothing.
-Generated by revo_lite.teaching.grading; the checks are revo_lite.teaching.exercises'."""
-
-from otter.test_files import test_case
-
-OK_FORMAT = False
-name = "{name}"
-points = {POINTS[name]}
+# --- What of a notebook is graded: the definitions the functions need ----------------------
 
 
-@test_case(points=None, hidden=False)
-def test_{name}({name}):
-    from revo_lite.teaching import grading
+class Statement(NamedTuple):
+    """A top-level statement of a code cell that defines names."""
 
-    grading.assert_passes("{name}", {name})
-'''
-
-
-# --- The release: the student's copy and the autograder ------------------------------------
+    cell: int  # the cell's number in the notebook, 1 = the first cell
+    source: str
+    binds: frozenset[str]  # the names it defines ("*": a star import)
+    uses: frozenset[str]  # the global names it, or the functions it defines, read
 
 
-def release(exercises_dir: Path, out: Path) -> tuple[Path, Path]:
-    """Write `out/student/` (only `STUDENT_FILES`) and `out/autograder/` (see
-    `write_autograder`); return the two folders."""
-    student = out / "student"
-    if student.exists():
-        shutil.rmtree(student)
-    student.mkdir(parents=True)
-    for name in STUDENT_FILES:
-        shutil.copy2(exercises_dir / name, student / name)
-    return student, write_autograder(out / "autograder").parent
-
-
-def write_autograder(folder: Path) -> Path:
-    """Write the test files to `folder/tests/` and `folder/autograder.zip` (made by
-    `otter generate`, without requirements: grading runs in this environment); return the zip."""
-    if folder.exists():
-        shutil.rmtree(folder)
-    (folder / "tests").mkdir(parents=True)
-    for name in EXERCISES:
-        (folder / "tests" / f"{name}.py").write_text(otter_test_file(name))
-    run = _otter(
-        ["generate", "--tests-dir", "tests", "--output-path", "autograder.zip"]
-        + ["--no-config", "--no-requirements", "--no-environment"],
-        cwd=folder,
-    )
-    if run.returncode != 0:
-        raise RuntimeError(f"otter generate failed: {_last_line(run)}")
-    return folder / "autograder.zip"
-
-
-def _otter(args: list[str], cwd: Path, timeout: float | None = None):
+def code_cells(data: bytes) -> list[tuple[int, str]]:
+    """(number, source) of a notebook's code cells; ValueError if it is not a notebook."""
     try:
-        import otter  # noqa: F401 - only to say how to install it
-    except ImportError:
-        raise RuntimeError(OTTER_MISSING) from None
-    return subprocess.run(
-        [sys.executable, "-m", "otter", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        check=False,
-    )
+        nb = json.loads(data)
+    except (ValueError, RecursionError):
+        raise ValueError("not a notebook (not JSON)") from None
+    cells = nb.get("cells") if isinstance(nb, dict) else None
+    if not isinstance(cells, list) or not all(isinstance(c, dict) for c in cells):
+        raise ValueError("not a notebook (no list of cells)")
+    out = []
+    for number, cell in enumerate(cells, 1):
+        source = cell.get("source", "")
+        if isinstance(source, list) and all(isinstance(s, str) for s in source):
+            source = "".join(source)
+        if cell.get("cell_type") == "code" and isinstance(source, str):
+            out.append((number, source))
+    return out
 
 
-def _last_line(run: subprocess.CompletedProcess) -> str:
-    lines = (run.stderr or run.stdout or "").strip().splitlines()
-    return lines[-1] if lines else f"exit code {run.returncode}, no output"
+def definitions(cells: list[tuple[int, str]], names) -> tuple[list[dict], list[str]]:
+    """The statements that define `names` and what they use, in notebook order, as the
+    sandbox runs them ({"cell", "source"}); and notes for the feedback (cells that are not
+    Python). A statement is kept when it binds a needed name: an import, a `def`, a
+    `class`, or an assignment to plain names; every binding of a needed name is kept (the
+    last one wins, as when the notebook runs top to bottom)."""
+    statements, notes = [], []
+    for number, source in cells:
+        # IPython's magics and shell lines (%..., !...) are not Python: blank lines here
+        lines = source.splitlines()
+        python = "\n".join("" if ln.lstrip().startswith(("%", "!")) else ln for ln in lines)
+        try:
+            tree = ast.parse(python)
+        except SyntaxError as exc:
+            notes.append(f"cell {number} is not valid Python (line {exc.lineno}): not graded")
+            continue
+        statements += [s for node in tree.body if (s := _statement(number, node))]
+    needed, kept = set(names), set()
+    while True:
+        new = {
+            i
+            for i, s in enumerate(statements)
+            if i not in kept and (s.binds & needed or "*" in s.binds)
+        }
+        if not new:
+            break
+        kept |= new
+        for i in new:
+            needed |= statements[i].uses
+    program = [{"cell": s.cell, "source": s.source} for i, s in enumerate(statements) if i in kept]
+    return program, notes
 
 
-# --- Grading a folder ----------------------------------------------------------------------
+def _statement(cell: int, node: ast.stmt) -> Statement | None:
+    if isinstance(node, ast.ImportFrom) and node.module == "__future__":
+        return None
+    if isinstance(node, ast.Import | ast.ImportFrom):
+        binds = {a.asname or a.name.split(".")[0] for a in node.names}
+    elif isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+        binds = {node.name}
+    elif isinstance(node, ast.Assign):
+        binds = set().union(*(_plain_names(t) or {""} for t in node.targets))
+    elif isinstance(node, ast.AnnAssign | ast.AugAssign) and isinstance(node.target, ast.Name):
+        binds = {node.target.id} if getattr(node, "value", None) is not None else set()
+    else:
+        return None
+    if not binds or "" in binds:  # `x.attr = ...`, `x[0] = ...`: not a definition
+        return None
+    source = ast.unparse(node)
+    return Statement(cell, source, frozenset(binds), frozenset(_global_names(source)))
+
+
+def _plain_names(target: ast.expr) -> set[str]:
+    """The names `target` assigns when it is made of names only (a, (a, b), *a), else {}."""
+    if isinstance(target, ast.Name):
+        return {target.id}
+    if isinstance(target, ast.Starred):
+        return _plain_names(target.value)
+    if isinstance(target, ast.Tuple | ast.List):
+        parts = [_plain_names(t) for t in target.elts]
+        return set().union(*parts) if all(parts) else set()
+    return set()
+
+
+def _global_names(source: str) -> set[str]:
+    """The global names a statement reads, inside the functions it defines too."""
+
+    def walk(table: symtable.SymbolTable) -> set[str]:
+        found = {
+            s.get_name()
+            for s in table.get_symbols()
+            if s.is_referenced() and (table.get_type() == "module" or s.is_global())
+        }
+        return found.union(*(walk(child) for child in table.get_children()))
+
+    return walk(symtable.symtable(source, "<cell>", "exec"))
+
+
+# --- The student's function, in the grader ---------------------------------------------------
+
+
+class SubmissionError(Exception):
+    """The submission cannot be graded at all (its definitions do not finish, ...)."""
+
+
+class SubmissionProcess:
+    """A submission's sandbox (`sandbox.Sandbox`), its definitions loaded: started when
+    first needed, killed when one of its calls broke off, started afresh for the next
+    exercise."""
+
+    def __init__(self, folder: Path, uid: int | None, program: list[dict], timeout_s: float):
+        self.folder, self.uid, self.program, self.timeout_s = folder, uid, program, timeout_s
+        self.box: sandbox.Sandbox | None = None
+        self.functions: dict[str, dict] = {}
+        self.errors: list[str] = []  # of the definitions, the first time they ran
+        self.deadline = 0.0
+        self.landlock = 0
+
+    def begin(self, stop: threading.Event) -> None:
+        """Before an exercise: a live sandbox, and `timeout_s` from now for its checks."""
+        if self.box is None:
+            if stop.is_set():
+                raise SubmissionError("grading was interrupted")
+            self.box = sandbox.Sandbox(
+                self.folder / "work", self.uid, 60 + 9 * self.timeout_s, self.folder / "log"
+            )
+            try:
+                self.box.start()
+                self.landlock = self.box.landlock
+                loaded = self.box.load(
+                    self.program, list(POINTS), time.monotonic() + self.timeout_s
+                )
+            except TimeoutError:
+                self.close()
+                raise SubmissionError(
+                    f"its definitions did not finish within the time limit, {self.timeout_s:g} s"
+                ) from None
+            except (sandbox.SandboxError, OSError) as exc:
+                self.close()
+                raise SubmissionError(f"its sandbox broke off: {exc}") from None
+            functions, errors = loaded.get("functions"), loaded.get("errors")
+            self.functions = functions if isinstance(functions, dict) else {}
+            if not self.errors and isinstance(errors, list):
+                self.errors = [e[:500] for e in errors if isinstance(e, str)][:20]
+        self.deadline = time.monotonic() + self.timeout_s
+
+    def call(self, name: str, args: tuple) -> dict:
+        try:
+            return self.box.call(name, args, self.deadline)
+        except TimeoutError:
+            self.close()
+            raise TimeoutError(f"stopped after the time limit, {self.timeout_s:g} s") from None
+        except (sandbox.SandboxError, OSError) as exc:
+            self.close()
+            raise sandbox.SandboxError(str(exc)) from None
+
+    def close(self) -> None:
+        if self.box is not None:
+            self.box.close()
+            self.box = None
+
+
+class RemoteFunction:
+    """The grader's stand-in for a submission's function, which runs in its sandbox.
+
+    Called with an exercise's input, it returns what the function returned there and
+    changes the input as the function changed its own copy there (`sandbox.mirror`), or
+    raises what it raised (`sandbox.rebuilt_exception`). It has the function's module and
+    names, which the checker reads (the package's own function is no answer)."""
+
+    def __init__(self, process: SubmissionProcess, name: str, info: dict):
+        self.process, self.exercise = process, name
+        self.__module__ = _text(info.get("__module__"))
+        self.__name__ = _text(info.get("__name__")) or ""
+        self.__qualname__ = _text(info.get("__qualname__")) or self.__name__
+        self.called: str | None = None  # the package function the last call called
+
+    def __call__(self, *args):
+        reply = self.process.call(self.exercise, args)
+        self.called = _text(reply.get("called"))
+        if reply.get("raised") is not None:
+            raise sandbox.rebuilt_exception(reply["raised"])
+        after = reply.get("args")
+        if not isinstance(after, list) or len(after) != len(args):
+            raise sandbox.SandboxError("the sandbox process sent a malformed reply")
+        for given, data in zip(args, after, strict=True):
+            sandbox.mirror(given, sandbox.decode(data))
+        return sandbox.decode(reply.get("returned"))
+
+    def run(self, ex: checking.Exercise, fn: Callable, args: tuple) -> tuple[Any, str | None]:
+        """`checking.verdict`'s `run`: `Exercise.call` of this function, and the package
+        function it called (the watch runs in the sandbox)."""
+        self.called = None
+        return ex.call(self, args), self.called
+
+
+def _text(value: Any) -> str | None:
+    return value[:200] if isinstance(value, str) else None
+
+
+# --- Grading a submission, a folder --------------------------------------------------------
 
 
 class Grade(NamedTuple):
@@ -144,6 +314,7 @@ class Grade(NamedTuple):
     points: dict[str, float]  # exercise -> points scored
     feedback: dict[str, str]  # exercise -> the verdict, for the exercises that lost points
     error: str = ""  # the submission could not be graded (not a notebook, time limit, ...)
+    notes: tuple[str, ...] = ()  # cells that are not Python, definitions that raised
 
     @property
     def total(self) -> float:
@@ -154,61 +325,186 @@ class Grade(NamedTuple):
         return [name for name in POINTS if self.points[name] < POINTS[name]]
 
 
-def grade_submission(notebook: Path, autograder_zip: Path, timeout_s: float = TIMEOUT_S) -> Grade:
-    """Grade one notebook with `otter run` in a fresh process and folder."""
+def grade_submission(
+    notebook: Path,
+    tmp: Path,
+    timeout_s: float = TIMEOUT_S,
+    uid: int | None = None,
+    stop: threading.Event | None = None,
+) -> Grade:
+    """Grade one notebook in a sandbox of its own (see the module's docstring): a fresh
+    folder under `tmp`, run as `uid` (None: as the grading user)."""
     zero = dict.fromkeys(POINTS, 0.0)
-    with tempfile.TemporaryDirectory(prefix="revo_lite_grade_") as tmp:
-        try:
-            run = _otter(
-                ["run", "--no-logo", "-a", str(autograder_zip.resolve()), "-o", tmp]
-                + [str(notebook.resolve())],
-                cwd=Path(tmp),
-                timeout=timeout_s,
-            )
-        except subprocess.TimeoutExpired:
-            return Grade(notebook.name, zero, {}, f"stopped after the time limit, {timeout_s} s")
-        results = Path(tmp) / "results.json"
-        if not results.is_file():
-            return Grade(notebook.name, zero, {}, f"otter run failed: {_last_line(run)}")
-        tests = {t["name"]: t for t in json.loads(results.read_text())["tests"]}
-    points, feedback = {}, {}
-    for name in POINTS:
-        test = tests.get(name, {})
-        points[name] = float(test.get("score") or 0.0)
-        if points[name] < POINTS[name]:
-            feedback[name] = _verdict_of(test.get("output", "not graded"))
-    return Grade(notebook.name, points, feedback)
+    try:
+        data = _read_submission(notebook)
+        program, notes = definitions(code_cells(data), POINTS)
+    except (ValueError, OSError) as exc:
+        return Grade(notebook.name, zero, {}, str(exc))
+    points, feedback, error = dict(zero), {}, ""
+    folder = Path(tempfile.mkdtemp(prefix="submission_", dir=tmp))
+    process = SubmissionProcess(folder, uid, program, timeout_s)
+    try:
+        _make_work_folder(folder, data, uid)
+        for name in POINTS:
+            process.begin(stop or threading.Event())
+            info = process.functions.get(name)
+            defined = isinstance(info, dict) and info.get("defined") and info.get("callable")
+            fn = RemoteFunction(process, name, info) if defined else None
+            passed, text = exercise_verdict(name, fn, run=fn.run if fn else None)
+            points[name] = float(POINTS[name]) if passed else 0.0
+            if not passed:
+                feedback[name] = text
+    except SubmissionError as exc:
+        error = str(exc)
+    finally:
+        process.close()
+        _remove(folder)
+    return Grade(notebook.name, points, feedback, error, tuple(notes + process.errors))
 
 
-def _verdict_of(output: str) -> str:
-    """The checker's verdict in otter's failure message (the text after 'AssertionError: ')."""
-    _, sep, verdict = output.partition("AssertionError: ")
-    return verdict.strip() if sep else output.strip()
+def _read_submission(notebook: Path) -> bytes:
+    with notebook.open("rb") as f:
+        data = f.read(MAX_NOTEBOOK_BYTES + 1)
+    if len(data) > MAX_NOTEBOOK_BYTES:
+        raise ValueError(f"larger than {MAX_NOTEBOOK_BYTES >> 20} MB: not graded")
+    return data
+
+
+def _make_work_folder(folder: Path, data: bytes, uid: int | None) -> None:
+    """`folder/work/submission.ipynb`, the sandbox's own (its user's); `folder` itself the
+    grader's, which the sandbox may only pass through (its log is there)."""
+    os.chmod(folder, 0o711)
+    work = folder / "work"
+    work.mkdir(mode=0o700)
+    (work / "submission.ipynb").write_bytes(data)
+    if uid is not None:
+        for path in (work, work / "submission.ipynb"):
+            os.chown(path, uid, uid)
+
+
+def _remove(folder: Path) -> None:
+    shutil.rmtree(folder, ignore_errors=True)
+
+
+def check_sandbox(tmp: Path, uid: int | None) -> list[str]:
+    """Before grading: start a probe sandbox as the submissions' will be; raise ValueError
+    (grading refused) when it could read the key (`SECRETS`) and chmod can fix it, or
+    cannot reach its folder; return the warnings to print (what this sandbox lacks)."""
+    folder = Path(tempfile.mkdtemp(prefix="probe_", dir=tmp))
+    try:
+        _make_work_folder(folder, b"{}", uid)
+        with sandbox.Sandbox(folder / "work", uid, 30, folder / "log") as probe:
+            readable = probe.start(tuple(p for p in SECRETS if p.exists()), probe=True)
+            landlock, reachable = probe.landlock, probe.reachable
+    except (sandbox.SandboxError, TimeoutError, OSError) as exc:
+        raise ValueError(f"the sandbox does not start here: {exc}") from None
+    finally:
+        _remove(folder)
+    if not reachable:
+        raise ValueError(
+            f"the sandbox's user cannot enter {tmp}: set TMPDIR to a folder every user may "
+            "pass through (chmod o+x on it and its parents), e.g. /tmp"
+        )
+    warnings = []
+    if readable and uid is not None:
+        raise ValueError(
+            f"the students' code could read {readable[0]}: make it readable by its owner "
+            f"only (chmod o-r {readable[0]}); this kernel has no Landlock to hide it"
+        )
+    if uid is None:
+        what = "reads and writes what you can" if not landlock else "is confined by Landlock"
+        warnings.append(f"not root: the students' code runs as you and {what}")
+    elif not landlock:
+        warnings.append("no Landlock here: the students' code can write where every user can")
+    return warnings
 
 
 def grade_folder(
-    submissions: Path, autograder_zip: Path, timeout_s: float = TIMEOUT_S, jobs: int = 1
+    submissions: Path, timeout_s: float = TIMEOUT_S, jobs: int = 1, on_warning=None
 ) -> list[Grade]:
     """The grade of every *.ipynb in `submissions`, in the order of their names; `jobs`
-    submissions at a time (each in its own process)."""
-    notebooks = sorted(submissions.glob("*.ipynb"))
+    submissions at a time, each in its sandbox (as root: each as its own user). A Ctrl-C
+    (KeyboardInterrupt) kills every sandbox and removes every temporary file first."""
+    notebooks = sorted(p for p in submissions.glob("*.ipynb") if p.is_file())
     if not notebooks:
         raise ValueError(f"{submissions} holds no .ipynb submission")
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
-        return list(pool.map(lambda nb: grade_submission(nb, autograder_zip, timeout_s), notebooks))
+    stop = threading.Event()
+    with sandbox.subreaper(), tempfile.TemporaryDirectory(prefix="revo_lite_grading_") as tmp:
+        os.chmod(tmp, 0o711)
+        root = os.geteuid() == 0
+        uids = sandbox.free_uids(jobs) if root else [None] * jobs
+        for warning in check_sandbox(Path(tmp), uids[0]):
+            (on_warning or print)(warning)
+        slots: queue.Queue = queue.Queue()
+        for uid in uids:
+            slots.put(uid)
+
+        def one(notebook: Path) -> Grade:
+            uid = slots.get()
+            try:
+                return grade_submission(notebook, Path(tmp), timeout_s, uid, stop)
+            finally:
+                slots.put(uid)
+
+        pool = ThreadPoolExecutor(max_workers=jobs)
+        try:
+            return list(pool.map(one, notebooks))
+        except BaseException:
+            stop.set()
+            with _signals_ignored():
+                sandbox.kill_all()
+                pool.shutdown(wait=True, cancel_futures=True)
+            raise
+        finally:
+            pool.shutdown(wait=True)
+
+
+@contextlib.contextmanager
+def _signals_ignored():
+    """No second Ctrl-C (or SIGTERM) while the sandboxes are killed and their files removed."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    before = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in before.items():
+            signal.signal(s, handler)
+
+
+# --- The student's copy ----------------------------------------------------------------------
+
+STUDENT_FILES = ("exercises.ipynb",)  # what the release holds, from notebooks/exercises
+
+
+def release(exercises_dir: Path, out: Path) -> Path:
+    """Write `out/student/` (only `STUDENT_FILES`); return it. Grading needs nothing else:
+    the checks are the installed revo_lite's."""
+    student = out / "student"
+    if student.exists():
+        shutil.rmtree(student)
+    student.mkdir(parents=True)
+    for name in STUDENT_FILES:
+        shutil.copy2(exercises_dir / name, student / name)
+    return student
+
+
+# --- The CSV and the feedback ----------------------------------------------------------------
 
 
 def write_csv(grades: list[Grade], path: Path) -> None:
     """One row per submission: its points per exercise, the total, the exercises failed
     (by name) and any error."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(["submission", *POINTS, "total", "possible", "failed", "error"])
-        for g in grades:
-            scored = [_number(g.points[name]) for name in POINTS]
-            total = [_number(g.total), sum(POINTS.values())]
-            writer.writerow([g.submission, *scored, *total, " ".join(g.failed), g.error])
+    text = io.StringIO()
+    writer = csv.writer(text)
+    writer.writerow(["submission", *POINTS, "total", "possible", "failed", "error"])
+    for g in grades:
+        scored = [_number(g.points[name]) for name in POINTS]
+        total = [_number(g.total), sum(POINTS.values())]
+        writer.writerow([g.submission, *scored, *total, " ".join(g.failed), g.error])
+    atomic_write_text(path, text.getvalue())
 
 
 def write_feedback(grades: list[Grade], folder: Path) -> None:
@@ -219,11 +515,12 @@ def write_feedback(grades: list[Grade], folder: Path) -> None:
         lines = [f"{g.submission}: {_number(g.total)} / {sum(POINTS.values())} points"]
         if g.error:
             lines.append(f"not graded: {g.error}")
+        lines += [f"note: {note}" for note in g.notes]
         for name in POINTS:
             lines.append(f"\n{name}: {_number(g.points[name])} / {POINTS[name]}")
             if name in g.feedback:
                 lines.append(g.feedback[name])
-        (folder / f"{Path(g.submission).stem}.txt").write_text("\n".join(lines) + "\n")
+        atomic_write_text(folder / f"{Path(g.submission).stem}.txt", "\n".join(lines) + "\n")
 
 
 def _number(x: float) -> str:
