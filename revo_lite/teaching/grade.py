@@ -86,7 +86,10 @@ def main(argv: list[str] | None = None) -> int:
     try:  # SIGTERM as Ctrl-C, as in revo-lite (revo_lite.cli): one line, exit code 130
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGTERM, interrupted)
-        args = build_parser().parse_args(argv)
+        try:
+            args = build_parser().parse_args(argv)
+        except SystemExit as exc:  # --help (0), or a bad option: its one line is printed
+            return int(exc.code or 0)
         if args.command == "release":
             student = grading.release(args.exercises, args.out)
             print(f"student release: {student}")
@@ -102,20 +105,23 @@ def main(argv: list[str] | None = None) -> int:
 
 def grade(args) -> int:
     """Check everything, grade, then write the CSV and the feedback."""
-    feedback = args.feedback or args.out.with_name(args.out.stem + "_feedback")
     if not args.submissions.is_dir():
         raise ValueError(f"{args.submissions} is not a folder")
     if not any(p.is_file() for p in args.submissions.glob("*.ipynb")):
         raise ValueError(f"{args.submissions} holds no .ipynb submission")
-    if args.out.is_dir():
+    if args.out.is_dir() or not args.out.name:
         raise ValueError(f"--out {args.out} is a folder: name the CSV file")
+    feedback = args.feedback or args.out.with_name(args.out.stem + "_feedback")
     if feedback.exists() and not feedback.is_dir():
         raise ValueError(f"--feedback {feedback} is a file: name a folder")
 
     def warn(text: str) -> None:
         print(f"grade: warning: {text}", file=sys.stderr)
 
-    grades = grading.grade_folder(args.submissions, args.timeout, args.jobs, on_warning=warn)
+    folders = {args.out.absolute().parent, feedback.absolute().parent, Path.cwd()}
+    grades = grading.grade_folder(
+        args.submissions, args.timeout, args.jobs, warn, tuple(sorted(folders))
+    )
     grading.write_csv(grades, args.out)
     grading.write_feedback(grades, feedback)
     possible = sum(grading.POINTS.values())

@@ -326,43 +326,44 @@ class Grade(NamedTuple):
 
 
 def grade_submission(
-    notebook: Path,
+    name: str,
+    data: bytes,
     tmp: Path,
     timeout_s: float = TIMEOUT_S,
     uid: int | None = None,
     stop: threading.Event | None = None,
 ) -> Grade:
-    """Grade one notebook in a sandbox of its own (see the module's docstring): a fresh
-    folder under `tmp`, run as `uid` (None: as the grading user)."""
+    """Grade one notebook (`data`, the file `name`) in a sandbox of its own (see the
+    module's docstring): a fresh folder under `tmp`, run as `uid` (None: the grading user)."""
     zero = dict.fromkeys(POINTS, 0.0)
     try:
-        data = _read_submission(notebook)
         program, notes = definitions(code_cells(data), POINTS)
-    except (ValueError, OSError) as exc:
-        return Grade(notebook.name, zero, {}, str(exc))
+    except ValueError as exc:
+        return Grade(name, zero, {}, str(exc))
     points, feedback, error = dict(zero), {}, ""
     folder = Path(tempfile.mkdtemp(prefix="submission_", dir=tmp))
     process = SubmissionProcess(folder, uid, program, timeout_s)
     try:
         _make_work_folder(folder, data, uid)
-        for name in POINTS:
+        for exercise in POINTS:
             process.begin(stop or threading.Event())
-            info = process.functions.get(name)
+            info = process.functions.get(exercise)
             defined = isinstance(info, dict) and info.get("defined") and info.get("callable")
-            fn = RemoteFunction(process, name, info) if defined else None
-            passed, text = exercise_verdict(name, fn, run=fn.run if fn else None)
-            points[name] = float(POINTS[name]) if passed else 0.0
+            fn = RemoteFunction(process, exercise, info) if defined else None
+            passed, text = exercise_verdict(exercise, fn, run=fn.run if fn else None)
+            points[exercise] = float(POINTS[exercise]) if passed else 0.0
             if not passed:
-                feedback[name] = text
+                feedback[exercise] = text
     except SubmissionError as exc:
         error = str(exc)
     finally:
         process.close()
         _remove(folder)
-    return Grade(notebook.name, points, feedback, error, tuple(notes + process.errors))
+    return Grade(name, points, feedback, error, tuple(notes + process.errors))
 
 
-def _read_submission(notebook: Path) -> bytes:
+def read_submission(notebook: Path) -> bytes:
+    """The bytes of a submitted file; ValueError if it is too large to be a notebook."""
     with notebook.open("rb") as f:
         data = f.read(MAX_NOTEBOOK_BYTES + 1)
     if len(data) > MAX_NOTEBOOK_BYTES:
@@ -386,69 +387,89 @@ def _remove(folder: Path) -> None:
     shutil.rmtree(folder, ignore_errors=True)
 
 
-def check_sandbox(tmp: Path, uid: int | None) -> list[str]:
-    """Before grading: start a probe sandbox as the submissions' will be; raise ValueError
-    (grading refused) when it could read the key (`SECRETS`) and chmod can fix it, or
-    cannot reach its folder; return the warnings to print (what this sandbox lacks)."""
+def check_sandbox(tmp: Path, uid: int | None, guarded: tuple[Path, ...] = ()) -> list[str]:
+    """Before grading: start a probe sandbox as the submissions' will be. Raise ValueError
+    (grading refused) when it cannot reach its folder, or when, without Landlock, its user
+    could read the key (`SECRETS`) or write one of the folders `guarded` (the submissions,
+    the outputs): chmod fixes those. Return the warnings to print: what this sandbox lacks."""
     folder = Path(tempfile.mkdtemp(prefix="probe_", dir=tmp))
     try:
         _make_work_folder(folder, b"{}", uid)
         with sandbox.Sandbox(folder / "work", uid, 30, folder / "log") as probe:
-            readable = probe.start(tuple(p for p in SECRETS if p.exists()), probe=True)
-            landlock, reachable = probe.landlock, probe.reachable
+            probe.start(tuple(p for p in SECRETS if p.exists()), guarded, probe=True)
     except (sandbox.SandboxError, TimeoutError, OSError) as exc:
         raise ValueError(f"the sandbox does not start here: {exc}") from None
     finally:
         _remove(folder)
-    if not reachable:
+    if not probe.reachable:
         raise ValueError(
             f"the sandbox's user cannot enter {tmp}: set TMPDIR to a folder every user may "
             "pass through (chmod o+x on it and its parents), e.g. /tmp"
         )
-    warnings = []
-    if readable and uid is not None:
+    if uid is not None and not probe.landlock and probe.readable:
+        key = probe.readable[0]
         raise ValueError(
-            f"the students' code could read {readable[0]}: make it readable by its owner "
-            f"only (chmod o-r {readable[0]}); this kernel has no Landlock to hide it"
+            f"the students' code could read {key}: make it readable by its owner only "
+            f"(chmod o-r {key}); this kernel has no Landlock to hide it"
+        )
+    if uid is not None and not probe.landlock and probe.writable:
+        folder = probe.writable[0]
+        raise ValueError(
+            f"the students' code could write into {folder}: chmod o-w {folder}; this kernel "
+            "has no Landlock to keep it out"
         )
     if uid is None:
-        what = "reads and writes what you can" if not landlock else "is confined by Landlock"
-        warnings.append(f"not root: the students' code runs as you and {what}")
-    elif not landlock:
-        warnings.append("no Landlock here: the students' code can write where every user can")
-    return warnings
+        what = "is confined by Landlock" if probe.landlock else "reads and writes what you can"
+        return [f"not root: the students' code runs as you and {what}"]
+    if not probe.landlock:
+        return ["no Landlock here: the students' code can write where every user can (/tmp)"]
+    return []
 
 
 def grade_folder(
-    submissions: Path, timeout_s: float = TIMEOUT_S, jobs: int = 1, on_warning=None
+    submissions: Path,
+    timeout_s: float = TIMEOUT_S,
+    jobs: int = 1,
+    on_warning: Callable[[str], None] = print,
+    guarded: tuple[Path, ...] = (),
 ) -> list[Grade]:
     """The grade of every *.ipynb in `submissions`, in the order of their names; `jobs`
-    submissions at a time, each in its sandbox (as root: each as its own user). A Ctrl-C
-    (KeyboardInterrupt) kills every sandbox and removes every temporary file first."""
+    submissions at a time, each in its sandbox (as root: each as its own user). Every file
+    is read before any sandbox starts, so that what one submission does to the folder
+    changes no other's grade. `guarded`: the folders grading writes (see `check_sandbox`).
+    A Ctrl-C (KeyboardInterrupt) kills every sandbox and removes every temporary file."""
     notebooks = sorted(p for p in submissions.glob("*.ipynb") if p.is_file())
     if not notebooks:
         raise ValueError(f"{submissions} holds no .ipynb submission")
+    files: dict[str, bytes | str] = {}
+    for path in notebooks:
+        try:
+            files[path.name] = read_submission(path)
+        except (ValueError, OSError) as exc:
+            files[path.name] = str(exc)
     stop = threading.Event()
     with sandbox.subreaper(), tempfile.TemporaryDirectory(prefix="revo_lite_grading_") as tmp:
         os.chmod(tmp, 0o711)
         root = os.geteuid() == 0
         uids = sandbox.free_uids(jobs) if root else [None] * jobs
-        for warning in check_sandbox(Path(tmp), uids[0]):
-            (on_warning or print)(warning)
+        for warning in check_sandbox(Path(tmp), uids[0], (submissions, *guarded)):
+            on_warning(warning)
         slots: queue.Queue = queue.Queue()
         for uid in uids:
             slots.put(uid)
 
-        def one(notebook: Path) -> Grade:
+        def one(name: str) -> Grade:
+            if isinstance(files[name], str):  # could not be read
+                return Grade(name, dict.fromkeys(POINTS, 0.0), {}, files[name])
             uid = slots.get()
             try:
-                return grade_submission(notebook, Path(tmp), timeout_s, uid, stop)
+                return grade_submission(name, files[name], Path(tmp), timeout_s, uid, stop)
             finally:
                 slots.put(uid)
 
         pool = ThreadPoolExecutor(max_workers=jobs)
         try:
-            return list(pool.map(one, notebooks))
+            return list(pool.map(one, files))
         except BaseException:
             stop.set()
             with _signals_ignored():

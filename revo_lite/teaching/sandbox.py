@@ -70,6 +70,7 @@ LIMITS = {  # resource limits of a sandbox process (its CPU time: `Sandbox(cpu_s
     resource.RLIMIT_FSIZE: 64 << 20,  # bytes, the largest file it may write
     resource.RLIMIT_CORE: 0,
 }
+LANDLOCK = True  # confine with Landlock where the kernel has it (a test turns it off)
 BOOT_S = 300  # time allowed to start and import numpy, torch and revo_lite (7-16 s here)
 MAX_FRAME_BYTES = sandbox_child.MAX_FRAME_BYTES
 PR_SET_CHILD_SUBREAPER = 36
@@ -90,11 +91,14 @@ class Sandbox:
         self.proc: subprocess.Popen | None = None
         self.landlock = 0  # the Landlock version the child confined itself with, 0: none
         self.reachable = False  # whether the child, confined, can enter its folder by path
+        self.readable: list[str] = []  # the secrets it could read (`start`)
+        self.writable: list[str] = []  # the guarded folders its user may write
         self._requests = 0
 
-    def start(self, secrets: tuple[Path, ...] = (), probe: bool = False) -> list[str]:
-        """Start the child and let it confine itself; return those of `secrets` it can
-        read (as the submission's code will run)."""
+    def start(self, secrets: tuple[Path, ...] = (), guarded: tuple[Path, ...] = (), probe=False):
+        """Start the child and let it confine itself. It then tells (`readable`,
+        `writable`) which of `secrets` it can read and which of the folders `guarded` its
+        user may write (by their permissions: Landlock may still refuse); a probe stops there."""
         with self.log.open("ab") as log:
             self.proc = _spawn(
                 [sys.executable, "-s", "-P", str(CHILD_SCRIPT)],
@@ -113,10 +117,11 @@ class Sandbox:
         setup = {
             "probe": probe,
             "uid": self.uid,
-            "landlock": True,
+            "landlock": LANDLOCK,
             "read": [str(p) for p in read_paths()],
             "write": [str(self.folder), os.devnull],
             "secrets": [str(p) for p in secrets],
+            "guarded": [str(p) for p in guarded],
         }
         self._send(setup, time.monotonic() + BOOT_S)
         ready = self._receive(time.monotonic() + BOOT_S)
@@ -124,8 +129,10 @@ class Sandbox:
             raise SandboxError("the sandbox process did not start as its user")
         self.landlock = ready.get("landlock") if isinstance(ready.get("landlock"), int) else 0
         self.reachable = ready.get("reachable") is True
-        found = ready.get("readable")
-        return [p for p in setup["secrets"] if isinstance(found, list) and p in found]
+        for name in ("readable", "writable"):
+            found = ready.get(name) if isinstance(ready.get(name), list) else []
+            asked = setup["secrets"] if name == "readable" else setup["guarded"]
+            setattr(self, name, [p for p in asked if p in found])
 
     def load(self, program: list[dict], names: list[str], deadline: float) -> dict:
         """Run the submission's definitions (`program`: cells' statements); return what

@@ -162,7 +162,8 @@ def main() -> None:
         drop_identity(setup["uid"])
     reachable = os.access(os.getcwd(), os.W_OK | os.X_OK)  # by its path, from the root
     ready = {"ready": True, "landlock": abi, "uid": os.getuid(), "reachable": reachable}
-    write_frame(grader_out, {**ready, "readable": readable(setup["secrets"])})
+    writable = [p for p in setup["guarded"] if os.access(p, os.W_OK)]  # by permissions
+    write_frame(grader_out, {**ready, "readable": readable(setup["secrets"]), "writable": writable})
     if not setup["probe"]:
         sandbox.serve(grader_in, grader_out)
 
