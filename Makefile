@@ -21,8 +21,8 @@ $(VENV)/.installed-run: pyproject.toml
 	touch $@
 
 # The ray extra too, for tests/test_ray.py (about 10 s to install), the book extra, for
-# tests/test_book.py, and the grade extra, for tests/test_grading.py. The torch pin is
-# repeated so that no extra can pull another torch.
+# tests/test_book.py, and the grade extra (empty: grading needs nothing more). The torch pin
+# is repeated so that no extra can pull another torch.
 $(VENV)/.installed-dev: $(VENV)/.installed-run
 	$(PY) -m pip install --quiet -e ".[dev,ray,book,grade]" "$(TORCH_SPEC)"
 	touch $@
@@ -87,9 +87,9 @@ $(VENV)/.installed-lab: $(VENV)/.installed-run
 lab: $(VENV)/.installed-lab
 	$(VENV)/bin/jupyter lab notebooks/ $(if $(filter 0,$(shell id -u)),--allow-root) $(LAB_ARGS)
 
-# The exercises (notebooks/exercises/README.md): the student's copy and the autograder in
-# dist/exercises; then every notebook in SUBMISSIONS graded into GRADES (a CSV) and a
-# feedback file per submission.
+# The exercises (notebooks/exercises/README.md): the student's copy in dist/exercises; then
+# every notebook in SUBMISSIONS graded, each in a sandbox of its own, into GRADES (a CSV) and
+# a feedback file per submission.
 $(VENV)/.installed-grade: $(VENV)/.installed-run
 	$(PY) -m pip install --quiet -e ".[grade]" "$(TORCH_SPEC)"
 	touch $@

@@ -676,10 +676,8 @@ def test_a_sandbox_runs_as_its_own_user_in_its_own_session_with_limits(world):
         reply = box.call("curvature", (np.zeros((3, 2)),), time.monotonic() + 60)
     got = sandbox.decode(reply["returned"])
     assert got[:5] == [uid, uid, uid, 0, 1]  # uid, euid, gid, no groups, session leader
-    import resource
-
-    kinds = (resource.RLIMIT_AS, resource.RLIMIT_NOFILE, resource.RLIMIT_FSIZE)
-    assert got[5:9] == [sandbox.LIMITS[k] for k in (*kinds, resource.RLIMIT_NPROC)]
+    kinds = ("RLIMIT_AS", "RLIMIT_NOFILE", "RLIMIT_FSIZE", "RLIMIT_NPROC")
+    assert got[5:9] == [sandbox.LIMITS[k] for k in kinds]
     assert got[9] == 121  # CPU seconds: Sandbox(cpu_s=120)
 
 

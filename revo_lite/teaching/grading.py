@@ -418,12 +418,15 @@ def check_sandbox(tmp: Path, uid: int | None, guarded: tuple[Path, ...] = ()) ->
             f"the students' code could write into {folder}: chmod o-w {folder}; this kernel "
             "has no Landlock to keep it out"
         )
+    warnings = []
+    if probe.unlimited:
+        warnings.append(f"this system refuses the sandbox's {', '.join(probe.unlimited)}")
     if uid is None:
         what = "is confined by Landlock" if probe.landlock else "reads and writes what you can"
-        return [f"not root: the students' code runs as you and {what}"]
-    if not probe.landlock:
-        return ["no Landlock here: the students' code can write where every user can (/tmp)"]
-    return []
+        warnings.append(f"not root: the students' code runs as you and {what}")
+    elif not probe.landlock:
+        warnings.append("no Landlock here: the students' code can write where every user can")
+    return warnings
 
 
 def grade_folder(

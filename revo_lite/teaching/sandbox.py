@@ -14,10 +14,11 @@ the grader compares what it returns (`revo_lite.teaching.grading`). From the out
 - **Landlock** (Linux >= 5.13, `sandbox_child`): it may read only the Python installation
   and the package, write only its folder, make no TCP connection, signal no process
   outside the sandbox; whoever runs grading.
-- **Limits** (`LIMITS`, resource limits): CPU time, memory (address space), processes and
-  threads, open files, file size. The grader sets them with `prlimit` right after the
-  child starts, before it sends any submission code: `preexec_fn` would do it in the
-  forked child, which is not safe while other threads run (`--jobs`).
+- **Limits** (`LIMITS`, resource limits, soft = hard): CPU time, memory (address space),
+  processes and threads, open files, file size. The child sets them on itself first
+  thing, still root, before it receives any submission code (`sandbox_child.set_limits`);
+  `preexec_fn` would do it between fork and exec, which is not safe while the grader's
+  other threads run (`--jobs`).
 - **Its own session.** Everything it starts is killed when the submission is done
   (`Sandbox.close`): as root, every process of its uid (`kill -1` as that user, which
   reaches the processes that left its process group); otherwise its process group and the
@@ -41,7 +42,6 @@ import json
 import os
 import pickle
 import pwd
-import resource
 import select
 import signal
 import site
@@ -64,11 +64,11 @@ CHILD_SCRIPT = Path(sandbox_child.__file__)
 PACKAGE_DIR = Path(revo_lite.__file__).resolve().parent
 SANDBOX_UIDS = range(64900, 65000)  # Debian's range of ids allocated on demand, rarely used
 LIMITS = {  # resource limits of a sandbox process (its CPU time: `Sandbox(cpu_s=...)`)
-    resource.RLIMIT_AS: 4 << 30,  # bytes of address space: torch alone maps 0.6 GB
-    resource.RLIMIT_NPROC: 64,  # processes and threads of its user (as root: its own uid)
-    resource.RLIMIT_NOFILE: 256,
-    resource.RLIMIT_FSIZE: 64 << 20,  # bytes, the largest file it may write
-    resource.RLIMIT_CORE: 0,
+    "RLIMIT_AS": 4 << 30,  # bytes of address space: torch alone maps 0.6 GB
+    "RLIMIT_NPROC": 64,  # processes and threads of its user (as root: its own uid)
+    "RLIMIT_NOFILE": 256,
+    "RLIMIT_FSIZE": 64 << 20,  # bytes, the largest file it may write
+    "RLIMIT_CORE": 0,
 }
 LANDLOCK = True  # confine with Landlock where the kernel has it (a test turns it off)
 BOOT_S = 300  # time allowed to start and import numpy, torch and revo_lite (7-16 s here)
@@ -93,6 +93,7 @@ class Sandbox:
         self.reachable = False  # whether the child, confined, can enter its folder by path
         self.readable: list[str] = []  # the secrets it could read (`start`)
         self.writable: list[str] = []  # the guarded folders its user may write
+        self.unlimited: list[str] = []  # the limits this system refused to set
         self._requests = 0
 
     def start(self, secrets: tuple[Path, ...] = (), guarded: tuple[Path, ...] = (), probe=False):
@@ -113,10 +114,10 @@ class Sandbox:
         with _children_lock:
             _live.add(self)
         os.set_blocking(self.proc.stdin.fileno(), False)  # a write never waits past a deadline
-        self._limit()
         setup = {
             "probe": probe,
             "uid": self.uid,
+            "limits": self._limits(),
             "landlock": LANDLOCK,
             "read": [str(p) for p in read_paths()],
             "write": [str(self.folder), os.devnull],
@@ -129,6 +130,8 @@ class Sandbox:
             raise SandboxError("the sandbox process did not start as its user")
         self.landlock = ready.get("landlock") if isinstance(ready.get("landlock"), int) else 0
         self.reachable = ready.get("reachable") is True
+        unset = ready.get("unlimited")
+        self.unlimited = [n for n in setup["limits"] if isinstance(unset, list) and n in unset]
         for name in ("readable", "writable"):
             found = ready.get(name) if isinstance(ready.get(name), list) else []
             asked = setup["secrets"] if name == "readable" else setup["guarded"]
@@ -182,14 +185,11 @@ class Sandbox:
 
     # --- the limits and the frames -------------------------------------------------------
 
-    def _limit(self) -> None:
-        limits = dict(LIMITS)
-        cpu = int(self.cpu_s) + 1
-        limits[resource.RLIMIT_CPU] = cpu
+    def _limits(self) -> dict[str, int]:
+        limits = {**LIMITS, "RLIMIT_CPU": int(self.cpu_s) + 1}
         if self.uid is None:  # the grading user's own processes count too
-            limits[resource.RLIMIT_NPROC] += _threads_of(os.getuid())
-        for kind, value in limits.items():
-            resource.prlimit(self.proc.pid, kind, (value, value))
+            limits["RLIMIT_NPROC"] += _threads_of(os.getuid())
+        return limits
 
     def _send(self, message: dict, deadline: float) -> None:
         body = json.dumps(message).encode()
@@ -315,8 +315,9 @@ def kill_user(uid: int) -> None:
     processes of that user (and no other), whatever their session or parent."""
     if uid not in SANDBOX_UIDS:  # never as root, never as a person's account
         raise ValueError(f"{uid} is not a sandbox user")
-    for _ in range(100):
-        if not [pid for pid, owner, state in _processes() if owner == uid and state != "Z"]:
+    for attempt in range(500):  # until /proc shows none (at least once: no /proc on macOS)
+        alive = [pid for pid, owner, state in _processes() if owner == uid and state != "Z"]
+        if attempt and not alive:
             return
         proc = _spawn(
             ["/bin/sh", "-c", "kill -s KILL -- -1"],

@@ -22,6 +22,7 @@ sandbox. On a kernel without it the process stays unconfined and says so (`landl
 import ctypes
 import json
 import os
+import resource
 import struct
 import sys
 
@@ -133,6 +134,21 @@ def readable(paths: list[str]) -> list[str]:
     return found
 
 
+def set_limits(limits: dict[str, int]) -> list[str]:
+    """Resource limits, soft = hard (never above a hard limit already set); return the names
+    of those this system refuses (macOS has no RLIMIT_AS to speak of, ...)."""
+    refused = []
+    for name, value in limits.items():
+        try:
+            kind = getattr(resource, name)
+            hard = resource.getrlimit(kind)[1]
+            value = value if hard == resource.RLIM_INFINITY else min(value, hard)
+            resource.setrlimit(kind, (value, value))
+        except (AttributeError, ValueError, OSError):
+            refused.append(name)
+    return refused
+
+
 def drop_identity(uid: int) -> None:
     """Become `uid` (no groups, gid = uid) for good: root's capabilities go with it."""
     os.setgroups([])
@@ -152,6 +168,7 @@ def main() -> None:
     setup = read_frame(grader_in)
     if setup is None:
         return
+    unlimited = set_limits(setup["limits"])  # first: they hold for all that follows
     if not setup["probe"]:  # imported while it may still read everything (`sandbox.preload`)
         from revo_lite.teaching import sandbox
 
@@ -162,6 +179,7 @@ def main() -> None:
         drop_identity(setup["uid"])
     reachable = os.access(os.getcwd(), os.W_OK | os.X_OK)  # by its path, from the root
     ready = {"ready": True, "landlock": abi, "uid": os.getuid(), "reachable": reachable}
+    ready["unlimited"] = unlimited
     writable = [p for p in setup["guarded"] if os.access(p, os.W_OK)]  # by permissions
     write_frame(grader_out, {**ready, "readable": readable(setup["secrets"]), "writable": writable})
     if not setup["probe"]:
