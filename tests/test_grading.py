@@ -456,21 +456,6 @@ def test_a_file_that_is_no_notebook_gets_zero_and_its_error(graded):
     assert row["total"] == "0" and row["error"] == "not a notebook (no list of cells)"
 
 
-def test_a_function_fitted_to_the_cases_the_notebook_shows_fails_the_grading():
-    """The grade checks unseen cases too (seed 1): answers looked up from the seed-0 cases
-    pass the notebook's checker and fail the grade."""
-    ex = exercises.EXERCISES["pure_pursuit"]
-    seen = {exercises.case("pure_pursuit", i): None for i in range(ex.n_cases)}
-    answers = {args: ex.reference(*args) for args in seen}
-
-    def pure_pursuit(alpha, lookahead, wheelbase):
-        return answers.get((alpha, lookahead, wheelbase), 0.0)
-
-    assert exercises.check_pure_pursuit(pure_pursuit) is True
-    with pytest.raises(AssertionError, match=r"^\[FAIL\] 4. pure pursuit .*case"):
-        grading.assert_passes("pure_pursuit", pure_pursuit)
-
-
 def test_a_missing_function_is_named():
     with pytest.raises(AssertionError, match="defines no function `soft_update`"):
         grading.assert_passes("soft_update", None)

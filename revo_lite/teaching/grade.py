@@ -1,10 +1,13 @@
 """The grading command (no extra package needed):
 
-    python -m revo_lite.teaching.grade release [--out dist/exercises]
+    python -m revo_lite.teaching.grade release [--out dist] [--repository .]
     python -m revo_lite.teaching.grade grade SUBMISSIONS [--out grades.csv] [--jobs N]
         [--timeout S] [--feedback DIR]
 
-`release` writes the student's copy (`student/exercises.ipynb`, nothing else). `grade`
+`release` writes the student bundle (`student/`: the lessons, the unsolved exercises
+notebook, the package as a wheel, a README; no solution, answer or guide), see
+`revo_lite.teaching.release`. It replaces only a folder an earlier `release` wrote, and
+checks everything before it writes anything. `grade`
 grades every *.ipynb in the folder SUBMISSIONS, each in a sandbox of its own
 (`revo_lite.teaching.grading`, `revo_lite.teaching.sandbox`), into one CSV, a row per
 submission (points per exercise, total, the exercises failed), and a feedback file per
@@ -27,9 +30,8 @@ import threading
 from pathlib import Path
 
 from revo_lite.cli import OneLineParser, interrupted, positive_int
-from revo_lite.teaching import grading
+from revo_lite.teaching import grading, release
 
-EXERCISES_DIR = Path(__file__).parents[2] / "notebooks" / "exercises"
 MAX_JOBS = 32
 
 
@@ -63,9 +65,11 @@ def build_parser() -> argparse.ArgumentParser:
         prog="python -m revo_lite.teaching.grade", description="Grade the revo_lite exercises."
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
-    rel = sub.add_parser("release", help="the student's copy")
-    rel.add_argument("--out", type=Path, default=Path("dist/exercises"))
-    rel.add_argument("--exercises", type=Path, default=EXERCISES_DIR, help="notebooks/exercises")
+    rel = sub.add_parser("release", help="the student bundle")
+    rel.add_argument("--out", type=Path, default=Path("dist"), help="holds student/")
+    rel.add_argument(
+        "--repository", type=Path, default=release.REPOSITORY, help="the revo_lite checkout"
+    )
     grade = sub.add_parser("grade", help="a folder of submitted notebooks into one CSV")
     grade.add_argument("submissions", type=Path, help="folder of submitted .ipynb files")
     grade.add_argument("--out", type=Path, default=Path("grades.csv"))
@@ -91,8 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         except SystemExit as exc:  # --help (0), or a bad option: its one line is printed
             return int(exc.code or 0)
         if args.command == "release":
-            student = grading.release(args.exercises, args.out)
-            print(f"student release: {student}")
+            print(f"student bundle: {release.write_release(args.repository, args.out)}")
             return 0
         return grade(args)
     except (RuntimeError, ValueError, OSError) as exc:

@@ -1,10 +1,10 @@
 """Grading the exercises: points, and a folder of submitted notebooks into one CSV (the
 command: `revo_lite.teaching.grade`).
 
-Each exercise is worth its `POINTS`, all or nothing: it scores when its checker passes -
-`checking.verdict`, the very function the notebook's check calls - on the cases the student
-saw (seed 0) and on as many fresh ones (seed 1), so that the hints and the refusal of the
-package's own answer count in the grade as in the notebook (`exercise_verdict`).
+Each exercise is worth its `POINTS`, all or nothing: it scores exactly when its checker
+passes (`exercise_verdict`): `checking.verdict`, the very call on the same cases as the
+notebook's check, so a `[PASS]` in the notebook is the exercise's full marks, and the hints
+and the refusal of the package's own answer count in the grade as in the notebook.
 
 How one submission is graded (`grade_submission`), so that nothing it defines, patches or
 prints changes a mark:
@@ -62,7 +62,6 @@ POINTS = {
     "soft_update": 2,
     "revo_a_action": 1,
 }
-GRADING_SEEDS = (0, 1)  # the cases the notebook's checker shows, then as many unseen ones
 TIMEOUT_S = 60  # per exercise, for its checks (and for running the definitions)
 MAX_TIMEOUT_S = 3600
 MAX_NOTEBOOK_BYTES = 50 << 20
@@ -74,16 +73,11 @@ SECRETS = (sandbox.PACKAGE_DIR.parent / "notebooks" / "exercises" / "solutions.p
 
 
 def exercise_verdict(name: str, fn: Callable | None, run: Callable | None = None) -> Verdict:
-    """[PASS] when `fn` passes exercise `name`'s checker on every grading seed, else the
-    first [FAIL]: the verdict that gives or takes the exercise's points. `run`: see
-    `checking.verdict`."""
+    """The verdict that gives or takes exercise `name`'s points: the notebook's check
+    (`checking.verdict`, its cases); `run`: how `fn` is called (see there)."""
     if not callable(fn):
         return Verdict(False, f"[FAIL] the notebook defines no function `{name}`")
-    for seed in GRADING_SEEDS:
-        result = checking.verdict(EXERCISES[name], fn, seed, run)
-        if not result.passed:
-            return result
-    return result
+    return checking.verdict(EXERCISES[name], fn, run=run)
 
 
 def assert_passes(name: str, fn: Callable | None) -> None:
@@ -293,11 +287,13 @@ class RemoteFunction:
             sandbox.mirror(given, sandbox.decode(data))
         return sandbox.decode(reply.get("returned"))
 
-    def run(self, ex: checking.Exercise, fn: Callable, args: tuple) -> tuple[Any, str | None]:
-        """`checking.verdict`'s `run`: `Exercise.call` of this function, and the package
-        function it called (the watch runs in the sandbox)."""
+    def run(self, ex: checking.Exercise, fn: Callable, args: tuple) -> tuple[Any, tuple, Any]:
+        """`checking.verdict`'s `run`: `Exercise.run` of this function (its output, and the
+        copy of the arguments as the call left them), and the package function it called
+        (the watch runs in the sandbox)."""
         self.called = None
-        return ex.call(self, args), self.called
+        out, after = ex.run(self, args)
+        return out, after, self.called
 
 
 def _text(value: Any) -> str | None:
@@ -495,23 +491,6 @@ def _signals_ignored():
     finally:
         for s, handler in before.items():
             signal.signal(s, handler)
-
-
-# --- The student's copy ----------------------------------------------------------------------
-
-STUDENT_FILES = ("exercises.ipynb",)  # what the release holds, from notebooks/exercises
-
-
-def release(exercises_dir: Path, out: Path) -> Path:
-    """Write `out/student/` (only `STUDENT_FILES`); return it. Grading needs nothing else:
-    the checks are the installed revo_lite's."""
-    student = out / "student"
-    if student.exists():
-        shutil.rmtree(student)
-    student.mkdir(parents=True)
-    for name in STUDENT_FILES:
-        shutil.copy2(exercises_dir / name, student / name)
-    return student
 
 
 # --- The CSV and the feedback ----------------------------------------------------------------
