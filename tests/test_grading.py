@@ -613,6 +613,9 @@ def test_what_a_function_did_to_its_inputs_is_done_to_the_graders_copy():
     array = np.zeros(3)
     sandbox.mirror(array, np.ones(3))
     assert array.tolist() == [1.0, 1.0, 1.0]
+    tensor = torch.zeros(3)
+    sandbox.mirror(tensor, torch.ones(2, dtype=torch.float64))  # resized, retyped in place
+    assert tensor.dtype == torch.float64 and tensor.tolist() == [1.0, 1.0]
 
 
 def test_an_exception_is_rebuilt_as_a_built_in_one_and_never_ends_the_grader():

@@ -606,19 +606,27 @@ def _load_npy(text: Any) -> np.ndarray:
 
 def mirror(dest: Any, after: Any) -> None:
     """Make the grader's `dest` (an input it passed) what the submission's copy of it became
-    during the call: arrays, tensors and networks changed in place are changed here too."""
+    during the call: arrays, tensors and networks changed in place are changed here too, in
+    their numbers, and in their shape and type when the call changed those in place."""
     with torch.no_grad():
         if isinstance(dest, np.ndarray) and isinstance(after, np.ndarray):
+            with contextlib.suppress(ValueError, TypeError):  # what numpy allows in place
+                if after.dtype != dest.dtype:
+                    dest.dtype = after.dtype
+                if after.shape != dest.shape:
+                    dest.resize(after.shape, refcheck=False)
             if after.shape == dest.shape and dest.flags.writeable:
                 np.copyto(dest, after, casting="unsafe")
         elif isinstance(dest, torch.Tensor) and isinstance(after, torch.Tensor):
-            if after.shape == dest.shape:
+            if after.shape == dest.shape and after.dtype == dest.dtype:
                 dest.copy_(after)
+            else:
+                dest.data = after
         elif isinstance(dest, torch.nn.Module) and isinstance(after, ModuleState):
             for key, tensor in dest.state_dict(keep_vars=True).items():
                 new = after.state.get(key)
-                if isinstance(new, torch.Tensor) and new.shape == tensor.shape:
-                    tensor.copy_(new)
+                if isinstance(new, torch.Tensor):
+                    mirror(tensor, new)
         elif isinstance(dest, list) and isinstance(after, list):
             dest[:] = after
 
