@@ -30,8 +30,10 @@
 #     sign, degrees for radians, ...), else a general hint.
 #
 # Write each function yourself: revo_lite's own function, imported or called, fails its
-# check. When the exercises are graded, an exercise scores its points when its checker
-# passes on these cases and on as many new ones.
+# check. When the exercises are graded, an exercise scores its points exactly when its
+# checker says `[PASS]`. Grading runs your seven functions and what they use (imports, helper
+# functions, constants), not the other cells: define what a function needs at the top of a
+# cell, not inside an `if` or a loop.
 #
 # | exercise | lesson |
 # |---|---|
