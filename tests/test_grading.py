@@ -29,7 +29,8 @@ import numpy as np
 import pytest
 from exercise_helpers import EXERCISES_DIR, load_solutions
 
-from revo_lite.teaching import exercises, grade, grading, sandbox
+from revo_lite.teaching import definitions, exercises, grade, grading, sandbox
+from revo_lite.teaching import sandbox_protocol as protocol
 
 ROOT = Path(__file__).parents[1]
 SOLUTION_HEADER = "import math\n\nG = 9.81\n\n\n"  # solutions.py's module-level names
@@ -559,7 +560,7 @@ def test_only_the_definitions_the_graded_functions_need_are_run():
         (5, "%matplotlib inline\nOFFSET = 1"),
         (6, "def curvature(p):\n    return helper(np.asarray(p)) + OFFSET"),
     ]
-    program, notes = grading.definitions(cells, ["curvature"])
+    program, notes = definitions.definitions(cells, ["curvature"])
     sources = [s["source"] for s in program]
     assert sources == [
         "import numpy as np",
@@ -573,14 +574,14 @@ def test_only_the_definitions_the_graded_functions_need_are_run():
 
 
 def test_a_cell_that_is_not_python_is_skipped_with_a_note():
-    program, notes = grading.definitions([(2, "def curvature(:\n    pass")], ["curvature"])
+    program, notes = definitions.definitions([(2, "def curvature(:\n    pass")], ["curvature"])
     assert program == [] and notes == ["cell 2 is not valid Python (line 1): not graded"]
 
 
 @pytest.mark.parametrize("data", [b"", b"[]", b'{"cells": 3}', b"\xff\xfe", b"[" * 100_000])
 def test_a_file_that_is_no_notebook_is_refused_before_any_sandbox(data):
     with pytest.raises(ValueError, match="^not a notebook"):
-        grading.code_cells(data)
+        definitions.code_cells(data)
 
 
 # --- What crosses from the sandbox to the grader -------------------------------------------
@@ -590,17 +591,17 @@ def test_a_reply_is_decoded_without_pickle_and_only_into_numbers():
     import torch
 
     for value in (1.5, None, np.arange(3.0), np.float32(2), torch.tensor([1.0, 2.0]), [1, (2, 3)]):
-        back = sandbox.decode(sandbox.encode(value))
+        back = protocol.decode(protocol.encode(value))
         assert type(back) is type(value)
         assert np.array_equal(np.asarray(back, dtype=object), np.asarray(value, dtype=object))
-    assert isinstance(sandbox.decode(sandbox.encode(object())), sandbox.Opaque)
-    pickled = sandbox._npy(np.arange(2.0)).replace("A", "B")  # noqa: SLF001 - a damaged array
+    assert isinstance(protocol.decode(protocol.encode(object())), protocol.Opaque)
+    pickled = protocol._npy(np.arange(2.0)).replace("A", "B")  # noqa: SLF001 - a damaged array
     for bad in ({"t": "pickle"}, {"t": "ndarray", "npy": pickled}, [1], {"t": "py", "v": [1]}):
-        with pytest.raises(sandbox.SandboxError):
-            sandbox.decode(bad)
+        with pytest.raises(protocol.SandboxError):
+            protocol.decode(bad)
     objects = np.array([None], dtype=object)
     with pytest.raises(ValueError):  # np.save refuses to write it without pickle
-        sandbox._npy(objects)  # noqa: SLF001
+        protocol._npy(objects)  # noqa: SLF001
 
 
 def test_what_a_function_did_to_its_inputs_is_done_to_the_graders_copy():
@@ -608,22 +609,22 @@ def test_what_a_function_did_to_its_inputs_is_done_to_the_graders_copy():
 
     net = torch.nn.Linear(2, 1)
     changed = {k: v + 1 for k, v in net.state_dict().items()}
-    sandbox.mirror(net, sandbox.ModuleState("Linear", changed))
+    protocol.mirror(net, protocol.ModuleState("Linear", changed))
     assert all(torch.equal(net.state_dict()[k], changed[k]) for k in changed)
     array = np.zeros(3)
-    sandbox.mirror(array, np.ones(3))
+    protocol.mirror(array, np.ones(3))
     assert array.tolist() == [1.0, 1.0, 1.0]
     tensor = torch.zeros(3)
-    sandbox.mirror(tensor, torch.ones(2, dtype=torch.float64))  # resized, retyped in place
+    protocol.mirror(tensor, torch.ones(2, dtype=torch.float64))  # resized, retyped in place
     assert tensor.dtype == torch.float64 and tensor.tolist() == [1.0, 1.0]
 
 
 def test_an_exception_is_rebuilt_as_a_built_in_one_and_never_ends_the_grader():
-    exc = sandbox.rebuilt_exception({"types": ["NotImplementedError"], "message": ""})
+    exc = protocol.rebuilt_exception({"types": ["NotImplementedError"], "message": ""})
     assert type(exc) is NotImplementedError
-    exc = sandbox.rebuilt_exception({"types": ["LinAlgError", "ValueError"], "message": "x"})
+    exc = protocol.rebuilt_exception({"types": ["LinAlgError", "ValueError"], "message": "x"})
     assert type(exc) is ValueError and str(exc) == "x"
-    exc = sandbox.rebuilt_exception({"types": ["SystemExit", "BaseException"], "message": "0"})
+    exc = protocol.rebuilt_exception({"types": ["SystemExit", "BaseException"], "message": "0"})
     assert type(exc) is RuntimeError
 
 
@@ -635,7 +636,7 @@ def sandbox_running(world, source: str, uid):
     """A sandbox whose `curvature` is defined by `source`."""
     folder = Path(tempfile.mkdtemp(dir=world["tmp"]))
     grading._make_work_folder(folder, b"{}", uid)  # noqa: SLF001
-    program, _ = grading.definitions([(1, source)], ["curvature"])
+    program, _ = definitions.definitions([(1, source)], ["curvature"])
     box = sandbox.Sandbox(folder / "work", uid, 120, folder / "log")
     try:
         box.start()
@@ -662,7 +663,7 @@ def test_a_sandbox_runs_as_its_own_user_in_its_own_session_with_limits(world):
     (uid,) = sandbox.free_uids(1)
     with sandbox_running(world, IDENTITY, uid) as box:
         reply = box.call("curvature", (np.zeros((3, 2)),), time.monotonic() + 60)
-    got = sandbox.decode(reply["returned"])
+    got = protocol.decode(reply["returned"])
     assert got[:5] == [uid, uid, uid, 0, 1]  # uid, euid, gid, no groups, session leader
     kinds = ("RLIMIT_AS", "RLIMIT_NOFILE", "RLIMIT_FSIZE", "RLIMIT_NPROC")
     assert got[5:9] == [sandbox.LIMITS[k] for k in kinds]

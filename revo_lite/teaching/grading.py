@@ -10,9 +10,9 @@ How one submission is graded (`grade_submission`), so that nothing it defines, p
 prints changes a mark:
 
 1. The grader reads the notebook as JSON and takes from its code cells what the seven
-   functions need (`definitions`): their definitions and, transitively, the imports,
-   functions, classes and assignments they use. Nothing else of the notebook runs: no
-   check cell, no print, no loop, no other statement at the top of a cell.
+   functions need (`revo_lite.teaching.definitions`): their definitions and, transitively,
+   the imports, functions, classes and assignments they use. Nothing else of the notebook
+   runs: no check cell, no print, no loop, no other statement at the top of a cell.
 2. A sandbox process runs those definitions (`revo_lite.teaching.sandbox`: a fresh folder
    holding a copy of the notebook only, its own user when grading runs as root, Landlock,
    resource limits, its own session).
@@ -28,16 +28,13 @@ prints changes a mark:
 
 from __future__ import annotations
 
-import ast
 import contextlib
 import csv
 import io
-import json
 import os
 import queue
 import shutil
 import signal
-import symtable
 import tempfile
 import threading
 import time
@@ -48,7 +45,9 @@ from typing import Any, NamedTuple
 
 from revo_lite.core.files import atomic_write_text
 from revo_lite.teaching import checking, sandbox
+from revo_lite.teaching import sandbox_protocol as protocol
 from revo_lite.teaching.checking import Verdict
+from revo_lite.teaching.definitions import code_cells, definitions
 from revo_lite.teaching.exercises import EXERCISES
 
 # Points per exercise (15 in all): the VOD exercises and the critic target, where the
@@ -85,115 +84,6 @@ def assert_passes(name: str, fn: Callable | None) -> None:
     passed, text = exercise_verdict(name, fn)
     if not passed:
         raise AssertionError(text)
-
-
-# --- What of a notebook is graded: the definitions the functions need ----------------------
-
-
-class Statement(NamedTuple):
-    """A top-level statement of a code cell that defines names."""
-
-    cell: int  # the cell's number in the notebook, 1 = the first cell
-    source: str
-    binds: frozenset[str]  # the names it defines ("*": a star import)
-    uses: frozenset[str]  # the global names it, or the functions it defines, read
-
-
-def code_cells(data: bytes) -> list[tuple[int, str]]:
-    """(number, source) of a notebook's code cells; ValueError if it is not a notebook."""
-    try:
-        nb = json.loads(data)
-    except (ValueError, RecursionError):
-        raise ValueError("not a notebook (not JSON)") from None
-    cells = nb.get("cells") if isinstance(nb, dict) else None
-    if not isinstance(cells, list) or not all(isinstance(c, dict) for c in cells):
-        raise ValueError("not a notebook (no list of cells)")
-    out = []
-    for number, cell in enumerate(cells, 1):
-        source = cell.get("source", "")
-        if isinstance(source, list) and all(isinstance(s, str) for s in source):
-            source = "".join(source)
-        if cell.get("cell_type") == "code" and isinstance(source, str):
-            out.append((number, source))
-    return out
-
-
-def definitions(cells: list[tuple[int, str]], names) -> tuple[list[dict], list[str]]:
-    """The statements that define `names` and what they use, in notebook order, as the
-    sandbox runs them ({"cell", "source"}); and notes for the feedback (cells that are not
-    Python). A statement is kept when it binds a needed name: an import, a `def`, a
-    `class`, or an assignment to plain names; every binding of a needed name is kept (the
-    last one wins, as when the notebook runs top to bottom)."""
-    statements, notes = [], []
-    for number, source in cells:
-        # IPython's magics and shell lines (%..., !...) are not Python: blank lines here
-        lines = source.splitlines()
-        python = "\n".join("" if ln.lstrip().startswith(("%", "!")) else ln for ln in lines)
-        try:
-            tree = ast.parse(python)
-        except SyntaxError as exc:
-            notes.append(f"cell {number} is not valid Python (line {exc.lineno}): not graded")
-            continue
-        statements += [s for node in tree.body if (s := _statement(number, node))]
-    needed, kept = set(names), set()
-    while True:
-        new = {
-            i
-            for i, s in enumerate(statements)
-            if i not in kept and (s.binds & needed or "*" in s.binds)
-        }
-        if not new:
-            break
-        kept |= new
-        for i in new:
-            needed |= statements[i].uses
-    program = [{"cell": s.cell, "source": s.source} for i, s in enumerate(statements) if i in kept]
-    return program, notes
-
-
-def _statement(cell: int, node: ast.stmt) -> Statement | None:
-    if isinstance(node, ast.ImportFrom) and node.module == "__future__":
-        return None
-    if isinstance(node, ast.Import | ast.ImportFrom):
-        binds = {a.asname or a.name.split(".")[0] for a in node.names}
-    elif isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
-        binds = {node.name}
-    elif isinstance(node, ast.Assign):
-        binds = set().union(*(_plain_names(t) or {""} for t in node.targets))
-    elif isinstance(node, ast.AnnAssign | ast.AugAssign) and isinstance(node.target, ast.Name):
-        binds = {node.target.id} if getattr(node, "value", None) is not None else set()
-    else:
-        return None
-    if not binds or "" in binds:  # `x.attr = ...`, `x[0] = ...`: not a definition
-        return None
-    source = ast.unparse(node)
-    return Statement(cell, source, frozenset(binds), frozenset(_global_names(source)))
-
-
-def _plain_names(target: ast.expr) -> set[str]:
-    """The names `target` assigns when it is made of names only (a, (a, b), *a), else {}."""
-    if isinstance(target, ast.Name):
-        return {target.id}
-    if isinstance(target, ast.Starred):
-        return _plain_names(target.value)
-    if isinstance(target, ast.Tuple | ast.List):
-        parts = [_plain_names(t) for t in target.elts]
-        return set().union(*parts) if all(parts) else set()
-    return set()
-
-
-def _global_names(source: str) -> set[str]:
-    """The global names a statement reads, inside the functions it defines too."""
-
-    def walk(table: symtable.SymbolTable) -> set[str]:
-        found = {
-            s.get_name()
-            for s in table.get_symbols()
-            if s.is_referenced() and (table.get_type() == "module" or s.is_global())
-        }
-        return found.union(*(walk(child) for child in table.get_children()))
-
-    return walk(symtable.symtable(source, "<cell>", "exec"))
 
 
 # --- The student's function, in the grader ---------------------------------------------------
@@ -235,7 +125,7 @@ class SubmissionProcess:
                 raise SubmissionError(
                     f"its definitions did not finish within the time limit, {self.timeout_s:g} s"
                 ) from None
-            except (sandbox.SandboxError, OSError) as exc:
+            except (protocol.SandboxError, OSError) as exc:
                 self.close()
                 raise SubmissionError(f"its sandbox broke off: {exc}") from None
             functions, errors = loaded.get("functions"), loaded.get("errors")
@@ -250,9 +140,9 @@ class SubmissionProcess:
         except TimeoutError:
             self.close()
             raise TimeoutError(f"stopped after the time limit, {self.timeout_s:g} s") from None
-        except (sandbox.SandboxError, OSError) as exc:
+        except (protocol.SandboxError, OSError) as exc:
             self.close()
-            raise sandbox.SandboxError(str(exc)) from None
+            raise protocol.SandboxError(str(exc)) from None
 
     def close(self) -> None:
         if self.box is not None:
@@ -264,8 +154,8 @@ class RemoteFunction:
     """The grader's stand-in for a submission's function, which runs in its sandbox.
 
     Called with an exercise's input, it returns what the function returned there and
-    changes the input as the function changed its own copy there (`sandbox.mirror`), or
-    raises what it raised (`sandbox.rebuilt_exception`). It has the function's module and
+    changes the input as the function changed its own copy there (`protocol.mirror`), or
+    raises what it raised (`protocol.rebuilt_exception`). It has the function's module and
     names, which the checker reads (the package's own function is no answer)."""
 
     def __init__(self, process: SubmissionProcess, name: str, info: dict):
@@ -279,13 +169,13 @@ class RemoteFunction:
         reply = self.process.call(self.exercise, args)
         self.called = _text(reply.get("called"))
         if reply.get("raised") is not None:
-            raise sandbox.rebuilt_exception(reply["raised"])
+            raise protocol.rebuilt_exception(reply["raised"])
         after = reply.get("args")
         if not isinstance(after, list) or len(after) != len(args):
-            raise sandbox.SandboxError("the sandbox process sent a malformed reply")
+            raise protocol.SandboxError("the sandbox process sent a malformed reply")
         for given, data in zip(args, after, strict=True):
-            sandbox.mirror(given, sandbox.decode(data))
-        return sandbox.decode(reply.get("returned"))
+            protocol.mirror(given, protocol.decode(data))
+        return protocol.decode(reply.get("returned"))
 
     def run(self, ex: checking.Exercise, fn: Callable, args: tuple) -> tuple[Any, tuple, Any]:
         """`checking.verdict`'s `run`: `Exercise.run` of this function (its output, and the
@@ -393,7 +283,7 @@ def check_sandbox(tmp: Path, uid: int | None, guarded: tuple[Path, ...] = ()) ->
         _make_work_folder(folder, b"{}", uid)
         with sandbox.Sandbox(folder / "work", uid, 30, folder / "log") as probe:
             probe.start(tuple(p for p in SECRETS if p.exists()), guarded, probe=True)
-    except (sandbox.SandboxError, TimeoutError, OSError) as exc:
+    except (protocol.SandboxError, TimeoutError, OSError) as exc:
         raise ValueError(f"the sandbox does not start here: {exc}") from None
     finally:
         _remove(folder)

@@ -6,7 +6,7 @@ standard library only (the grader's probe of what a sandbox can read needs nothi
 For a submission it imports numpy, torch and revo_lite first, while it may still read
 everything, then confines itself (`landlock_restrict`) and becomes its user
 (`drop_identity`, when started as root), all before it receives the submission's code; then
-it hands over to `revo_lite.teaching.sandbox.serve`.
+it hands over to `revo_lite.teaching.sandbox_protocol.serve`.
 
 Its stdin and stdout carry the grader's protocol (frames: a 4-byte big-endian length, then
 JSON); they are moved to other descriptors first, so that what the submission prints goes
@@ -169,10 +169,10 @@ def main() -> None:
     if setup is None:
         return
     unlimited = set_limits(setup["limits"])  # first: they hold for all that follows
-    if not setup["probe"]:  # imported while it may still read everything (`sandbox.preload`)
-        from revo_lite.teaching import sandbox
+    if not setup["probe"]:  # imported while it may still read everything (`preload`)
+        from revo_lite.teaching import sandbox_protocol
 
-        sandbox.preload()
+        sandbox_protocol.preload()
     # Landlock first: its rules name folders that only root may open (a Python in /root)
     abi = landlock_restrict(setup["read"], setup["write"]) if setup["landlock"] else 0
     if setup["uid"] is not None:
@@ -183,7 +183,7 @@ def main() -> None:
     writable = [p for p in setup["guarded"] if os.access(p, os.W_OK)]  # by permissions
     write_frame(grader_out, {**ready, "readable": readable(setup["secrets"]), "writable": writable})
     if not setup["probe"]:
-        sandbox.serve(grader_in, grader_out)
+        sandbox_protocol.serve(grader_in, grader_out)
 
 
 if __name__ == "__main__":
