@@ -10,7 +10,9 @@ the grader compares what it returns (`revo_lite.teaching.grading`). From the out
   submission code, to a user of its own: a uid of `SANDBOX_UIDS` that has no account, no
   group and no process (checked), one per submission graded at the same time. It can then
   write only its folder and the places every user may write (/tmp, ...), read only what
-  every user may read. Not root, it stays the grading user.
+  every user may read. It drops once it has imported numpy, torch and revo_lite, so that a
+  Python only root may read (a pyenv in /root) still serves. Not root, it stays the
+  grading user.
 - **Landlock** (Linux >= 5.13, `sandbox_child`): it may read only the Python installation
   and the package, write only its folder, make no TCP connection, signal no process
   outside the sandbox; whoever runs grading.
