@@ -14,8 +14,8 @@ the grader compares what it returns (`revo_lite.teaching.grading`). From the out
   Python only root may read (a pyenv in /root) still serves. Not root, it stays the
   grading user.
 - **Landlock** (Linux >= 5.13, `sandbox_child`): it may read only the Python installation
-  and the package, write only its folder, make no TCP connection, signal no process
-  outside the sandbox; whoever runs grading.
+  and the package and write only its folder, whoever runs grading; from Linux 6.7 it may
+  make no TCP connection, from 6.12 signal no process outside the sandbox.
 - **Limits** (`LIMITS`, resource limits, soft = hard): CPU time, memory (address space),
   processes and threads, open files, file size. The child sets them on itself first
   thing, still root, before it receives any submission code (`sandbox_child.set_limits`);
