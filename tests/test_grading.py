@@ -670,6 +670,29 @@ def test_a_sandbox_runs_as_its_own_user_in_its_own_session_with_limits(world):
     assert got[9] == 121  # CPU seconds: Sandbox(cpu_s=120)
 
 
+WHERE = """
+import os
+
+def curvature(points):
+    here = os.getcwd()
+    return [os.listdir(".") == ["submission.ipynb"], os.environ["HOME"] == here,
+            os.environ["TMPDIR"] == here, sorted(set(os.environ) - set({env!r})), here]
+"""
+
+
+def test_a_sandbox_works_in_a_fresh_folder_holding_only_the_notebook(world):
+    """Under the grading TMPDIR, not the repository, the submissions or the grader's folder;
+    its environment holds none of the grader's variables."""
+    env = sorted(sandbox._child_env(Path("/")))  # noqa: SLF001 - the names, not the values
+    env.append("PYGAME_HIDE_SUPPORT_PROMPT")  # set in the child by gymnasium's import
+    uid = sandbox.free_uids(1)[0] if AS_ROOT else None
+    with sandbox_running(world, WHERE.format(env=env), uid) as box:
+        reply = box.call("curvature", (np.zeros((3, 2)),), time.monotonic() + 60)
+    *checks, here = protocol.decode(reply["returned"])
+    assert checks == [True, True, True, []]
+    assert Path(here).parent.parent == world["tmp"]  # TMPDIR/<submission folder>/work
+
+
 DETACHES = """
 import os, time
 
