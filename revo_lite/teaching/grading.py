@@ -104,7 +104,6 @@ class SubmissionProcess:
         self.functions: dict[str, dict] = {}
         self.errors: list[str] = []  # of the definitions, the first time they ran
         self.deadline = 0.0
-        self.landlock = 0
 
     def begin(self, stop: threading.Event) -> None:
         """Before an exercise: a live sandbox, and `timeout_s` from now for its checks."""
@@ -116,7 +115,6 @@ class SubmissionProcess:
             )
             try:
                 self.box.start()
-                self.landlock = self.box.landlock
                 loaded = self.box.load(
                     self.program, list(POINTS), time.monotonic() + self.timeout_s
                 )
