@@ -20,22 +20,15 @@ import threading
 from dataclasses import replace
 from pathlib import Path
 
+# shared with the other commands (revo_lite.teaching.grade)
+from revo_lite.core.commands import OneLineParser, interrupted, positive_int
+
 # = ExperimentConfig.PRESETS (tests check it), spelled out here so that `--help` stays fast:
 # importing revo_lite.experiments imports torch.
 PRESETS = (
     "paper", "quick", "smoke", "gamma95", "gamma95_avg", "gamma95_avg_n3", "gamma95_avg_n3_roll",
     "identified_prior", "identified_prior_paper_obs",
 )  # fmt: skip
-
-
-def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
-    return value
 
 
 def seed(text: str) -> int:
@@ -48,14 +41,6 @@ def seed(text: str) -> int:
     if not 0 <= value <= SEED_MAX:
         raise argparse.ArgumentTypeError(f"must be from 0 to 2**64 - 1, got {text}")
     return value
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """argparse, with its errors on one line like every other error of the command
-    (argparse prints the usage first; --help has it)."""
-
-    def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -302,11 +287,6 @@ def error(command: str, message: str, code: int = 2) -> int:
     """Print the one-line error (a message from a library may hold newlines); exit `code`."""
     print(f"revo-lite {command}: error: {' '.join(message.split())}", file=sys.stderr)
     return code
-
-
-def interrupted(*_) -> None:
-    """SIGTERM as Ctrl-C: unwind (workers stopped, files closed) instead of dying mid-write."""
-    raise KeyboardInterrupt
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -52,7 +52,8 @@ import torch
 from scipy.stats import ttest_ind
 
 from revo_lite import EnvConfig, evaluate, evaluation_paths, make_env
-from revo_lite.cli import PRESETS, OneLineParser, interrupted, positive_int, seed
+from revo_lite.cli import PRESETS, seed
+from revo_lite.core.commands import OneLineParser, interrupted, positive_int
 from revo_lite.ddpg import DDPG, Actor
 from revo_lite.env import METHODS
 from revo_lite.experiments import (
@@ -364,7 +365,7 @@ def grade(args) -> dict:
 
 
 def main(argv=None) -> int:
-    try:  # SIGTERM as Ctrl-C, as in revo-lite (revo_lite.cli): one line, exit code 130
+    try:  # SIGTERM as Ctrl-C, as in revo-lite (revo_lite.core.commands): one line, rc 130
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGTERM, interrupted)
         try:

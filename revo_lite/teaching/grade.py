@@ -29,7 +29,7 @@ import sys
 import threading
 from pathlib import Path
 
-from revo_lite.cli import OneLineParser, interrupted, positive_int
+from revo_lite.core.commands import OneLineParser, interrupted, positive_int
 from revo_lite.teaching import grading, release
 
 MAX_JOBS = 32
@@ -87,7 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    try:  # SIGTERM as Ctrl-C, as in revo-lite (revo_lite.cli): one line, exit code 130
+    try:  # SIGTERM as Ctrl-C, as in revo-lite (revo_lite.core.commands): one line, rc 130
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGTERM, interrupted)
         try:

@@ -50,12 +50,11 @@ import threading
 import time
 from pathlib import Path
 
-import revo_lite
 from revo_lite.teaching import sandbox_child
 from revo_lite.teaching.sandbox_protocol import SandboxError
 
 CHILD_SCRIPT = Path(sandbox_child.__file__)
-PACKAGE_DIR = Path(revo_lite.__file__).resolve().parent
+PACKAGE_DIR = Path(__file__).resolve().parents[1]  # revo_lite/
 SANDBOX_UIDS = range(64900, 65000)  # Debian's range of ids allocated on demand, rarely used
 LIMITS = {  # resource limits of a sandbox process (its CPU time: `Sandbox(cpu_s=...)`)
     "RLIMIT_AS": 4 << 30,  # bytes of address space: torch alone maps 0.6 GB

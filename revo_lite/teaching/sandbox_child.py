@@ -6,7 +6,7 @@ standard library only (the grader's probe of what a sandbox can read needs nothi
 For a submission it imports numpy, torch and revo_lite first, while it may still read
 everything, then confines itself (`landlock_restrict`) and becomes its user
 (`drop_identity`, when started as root), all before it receives the submission's code; then
-it hands over to `revo_lite.teaching.sandbox_protocol.serve`.
+it hands over to `serve`.
 
 Its stdin and stdout carry the grader's protocol (frames: a 4-byte big-endian length, then
 JSON); they are moved to other descriptors first, so that what the submission prints goes
@@ -19,9 +19,12 @@ under the submission's folder, no TCP connection, no signal to a process outside
 sandbox. On a kernel without it the process stays unconfined and says so (`landlock`: 0).
 """
 
+import base64
+import builtins
 import ctypes
 import json
 import os
+import pickle
 import resource
 import struct
 import sys
@@ -158,6 +161,60 @@ def drop_identity(uid: int) -> None:
         raise OSError(f"could not become user {uid}")
 
 
+# --- Serving the grader, once confined ----------------------------------------------------
+
+
+def serve(grader_in, grader_out) -> None:
+    """The child's loop: the definitions, then one reply per call, until the grader closes
+    the pipe. Runs the submission's code; never raises."""
+    from revo_lite.teaching import checking
+    from revo_lite.teaching.exercises import EXERCISES
+    from revo_lite.teaching.sandbox_protocol import encode
+
+    load = read_frame(grader_in)
+    if load is None:
+        return
+    namespace = {"__name__": "__main__", "__builtins__": builtins}
+    errors = []
+    for statement in load["program"]:
+        try:
+            exec(compile(statement["source"], f"<cell {statement['cell']}>", "exec"), namespace)
+        except BaseException as exc:  # noqa: BLE001 - a submission's error, reported
+            errors.append(f"cell {statement['cell']}: {type(exc).__name__}: {exc}"[:500])
+    names = {name: describe(namespace.get(name)) for name in load["names"]}
+    write_frame(grader_out, {"functions": names, "errors": errors})
+    while (request := read_frame(grader_in)) is not None:
+        fn = namespace.get(request["name"])
+        args = pickle.loads(base64.b64decode(request["args"]))
+        reply = {"id": request["id"], "called": None, "raised": None}
+        with checking.package_watch(EXERCISES[request["name"]]) as watch:
+            try:
+                out = fn(*args)
+            except BaseException as exc:  # noqa: BLE001
+                reply["raised"] = {"types": [c.__name__ for c in type(exc).__mro__]}
+                reply["raised"]["message"] = _text(exc)
+        reply["called"] = watch.called
+        if reply["raised"] is None:
+            reply |= {"returned": encode(out), "args": [encode(a) for a in args]}
+        write_frame(grader_out, reply)
+
+
+def describe(value) -> dict:
+    """What a submission's name is, for the grader's stand-in (`grading.RemoteFunction`)."""
+    info = {"callable": callable(value), "defined": value is not None}
+    for attribute in ("__module__", "__name__", "__qualname__"):
+        text = getattr(value, attribute, None)
+        info[attribute] = text[:200] if isinstance(text, str) else None
+    return info
+
+
+def _text(exc: BaseException) -> str:
+    try:
+        return str(exc)[:2000]
+    except Exception:  # noqa: BLE001 - a submission's exception may fail to print
+        return f"<{type(exc).__name__} that cannot be printed>"
+
+
 def main() -> None:
     # The protocol moves off stdin/stdout; fd 0 reads nothing, fd 1 is the log (fd 2).
     grader_in = os.fdopen(os.dup(0), "rb")
@@ -183,7 +240,7 @@ def main() -> None:
     writable = [p for p in setup["guarded"] if os.access(p, os.W_OK)]  # by permissions
     write_frame(grader_out, {**ready, "readable": readable(setup["secrets"]), "writable": writable})
     if not setup["probe"]:
-        sandbox_protocol.serve(grader_in, grader_out)
+        serve(grader_in, grader_out)
 
 
 if __name__ == "__main__":

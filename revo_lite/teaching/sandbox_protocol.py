@@ -1,6 +1,6 @@
-"""The two ends of a sandbox's pipe: what the child runs once it is confined (`serve`: the
-submission's definitions, then one reply per call), and how values cross (`encode` in the
-child; `decode`, `mirror` and `rebuilt_exception` in the grader).
+"""How values cross a sandbox's pipe: `encode` in the child (`sandbox_child.serve`);
+`decode`, `mirror` and `rebuilt_exception` in the grader; and what the child imports
+before it drops its privileges (`preload`).
 
 The grader's frames may hold pickles (the child trusts the grader). The child's replies are
 JSON and .npy arrays without pickles, checked as they are decoded, so that nothing a
@@ -15,13 +15,10 @@ import builtins
 import contextlib
 import io
 import json
-import pickle
 from typing import Any, NamedTuple
 
 import numpy as np
 import torch
-
-from revo_lite.teaching.sandbox_child import read_frame, write_frame
 
 
 class SandboxError(RuntimeError):
@@ -46,56 +43,6 @@ def preload() -> None:
 
     for name in STDLIB_PRELOAD:
         importlib.import_module(name)
-
-
-def serve(grader_in, grader_out) -> None:
-    """The child's loop: the definitions, then one reply per call, until the grader closes
-    the pipe. Runs the submission's code; never raises."""
-    from revo_lite.teaching import checking
-    from revo_lite.teaching.exercises import EXERCISES
-
-    load = read_frame(grader_in)
-    if load is None:
-        return
-    namespace = {"__name__": "__main__", "__builtins__": builtins}
-    errors = []
-    for statement in load["program"]:
-        try:
-            exec(compile(statement["source"], f"<cell {statement['cell']}>", "exec"), namespace)
-        except BaseException as exc:  # noqa: BLE001 - a submission's error, reported
-            errors.append(f"cell {statement['cell']}: {type(exc).__name__}: {exc}"[:500])
-    names = {name: describe(namespace.get(name)) for name in load["names"]}
-    write_frame(grader_out, {"functions": names, "errors": errors})
-    while (request := read_frame(grader_in)) is not None:
-        fn = namespace.get(request["name"])
-        args = pickle.loads(base64.b64decode(request["args"]))
-        reply = {"id": request["id"], "called": None, "raised": None}
-        with checking.package_watch(EXERCISES[request["name"]]) as watch:
-            try:
-                out = fn(*args)
-            except BaseException as exc:  # noqa: BLE001
-                reply["raised"] = {"types": [c.__name__ for c in type(exc).__mro__]}
-                reply["raised"]["message"] = _text(exc)
-        reply["called"] = watch.called
-        if reply["raised"] is None:
-            reply |= {"returned": encode(out), "args": [encode(a) for a in args]}
-        write_frame(grader_out, reply)
-
-
-def describe(value: Any) -> dict:
-    """What a submission's name is, for the grader's stand-in (`grading.RemoteFunction`)."""
-    info = {"callable": callable(value), "defined": value is not None}
-    for attribute in ("__module__", "__name__", "__qualname__"):
-        text = getattr(value, attribute, None)
-        info[attribute] = text[:200] if isinstance(text, str) else None
-    return info
-
-
-def _text(exc: BaseException) -> str:
-    try:
-        return str(exc)[:2000]
-    except Exception:  # noqa: BLE001 - a submission's exception may fail to print
-        return f"<{type(exc).__name__} that cannot be printed>"
 
 
 # --- Values across the pipe: encoded in the child, decoded in the grader -------------------
