@@ -17,7 +17,7 @@ import pytest
 import torch
 
 from revo_lite import make_env
-from revo_lite.ddpg import DDPG, DDPGConfig
+from revo_lite.ddpg import DDPGConfig, make_agent
 from revo_lite.experiments import ExperimentConfig
 
 ROOT = Path(__file__).parents[1]
@@ -54,7 +54,7 @@ def test_a_shipped_actor_nudged_in_a_bare_ddpg_file_fails_as_shipped(tmp_path, c
     """Its weights are not the shipped ones; its actions are, within SHIPPED_ACTION_TOL."""
     saved = torch.load(SHIPPED_REVO_A, weights_only=True)
     cfg = ExperimentConfig.from_dict(saved["config"])
-    agent = DDPG.from_env(make_env("revo+a", cfg.env), cfg.ddpg, seed=0)
+    agent = make_agent(cfg.ddpg, env=make_env("revo+a", cfg.env), seed=0)
     generator = torch.Generator().manual_seed(0)
     nudged = {
         k: v + 0.01 * v.std() * torch.randn(v.shape, generator=generator)
@@ -87,7 +87,7 @@ def test_a_prior_other_than_the_papers_vod_fails_unless_allowed(capsys):
 
 
 def test_a_random_initialised_policy_fails(tmp_path, capsys):
-    agent = DDPG.from_env(make_env("revo"), DDPGConfig.quick(), seed=0)
+    agent = make_agent(DDPGConfig.quick(), make_env("revo"), seed=0)
     agent.save(tmp_path / "agent.pt")
     argv = [tmp_path / "agent.pt", "--method", "revo", "--preset", "smoke", *LOW_BAR]
     rc, r = graded(capsys, argv)
@@ -107,7 +107,7 @@ def test_a_train_run_and_its_latest_checkpoint_are_graded_like_vod(finished_run,
 
 def test_bad_input_is_one_line_and_exit_code_2(tmp_path, capsys):
     assert grader().main([str(tmp_path / "missing.pt"), "--seed", "1"]) == 2
-    agent = DDPG.from_env(make_env("revo"), DDPGConfig.quick(), seed=0)
+    agent = make_agent(DDPGConfig.quick(), make_env("revo"), seed=0)
     agent.save(tmp_path / "agent.pt")
     assert grader().main([str(tmp_path / "agent.pt"), "--seed", "1"]) == 2  # no --method
     err = capsys.readouterr().err.strip().splitlines()

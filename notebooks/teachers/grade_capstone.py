@@ -54,7 +54,7 @@ from scipy.stats import ttest_ind
 from revo_lite import EnvConfig, evaluate, evaluation_paths, make_env
 from revo_lite.cli import PRESETS, seed
 from revo_lite.core.commands import OneLineParser, interrupted, positive_int
-from revo_lite.ddpg import DDPG, Actor
+from revo_lite.ddpg import Actor, load_agent
 from revo_lite.env import METHODS
 from revo_lite.experiments import (
     ExperimentConfig,
@@ -174,7 +174,7 @@ def load_submission(args):
     obs_dim = make_env(method, cfg.env).observation_space.shape[0]
     if "format" in saved:  # DDPG.save
         try:
-            agent = DDPG.load(sub, expect_obs_dim=obs_dim)
+            agent = load_agent(sub, expect_obs_dim=obs_dim)
         except ValueError as exc:
             problem = getattr(exc, "problem", str(exc))
             raise ValueError(f"{sub} is not a policy of revo_lite ({problem})") from None
