@@ -395,7 +395,7 @@ ANSWER_IDS = [f"{name}-solution" for name in exercises.EXERCISES] + WRONG_IDS
 
 
 def full_marks(name, fn) -> bool:
-    """Does `fn` get exercise `name`'s points? What each otter test file calls decides it."""
+    """Does `fn` get exercise `name`'s points? Grading's verdict decides it."""
     try:
         grading.assert_passes(name, fn)
     except AssertionError:

@@ -1,12 +1,11 @@
 """The release (`python -m revo_lite.teaching.grade release`, `make release`): the student
 bundle holds the lessons, the unsolved exercises notebook and the package as a wheel, and no
 passage of any answer file (solutions, guide, answers, exam, capstone), in its files or in its
-wheel; the autograder holds a test per exercise. The release replaces only a folder an
-earlier release wrote, checks everything before it writes, and a failure half-way leaves
-the previous release as it was.
+wheel. The release replaces only a folder an earlier release wrote, checks everything before
+it writes, and a failure half-way leaves the previous release as it was.
 
-One real release is built (`pip wheel`, `otter generate`: about 30 s), into a folder that
-already holds an earlier release and a user's folder beside it."""
+One real release is built (`pip wheel`: about 30 s), into a folder that already holds an
+earlier release and a user's folder beside it."""
 
 from __future__ import annotations
 
@@ -20,8 +19,6 @@ import pytest
 from answer_helpers import ANSWER_FILES, ROOT, passages, student_sources, words, words_of_folder
 
 from revo_lite.teaching import exercises, grade, release
-
-pytest.importorskip("otter", reason="the grade extra (otter-grader) is not installed")
 
 
 def files_under(folder: Path) -> dict[str, bytes]:
@@ -107,18 +104,12 @@ def test_an_answer_file_put_in_the_bundles_wheel_would_be_found(released, allowe
         assert all(f" {p} " in bundle for p in found), path.name
 
 
-def test_the_autograder_holds_a_test_per_exercise(released):
-    with zipfile.ZipFile(released / "autograder" / "autograder.zip") as z:
-        tests = sorted(n for n in z.namelist() if n.startswith("tests/"))
-    assert tests == sorted(f"tests/{name}.py" for name in exercises.EXERCISES)
-
-
 def test_a_release_replaces_its_own_earlier_release_and_nothing_else(released):
     for part in release.PARTS:
         assert (released / part / release.MARKER).is_file()
         assert not (released / part / "from_an_earlier_release.txt").exists()
     assert (released / "notes" / "mine.txt").read_text() == "a user's notes\n"
-    assert sorted(p.name for p in released.iterdir()) == ["autograder", "notes", "student"]
+    assert sorted(p.name for p in released.iterdir()) == ["notes", "student"]
 
 
 def refused(argv, capsys) -> str:

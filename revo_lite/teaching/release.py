@@ -1,30 +1,28 @@
 """The course release: what the students get and what the teacher grades with
 (`python -m revo_lite.teaching.grade release`, `make release`).
 
-`write_release(repository, out)` writes two folders:
+`write_release(repository, out)` writes ``out/student/``, the student bundle: the four
+lessons and the exercises notebook, unsolved (``notebooks/0N_*.ipynb``,
+``notebooks/exercises/exercises.ipynb``, as in the repository, so that their links to each
+other work), the package as a wheel (``pip wheel --no-deps`` of the repository's package) and
+a README saying how to install it. Nothing else: no ``solutions.py``, no teacher's guide
+(``notebooks/TEACHERS.md``, ``notebooks/teachers/``: the answers, the exam bank, the
+capstone), no exercises README for teachers. The wheel holds the package (``revo_lite/``, its
+shipped policies and results) and nothing of ``notebooks/``; `write_release` refuses a wheel
+that holds a file named like an answer file.
 
-- ``out/student/``, the student bundle: the four lessons and the exercises notebook, unsolved
-  (``notebooks/0N_*.ipynb``, ``notebooks/exercises/exercises.ipynb``, as in the repository,
-  so that their links to each other work), the package as a wheel (``pip wheel --no-deps``
-  of the repository's package) and a README saying how to install it. Nothing else: no
-  ``solutions.py``, no teacher's guide (``notebooks/TEACHERS.md``, ``notebooks/teachers/``:
-  the answers, the exam bank, the capstone), no exercises README for teachers. The wheel
-  holds the package (``revo_lite/``, its shipped policies and results) and nothing of
-  ``notebooks/``; `write_release` refuses a wheel that holds a file named like an answer file.
-- ``out/autograder/``: ``autograder.zip`` and its test files, for grading
-  (`revo_lite.teaching.grading.write_autograder`).
+Grading needs nothing from the release: its checks are the installed revo_lite's
+(`revo_lite.teaching.grading`).
 
 It touches nothing before everything is checked: the repository holds the package, the
-lessons and the notebook with every stub unsolved; otter-grader is installed; each of the two
-folders is either absent or a release this function wrote (it holds `MARKER`). A folder
-without the marker (a user's notes, say) is never deleted: the release is refused. Both
-folders are built in a temporary folder inside ``out`` and then renamed into place; a failure
-half-way leaves the previous release as it was.
+lessons and the notebook with every stub unsolved; the folder is either absent or a release
+this function wrote (it holds `MARKER`). A folder without the marker (a user's notes, say) is
+never deleted: the release is refused. The bundle is built in a temporary folder inside
+``out`` and then renamed into place; a failure half-way leaves the previous release as it was.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import shutil
 import subprocess
@@ -33,12 +31,11 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from revo_lite.teaching import grading
 from revo_lite.teaching.exercises import EXERCISES
 
 REPOSITORY = Path(__file__).resolve().parents[2]  # the checkout revo_lite is imported from
 MARKER = ".revo_lite_release"  # in each folder a release wrote: only those are replaced
-PARTS = ("student", "autograder")
+PARTS = ("student",)
 LESSONS = (
     "01_vehicle_dynamics.ipynb",
     "02_vod.ipynb",
@@ -81,28 +78,24 @@ site. Hand in `notebooks/exercises/exercises.ipynb` as your teacher asks.
 """
 
 
-def write_release(repository: Path, out: Path) -> tuple[Path, Path]:
-    """Write `out/student/` (the bundle) and `out/autograder/`; return the two folders.
-    Raises ValueError (bad input, nothing written) or RuntimeError (a tool failed; the
-    previous release, if any, is left as it was)."""
+def write_release(repository: Path, out: Path) -> Path:
+    """Write `out/student/` (the bundle); return it. Raises ValueError (bad input, nothing
+    written) or RuntimeError (a tool failed; the previous release, if any, is left as it
+    was)."""
     repository, out = Path(repository), Path(out)
     _check_repository(repository)
     _check_out(out)
-    if importlib.util.find_spec("otter") is None:
-        raise RuntimeError(grading.OTTER_MISSING)
     out.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=".revo_lite_release_", dir=out))
     try:
         _write_student(repository, work / "student")
-        grading.write_autograder(work / "autograder")
-        (work / "autograder" / MARKER).write_text("revo_lite release: the autograder\n")
         for part in PARTS:  # the previous release aside, the new one in, then the old gone
             if (out / part).exists():
                 (out / part).rename(work / f"previous_{part}")
             (work / part).rename(out / part)
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    return out / "student", out / "autograder"
+    return out / "student"
 
 
 # --- Checks, before anything is written ----------------------------------------------------
