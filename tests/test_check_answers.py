@@ -71,3 +71,28 @@ def test_l3_q5_prints_the_discount_below_which_the_guide_says_the_policy_is_reck
     assert "gamma 0.05: speed 3 000-xxxx0000" in done.stdout  # holds in cells 1-2 at speed 3
     answers = (ROOT / "notebooks" / "teachers" / "answers.md").read_text()
     assert "The switch lies at gamma = 0.062" in answers
+
+
+def test_a_copy_of_the_agent_module_builds_and_updates_as_lesson_3s_homework_asks():
+    """Homework L3 (a) plants a bug in a copy of revo_lite/ddpg/agent.py; check_answers does
+    the same (`planted`). The copy's DDPG must run the plain config like the package's."""
+    import importlib.util
+
+    import gymnasium as gym
+
+    from revo_lite.ddpg import DDPGConfig
+
+    spec = importlib.util.spec_from_file_location("check_answers", SCRIPT)
+    check_answers = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(check_answers)
+    CopiedDDPG = check_answers.planted([])  # a copy without a bug
+    env = gym.make("Pendulum-v1")
+    agent = CopiedDDPG.from_env(env, DDPGConfig.quick(), seed=0)
+    obs, _ = env.reset(seed=0)
+    for _ in range(agent.config.batch_size):
+        action = agent.random_action()
+        next_obs, r, term, _, _ = env.step(action)
+        agent.buffer.add(obs, agent.env_to_unit(action), r, next_obs, term)
+        obs = next_obs
+    losses = agent.update(agent.buffer.sample(agent.config.batch_size, agent.rng))
+    assert set(losses) >= {"critic_loss", "actor_loss"}

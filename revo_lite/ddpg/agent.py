@@ -349,11 +349,13 @@ class DDPG:
 def check_runs(agent: DDPG, config: DDPGConfig) -> None:
     """Refuse to build ``agent`` for a config whose variant it is not (``DDPG(td3_config)``
     would silently run plain DDPG): ``make_agent`` builds the config's class. Every class
-    runs a config without variant fields (TD3's with all three off is DDPG)."""
-    from revo_lite.ddpg.factory import agent_class  # the factory imports this module
+    runs a config without variant fields (TD3's with all three off is DDPG); so does a copy
+    of this module (lesson 3's homework plants a bug in one), hence the factory's `DDPG`."""
+    from revo_lite.ddpg.factory import DDPG as PLAIN_DDPG  # the factory imports this module
+    from revo_lite.ddpg.factory import agent_class
 
     needed = agent_class(config)
-    if needed is not DDPG and not isinstance(agent, needed):
+    if needed is not PLAIN_DDPG and not isinstance(agent, needed):
         raise ValueError(
             f"{type(agent).__name__} cannot run this config: it needs {needed.__name__} "
             "(make_agent(config, ...) builds it)"
