@@ -345,8 +345,8 @@ for p, label in friction_cases:
 # **Further reading.** R. Rajamani, *Vehicle Dynamics and Control*, 2nd ed. 2012 (ch. 2-3:
 # the bicycle model, load transfer); T. D. Gillespie, *Fundamentals of Vehicle Dynamics*
 # 1992 (ch. 2: load transfer; ch. 6: steady cornering and the understeer gradient; ch. 7:
-# suspensions; ch. 9: rollover, the roll gradient and the tip-over threshold, which
-# `revo_lite/sim/params.py` and `roll.py` cite); J. M. Snider, *Automatic Steering
+# suspensions; ch. 9: rollover, the roll gradient and the tip-over threshold;
+# `revo_lite/sim/` cites chapters 2, 6 and 9); J. M. Snider, *Automatic Steering
 # Methods for Autonomous Automobile Path Tracking*, CMU-RI-TR-09-08, 2009 (pure pursuit);
 # the module docstrings of `revo_lite/sim/` (every equation with its source).
 #

@@ -499,7 +499,7 @@ plt.axhline(-150, color=palette.COLOURS["vermillion"], ls="--",
 plt.title("quick mode: a smoke run, too short to learn" if QUICK else "RL Zoo's settings, 64/64")
 plt.xlabel("environment steps")
 plt.ylabel("episode return")
-plt.legend(fontsize=9, loc="lower right")
+plt.legend(fontsize=9, loc="best")  # quick mode: the returns stay low on the right
 plt.show()
 eval_env = gym.make("Pendulum-v1")
 scores = evaluate_returns(eval_env, agent, n_episodes=5)
