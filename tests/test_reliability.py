@@ -300,6 +300,47 @@ def test_a_signal_to_the_driver_or_a_worker_stops_them_all_in_seconds(tmp_path, 
     assert err.count("\n") == 1 and "interrupted" in err
 
 
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux's /proc")
+def test_a_killed_worker_fails_its_own_run_only_and_is_reported_in_seconds(tmp_path):
+    """kill -9 of one worker (the OOM killer's way): within seconds rc 1 and one line that
+    names the run of the dead worker as failed, and only it; the runs stopped with it are
+    counted as stopped, not failed, and no worker is left running."""
+    import re
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "rp"
+    argv = ["reproduce", "--preset", "smoke", "--out", out, "--jobs", "2", "--quiet"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "revo_lite.cli", *map(str, argv)], stderr=subprocess.PIPE, text=True
+    )
+    try:
+        start = time.monotonic()
+        while len(_children(proc.pid)) < 2 and time.monotonic() - start < 180:
+            time.sleep(0.2)
+        time.sleep(2)  # the workers are training
+        workers = _children(proc.pid)
+        assert len(workers) == 2, "the workers did not start"
+        os.kill(workers[0], signal.SIGKILL)
+        sent = time.monotonic()
+        rc = proc.wait(timeout=120)
+        stopped_s = time.monotonic() - sent
+    finally:
+        proc.kill()
+    err = proc.stderr.read()
+    assert rc == 1 and stopped_s < 15, (rc, stopped_s, err)
+    assert not any(_alive(w) for w in workers)
+    assert err.count("\n") == 1 and "--resume" in err, err
+    failed = re.search(r"1 of 6 training runs failed \((revo\S*) seed (\d+): ([^)]*)\)", err)
+    assert failed, err
+    method, seed, reason = failed.groups()
+    assert "SIGKILL" in reason
+    run = out / "runs" / f"{method}_seed{seed}"
+    assert not (run / "done").exists()  # it had not finished: it did fail
+
+
 def test_ctrl_c_while_the_command_imports_torch_is_one_line(monkeypatch, capsys):
     import revo_lite.cli as cli_module
 
@@ -505,6 +546,33 @@ def test_ctrl_c_while_the_package_itself_imports_is_one_line(monkeypatch, capsys
     monkeypatch.setattr(builtins, "__import__", interrupted)
     assert revo_lite_launcher.main() == 130
     assert capsys.readouterr().err == "revo-lite: interrupted\n"
+
+
+def test_sigterm_while_the_package_itself_imports_is_one_line_and_rc_130(tmp_path):
+    """SIGTERM in the command's first second (numpy, gymnasium importing): the launcher
+    turns it into the same one line and rc 130 as later, not a silent death (rc 143).
+    In a child process: the signal arrives exactly when revo_lite.cli starts importing."""
+    import subprocess
+    import sys
+
+    child = """
+import builtins, os, signal, sys
+real_import = builtins.__import__
+def import_then_sigterm(name, *args, **kwargs):
+    if name == "revo_lite.cli":
+        os.kill(os.getpid(), signal.SIGTERM)
+    return real_import(name, *args, **kwargs)
+builtins.__import__ = import_then_sigterm
+import revo_lite_launcher
+sys.argv = ["revo-lite", "reproduce", "--preset", "smoke", "--out", sys.argv[1]]
+sys.exit(revo_lite_launcher.main())
+"""
+    out = tmp_path / "rp"
+    done = subprocess.run(
+        [sys.executable, "-c", child, str(out)], capture_output=True, text=True, timeout=120
+    )
+    assert (done.returncode, done.stderr) == (130, "revo-lite: interrupted\n")
+    assert not out.exists()
 
 
 def test_the_command_is_the_launcher():

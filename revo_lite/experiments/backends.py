@@ -20,23 +20,29 @@ driver, would lose a run's checkpoints with its node, and `--resume` after a fai
 could only start that run again. What does travel back is small: a `JobReport`, and for
 Fig. 8 the single-path profiles, which the driver writes.
 
-Failures. A job that raises, or whose worker dies, does not stop the others: they run to
-the end and write their results; then `run_jobs` raises `JobsFailed`, naming each failed
-job, and `--resume` runs only what is unfinished, each training run from its last
-checkpoint. Ray itself retries a task whose worker *process* died (`max_retries`, Ray's
-default 3), which then also continues from the last checkpoint; an exception raised by the
-job's own code (a damaged file) is not retried.
+Failures. A job that raises does not stop the others: they run to the end and write their
+results; then `run_jobs` raises `JobsFailed`, naming each failed job, and `--resume` runs
+only what is unfinished, each training run from its last checkpoint. A local worker that
+dies (kill -9, the OOM killer) takes the whole process pool with it - Python's
+`ProcessPoolExecutor` can then run nothing more - so the backend stops the other workers at
+once, and the report, within seconds, names as failed only the job of the dead worker; the
+jobs that were running beside it or waiting are counted as stopped (`JobStopped`), not
+failed, and `--resume` continues them too. Ray itself retries a task whose worker *process*
+died (`max_retries`, Ray's default 3), which then also continues from the last checkpoint;
+an exception raised by the job's own code (a damaged file) is not retried.
 """
 
 from __future__ import annotations
 
 import logging
 import multiprocessing
+import multiprocessing.connection
 import os
 import signal
 import socket
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import dataclass
 
@@ -53,6 +59,11 @@ class MissingExtraError(ImportError):
 
 class JobsFailed(RuntimeError):
     """Some jobs failed (the others finished and kept their results)."""
+
+
+class JobStopped(RuntimeError):
+    """A job that did not run to its end, by no fault of its own: a local worker died
+    beside it and the pool stopped every job (`--resume` continues it)."""
 
 
 class BackendUnavailable(RuntimeError):
@@ -93,18 +104,33 @@ class LocalBackend:
 
         Ctrl-C or SIGTERM, to the driver or to a worker, stops them all within seconds: the
         workers are killed (every file they write is atomic, and `--resume` continues from
-        the last checkpoints), instead of the pool's exit waiting for them to finish."""
+        the last checkpoints), instead of the pool's exit waiting for them to finish.
+
+        A worker that dies (SIGKILL, the OOM killer) breaks the pool: Python fails every
+        unfinished job with the same BrokenProcessPool, whichever worker held it. So each
+        worker writes its pid into `started[i]` when it starts job i, and then the job of a
+        dead pid has failed (its error says how the worker died), every other unfinished
+        job is `JobStopped`, and the surviving workers are killed at once."""
         others = set(multiprocessing.active_children())  # not ours to stop
+        started = multiprocessing.RawArray("q", len(jobs))  # job i -> pid that started it
         pool = ProcessPoolExecutor(
-            max_workers=min(self.workers, len(jobs)), initializer=_worker_signals
+            max_workers=min(self.workers, len(jobs)),
+            initializer=_worker_init,
+            initargs=(started,),
         )
         try:
-            futures = {pool.submit(run_job, job): job for job in jobs}
+            futures = {pool.submit(_record_and_run, i, job): i for i, job in enumerate(jobs)}
+            workers = set(multiprocessing.active_children()) - others  # all started by now
+            unfinished = dict(enumerate(jobs))
             for future in as_completed(futures):
                 error = future.exception()
                 if isinstance(error, KeyboardInterrupt):  # a worker was interrupted
                     raise KeyboardInterrupt
-                yield futures[future], None if error else future.result(), error
+                if isinstance(error, BrokenProcessPool):  # a worker died: see the docstring
+                    yield from _broken_pool_outcomes(unfinished, started, workers)
+                    break
+                job = unfinished.pop(futures[future])
+                yield job, None if error else future.result(), error
         except BaseException:
             # SIGKILL, not SIGTERM: a worker that unwound from SIGTERM would take the next
             # job the pool had already queued to it. Killing is safe: every file is
@@ -114,6 +140,47 @@ class LocalBackend:
             pool.shutdown(wait=False, cancel_futures=True)
             raise
         pool.shutdown()
+
+
+def _broken_pool_outcomes(unfinished: dict, started, workers: set) -> Iterator[tuple]:
+    """(job, None, error) of every unfinished job once a worker has died: for the jobs a
+    dead worker started, how it died; `JobStopped` for the others (running in a surviving
+    worker, or not started). Kills the survivors first, so that none goes on to the next
+    job queued to it (the pool only sends them SIGTERM, which a job unwinds from)."""
+    ended = set(multiprocessing.connection.wait([p.sentinel for p in workers], timeout=0))
+    dead = {p for p in workers if p.sentinel in ended}
+    for process in workers - dead:
+        process.kill()
+    for process in workers:
+        process.join()  # within milliseconds of SIGKILL; sets the exit code
+    how = {p.pid: _death(p.exitcode) for p in dead}
+    for index, job in unfinished.items():
+        pid = started[index]  # 0: never started
+        if pid in how:
+            yield job, None, RuntimeError(f"its worker process {pid} {how[pid]}")
+        else:
+            yield job, None, JobStopped("stopped when another job's worker died")
+
+
+def _death(exitcode: int | None) -> str:
+    if exitcode is not None and exitcode < 0:
+        return f"was killed by signal {-exitcode} ({signal.Signals(-exitcode).name})"
+    return f"exited with code {exitcode}" if exitcode is not None else "died"
+
+
+_started = None  # in a worker: the driver's job -> pid array (`_worker_init`)
+
+
+def _worker_init(started) -> None:
+    global _started
+    _started = started
+    _worker_signals()
+
+
+def _record_and_run(index: int, job):
+    """In a worker: record that this process runs job `index`, then run it."""
+    _started[index] = os.getpid()
+    return run_job(job)
 
 
 def _worker_signals() -> None:
@@ -252,15 +319,19 @@ def run_jobs(backend, jobs: Sequence, progress: bool = True, desc: str = "runs")
     """Run `jobs` on `backend` (inside its session); their results, in the order of `jobs`.
 
     With `progress`: one line per finished job and a bar over all of them. If any job
-    failed, raises `JobsFailed` after every other job has finished."""
+    failed, raises `JobsFailed` after every other job has finished (or was stopped, see
+    `JobStopped`), naming the failed ones only."""
     if not jobs:
         return []
-    results, failed = {}, []
+    results, failed, stopped = {}, [], 0
     bar = progress_bar(total=len(jobs), desc=desc, disable=not progress or backend.one_at_a_time)
     for job, outcome, error in backend.run(jobs):
         if error is None:
             results[job], report = outcome
             line = f"{report.line} ({report.seconds:.0f} s on {report.host})"
+        elif isinstance(error, JobStopped):
+            stopped += 1
+            line = f"{job.name}: {one_line(error)}"
         else:
             failed.append(f"{job.name}: {one_line(error)}")
             line = f"{job.name}: FAILED: {one_line(error)}"
@@ -268,9 +339,11 @@ def run_jobs(backend, jobs: Sequence, progress: bool = True, desc: str = "runs")
             bar.write(line)
         bar.update()
     bar.close()
-    if failed:
+    if failed or stopped:  # (stopped alone: a worker died between two jobs)
+        parts = [f"{len(failed)} of {len(jobs)} {desc} failed ({'; '.join(failed)})"] * bool(failed)
+        parts += [f"{stopped} were stopped unfinished when a worker died"] * bool(stopped)
         raise JobsFailed(
-            f"{len(failed)} of {len(jobs)} {desc} failed ({'; '.join(failed)}); the others are "
-            "finished and kept: run the same command with --resume to do the rest"
+            f"{'; '.join(parts)}; {len(results)} finished and are kept: run the same command "
+            "with --resume to do the rest"
         )
     return [results[job] for job in jobs]
