@@ -33,11 +33,16 @@ def pretrained(method: str, prior: str = "paper", observation: str | None = None
 # gym.make(ID, episode_steps=200) would end after its 100 steps.
 # The vector entry point is the native vector env on the batch-first simulator: gym.make_vec
 # builds it unless asked for vectorization_mode="sync" or "async" (revo_lite.env.vector).
+# No passive env checker (gym.make's default): in Gymnasium 1.4 it breaks for good when its
+# first reset raises - a custom path refused - and the first step after a valid reset then
+# fails with a TypeError inside the checker. The full `check_env` runs in the tests instead
+# (tests/test_env.py), on every method's stack.
 if "revo_lite/VelocityControl-v0" not in _gym.registry:
     _gym.register(
         id="revo_lite/VelocityControl-v0",
         entry_point="revo_lite.env.environment:VelocityControlEnv",
         vector_entry_point="revo_lite.env.vector:VelocityControlVectorEnv",
+        disable_env_checker=True,
     )
 
 __all__ = [

@@ -278,6 +278,18 @@ def test_stepping_after_a_failure_raises_until_reset(maker):
     assert env.step(np.zeros(1, np.float32))[2] is False
 
 
+@pytest.mark.parametrize("method", [*revo_lite.METHODS, "gym.make"])
+def test_a_refused_path_at_the_first_reset_leaves_the_env_usable(method):
+    # Gymnasium's passive env checker took the failed first reset for its check and then
+    # tripped over the missing data at the first step: a TypeError inside Gymnasium.
+    env = gym.make(ENV_ID) if method == "gym.make" else make_env(method)
+    with pytest.raises(ValueError, match="repeated consecutive points"):
+        env.reset(options={"path": [[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [2.0, 0.0]]})
+    env.reset(seed=0)
+    obs, r, terminated, truncated, info = env.step(np.zeros(1, np.float32))
+    assert obs in env.observation_space and not terminated and not truncated
+
+
 def test_stepping_after_the_time_limit_raises_until_reset():
     env = VelocityControlEnv(episode_steps=3)
     env.reset(seed=0)
