@@ -526,7 +526,7 @@ def test_a_checkpoint_of_other_settings_than_config_json_is_refused(run, capsys)
     argv = ["train", "--method", "revo+a", "--out", run, *TINY, "--quiet", "--resume"]
     assert cli(argv) == 0  # resumed from previous.pt, with a warning naming latest.pt
     err = capsys.readouterr().err
-    assert "latest.pt is damaged (not what this run saved there)" in err
+    assert "latest.pt is damaged (not what revo_lite saved there)" in err
 
 
 def test_ctrl_c_while_the_package_itself_imports_is_one_line(monkeypatch, capsys):

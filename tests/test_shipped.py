@@ -212,3 +212,44 @@ def test_an_unknown_prior_or_a_missing_stack_is_a_value_error():
         pretrained("revo+a", prior="oracle")
     with pytest.raises(ValueError, match="no pretrained 'revo' policy over the identified"):
         pretrained("revo", prior="identified")
+
+
+def _crafted(saved: dict, damage: str):
+    """A shipped file's contents, damaged as `damage` says (None: truncated bytes)."""
+    import torch
+
+    if damage == "wrong shapes":
+        return saved | {"actor": {k: torch.zeros(3, 3) for k in saved["actor"]}}
+    if damage == "no actor":
+        return {k: v for k, v in saved.items() if k != "actor"}
+    if damage == "a foreign config":
+        return saved | {"config": {"ddpg": {"hidden_sizes": "wide"}}}
+    if damage == "not a dict":
+        return [1, 2, 3]
+    return None
+
+
+@pytest.mark.parametrize(
+    "damage", ["wrong shapes", "no actor", "a foreign config", "not a dict", "truncated"]
+)
+def test_a_damaged_shipped_file_is_one_value_error_naming_it_and_saying_reinstall(
+    damage, tmp_path, monkeypatch
+):
+    import torch
+
+    from revo_lite.experiments import shipped
+
+    name = shipped.FILES["revo+a", "paper", "paper"]
+    original = shipped.FOLDER / name
+    target = tmp_path / name
+    crafted = _crafted(torch.load(original, weights_only=True), damage)
+    if crafted is None:
+        target.write_bytes(original.read_bytes()[:300])
+    else:
+        torch.save(crafted, target)
+    monkeypatch.setattr(shipped, "FOLDER", tmp_path)
+    with pytest.raises(ValueError) as caught:
+        shipped.load_shipped(name)
+    message = str(caught.value)
+    assert name in message and "\n" not in message
+    assert "reinstall" in message and "--resume" not in message

@@ -49,9 +49,10 @@ def remedy(path: FsPath) -> str:
     return REMEDIES.get(name, RECOMPUTE)
 
 
-def damaged(path: FsPath, problem: str) -> RunFileError:
-    """The error for a file that is there but cannot be used."""
-    exc = RunFileError(f"{path} is damaged ({problem}); {remedy(path)}")
+def damaged(path: FsPath, problem: str, fix: str | None = None) -> RunFileError:
+    """The error for a file that is there but cannot be used; `fix`: what to do about it
+    (default: `remedy`, which knows the files of a run directory)."""
+    exc = RunFileError(f"{path} is damaged ({problem}); {fix or remedy(path)}")
     exc.problem = f"{FsPath(path).name}: {problem}"
     return exc
 
@@ -196,11 +197,12 @@ def read_json(path: FsPath, keys: tuple[str, ...] = ()):
 # ---------------------------------------------------------------------------
 
 
-def load_torch(path: FsPath, use: Callable | None = None):
+def load_torch(path: FsPath, use: Callable | None = None, fix: str | None = None):
     """`torch.load(path, weights_only=True)`, then `use(value)` if given; returns the result.
 
     Any failure - a truncated or foreign file, or content that `use` cannot take (wrong
-    keys, shapes) - becomes a RunFileError naming the file. Torch's own message is not
+    keys, shapes) - becomes a RunFileError naming the file and what to do (`fix`, default:
+    the run directory's `remedy`; a file of the package says reinstall). Torch's own message is not
     passed on: for a non-tensor pickle it advises retrying with weights_only=False, i.e.
     running whatever code the file holds, which is the last thing to do with a damaged
     file."""
@@ -212,14 +214,14 @@ def load_torch(path: FsPath, use: Callable | None = None):
         exc.problem = f"{path.name} is a folder, not a file"
         raise exc
     if not path.is_file():
-        raise RunFileError(f"{path} is missing; {remedy(path)}")
+        raise RunFileError(f"{path} is missing; {fix or remedy(path)}")
     try:
         value = torch.load(path, weights_only=True)
     except Exception:  # torch raises RuntimeError, EOFError, UnpicklingError, ...
-        raise damaged(path, "truncated or not a torch file of revo_lite") from None
+        raise damaged(path, "truncated or not a torch file of revo_lite", fix) from None
     if use is None:
         return value
     try:
         return use(value)
     except (KeyError, TypeError, ValueError, AttributeError, RuntimeError, IndexError):
-        raise damaged(path, "not what this run saved there") from None
+        raise damaged(path, "not what revo_lite saved there", fix) from None

@@ -107,6 +107,12 @@ def shipped_policies() -> list[dict]:
     ]
 
 
+# What to do about a damaged file of the package (not of a run: --resume cannot remake it).
+REINSTALL = (
+    "reinstall revo-lite (pip install --force-reinstall revo-lite; in a clone of the "
+    "repository: git checkout revo_lite/shipped)"
+)
+
 RESULTS = FOLDER / "results"
 SHIPPED_RUN = "gamma95_avg_n3_roll"  # `revo-lite reproduce --preset gamma95_avg_n3_roll --jobs 2`
 
@@ -175,16 +181,19 @@ def load_shipped(file: str) -> PretrainedPolicy:
     if file not in methods:
         raise ValueError(f"no shipped policy file {file!r}; shipped: {', '.join(sorted(methods))}")
     method = methods[file]
-    saved = load_torch(FOLDER / file)
-    cfg = ExperimentConfig.from_dict(saved["config"])
-    obs_size = make_env(method, cfg.env).observation_space.shape[0]
-    actor = Actor(
-        obs_size, 1, cfg.ddpg.hidden_sizes, cfg.ddpg.batch_norm,
-        cfg.ddpg.final_layer_init, torch.Generator().manual_seed(0),
-    )  # fmt: skip
-    actor.load_state_dict(saved["actor"])
-    actor.eval()
-    return PretrainedPolicy(method, actor, cfg.env, saved["source"])
+
+    def policy(saved: dict) -> PretrainedPolicy:  # any failure: the file is damaged
+        cfg = ExperimentConfig.from_dict(saved["config"])
+        obs_size = make_env(method, cfg.env).observation_space.shape[0]
+        actor = Actor(
+            obs_size, 1, cfg.ddpg.hidden_sizes, cfg.ddpg.batch_norm,
+            cfg.ddpg.final_layer_init, torch.Generator().manual_seed(0),
+        )  # fmt: skip
+        actor.load_state_dict(saved["actor"])  # RuntimeError on other shapes or names
+        actor.eval()
+        return PretrainedPolicy(method, actor, cfg.env, str(saved["source"]))
+
+    return load_torch(FOLDER / file, use=policy, fix=REINSTALL)
 
 
 def export(run_dir: FsPath, updates: int, target: FsPath, source: str | None = None) -> None:
