@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from revo_lite import VehicleParams
-from revo_lite.sim.paths import Path
+from revo_lite.sim.paths import MAX_COORDINATE_M, Path
 from revo_lite.sim.random_paths import PathConfig, path_from_curvature, random_path, rate_limited
 
 
@@ -289,3 +289,60 @@ def test_1000_evaluation_paths_pass_the_feasibility_check():
 
     for path in evaluation_paths(1000, seed=0):
         path.check_min_radius(MIN_TURN, D_MAX)
+
+
+# --- coordinates in a physical range, and no warnings on the way to an error ---------------
+
+# Any float: tiny, metre-sized and astronomically large coordinates, mixed.
+COORDINATE = st.one_of(
+    st.floats(-1e3, 1e3),
+    st.floats(allow_nan=False, allow_infinity=False),
+    st.sampled_from([1e9, -1e9, 1e48, 1e154, 1.5e154, -1e302, 1e308]),
+)
+
+
+@given(points=st.lists(st.tuples(COORDINATE, COORDINATE), min_size=3, max_size=12))
+@settings(max_examples=400, deadline=None)
+def test_any_points_give_a_finite_path_or_one_value_error_and_never_a_warning(points):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a numpy overflow or 0/0 warning fails the test
+        try:
+            path = Path(np.array(points))
+        except ValueError as exc:
+            assert "\n" not in str(exc)
+            return
+        for values in (path.s, path.heading, path.curvature):
+            assert np.all(np.isfinite(values))
+        assert np.abs(path.points).max() <= MAX_COORDINATE_M
+        try:
+            path.check_min_radius(MIN_TURN, D_MAX)
+        except ValueError as exc:
+            assert "\n" not in str(exc)
+
+
+@pytest.mark.parametrize("scale", [1e11, 1e48, 1e154, 1e302])
+def test_coordinates_beyond_the_physical_range_are_refused_naming_the_range(scale):
+    t = np.linspace(0.0, 1.0, 50)
+    for points in (np.c_[t, t**2] * scale, np.c_[t * 100.0, np.zeros_like(t)] + scale):
+        with pytest.raises(ValueError, match=r"path coordinates must lie within \+-1e\+10 m"):
+            Path(points)
+
+
+def test_a_path_beyond_the_range_is_refused_at_reset_not_later_by_vod():
+    from revo_lite import make_env
+
+    t = np.linspace(0.0, 600.0, 601)
+    with pytest.raises(ValueError, match="path coordinates must lie within"):
+        make_env("vod").reset(options={"path": np.c_[t, np.zeros_like(t)] * 1e48})
+
+
+@pytest.mark.parametrize("back_to", [[0.0, 0.0], [5.0, 0.0]])
+def test_a_reversal_is_refused_without_a_warning_first(back_to):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match=r"turns by 180\.0 deg"):
+            check([[0.0, 0.0], [10.0, 0.0], back_to])

@@ -37,6 +37,13 @@ from revo_lite.core.checks import real_array
 # from the origin are fine (precision 1.2e-7 m).
 REPEATED_POINT_ULPS = 1000.0
 
+# Path coordinates are metres in a local frame, within +-MAX_COORDINATE_M of its origin:
+# 1e10 m, a thousand times what any map projection needs (UTM northings reach 1e7 m), where
+# float64 still resolves 2e-6 m. Every product the geometry forms (squared distances, cross
+# products, the curvature's three-chord product, up to ~1e31) stays far below float64's
+# 1.8e308; near 1e154 m they overflow to inf and NaN.
+MAX_COORDINATE_M = 1e10
+
 # The share of the deviation limit that rounding one corner of the polyline may take at the
 # vehicle's minimum turning radius (`Path.check_min_radius`, condition 2); the rest is left
 # for tracking (pure pursuit's own error, speed).
@@ -56,8 +63,14 @@ def validate_points(points: np.ndarray) -> np.ndarray:
         raise ValueError(f"a path needs at least 3 points, got {len(pts)}")
     if not np.all(np.isfinite(pts)):
         raise ValueError("path points contain NaN or inf")
+    largest = float(np.abs(pts).max())
+    if largest > MAX_COORDINATE_M:
+        raise ValueError(
+            f"path coordinates must lie within +-{MAX_COORDINATE_M:g} m of the origin (metres "
+            f"in a local frame: shift or rescale the path), got {largest:g}"
+        )
     seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-    ulp = np.finfo(float).eps * max(1.0, float(np.abs(pts).max()))
+    ulp = np.finfo(float).eps * max(1.0, largest)
     repeated = np.flatnonzero(seg <= REPEATED_POINT_ULPS * ulp)
     if len(repeated):
         raise ValueError(f"path has repeated consecutive points at index {int(repeated[0])}")
@@ -83,13 +96,20 @@ def curvature(points: np.ndarray) -> np.ndarray:
     For the triangle p_{i-1}, p_i, p_{i+1} with sides a = p_i - p_{i-1},
     b = p_{i+1} - p_i, c = p_{i+1} - p_{i-1}:  kappa_i = 2 (a x b) / (|a| |b| |c|),
     since the triangle area is (a x b) / 2.
+
+    At an exact reversal, p_{i+1} = p_{i-1} (c = 0), the formula is 0/0: there kappa_i is
+    its limit along equal chords on a circle, 2 sin(theta / 2) / |a| at turning angle
+    theta = pi, i.e. 2 / |a| - the tightest circle through the two points. (No path with a
+    reversal can be driven: `Path.check_min_radius` refuses it.)
     """
     a = points[..., 1:-1, :] - points[..., :-2, :]
     b = points[..., 2:, :] - points[..., 1:-1, :]
     c = points[..., 2:, :] - points[..., :-2, :]
     cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    denom = np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1) * np.linalg.norm(c, axis=-1)
-    inner = 2.0 * cross / denom
+    len_a, len_c = np.linalg.norm(a, axis=-1), np.linalg.norm(c, axis=-1)
+    denom = len_a * np.linalg.norm(b, axis=-1) * len_c
+    with np.errstate(divide="ignore", invalid="ignore"):  # c = 0: the other branch
+        inner = np.where(len_c > 0, 2.0 * cross / denom, 2.0 / len_a)
     return np.concatenate([inner[..., :1], inner, inner[..., -1:]], axis=-1)
 
 
