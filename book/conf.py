@@ -56,12 +56,16 @@ myst_enable_extensions = ["dollarmath", "amsmath"]
 myst_dmath_double_inline = True
 myst_heading_anchors = 3
 
-# myst-nb: run every lesson afresh, fail on an error, time out generously (lesson 3 runs
-# about two minutes in full mode); merge stdout chunks; stderr output is a build warning.
+# myst-nb: run every lesson afresh, time out generously (lesson 3 runs about two minutes in
+# full mode); merge stdout chunks; stderr output is a build warning. A cell that raises is a
+# build warning too, naming the notebook and showing the cell and its traceback, which -W
+# (`make book`) turns into a failed build. Not raised: through Sphinx it would end in
+# Sphinx's crash report, which asks for a Sphinx bug report and hides the cell's error in a
+# temp log (tests/test_book.py, a broken lesson).
 nb_execution_mode = "force"
 nb_execution_excludepatterns = ["notebooks/exercises/*"]
 nb_execution_timeout = 1800
-nb_execution_raise_on_error = True
+nb_execution_raise_on_error = False
 nb_execution_show_tb = True
 nb_merge_streams = True
 nb_output_stderr = "warn"

@@ -262,3 +262,34 @@ def test_the_contents_list_the_lessons_exercises_results_and_teachers_guide(site
     for name in expected:
         assert (site.html / name).resolve() in linked, name
     assert site.page("index.html").all("meta")[0]["content"].endswith("book/index.html")
+
+
+def test_a_broken_lesson_fails_the_build_with_its_own_error_not_a_sphinx_crash(tmp_path):
+    """A lesson cell that raises fails `make book`'s command (-W --keep-going) naming the
+    notebook and showing the cell's own error; not Sphinx's crash report, which asks for a
+    bug report and leaves the cell's error in a temp log. A one-notebook site, with
+    book/conf.py."""
+    import nbformat
+
+    src = tmp_path / "src"
+    (src / "book").mkdir(parents=True)
+    (src / "notebooks").mkdir()
+    (src / "book" / "index.md").write_text(
+        "# Course\n\n```{toctree}\n../notebooks/01_broken\n```\n", encoding="utf-8"
+    )
+    notebook = nbformat.v4.new_notebook()
+    notebook.cells = [
+        nbformat.v4.new_markdown_cell("# A broken lesson"),
+        nbformat.v4.new_code_cell("x = 1\nraise ZeroDivisionError('lesson cell 2 is broken')"),
+    ]
+    notebook.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3"}
+    nbformat.write(notebook, src / "notebooks" / "01_broken.ipynb")
+    command = [sys.executable, "-m", "sphinx", "-E", "-W", "--keep-going", "-q", "-b", "html"]
+    command += ["-c", str(ROOT / "book"), "-d", str(tmp_path / "doctrees")]
+    command += [str(src), str(tmp_path / "html")]
+    env = {**os.environ, "REVO_LITE_QUICK": "1", "OMP_NUM_THREADS": "1"}
+    build = subprocess.run(command, env=env, capture_output=True, text=True, timeout=600)
+    output = build.stdout + build.stderr
+    assert build.returncode != 0
+    assert "01_broken" in output and "lesson cell 2 is broken" in output, output
+    assert "bug report" not in output and "Exception occurred" not in output, output
