@@ -8,6 +8,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from revo_lite.env import EnvConfig, evaluate, evaluation_paths
 from revo_lite.sim.params import G, VehicleParams
@@ -258,3 +260,82 @@ def test_protocol_baseline_is_baseline_vod_not_the_prior(tmp_path):
     path8 = evaluation_paths(1, cfg.single_path_seed, short)
     speed8 = evaluate(None, "vod", path8, short, record=True)["speed_trace"][0]
     np.testing.assert_array_equal(single_path_vod(cfg)["speed"], speed8)
+
+
+# --- every VODConfig in a physical range, or one ValueError ---------------------------------
+
+HUGE = st.sampled_from([1e10, 1e48, 1e154, 1.5e154, 1e200, 1e302, 1e308])
+
+
+def _mixed(low: float, high: float):
+    """Ordinary values in [low, high], any non-negative float, and astronomically large ones."""
+    return st.one_of(st.floats(low, high), st.floats(0.0, allow_infinity=False), HUGE)
+
+
+@st.composite
+def lateral_tables(draw):
+    """A table of 1-6 knots, speeds increasing and a_safe not rising (so only their sizes can
+    be wrong), from ordinary to astronomically large values."""
+    n = draw(st.integers(1, 6))
+    speeds = sorted(set(draw(st.lists(_mixed(0.0, 40.0), min_size=n, max_size=n))))
+    accels = sorted(draw(st.lists(_mixed(0.5, 8.0), min_size=len(speeds), max_size=len(speeds))))
+    return tuple(zip(speeds, accels[::-1], strict=True))
+
+
+def a_safe(v: np.ndarray, knots) -> np.ndarray:
+    """The table's a_safe(v): piecewise linear, constant beyond the first and last knot."""
+    speeds, accels = zip(*knots, strict=True)
+    return np.interp(v, speeds, accels)
+
+
+LOOKAHEADS = np.stack([straight(), arc(10.0), arc(40.0), arc(200.0), arc(-25.0)])
+KAPPAS = np.array([0.001, 0.01, 0.05, 0.2, 0.3])
+
+
+@given(
+    table=st.one_of(st.none(), lateral_tables()),
+    v_end=_mixed(0.0, 40.0),
+    factor=st.one_of(st.floats(0.5, 2.0), HUGE),
+    beyond=_mixed(0.0, 100.0),
+)
+@settings(max_examples=300, deadline=None)
+def test_any_vod_config_plans_a_finite_throttle_under_its_table_or_is_one_value_error(
+    table, v_end, factor, beyond
+):
+    import warnings
+
+    fields = dict(v_end_mps=v_end, speed_factor=factor, beyond_horizon_m=beyond)
+    if table is not None:
+        fields |= dict(lateral_limit_mps2=table, lateral_margin=0.0)
+    try:
+        cfg = VODConfig(**fields)
+    except ValueError as exc:
+        assert "\n" not in str(exc)
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # an overflow on the way fails the test
+        ctrl = VODController(VehicleParams(), cfg)
+        for speed in (0.0, 5.0, 15.0, 30.0):
+            tau = ctrl(np.full(len(LOOKAHEADS), speed), LOOKAHEADS)
+            assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= 1.0)
+        if table is None:
+            return
+        # The limit is the largest v with v^2 |kappa| <= a_safe(v): no collapse to 0.
+        v = lateral_speed_limit(KAPPAS, cfg.lateral_limit_mps2)
+        assert np.all(v**2 * KAPPAS <= a_safe(v, cfg.lateral_limit_mps2) * (1 + 1e-9))
+        faster = v * (1 + 1e-6)
+        assert np.all(faster**2 * KAPPAS > a_safe(faster, cfg.lateral_limit_mps2))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"lateral_limit_mps2": ((10.0, 1e154),)}, r"\[0\] a_safe"),
+        ({"lateral_limit_mps2": ((1e154, 4.0),)}, r"\[0\] speed"),
+        ({"v_end_mps": 1e154}, "v_end_mps"),
+        ({"speed_factor": 1e154}, "speed_factor"),
+    ],
+)
+def test_speeds_and_limits_beyond_the_physical_range_are_refused_naming_the_field(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        VODConfig(**{"lateral_margin": 0.0, **kwargs})

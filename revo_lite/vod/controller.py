@@ -28,6 +28,25 @@ from revo_lite.vod.profile import optimal_velocity_profile_batch
 
 RETIRED_CONTROL_DT_S = 0.2  # the one value VODConfig(control_dt_s=...) accepts (see there)
 
+# The physical ranges of VOD's settings, checked by VODConfig. Far beyond them the plan's
+# squares and products overflow float64: v_end near 1e154 m/s gave an OverflowError in the
+# controller, a_safe near 1e154 m/s^2 a speed limit that collapsed to 0 on curves
+# (`lateral_speed_limit`'s m^2 + 4 |kappa| c overflowed).
+# Speeds (v_end, the table's knots) [m/s]: above any ground vehicle's, the land speed record
+# being 341 m/s (ThrustSSC, 1997).
+MAX_SPEED_MPS = 400.0
+# Lateral accelerations (the table's a_safe) [m/s^2]: up to about 10 g, beyond any tyre's
+# grip (racing cars with aerodynamic downforce reach 5-6 g); at least 1/1000 g (below it the
+# speed limits, sqrt(a_safe / |kappa|), and their squares fall into float64's subnormals).
+MIN_LATERAL_ACCEL_MPS2, MAX_LATERAL_ACCEL_MPS2 = 0.01, 100.0
+# The table's knots are at least this far apart [m/s], so that a_safe's slope between two
+# knots stays a physical number (at most 1e4 m/s^2 per m/s) instead of overflowing.
+MIN_KNOT_SPACING_MPS = 0.01
+MAX_KNOTS = 1000  # each knot is one pass over the look-ahead in every control step
+# `speed_factor` scales VOD's limits: up to 10 times (the paper's Fig. 7 sweeps 1.00-1.25).
+MAX_SPEED_FACTOR = 10.0
+SPEED = Range(0.0, MAX_SPEED_MPS)
+
 
 @dataclass(frozen=True)
 class VODConfig:
@@ -75,7 +94,9 @@ class VODConfig:
 
     `lateral_limit_mps2`: a speed-dependent lateral limit a_safe(v), knots
     ((speed m/s, a_safe m/s^2), ...), piecewise linear in the speed, constant beyond the
-    first and last knot, not rising with speed. When set it replaces the flat margin's
+    first and last knot, not rising with speed; speeds and accelerations in the physical
+    ranges above the class (MAX_SPEED_MPS, MIN/MAX_LATERAL_ACCEL_MPS2), as are `v_end_mps`
+    and `speed_factor`. When set it replaces the flat margin's
     three lateral limits: v_lim(kappa) = the largest v with v^2 |kappa| <= a_safe(v)
     (`lateral_speed_limit`); `lateral_margin` must then be 0, as it no longer applies.
     Identified from the simulator's closed-loop response by
@@ -83,8 +104,8 @@ class VODConfig:
     curve entries, which grows with speed), instead of one margin for every speed.
     """
 
-    speed_factor: float = 1.0  # scales the velocity limit (paper Fig. 7: 1.00-1.25)
-    v_end_mps: float = 0.0  # speed at the end of P_s: stop there, as in the paper
+    speed_factor: float = 1.0  # scales the velocity limit (paper Fig. 7: 1.00-1.25), <= 10
+    v_end_mps: float = 0.0  # speed at the end of P_s: stop there, as in the paper; <= 400
     lateral_margin: float = 0.3  # safety margin on the lateral limits (see below; paper: 0)
     # Stopping distance assumed free beyond P_s's end [m] (see above; 0: end at v_end).
     beyond_horizon_m: float = 0.0
@@ -104,8 +125,8 @@ class VODConfig:
         check_fields(
             self,
             {
-                "speed_factor": POSITIVE,
-                "v_end_mps": NON_NEGATIVE,
+                "speed_factor": Range(0.0, MAX_SPEED_FACTOR, low_open=True),
+                "v_end_mps": SPEED,
                 "lateral_margin": Range(0.0, 1.0, high_open=True),
                 "beyond_horizon_m": NON_NEGATIVE,
             },
@@ -133,18 +154,26 @@ class VODConfig:
 
 def _check_lateral_limit(knots) -> tuple[tuple[float, float], ...]:
     """The knots of a lateral limit as a tuple of (speed, a_safe) float pairs, or ValueError:
-    at least one knot, speeds >= 0 and strictly increasing, a_safe > 0 and not rising."""
+    1 to MAX_KNOTS knots, speeds in [0, MAX_SPEED_MPS] increasing by at least
+    MIN_KNOT_SPACING_MPS, a_safe in [MIN_LATERAL_ACCEL_MPS2, MAX_LATERAL_ACCEL_MPS2] and not
+    rising."""
     where = "VODConfig.lateral_limit_mps2"
     if isinstance(knots, str | bytes) or not hasattr(knots, "__len__") or len(knots) == 0:
         raise ValueError(f"{where} must be a non-empty sequence of (speed, a_safe), got {knots!r}")
+    if len(knots) > MAX_KNOTS:
+        raise ValueError(f"{where} must have at most {MAX_KNOTS} knots, got {len(knots)}")
+    accel = Range(MIN_LATERAL_ACCEL_MPS2, MAX_LATERAL_ACCEL_MPS2)
     table = []
     for i, knot in enumerate(knots):
         if isinstance(knot, str | bytes) or not hasattr(knot, "__len__") or len(knot) != 2:
             raise ValueError(f"{where}[{i}] must be a pair (speed m/s, a_safe m/s^2), got {knot!r}")
-        v = NON_NEGATIVE.check(f"{where}[{i}] speed", knot[0])
-        a = POSITIVE.check(f"{where}[{i}] a_safe", knot[1])
-        if table and v <= table[-1][0]:
-            raise ValueError(f"{where}: speeds must increase, got {v} after {table[-1][0]}")
+        v = SPEED.check(f"{where}[{i}] speed", knot[0])
+        a = accel.check(f"{where}[{i}] a_safe", knot[1])
+        if table and v < table[-1][0] + MIN_KNOT_SPACING_MPS:
+            raise ValueError(
+                f"{where}: speeds must increase by at least {MIN_KNOT_SPACING_MPS} m/s, got {v} "
+                f"after {table[-1][0]}"
+            )
         if table and a > table[-1][1]:
             raise ValueError(
                 f"{where}: a_safe must not rise with speed, got {a} at {v} m/s after "
