@@ -155,6 +155,14 @@ BAD_SWEEPS = {
     "a method twice": {"methods": ["revo+a", "revo+a"]},
     "a huge grid": {"grid": {"ddpg.gamma": list(range(20)), "ddpg.tau": list(range(20))}},
     "a preset that is a number": {"preset": 3},
+    "prioritised replay with twin critics": {
+        "base": {"ddpg.replay_alpha": 0.6, "ddpg.twin_critics": True}
+    },
+    "prioritised replay with a cost budget": {
+        "settings": [{"name": "per_lag", "ddpg.replay_alpha": 0.6, "ddpg.cost_budget": 0.01}]
+    },
+    "replay_alpha above 1": {"grid": {"ddpg.replay_alpha": [0.6, 50.0]}},
+    "n_step of a billion": {"base": {"ddpg.n_step": 10**9}},
 }
 
 
@@ -580,3 +588,126 @@ def test_the_command_is_the_launcher():
 
     scripts = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
     assert scripts["project"]["scripts"]["revo-lite"] == "revo_lite_launcher:main"
+
+
+# --- the learner's options: bounded, consistent, and checked again in every checkpoint -------
+
+
+@pytest.mark.parametrize(
+    "fields, message",
+    [
+        ({"replay_alpha": 1.01}, r"replay_alpha must be a finite real number in \[0, 1\]"),
+        ({"replay_alpha": 50.0}, "replay_alpha"),
+        ({"replay_alpha": 1e308}, "replay_alpha"),
+        ({"n_step": 10**9}, r"n_step must be a whole number in \[1, 1000\]"),
+        ({"replay_alpha": 0.6, "twin_critics": True}, "replay_alpha.*twin_critics"),
+        ({"replay_alpha": 0.6, "cost_budget": 0.01}, "replay_alpha.*cost_budget"),
+    ],
+)
+def test_a_learner_option_out_of_its_range_or_a_combination_not_written_is_refused(fields, message):
+    from revo_lite.ddpg import DDPGConfig
+
+    with pytest.raises(ValueError, match=message):
+        DDPGConfig(**fields)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    alpha=st.floats(0.0, 1e3) | st.sampled_from([1.0, 1.5, 50.0, 1e308]),
+    beta=st.floats(0.0, 1.0),
+    priorities=st.lists(st.floats(1e-6, 1e6), min_size=2, max_size=50),
+)
+def test_any_accepted_replay_alpha_gives_positive_finite_importance_weights(
+    alpha, beta, priorities
+):
+    """Schaul et al.'s w_i = (N P(i))^-beta / max_j: at alpha >= ~50 the rare transitions'
+    weights underflowed to 0 (and their P(i) too): the critic learned nothing, silently."""
+    import numpy as np
+
+    from revo_lite.ddpg import DDPGConfig
+    from revo_lite.ddpg.replay import PrioritizedReplayBuffer
+
+    try:
+        DDPGConfig(replay_alpha=alpha)
+    except ValueError:
+        assert alpha > 1
+        return
+    buffer = PrioritizedReplayBuffer(1, 1, len(priorities))
+    for _ in priorities:
+        buffer.add(np.zeros(1), np.zeros(1), 0.0, np.zeros(1), False)
+    buffer.priority[: len(priorities)] = priorities
+    _, weight = buffer.draw(256, np.random.default_rng(0), alpha, beta)
+    assert np.all(np.isfinite(weight)) and np.all(weight > 0) and np.all(weight <= 1 + 1e-6)
+
+
+def _agent_with_checkpoints(folder: Path, **fields):
+    """A tiny agent of `fields` (on Pendulum) with some transitions, saved as latest.pt and
+    previous.pt in `folder`: the two checkpoints of a run."""
+    import dataclasses
+
+    import gymnasium as gym
+    import numpy as np
+
+    from revo_lite.ddpg import DDPG, DDPGConfig
+    from revo_lite.experiments.checkpoints import save_checkpoint
+
+    config = dataclasses.replace(
+        DDPGConfig.quick(), hidden_sizes=(8, 8), batch_size=4, buffer_size=64, **fields
+    )
+    agent = DDPG.from_env(gym.make("Pendulum-v1"), config, seed=0)
+    for i in range(10):
+        agent.buffer.add(np.zeros(3), np.zeros(1), -1.0, np.ones(3), i == 9)
+    folder.mkdir(parents=True, exist_ok=True)
+    save_checkpoint(agent, folder)
+    save_checkpoint(agent, folder)
+    return agent
+
+
+def _edit_checkpoint(path: Path, edit) -> None:
+    import torch
+
+    ckpt = torch.load(path, weights_only=True)
+    edit(ckpt)
+    torch.save(ckpt, path)
+
+
+LAGRANGIAN_DAMAGE = {
+    "a NaN multiplier": lambda c: c["lagrangian"].update(value=float("nan")),
+    "an infinite multiplier": lambda c: c["lagrangian"].update(value=float("inf")),
+    "a negative multiplier": lambda c: c["lagrangian"].update(value=-5.0),
+    "a NaN integral": lambda c: c["lagrangian"].update(integral=float("nan")),
+    "a negative integral": lambda c: c["lagrangian"].update(integral=-1.0),
+    "a NaN episode cost": lambda c: c["lagrangian"].update(costs=[0.0, float("nan")]),
+}
+PRIORITY_DAMAGE = {
+    "all priorities zero": lambda c: c["buffer"]["priority"].zero_(),
+    "a NaN priority": lambda c: c["buffer"]["priority"].__setitem__(3, float("nan")),
+    "a negative priority": lambda c: c["buffer"]["priority"].__setitem__(3, -1.0),
+    "a NaN largest priority": lambda c: c["buffer"].update(max_priority=float("nan")),
+}
+
+
+@pytest.mark.parametrize(
+    "fields, damage, named",
+    [({"cost_budget": 0.01}, d, "multiplier") for d in LAGRANGIAN_DAMAGE]
+    + [({"replay_alpha": 0.6}, d, "priorit") for d in PRIORITY_DAMAGE],
+    ids=[*LAGRANGIAN_DAMAGE, *PRIORITY_DAMAGE],
+)
+def test_a_checkpoint_with_a_bad_multiplier_or_priorities_falls_back_to_previous_pt(
+    tmp_path, fields, damage, named, capsys
+):
+    from revo_lite.core.files import RunFileError
+    from revo_lite.experiments.checkpoints import load_checkpoint
+
+    edit = {**LAGRANGIAN_DAMAGE, **PRIORITY_DAMAGE}[damage]
+    folder = tmp_path / "runs" / "revo+a_seed0"
+    _agent_with_checkpoints(folder, **fields)
+    _edit_checkpoint(folder / "latest.pt", edit)
+    capsys.readouterr()
+    assert load_checkpoint(folder) is not None  # previous.pt, with a warning
+    err = capsys.readouterr().err
+    assert "latest.pt is damaged" in err and named in err and err.count("\n") == 1, err
+    assert (folder / "latest.pt.damaged").exists()
+    _edit_checkpoint(folder / "previous.pt", edit)  # both bad: one line, what to do
+    with pytest.raises(RunFileError, match=f"no checkpoint .* loads .*{named}.*--resume"):
+        load_checkpoint(folder)

@@ -34,6 +34,11 @@ class RunFileError(ValueError):
     problem = ""
 
 
+class DamagedContent(ValueError):
+    """A value in a file that nothing of revo_lite writes (a NaN multiplier, negative
+    priorities), raised by the code that reads it: `load_torch` names it in its RunFileError."""
+
+
 # What a user can do about a damaged file, by file name (default: the file is a cache).
 REMEDIES = {
     "config.json": "the run's configuration is lost: start again with another --out",
@@ -223,5 +228,7 @@ def load_torch(path: FsPath, use: Callable | None = None, fix: str | None = None
         return value
     try:
         return use(value)
+    except DamagedContent as exc:  # the reader's own check: what is wrong, by name
+        raise damaged(path, str(exc), fix) from None
     except (KeyError, TypeError, ValueError, AttributeError, RuntimeError, IndexError):
         raise damaged(path, "not what revo_lite saved there", fix) from None

@@ -31,8 +31,11 @@ NOISE_TYPES = ("ou", "gaussian")
 # an experiment: ExperimentConfig.eval_every).
 RETIRED_FIELDS = {"eval_every": Range(1, math.inf, integer=True)}
 # Sizes no experiment here comes near (the paper: 400-300 nets, a 1e6 buffer), so that a
-# typo or a crafted checkpoint is refused before it allocates terabytes.
-MAX_WIDTH, MAX_BUFFER = 65_536, 100_000_000
+# typo or a crafted checkpoint is refused before it allocates terabytes. n-step returns:
+# 1000 steps, ten of the task's 100-step episodes (a return stops at its episode's end
+# anyway; the experiments use 3); each step of n is one pass over every minibatch, so
+# n_step = 1e9 made the first update never finish.
+MAX_WIDTH, MAX_BUFFER, MAX_N_STEP = 65_536, 100_000_000, 1000
 
 
 @dataclass(frozen=True)
@@ -132,7 +135,11 @@ class DDPGConfig:
     # annealed from replay_beta0 to 1 over replay_beta_updates updates (prioritized.py).
     # Rare transitions the critic predicts badly - a failure, a fast straight before a
     # sharp curve - are replayed more often. 0 = off (uniform replay, as in DDPG).
-    replay_alpha: float = 0.0  # Schaul et al.'s proportional variant: 0.6
+    # alpha in [0, 1], as Schaul et al. use it: 0 uniform, 1 fully by priority (their
+    # proportional variant: 0.6). Beyond 1 the draw sharpens past "by priority": at 50 the
+    # rare transitions' P(i), and so their weights, underflowed to 0 and the critic
+    # learned nothing, silently.
+    replay_alpha: float = 0.0
     replay_beta0: float = 0.4  # Schaul et al.: 0.4 (0.5 in their rank-based variant)
     replay_beta_updates: int = 90_000  # the anneal's length: a run of the paper's protocol
     # --- schedule -------------------------------------------------------------------------
@@ -182,10 +189,10 @@ class DDPGConfig:
                         "lagrangian_ki",
                         "lagrangian_kp",
                         "lagrangian_kd",
-                        "replay_alpha",
                     ),
                     NON_NEGATIVE,
                 ),  # fmt: skip
+                "replay_alpha": UNIT_INTERVAL,
                 "gamma": UNIT_INTERVAL,
                 "tau": Range(0.0, 1.0, low_open=True),
                 "policy_average_tau": UNIT_INTERVAL,
@@ -205,7 +212,7 @@ class DDPGConfig:
                     ),
                     whole,
                 ),
-                "n_step": Range(1, math.inf, integer=True),
+                "n_step": Range(1, MAX_N_STEP, integer=True),
                 "updates_per_step": Range(1, math.inf, integer=True),
                 "lagrangian_window": Range(1, math.inf, integer=True),
             },
@@ -222,6 +229,13 @@ class DDPGConfig:
             )
         if self.critic_layer_norm and self.batch_norm:
             raise ValueError("DDPGConfig.critic_layer_norm and batch_norm exclude each other")
+        if self.replay_alpha > 0 and (self.twin_critics or self.cost_budget is not None):
+            # Twin critics and the cost critic would need the importance weights in their
+            # losses too, and the priorities a TD error of which critic? Not written.
+            raise ValueError(
+                "DDPGConfig: prioritised replay (replay_alpha > 0) is for one critic: set "
+                "replay_alpha to 0, or twin_critics to False and cost_budget to None"
+            )
         if self.cost_budget is not None and (
             self.lagrangian_ki + self.lagrangian_kp + self.lagrangian_kd == 0
         ):

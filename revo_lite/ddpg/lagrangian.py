@@ -22,11 +22,13 @@ deterministic policy that is evaluated fails less.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 
 import numpy as np
 import torch
 
+from revo_lite.core.files import DamagedContent
 from revo_lite.ddpg.agent import DDPG, adam_step, set_requires_grad, target_copy
 from revo_lite.ddpg.config import DDPGConfig
 from revo_lite.ddpg.parts import critic_target, tracked_tensors
@@ -81,6 +83,18 @@ class PIDLagrangian:
         }
 
     def load_state_dict(self, state: dict) -> None:
+        """The inverse of ``state_dict``, checked (`DamagedContent` if not): lambda and I are
+        finite and >= 0 (the controller's max(0, .) keeps them so), the recent episode costs
+        and J_c,prev too. A NaN or infinite lambda made every action NaN; a negative one,
+        or a NaN integral, silently changed the results."""
+        saved = {"multiplier lambda": state["value"], "multiplier's integral I": state["integral"]}
+        if state["prev_cost"] is not None:
+            saved["multiplier's previous J_c"] = state["prev_cost"]
+        saved |= {f"multiplier's episode cost {i}": c for i, c in enumerate(state["costs"])}
+        for name, x in saved.items():
+            number = isinstance(x, float | int) and not isinstance(x, bool)
+            if not (number and math.isfinite(x) and x >= 0):
+                raise DamagedContent(f"its Lagrange {name} must be a finite number >= 0, got {x!r}")
         self.costs.clear()
         self.costs.extend(state["costs"])
         self.integral, self.prev_cost = state["integral"], state["prev_cost"]

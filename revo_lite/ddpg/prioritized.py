@@ -1,8 +1,9 @@
 """Prioritised experience replay on DDPG (Schaul, Quan, Antonoglou & Silver 2016,
 "Prioritized Experience Replay", arXiv:1511.05952, Algorithm 1, the proportional variant).
 
-One ``DDPGConfig`` field switches it on, ``replay_alpha`` alpha > 0; it is off in every
-preset. It overrides two steps of ``agent.DDPG``:
+One ``DDPGConfig`` field switches it on, ``replay_alpha`` alpha in (0, 1] (Schaul et al.'s
+range); it is off in every preset, and for one critic only (``DDPGConfig`` refuses it with
+``twin_critics`` or a ``cost_budget``). It overrides two steps of ``agent.DDPG``:
 
 * [11] draws transition i with probability
 
@@ -51,12 +52,8 @@ class Prioritized(DDPG):
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
-        cfg = self.config
-        if cfg.twin_critics or cfg.cost_budget is not None:
-            # Those add critics whose losses would need the same weights: not written here.
-            raise ValueError("prioritised replay (replay_alpha > 0) is for one critic: "
-                             "not with twin_critics or cost_budget")  # fmt: skip
-        self.buffer = PrioritizedReplayBuffer(self.obs_dim, self.act_dim, cfg.buffer_size)
+        # For one critic only: DDPGConfig refuses it with twin_critics or a cost_budget.
+        self.buffer = PrioritizedReplayBuffer(self.obs_dim, self.act_dim, self.config.buffer_size)
 
     def beta(self) -> float:
         """The importance-sampling exponent now: replay_beta0 -> 1 over replay_beta_updates."""

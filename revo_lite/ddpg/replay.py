@@ -8,10 +8,13 @@ unit actions in [-1, 1]^act_dim (see ``revo_lite.ddpg.config``).
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 import torch
+
+from revo_lite.core.files import DamagedContent
 
 PRIORITY_EPS = 1e-6  # prioritised replay's eps in p_i = |delta_i| + eps: every i can be drawn
 
@@ -203,5 +206,22 @@ class PrioritizedReplayBuffer(ReplayBuffer):
         return {**super().state_dict(), "max_priority": self.max_priority}
 
     def load_state_dict(self, state: dict) -> None:
+        """As ``ReplayBuffer``'s, with the priorities checked (`DamagedContent` if not): a
+        stored p_i is |delta_i| + eps or the largest priority when it was stored, so finite
+        and > 0, and max_priority (from 1 up) is finite, >= 1 and >= each. A zero or
+        negative p_i would never be drawn again, a NaN one poisons every draw."""
         super().load_state_dict(state)
-        self.max_priority = state["max_priority"]
+        stored = self.priority[: self.size]
+        if not (np.all(np.isfinite(stored)) and np.all(stored > 0)):
+            raise DamagedContent(
+                "its replay priorities must be finite and > 0, got "
+                f"{np.sum(~(stored > 0) | ~np.isfinite(stored))} of {self.size} that are not"
+            )
+        largest = state["max_priority"]
+        if not (isinstance(largest, float) and math.isfinite(largest) and largest >= 1.0
+                and largest >= stored.max(initial=0.0)):  # fmt: skip
+            raise DamagedContent(
+                f"its largest replay priority must be finite, >= 1 and >= every stored one, "
+                f"got {largest!r}"
+            )
+        self.max_priority = largest
