@@ -11,7 +11,7 @@ PY := $(VENV)/bin/python
 TORCH_SPEC ?= torch==2.13.0
 export MPLBACKEND := Agg
 
-.PHONY: demo test test-all lint format bench clean book book-shots lab release grade
+.PHONY: demo test test-all lint format bench clean book book-teacher book-shots lab release grade
 
 $(VENV)/.installed-run: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -21,8 +21,8 @@ $(VENV)/.installed-run: pyproject.toml
 	touch $@
 
 # The ray extra too, for tests/test_ray.py (about 10 s to install), the book extra, for
-# tests/test_book.py, and the grade extra, for tests/test_grading.py. The torch pin is
-# repeated so that no extra can pull another torch.
+# tests/test_book.py, and the grade extra (empty: grading needs nothing more). The torch pin
+# is repeated so that no extra can pull another torch.
 $(VENV)/.installed-dev: $(VENV)/.installed-run
 	$(PY) -m pip install --quiet -e ".[dev,ray,book,grade]" "$(TORCH_SPEC)"
 	touch $@
@@ -61,17 +61,27 @@ bench: $(VENV)/.installed-dev
 		echo "== $$m" | tee -a runs/bench/results.txt; \
 		$(PY) -m $$m 2>&1 | tee -a runs/bench/results.txt || exit 1; done
 
-# The course site in build/book/html (open build/book/html/index.html): the four lessons
-# executed, the exercises unsolved, the teacher's guide, the results; offline, MathJax
-# included. Full mode by default (about 4 min on 2 idle cores); `REVO_LITE_QUICK=1 make book`
-# for the quick mode the test builds. Any Sphinx warning fails the build.
+# The student site in build/book/html (open build/book/html/index.html): the four lessons
+# executed, the exercises unsolved, the results; offline, MathJax included; no page of the
+# teacher's guide. Full mode by default (about 4 min on 2 idle cores);
+# `REVO_LITE_QUICK=1 make book` for the quick mode the test builds. Any Sphinx warning fails
+# the build. `make book-teacher`: the teacher's site in build/book-teacher/html, the same plus
+# the guide (notebooks/TEACHERS.md, the answers, the exam bank, the capstone), for teachers
+# only: do not publish it where students can read it.
 BOOK := build/book
+BOOK_TEACHER := build/book-teacher
+SPHINX := $(VENV)/bin/sphinx-build -E -W --keep-going -q -b html -c book
 book: $(VENV)/.installed-dev
-	$(VENV)/bin/sphinx-build -E -W --keep-going -q -b html -c book -d $(BOOK)/doctrees . $(BOOK)/html
-	@echo "The course site: $(BOOK)/html/index.html"
+	$(SPHINX) -d $(BOOK)/doctrees . $(BOOK)/html
+	@echo "The student site: $(BOOK)/html/index.html"
 
-# One full-page PNG per page of the site in build/book-shots, by headless Chromium (Debian's
-# package, installed here if missing; needs root). Builds the site first if it is not there.
+book-teacher: $(VENV)/.installed-dev
+	$(SPHINX) -t teacher -d $(BOOK_TEACHER)/doctrees . $(BOOK_TEACHER)/html
+	@echo "The teacher's site: $(BOOK_TEACHER)/html/index.html"
+
+# One full-page PNG per page of the student site in build/book-shots, by headless Chromium
+# (Debian's package, installed here if missing; needs root). Builds the site first if it is
+# not there.
 book-shots: $(VENV)/.installed-dev
 	test -f $(BOOK)/html/index.html || $(MAKE) book
 	command -v chromium >/dev/null || { apt-get update && apt-get install -y chromium; }
@@ -87,15 +97,16 @@ $(VENV)/.installed-lab: $(VENV)/.installed-run
 lab: $(VENV)/.installed-lab
 	$(VENV)/bin/jupyter lab notebooks/ $(if $(filter 0,$(shell id -u)),--allow-root) $(LAB_ARGS)
 
-# The exercises (notebooks/exercises/README.md): the student's copy and the autograder in
-# dist/exercises; then every notebook in SUBMISSIONS graded into GRADES (a CSV) and a
-# feedback file per submission.
+# The release (revo_lite/teaching/release.py): dist/student, what students get (the lessons,
+# the unsolved exercises notebook, the package as a wheel; no solution, answer or guide); it
+# replaces only folders an earlier release wrote. Then every notebook in SUBMISSIONS graded,
+# each in a sandbox of its own, into GRADES (a CSV) and a feedback file per submission.
 $(VENV)/.installed-grade: $(VENV)/.installed-run
 	$(PY) -m pip install --quiet -e ".[grade]" "$(TORCH_SPEC)"
 	touch $@
 
 release: $(VENV)/.installed-grade
-	$(PY) -m revo_lite.teaching.grade release --out dist/exercises
+	$(PY) -m revo_lite.teaching.grade release --out dist
 
 GRADES ?= grades.csv
 grade: $(VENV)/.installed-grade

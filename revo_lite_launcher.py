@@ -14,7 +14,9 @@ import threading
 
 
 def interrupted(*_) -> None:
-    """SIGTERM as Ctrl-C (`revo_lite.cli.main` installs the same handler for its own run)."""
+    """SIGTERM as Ctrl-C, until `revo_lite.cli.main` installs the package's own
+    (`revo_lite.core.commands.interrupted`, the same; not imported here, as importing it
+    would run the very imports this covers)."""
     raise KeyboardInterrupt
 
 

@@ -503,7 +503,7 @@ def test_a_crafted_checkpoint_is_refused_before_it_allocates(run, field, value, 
     import torch
 
     from revo_lite.core.files import RunFileError
-    from revo_lite.ddpg import DDPG
+    from revo_lite.ddpg import load_agent
 
     folder = run / "runs" / "revo+a_seed0"
     for name in ("latest.pt", "previous.pt"):
@@ -514,7 +514,7 @@ def test_a_crafted_checkpoint_is_refused_before_it_allocates(run, field, value, 
             ckpt["config"][field] = value
         torch.save(ckpt, folder / name)
     with pytest.raises(RunFileError, match="latest.pt is damaged"):
-        DDPG.load(folder / "latest.pt")  # sized before allocating, even without a run
+        load_agent(folder / "latest.pt")  # sized before allocating, even without a run
     for done in [run / "done", *run.glob("runs/*/done")]:
         done.unlink()
     argv = ["train", "--method", "revo+a", "--out", run, *TINY, "--quiet", "--resume"]
@@ -600,8 +600,8 @@ def test_the_command_is_the_launcher():
         ({"replay_alpha": 50.0}, "replay_alpha"),
         ({"replay_alpha": 1e308}, "replay_alpha"),
         ({"n_step": 10**9}, r"n_step must be a whole number in \[1, 1000\]"),
-        ({"replay_alpha": 0.6, "twin_critics": True}, "replay_alpha.*twin_critics"),
-        ({"replay_alpha": 0.6, "cost_budget": 0.01}, "replay_alpha.*cost_budget"),
+        ({"replay_alpha": 0.6, "twin_critics": True}, "TD3 .*twin_critics.* and prioritised"),
+        ({"replay_alpha": 0.6, "cost_budget": 0.01}, "cost_budget.* and prioritised replay"),
     ],
 )
 def test_a_learner_option_out_of_its_range_or_a_combination_not_written_is_refused(fields, message):
@@ -625,18 +625,19 @@ def test_any_accepted_replay_alpha_gives_positive_finite_importance_weights(
     import numpy as np
 
     from revo_lite.ddpg import DDPGConfig
-    from revo_lite.ddpg.replay import PrioritizedReplayBuffer
+    from revo_lite.ddpg.extensions.prioritized import PrioritizedReplayBuffer
 
     try:
         DDPGConfig(replay_alpha=alpha)
     except ValueError:
         assert alpha > 1
         return
-    buffer = PrioritizedReplayBuffer(1, 1, len(priorities))
+    buffer = PrioritizedReplayBuffer(1, 1, len(priorities), n_step=1, gamma=0.99, alpha=alpha)
     for _ in priorities:
         buffer.add(np.zeros(1), np.zeros(1), 0.0, np.zeros(1), False)
     buffer.priority[: len(priorities)] = priorities
-    _, weight = buffer.draw(256, np.random.default_rng(0), alpha, beta)
+    batch = buffer.sample(256, np.random.default_rng(0))
+    weight = buffer.weights(batch.index, beta)
     assert np.all(np.isfinite(weight)) and np.all(weight > 0) and np.all(weight <= 1 + 1e-6)
 
 
@@ -648,13 +649,13 @@ def _agent_with_checkpoints(folder: Path, **fields):
     import gymnasium as gym
     import numpy as np
 
-    from revo_lite.ddpg import DDPG, DDPGConfig
+    from revo_lite.ddpg import DDPGConfig, make_agent
     from revo_lite.experiments.checkpoints import save_checkpoint
 
     config = dataclasses.replace(
         DDPGConfig.quick(), hidden_sizes=(8, 8), batch_size=4, buffer_size=64, **fields
     )
-    agent = DDPG.from_env(gym.make("Pendulum-v1"), config, seed=0)
+    agent = make_agent(config, gym.make("Pendulum-v1"), seed=0)
     for i in range(10):
         agent.buffer.add(np.zeros(3), np.zeros(1), -1.0, np.ones(3), i == 9)
     folder.mkdir(parents=True, exist_ok=True)
