@@ -155,6 +155,14 @@ BAD_SWEEPS = {
     "a method twice": {"methods": ["revo+a", "revo+a"]},
     "a huge grid": {"grid": {"ddpg.gamma": list(range(20)), "ddpg.tau": list(range(20))}},
     "a preset that is a number": {"preset": 3},
+    "prioritised replay with twin critics": {
+        "base": {"ddpg.replay_alpha": 0.6, "ddpg.twin_critics": True}
+    },
+    "prioritised replay with a cost budget": {
+        "settings": [{"name": "per_lag", "ddpg.replay_alpha": 0.6, "ddpg.cost_budget": 0.01}]
+    },
+    "replay_alpha above 1": {"grid": {"ddpg.replay_alpha": [0.6, 50.0]}},
+    "n_step of a billion": {"base": {"ddpg.n_step": 10**9}},
 }
 
 
@@ -298,6 +306,47 @@ def test_a_signal_to_the_driver_or_a_worker_stops_them_all_in_seconds(tmp_path, 
     assert not any(_alive(w) for w in workers)
     err = proc.stderr.read()
     assert err.count("\n") == 1 and "interrupted" in err
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux's /proc")
+def test_a_killed_worker_fails_its_own_run_only_and_is_reported_in_seconds(tmp_path):
+    """kill -9 of one worker (the OOM killer's way): within seconds rc 1 and one line that
+    names the run of the dead worker as failed, and only it; the runs stopped with it are
+    counted as stopped, not failed, and no worker is left running."""
+    import re
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "rp"
+    argv = ["reproduce", "--preset", "smoke", "--out", out, "--jobs", "2", "--quiet"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "revo_lite.cli", *map(str, argv)], stderr=subprocess.PIPE, text=True
+    )
+    try:
+        start = time.monotonic()
+        while len(_children(proc.pid)) < 2 and time.monotonic() - start < 180:
+            time.sleep(0.2)
+        time.sleep(2)  # the workers are training
+        workers = _children(proc.pid)
+        assert len(workers) == 2, "the workers did not start"
+        os.kill(workers[0], signal.SIGKILL)
+        sent = time.monotonic()
+        rc = proc.wait(timeout=120)
+        stopped_s = time.monotonic() - sent
+    finally:
+        proc.kill()
+    err = proc.stderr.read()
+    assert rc == 1 and stopped_s < 15, (rc, stopped_s, err)
+    assert not any(_alive(w) for w in workers)
+    assert err.count("\n") == 1 and "--resume" in err, err
+    failed = re.search(r"1 of 6 training runs failed \((revo\S*) seed (\d+): ([^)]*)\)", err)
+    assert failed, err
+    method, seed, reason = failed.groups()
+    assert "SIGKILL" in reason
+    run = out / "runs" / f"{method}_seed{seed}"
+    assert not (run / "done").exists()  # it had not finished: it did fail
 
 
 def test_ctrl_c_while_the_command_imports_torch_is_one_line(monkeypatch, capsys):
@@ -485,7 +534,7 @@ def test_a_checkpoint_of_other_settings_than_config_json_is_refused(run, capsys)
     argv = ["train", "--method", "revo+a", "--out", run, *TINY, "--quiet", "--resume"]
     assert cli(argv) == 0  # resumed from previous.pt, with a warning naming latest.pt
     err = capsys.readouterr().err
-    assert "latest.pt is damaged (not what this run saved there)" in err
+    assert "latest.pt is damaged (not what revo_lite saved there)" in err
 
 
 def test_ctrl_c_while_the_package_itself_imports_is_one_line(monkeypatch, capsys):
@@ -507,8 +556,159 @@ def test_ctrl_c_while_the_package_itself_imports_is_one_line(monkeypatch, capsys
     assert capsys.readouterr().err == "revo-lite: interrupted\n"
 
 
+def test_sigterm_while_the_package_itself_imports_is_one_line_and_rc_130(tmp_path):
+    """SIGTERM in the command's first second (numpy, gymnasium importing): the launcher
+    turns it into the same one line and rc 130 as later, not a silent death (rc 143).
+    In a child process: the signal arrives exactly when revo_lite.cli starts importing."""
+    import subprocess
+    import sys
+
+    child = """
+import builtins, os, signal, sys
+real_import = builtins.__import__
+def import_then_sigterm(name, *args, **kwargs):
+    if name == "revo_lite.cli":
+        os.kill(os.getpid(), signal.SIGTERM)
+    return real_import(name, *args, **kwargs)
+builtins.__import__ = import_then_sigterm
+import revo_lite_launcher
+sys.argv = ["revo-lite", "reproduce", "--preset", "smoke", "--out", sys.argv[1]]
+sys.exit(revo_lite_launcher.main())
+"""
+    out = tmp_path / "rp"
+    done = subprocess.run(
+        [sys.executable, "-c", child, str(out)], capture_output=True, text=True, timeout=120
+    )
+    assert (done.returncode, done.stderr) == (130, "revo-lite: interrupted\n")
+    assert not out.exists()
+
+
 def test_the_command_is_the_launcher():
     import tomllib
 
     scripts = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
     assert scripts["project"]["scripts"]["revo-lite"] == "revo_lite_launcher:main"
+
+
+# --- the learner's options: bounded, consistent, and checked again in every checkpoint -------
+
+
+@pytest.mark.parametrize(
+    "fields, message",
+    [
+        ({"replay_alpha": 1.01}, r"replay_alpha must be a finite real number in \[0, 1\]"),
+        ({"replay_alpha": 50.0}, "replay_alpha"),
+        ({"replay_alpha": 1e308}, "replay_alpha"),
+        ({"n_step": 10**9}, r"n_step must be a whole number in \[1, 1000\]"),
+        ({"replay_alpha": 0.6, "twin_critics": True}, "TD3 .*twin_critics.* and prioritised"),
+        ({"replay_alpha": 0.6, "cost_budget": 0.01}, "cost_budget.* and prioritised replay"),
+    ],
+)
+def test_a_learner_option_out_of_its_range_or_a_combination_not_written_is_refused(fields, message):
+    from revo_lite.ddpg import DDPGConfig
+
+    with pytest.raises(ValueError, match=message):
+        DDPGConfig(**fields)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    alpha=st.floats(0.0, 1e3) | st.sampled_from([1.0, 1.5, 50.0, 1e308]),
+    beta=st.floats(0.0, 1.0),
+    priorities=st.lists(st.floats(1e-6, 1e6), min_size=2, max_size=50),
+)
+def test_any_accepted_replay_alpha_gives_positive_finite_importance_weights(
+    alpha, beta, priorities
+):
+    """Schaul et al.'s w_i = (N P(i))^-beta / max_j: at alpha >= ~50 the rare transitions'
+    weights underflowed to 0 (and their P(i) too): the critic learned nothing, silently."""
+    import numpy as np
+
+    from revo_lite.ddpg import DDPGConfig
+    from revo_lite.ddpg.extensions.prioritized import PrioritizedReplayBuffer
+
+    try:
+        DDPGConfig(replay_alpha=alpha)
+    except ValueError:
+        assert alpha > 1
+        return
+    buffer = PrioritizedReplayBuffer(1, 1, len(priorities), n_step=1, gamma=0.99, alpha=alpha)
+    for _ in priorities:
+        buffer.add(np.zeros(1), np.zeros(1), 0.0, np.zeros(1), False)
+    buffer.priority[: len(priorities)] = priorities
+    batch = buffer.sample(256, np.random.default_rng(0))
+    weight = buffer.weights(batch.index, beta)
+    assert np.all(np.isfinite(weight)) and np.all(weight > 0) and np.all(weight <= 1 + 1e-6)
+
+
+def _agent_with_checkpoints(folder: Path, **fields):
+    """A tiny agent of `fields` (on Pendulum) with some transitions, saved as latest.pt and
+    previous.pt in `folder`: the two checkpoints of a run."""
+    import dataclasses
+
+    import gymnasium as gym
+    import numpy as np
+
+    from revo_lite.ddpg import DDPGConfig, make_agent
+    from revo_lite.experiments.checkpoints import save_checkpoint
+
+    config = dataclasses.replace(
+        DDPGConfig.quick(), hidden_sizes=(8, 8), batch_size=4, buffer_size=64, **fields
+    )
+    agent = make_agent(config, gym.make("Pendulum-v1"), seed=0)
+    for i in range(10):
+        agent.buffer.add(np.zeros(3), np.zeros(1), -1.0, np.ones(3), i == 9)
+    folder.mkdir(parents=True, exist_ok=True)
+    save_checkpoint(agent, folder)
+    save_checkpoint(agent, folder)
+    return agent
+
+
+def _edit_checkpoint(path: Path, edit) -> None:
+    import torch
+
+    ckpt = torch.load(path, weights_only=True)
+    edit(ckpt)
+    torch.save(ckpt, path)
+
+
+LAGRANGIAN_DAMAGE = {
+    "a NaN multiplier": lambda c: c["lagrangian"].update(value=float("nan")),
+    "an infinite multiplier": lambda c: c["lagrangian"].update(value=float("inf")),
+    "a negative multiplier": lambda c: c["lagrangian"].update(value=-5.0),
+    "a NaN integral": lambda c: c["lagrangian"].update(integral=float("nan")),
+    "a negative integral": lambda c: c["lagrangian"].update(integral=-1.0),
+    "a NaN episode cost": lambda c: c["lagrangian"].update(costs=[0.0, float("nan")]),
+}
+PRIORITY_DAMAGE = {
+    "all priorities zero": lambda c: c["buffer"]["priority"].zero_(),
+    "a NaN priority": lambda c: c["buffer"]["priority"].__setitem__(3, float("nan")),
+    "a negative priority": lambda c: c["buffer"]["priority"].__setitem__(3, -1.0),
+    "a NaN largest priority": lambda c: c["buffer"].update(max_priority=float("nan")),
+}
+
+
+@pytest.mark.parametrize(
+    "fields, damage, named",
+    [({"cost_budget": 0.01}, d, "multiplier") for d in LAGRANGIAN_DAMAGE]
+    + [({"replay_alpha": 0.6}, d, "priorit") for d in PRIORITY_DAMAGE],
+    ids=[*LAGRANGIAN_DAMAGE, *PRIORITY_DAMAGE],
+)
+def test_a_checkpoint_with_a_bad_multiplier_or_priorities_falls_back_to_previous_pt(
+    tmp_path, fields, damage, named, capsys
+):
+    from revo_lite.core.files import RunFileError
+    from revo_lite.experiments.checkpoints import load_checkpoint
+
+    edit = {**LAGRANGIAN_DAMAGE, **PRIORITY_DAMAGE}[damage]
+    folder = tmp_path / "runs" / "revo+a_seed0"
+    _agent_with_checkpoints(folder, **fields)
+    _edit_checkpoint(folder / "latest.pt", edit)
+    capsys.readouterr()
+    assert load_checkpoint(folder) is not None  # previous.pt, with a warning
+    err = capsys.readouterr().err
+    assert "latest.pt is damaged" in err and named in err and err.count("\n") == 1, err
+    assert (folder / "latest.pt.damaged").exists()
+    _edit_checkpoint(folder / "previous.pt", edit)  # both bad: one line, what to do
+    with pytest.raises(RunFileError, match=f"no checkpoint .* loads .*{named}.*--resume"):
+        load_checkpoint(folder)
