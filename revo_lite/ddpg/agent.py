@@ -349,7 +349,8 @@ class DDPG:
 def check_runs(agent: DDPG, config: DDPGConfig) -> None:
     """Refuse to build ``agent`` for a config whose variant it is not (``DDPG(td3_config)``
     would silently run plain DDPG): ``make_agent`` builds the config's class. Every class
-    runs a config without variant fields (TD3's with all three off is DDPG)."""
+    runs a config without variant fields (TD3's with all three off is DDPG); so does a copy
+    of this module (lesson 3's homework plants a bug in one), hence the factory's `DDPG`."""
     from revo_lite.ddpg import factory  # (imported here: the factory imports this module)
 
     needed = factory.agent_class(config)
