@@ -1,8 +1,8 @@
 """Prioritised experience replay on DDPG (Schaul, Quan, Antonoglou & Silver 2016,
 "Prioritized Experience Replay", arXiv:1511.05952, Algorithm 1, the proportional variant).
 
-One ``DDPGConfig`` field switches it on, ``replay_alpha`` alpha > 0 (Schaul et al.'s
-proportional variant: 0.6); ``replay_beta0`` (0.4) and ``replay_beta_updates`` set the
+One ``DDPGConfig`` field switches it on, ``replay_alpha`` alpha in (0, 1] (Schaul et al.'s
+range; their proportional variant: 0.6); ``replay_beta0`` (0.4) and ``replay_beta_updates`` set the
 anneal of beta below. It is off in every preset; the ablation arm ``per_n3_roll`` uses it.
 It overrides the hooks of ``agent.DDPG`` for [3], [11] and [13]:
 
@@ -37,9 +37,12 @@ their 1e6-transition buffers need.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch
 
+from revo_lite.core.files import DamagedContent
 from revo_lite.ddpg.agent import DDPG
 from revo_lite.ddpg.replay import Batch, NStepReplayBuffer
 
@@ -95,8 +98,25 @@ class PrioritizedReplayBuffer(NStepReplayBuffer):
         return {**super().state_dict(), "max_priority": self.max_priority}
 
     def load_state_dict(self, state: dict) -> None:
+        """As ``ReplayBuffer``'s, with the priorities checked (`DamagedContent` if not): a
+        stored p_i is |delta_i| + eps or the largest priority when it was stored, so finite
+        and > 0, and max_priority (from 1 up) is finite, >= 1 and >= each. A zero or
+        negative p_i would never be drawn again, a NaN one poisons every draw."""
         super().load_state_dict(state)
-        self.max_priority = state["max_priority"]
+        stored = self.priority[: self.size]
+        bad = int(np.sum(~np.isfinite(stored) | ~(stored > 0)))
+        if bad:
+            raise DamagedContent(
+                f"its replay priorities must be finite and > 0; {bad} of {self.size} are not"
+            )
+        largest = state["max_priority"]
+        if not (isinstance(largest, float) and math.isfinite(largest)
+                and largest >= max(1.0, stored.max(initial=0.0))):  # fmt: skip
+            raise DamagedContent(
+                "its largest replay priority must be finite, >= 1 and >= every stored one, "
+                f"got {largest!r}"
+            )
+        self.max_priority = largest
 
 
 class PrioritizedDDPG(DDPG):
