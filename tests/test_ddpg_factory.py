@@ -86,12 +86,11 @@ def test_make_agent_builds_the_class_the_config_switches_on(name):
 
 
 def test_a_combination_of_variants_is_refused_in_one_line_naming_both():
-    both = dataclasses.replace(TINY.with_td3(), cost_budget=0.01)
+    # By DDPGConfig itself, at construction: a sweep file is refused before it writes.
     with pytest.raises(ValueError, match="TD3 .* and DDPG-Lagrangian .*: no agent here combines"):
-        agent_class(both)
+        dataclasses.replace(TINY.with_td3(), cost_budget=0.01)
     with pytest.raises(ValueError, match="no agent here combines"):
-        make_agent(dataclasses.replace(TINY, replay_alpha=0.6, actor_action_l2=0.1), pendulum(),
-                   seed=0)  # fmt: skip
+        dataclasses.replace(TINY, replay_alpha=0.6, actor_action_l2=0.1)
 
 
 def test_ddpg_refuses_a_config_of_a_variant_instead_of_silently_running_plain_ddpg():
