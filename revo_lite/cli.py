@@ -20,12 +20,11 @@ import threading
 from dataclasses import replace
 from pathlib import Path
 
-# = ExperimentConfig.PRESETS (tests check it), spelled out here so that `--help` stays fast:
-# importing revo_lite.experiments imports torch.
-PRESETS = (
-    "paper", "quick", "smoke", "gamma95", "gamma95_avg", "gamma95_avg_n3", "gamma95_avg_n3_roll",
-    "identified_prior", "identified_prior_paper_obs",
-)  # fmt: skip
+# The parser needs names only, from modules that do not import torch: `revo-lite --help` and
+# every command's --help answer without the learner (tests/test_light.py).
+from revo_lite.core.checks import SEED_MAX  # what numpy's and torch's generators accept
+from revo_lite.env.methods import LEARNERS
+from revo_lite.experiments.preset_names import PRESETS
 
 
 def positive_int(text: str) -> int:
@@ -39,8 +38,6 @@ def positive_int(text: str) -> int:
 
 
 def seed(text: str) -> int:
-    from revo_lite.experiments import SEED_MAX  # what numpy's and torch's generators accept
-
     try:
         value = int(text)
     except ValueError:
@@ -59,8 +56,6 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from revo_lite.experiments import LEARNERS
-
     parser = OneLineParser(
         prog="revo-lite",
         description="Time-optimal velocity control of a ground vehicle: VOD, REVO, REVO+A, REVO+F.",

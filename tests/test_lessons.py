@@ -48,6 +48,10 @@ FIGURES = {
 }
 
 
+# Appended to each notebook before it runs: was torch imported on the way?
+TORCH_PROBE = 'import sys\nprint("torch imported:", "torch" in sys.modules)'
+
+
 @functools.cache
 def executed(notebook: Path) -> tuple[nbformat.NotebookNode, list[str]]:
     """The notebook after running it as a student's kernel would (quick mode, the inline
@@ -59,6 +63,7 @@ def executed(notebook: Path) -> tuple[nbformat.NotebookNode, list[str]]:
         env.setenv("TMPDIR", str(tmp))  # where the kernel's tempfile puts its folders
         env.delenv("TQDM_DISABLE", raising=False)
         nb = nbformat.read(notebook, as_version=4)
+        nb.cells.append(nbformat.v4.new_code_cell(TORCH_PROBE))  # the kernel's last words
         client = NotebookClient(
             nb, timeout=600, resources={"metadata": {"path": str(notebook.parent)}}
         )
@@ -84,6 +89,20 @@ def test_a_lesson_shows_each_of_its_figures_and_no_warning(lesson):
     assert left_behind == []  # no temporary folders or files
     size = len(nbformat.writes(nb))
     assert size < 2_000_000, f"{lesson} is {size / 1e6:.1f} MB with its outputs"
+
+
+def torch_imported(nb) -> bool:
+    probe = nb.cells[-1]
+    assert probe.source == TORCH_PROBE
+    return {"torch imported: True\n": True, "torch imported: False\n": False}[probe.outputs[0].text]
+
+
+def test_lessons_01_and_02_run_without_importing_torch_and_03_imports_it():
+    """The vehicle and VOD lessons need no learner: a student without torch's 200 MB can
+    take them (lesson 03, the DDPG, shows that the probe sees torch)."""
+    assert not torch_imported(executed(NOTEBOOKS / "01_vehicle_dynamics.ipynb")[0])
+    assert not torch_imported(executed(NOTEBOOKS / "02_vod.ipynb")[0])
+    assert torch_imported(executed(NOTEBOOKS / "03_ddpg.ipynb")[0])
 
 
 def test_lesson_4_reads_the_shipped_full_run_and_animates_the_learner_and_vod():

@@ -52,10 +52,22 @@ def test_observations_of_another_environment_are_a_clear_error():
 
 
 def test_the_command_line_offers_every_preset():
-    from revo_lite.cli import PRESETS
+    from revo_lite.cli import build_parser
     from revo_lite.experiments import ExperimentConfig
 
-    assert PRESETS == ExperimentConfig.PRESETS
+    # every classmethod that builds an ExperimentConfig from nothing is a preset, and named
+    built = {
+        name
+        for name, attr in vars(ExperimentConfig).items()
+        if isinstance(attr, classmethod) and name not in ("preset_named", "from_dict")
+    }
+    assert set(ExperimentConfig.PRESETS) == built
+    assert all(ExperimentConfig.preset_named(n).preset == n for n in ExperimentConfig.PRESETS)
+    parser = build_parser()
+    for name in ExperimentConfig.PRESETS:
+        assert parser.parse_args(["reproduce", "--preset", name, "--out", "x"]).preset == name
+        train = ["train", "--method", "revo", "--preset", name, "--out", "x"]
+        assert parser.parse_args(train).preset == name
     assert ExperimentConfig.preset_named("gamma95").ddpg.gamma == 0.95
     # gamma95_avg is gamma95 plus the averaged evaluation actor, nothing else
     averaged = ExperimentConfig.preset_named("gamma95_avg")

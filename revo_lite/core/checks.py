@@ -64,6 +64,7 @@ POSITIVE = Range(0.0, math.inf, low_open=True)
 NON_NEGATIVE = Range(0.0, math.inf)
 UNIT_INTERVAL = Range(0.0, 1.0)
 ANY_REAL = Range()
+SEED_MAX = 2**64 - 1  # numpy.random.default_rng and torch.Generator.manual_seed accept 0..2**64-1
 
 
 def check_fields(obj, ranges: dict[str, Range]) -> None:

@@ -27,6 +27,7 @@ from revo_lite.env.environment import (
 )
 from revo_lite.env.methods import (
     ENV_ID,
+    LEARNERS,
     METHODS,
     REVOActionWrapper,
     REVOFeatureWrapper,
@@ -38,6 +39,7 @@ from revo_lite.env.vector import VelocityControlVectorEnv
 
 __all__ = [
     "ENV_ID",
+    "LEARNERS",
     "METHODS",
     "EnvConfig",
     "MethodBatch",

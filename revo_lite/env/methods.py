@@ -24,6 +24,7 @@ import numpy as np
 from revo_lite.env.environment import EnvConfig, check_action, make_config
 
 METHODS = ("vod", "revo", "revo+a", "revo+f")
+LEARNERS = METHODS[1:]  # the three that learn (DDPG); VOD is the model-based baseline
 ENV_ID = "revo_lite/VelocityControl-v0"
 
 

@@ -24,118 +24,74 @@ Read in this order:
 
 The files and errors of a run directory below it (`read_json`, `write_json`,
 `RunFileError`) are revo_lite.core's.
+
+The names below are importable from here (`from revo_lite.experiments import reproduce`), but
+each is imported on first use (PEP 562's module `__getattr__`): its module, and what that
+imports, only then. `import revo_lite.experiments` imports none of them, so the run
+directory (`rundir`) or the preset names (`preset_names`) are read without torch, and the Ray
+backend and the sweeps load only for the commands that use them.
 """
 
-from revo_lite.experiments.backends import (
-    BACKENDS,
-    BackendUnavailable,
-    JobsFailed,
-    LocalBackend,
-    MissingExtraError,
-    RayBackend,
-    make_backend,
-    run_jobs,
-)
-from revo_lite.experiments.batch_train import train_batched
-from revo_lite.experiments.checkpoints import (
-    best_checkpoint,
-    best_checkpoints,
-    load_checkpoint,
-    save_checkpoint,
-)
-from revo_lite.experiments.config import (
-    LEARNERS,
-    SEED_MAX,
-    SELECTION_RULES,
-    ExperimentConfig,
-    load_config,
-)
-from revo_lite.experiments.further import (
-    FixedPath,
-    example_profiles,
-    final_evaluation,
-    load_policy,
-    single_path_experiment,
-    single_path_vod,
-    vod_factor_experiment,
-)
-from revo_lite.experiments.jobs import SinglePathJob, TrainJob, pending_train_jobs, run_job
-from revo_lite.experiments.metrics import read_metrics, write_metrics
-from revo_lite.experiments.protocol import (
-    eval_paths,
-    policy_fn,
-    selection_bound,
-    summarise,
-    train_run,
-    vod_baseline,
-    warmup_policy,
-)
-from revo_lite.experiments.report import learning_curves, unfinished_note, write_report
-from revo_lite.experiments.rundir import check_run_dir, open_run_dir, run_dir, run_lock
-from revo_lite.experiments.runner import open_run, reproduce, train_single
-from revo_lite.experiments.shipped import (
-    PretrainedPolicy,
-    load_shipped,
-    pretrained,
-    shipped_results,
-)
-from revo_lite.experiments.sweep import SweepConfig, load_sweep, sweep, sweep_rows
+import importlib
 
-__all__ = [
-    "BACKENDS",
-    "BackendUnavailable",
-    "LEARNERS",
-    "SEED_MAX",
-    "SELECTION_RULES",
-    "ExperimentConfig",
-    "FixedPath",
-    "JobsFailed",
-    "LocalBackend",
-    "MissingExtraError",
-    "PretrainedPolicy",
-    "RayBackend",
-    "SinglePathJob",
-    "SweepConfig",
-    "TrainJob",
-    "best_checkpoint",
-    "best_checkpoints",
-    "check_run_dir",
-    "eval_paths",
-    "example_profiles",
-    "final_evaluation",
-    "learning_curves",
-    "load_checkpoint",
-    "load_config",
-    "load_policy",
-    "load_shipped",
-    "load_sweep",
-    "make_backend",
-    "open_run",
-    "open_run_dir",
-    "pending_train_jobs",
-    "policy_fn",
-    "pretrained",
-    "read_metrics",
-    "reproduce",
-    "run_dir",
-    "run_job",
-    "run_jobs",
-    "run_lock",
-    "save_checkpoint",
-    "selection_bound",
-    "shipped_results",
-    "single_path_experiment",
-    "single_path_vod",
-    "summarise",
-    "sweep",
-    "sweep_rows",
-    "train_batched",
-    "train_run",
-    "train_single",
-    "unfinished_note",
-    "vod_baseline",
-    "vod_factor_experiment",
-    "warmup_policy",
-    "write_metrics",
-    "write_report",
-]
+# Each module and the names it hands on, in the reading order above.
+PUBLIC_NAMES = {
+    "config": ("LEARNERS", "SEED_MAX", "SELECTION_RULES", "ExperimentConfig", "load_config"),
+    "protocol": (
+        "eval_paths",
+        "policy_fn",
+        "selection_bound",
+        "summarise",
+        "train_run",
+        "vod_baseline",
+        "warmup_policy",
+    ),
+    "batch_train": ("train_batched",),
+    "further": (
+        "FixedPath",
+        "example_profiles",
+        "final_evaluation",
+        "load_policy",
+        "single_path_experiment",
+        "single_path_vod",
+        "vod_factor_experiment",
+    ),
+    "rundir": ("check_run_dir", "open_run_dir", "run_dir", "run_lock"),
+    "metrics": ("read_metrics", "write_metrics"),
+    "checkpoints": ("best_checkpoint", "best_checkpoints", "load_checkpoint", "save_checkpoint"),
+    "jobs": ("SinglePathJob", "TrainJob", "pending_train_jobs", "run_job"),
+    "backends": (
+        "BACKENDS",
+        "BackendUnavailable",
+        "JobsFailed",
+        "LocalBackend",
+        "MissingExtraError",
+        "RayBackend",
+        "make_backend",
+        "run_jobs",
+    ),
+    "runner": ("open_run", "reproduce", "train_single"),
+    "sweep": ("SweepConfig", "load_sweep", "sweep", "sweep_rows"),
+    "report": ("learning_curves", "unfinished_note", "write_report"),
+    "shipped": ("PretrainedPolicy", "load_shipped", "pretrained", "shipped_results"),
+}
+MODULE_OF = {name: module for module, names in PUBLIC_NAMES.items() for name in names}
+
+__all__ = sorted(MODULE_OF)
+
+
+def __getattr__(name: str):
+    """`revo_lite.experiments.NAME`: imports NAME's module on first use (PEP 562) and keeps
+    the value here, so the second use is an ordinary attribute. NAME may be a module too
+    (`experiments.shipped`)."""
+    if name in PUBLIC_NAMES:
+        return importlib.import_module(f"{__name__}.{name}")
+    if name not in MODULE_OF:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{MODULE_OF[name]}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

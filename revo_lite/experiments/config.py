@@ -19,16 +19,15 @@ import math
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path as FsPath
 
-from revo_lite.core.checks import POSITIVE, Range, check_fields, check_instance
+from revo_lite.core.checks import POSITIVE, SEED_MAX, Range, check_fields, check_instance
 from revo_lite.ddpg import DDPGConfig
-from revo_lite.env import EnvConfig
+from revo_lite.env import LEARNERS, EnvConfig
+from revo_lite.experiments.preset_names import PRESETS
 from revo_lite.experiments.rundir import read_run_config
 from revo_lite.sim import PathConfig, PursuitConfig, VehicleParams
 from revo_lite.vod import VODConfig
 
-LEARNERS = ("revo", "revo+a", "revo+f")
 SELECTION_RULES = ("absolute", "vod")  # ExperimentConfig.selection_rule
-SEED_MAX = 2**64 - 1  # numpy.random.default_rng and torch.Generator.manual_seed accept 0..2**64-1
 SEED = Range(0, SEED_MAX, integer=True)
 COUNT = Range(1, math.inf, integer=True)
 # Upper bounds that no experiment reaches (the paper: 90,000 updates, 1000 episodes), so that
@@ -260,11 +259,7 @@ class ExperimentConfig:
             return self.env
         return replace(self.env, vod=self.baseline_vod)
 
-    PRESETS = (
-        "paper", "quick", "smoke",
-        "gamma95", "gamma95_avg", "gamma95_avg_n3", "gamma95_avg_n3_roll",
-        "identified_prior", "identified_prior_paper_obs",
-    )  # fmt: skip
+    PRESETS = PRESETS  # the names (revo_lite.experiments.preset_names: no torch for --help)
 
     @classmethod
     def preset_named(cls, name: str) -> ExperimentConfig:

@@ -102,7 +102,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from revo_lite.sim.contact import PymunkRoll
 from revo_lite.sim.params import G, VehicleParams
 from revo_lite.sim.roll import AnalyticRoll, wheel_loads
 
@@ -116,6 +115,10 @@ def make_roll_engine(name: str, params: VehicleParams, n: int):
     if name == "analytic":
         return AnalyticRoll(params, n)
     if name == "pymunk":
+        # Imported here, where it is chosen: the default engine (analytic) needs no pymunk,
+        # so `import revo_lite` does not load it.
+        from revo_lite.sim.contact import PymunkRoll
+
         return PymunkRoll(params, n)
     raise ValueError(f"unknown roll engine {name!r}; choose one of {ROLL_ENGINES}")
 

@@ -25,6 +25,7 @@
    along the first of those paths (the paper's Fig. 4).
 
 Every drive goes through the package's one closed loop, `revo_lite.env.closed_loop.evaluate`.
+Part 1 needs no torch: the learner's modules are imported in parts 2 and 3, where they are used.
 """
 
 from __future__ import annotations
@@ -35,8 +36,6 @@ from pathlib import Path as FsPath
 import numpy as np
 
 from revo_lite.env import EnvConfig, evaluate, evaluation_paths
-from revo_lite.experiments.further import example_profile_data
-from revo_lite.experiments.protocol import summarise
 from revo_lite.figures.plots import example_profile_figure, save
 from revo_lite.figures.vod_plots import drive_figure, velocity_profile_figure
 from revo_lite.sim.params import VehicleParams
@@ -116,6 +115,8 @@ def revo_a_demo(out: FsPath, updates: int = 2000, progress: bool = True) -> list
 
 def shipped_demo(out: FsPath, n_paths: int = 50) -> list[FsPath]:
     """The shipped REVO+A policy against VOD on `n_paths` fresh random paths."""
+    from revo_lite.experiments.further import example_profile_data
+    from revo_lite.experiments.protocol import summarise
     from revo_lite.experiments.shipped import pretrained
 
     policy = pretrained("revo+a")
