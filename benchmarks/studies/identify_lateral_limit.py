@@ -37,7 +37,7 @@ study reports: the identified VOD on 300 paths of seed 40,000 failed on 0.3 % at
 
     python -m benchmarks.studies.identify_lateral_limit [--out DIR]   # ~2 min on 1 core
 
-Prints the table (paste it into revo_lite/vod/controller.py, IDENTIFIED_LATERAL_LIMIT) and writes
+Prints the table (paste it into revo_lite/vod/identified.py, IDENTIFIED_LATERAL_LIMIT) and writes
 DIR/identify_lateral_limit.png (default: benchmarks/studies/).
 """
 

@@ -25,7 +25,12 @@ from revo_lite.env.environment import (
     reward,
     vod_controller,
 )
-from revo_lite.env.methods import check_method, revo_a_action
+from revo_lite.env.methods import (
+    agent_observation,
+    check_method,
+    executed_action,
+    uses_tau_vod,
+)
 from revo_lite.sim.drive import DrivingSim
 from revo_lite.sim.paths import Path
 
@@ -44,10 +49,11 @@ class MethodBatch:
     environment (`revo_lite.env.vector`) share: ``reset(paths)`` puts a vehicle at the
     start of each path and returns the agent's observations (B, obs_dim) (REVO+F: with
     tau_VOD appended); ``step(agent_action)`` turns the agent's actions (B, 1) into
-    throttle/brake exactly as the method's environment stack does (`revo_a_action`; None
-    for VOD), advances one control step and returns (next observations, rewards (B,),
-    terminated (B,), by `is_terminated`). Vehicles that failed or reached their path's
-    end keep being simulated; callers mask them out, or restart them.
+    throttle/brake exactly as the method's environment stack does (both call
+    `revo_lite.env.methods.executed_action`, and `agent_observation` for REVO+F's
+    tau_VOD; None for VOD), advances one control step and returns (next observations,
+    rewards (B,), terminated (B,), by `is_terminated`). Vehicles that failed or reached
+    their path's end keep being simulated; callers mask them out, or restart them.
 
     ``step`` is ``advance`` (the control step) then ``observe``; a caller that restarts
     some episodes in between (`restart`: new paths for some rows, the other vehicles
@@ -67,8 +73,9 @@ class MethodBatch:
         self.method = check_method(method)
         self.config = cfg = config or EnvConfig()
         # REVO alone does not use VOD: by default its 25-point solves are skipped there.
-        self.compute_tau_vod = method != "revo" if compute_tau_vod is None else compute_tau_vod
-        if method != "revo" and not self.compute_tau_vod:
+        needed = uses_tau_vod(method)
+        self.compute_tau_vod = needed if compute_tau_vod is None else compute_tau_vod
+        if needed and not self.compute_tau_vod:
             raise ValueError(f"method {method!r} needs tau_VOD")
         self.vod = vod_controller(cfg)
         self.sim = DrivingSim(
@@ -98,8 +105,7 @@ class MethodBatch:
         obs, points = observe(self.sim, self.config, rows)
         vx = self.sim.vehicle.vx if rows is None else self.sim.vehicle.vx[rows]
         tau_vod = self.vod(vx, points) if self.compute_tau_vod else None
-        if self.method == "revo+f":
-            obs = np.concatenate([obs, tau_vod[:, None].astype(np.float32)], axis=1)
+        obs = agent_observation(self.method, obs, tau_vod)
         if rows is not None:
             obs_all = self.obs.copy()
             obs_all[rows] = obs
@@ -113,14 +119,14 @@ class MethodBatch:
         return obs
 
     def throttle(self, agent_action) -> np.ndarray:
-        """tau (B,) of the method for the agent's actions (ignored for VOD)."""
-        n = self.sim.n
-        if self.method == "vod":
-            tau = self.tau_vod
-        elif self.method == "revo+a":
-            tau = revo_a_action(self.tau_vod, agent_action, self.config.revo_a_authority)
-        else:  # revo, revo+f: the agent's action is executed as is
-            tau = np.asarray(agent_action, dtype=float).reshape(n)
+        """tau (B,) of the method for the agent's actions (ignored for VOD): `executed_action`."""
+        k = self.config.revo_a_authority
+        tau = executed_action(self.method, self.tau_vod, agent_action, k)
+        if np.shape(tau) != (self.sim.n,):
+            raise ValueError(
+                f"the policy returned actions of shape {np.shape(agent_action)} for "
+                f"{self.sim.n} vehicles; expected ({self.sim.n}, 1)"
+            )
         if not np.all(np.isfinite(tau)):
             raise ValueError("the policy returned NaN or inf")
         return np.clip(tau, -1.0, 1.0)
@@ -159,7 +165,7 @@ def evaluate(
     on every path at once, without exploration, for one episode each.
 
     This is the package's one closed loop outside the environment: the experiments, the
-    demo, lesson 02 and benchmarks/bench_vod.py drive the simulator through it (the
+    demo, lesson 02 and benchmarks/studies/vod_scaled_up.py drive the simulator through it (the
     batched training steps `MethodBatch` itself, between its updates). What varies is
     set in `config` (e.g. ``horizon_points`` for a longer look-ahead, ``vod`` for a scaled
     VOD, ``episode_steps`` for another length); a policy that reads speed and look-ahead

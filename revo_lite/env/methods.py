@@ -1,4 +1,9 @@
-"""The paper's four methods as Gymnasium environment stacks.
+"""The paper's four methods: what each executes and what its agent observes.
+
+This is the one description of the four, used by the single environment's stacks
+(`make_env`: Gymnasium wrappers) and by the batch of vehicles
+(`revo_lite.env.closed_loop.MethodBatch`) alike: both call `executed_action` and
+`agent_observation`.
 
 * **VOD**: the model-based controller as a policy, tau = tau_VOD.
 * **REVO**: DDPG on the raw environment, tau = pi(s).
@@ -12,8 +17,8 @@
 * **REVO+F** (feature): tau_VOD is appended to the observation,
   s = {tau_VOD, v, P_s}; the agent's output is executed as is.
 
-`make_env(method)` builds the matching Gymnasium stack. The same methods for a batch of
-vehicles, and the evaluation on a fixed set of paths, are `revo_lite.env.closed_loop`.
+Every method but REVO computes tau_VOD (`uses_tau_vod`); the three but VOD learn
+(`LEARNERS`).
 """
 
 from __future__ import annotations
@@ -32,6 +37,32 @@ def check_method(method: str) -> str:
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; valid methods: {', '.join(METHODS)}")
     return method
+
+
+def uses_tau_vod(method: str) -> bool:
+    """Whether `method` needs tau_VOD at each step (all but REVO, which does not use VOD)."""
+    return method != "revo"
+
+
+def executed_action(method: str, tau_vod, agent_action, authority: float) -> np.ndarray:
+    """The throttle/brake tau (B,) that `method` executes, from tau_VOD (B,) and the
+    agent's actions a (B, 1): VOD tau_VOD (a ignored); REVO and REVO+F a (tau_VOD unused,
+    may be None); REVO+A clip(tau_VOD + k a, -1, 1) (`revo_a_action`). float64, like
+    tau_VOD."""
+    if method == "vod":
+        return tau_vod
+    if method == "revo+a":
+        return revo_a_action(tau_vod, agent_action, authority)
+    return np.asarray(agent_action, dtype=np.float64).reshape(-1)
+
+
+def agent_observation(method: str, observation: np.ndarray, tau_vod) -> np.ndarray:
+    """What the agent of `method` observes: the environment's observation ((d,) or (B, d),
+    float32), for REVO+F with tau_VOD (scalar or (B,)) appended as the last entry."""
+    if method != "revo+f":
+        return observation
+    tau = np.asarray(tau_vod, dtype=np.float32)[..., None]
+    return np.concatenate([observation, tau], axis=-1)
 
 
 def revo_a_action(tau_vod, agent_action, authority: float) -> np.ndarray:
@@ -62,7 +93,8 @@ class REVOActionWrapper(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
         if getattr(env, "sim", None) is None:
             raise gym.error.ResetNeeded("Cannot call env.step() before calling env.reset()")
         agent_action = check_action(action)
-        return revo_a_action(np.array([env.tau_vod]), agent_action, env.config.revo_a_authority)
+        k = env.config.revo_a_authority
+        return executed_action("revo+a", np.array([env.tau_vod]), agent_action, k)
 
 
 def feature_observation_space(box: gym.spaces.Box) -> gym.spaces.Box:
@@ -84,8 +116,7 @@ class REVOFeatureWrapper(gym.ObservationWrapper, gym.utils.RecordConstructorArgs
         self.observation_space = feature_observation_space(env.observation_space)
 
     def observation(self, observation):
-        tau_vod = np.float32(self.env.unwrapped.tau_vod)
-        return np.append(observation, tau_vod).astype(np.float32)
+        return agent_observation("revo+f", observation, self.env.unwrapped.tau_vod)
 
 
 def make_env(
@@ -96,8 +127,8 @@ def make_env(
     check_method(method)
     cfg = make_config(config, **overrides)
     env = gym.make(ENV_ID, config=cfg, render_mode=render_mode)  # it truncates itself
-    if method == "revo+a":
+    if method == "revo+a":  # executed_action's sum, before the env's own step
         env = REVOActionWrapper(env)
-    elif method == "revo+f":
+    elif method == "revo+f":  # agent_observation's tau_VOD, after it
         env = REVOFeatureWrapper(env)
     return env

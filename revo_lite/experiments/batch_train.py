@@ -9,7 +9,7 @@ the buffer) and then [11]-[15] run ``updates_per_step`` times *per stored transi
 the ratio of updates to experience is the paper's whatever N (``updates_per_step`` means
 per env step of one vehicle). What N buys is speed: one vectorised simulator step for N
 vehicles costs little more than one vehicle's (~1.2x at N = 8,
-`benchmarks/bench_simulator.py`), so the env's share of a run shrinks by ~N.
+`benchmarks/speed/bench_simulator.py`), so the env's share of a run shrinks by ~N.
 
 What changes for learning (the updates and their number do not):
 

@@ -14,18 +14,21 @@ this order:
 3. `revo_lite.vod.controller`: the **receding-horizon controller** (`VODController`,
    `VODConfig`): every control step, the profile over the look-ahead P_s from the current
    speed, and the throttle that realises its initial acceleration.
+
+Then `revo_lite.vod.identified`: the **identified VOD** (`VODConfig.identified()`), two
+of the paper's assumptions replaced by what the simulator shows (a speed-dependent lateral
+limit, a plan that ends beyond P_s), each with the assumption it makes.
 """
 
-from revo_lite.vod.controller import (
+from revo_lite.vod.controller import VODConfig, VODController
+from revo_lite.vod.identified import (
     IDENTIFIED_BEYOND_HORIZON_M,
     IDENTIFIED_LATERAL_LIMIT,
-    VODConfig,
-    VODController,
+    lateral_speed_limit,
 )
 from revo_lite.vod.limits import (
     IDENTIFIED_LIMIT_NAMES,
     LIMIT_NAMES,
-    lateral_speed_limit,
     limit_terms,
     velocity_limit_curve,
 )

@@ -7,10 +7,9 @@ the end of P_s, and commands the throttle that realises the profile's initial
 acceleration, tau = a_0 / a_max. The next step plans anew from where the vehicle is.
 
 **The identified VOD** (`VODConfig.identified()`, off by default) changes two of these
-assumptions, both documented at `VODConfig`: the lateral limits become one
-speed-dependent limit a_safe(v) identified from the simulator
-(`revo_lite.vod.limits.lateral_speed_limit`), and the plan ends not at v_end = 0 but at
-the speed that still stops within 20 m beyond P_s.
+assumptions, both explained in `revo_lite.vod.identified`: the lateral limits become one
+speed-dependent limit a_safe(v) identified from the simulator, and the plan ends not at
+v_end = 0 but at the speed that still stops within 20 m beyond P_s.
 """
 
 from __future__ import annotations
@@ -23,6 +22,12 @@ from revo_lite.core.checks import NON_NEGATIVE, POSITIVE, Range, check_fields
 from revo_lite.sim.drive import CONTROL_DT_S
 from revo_lite.sim.params import VehicleParams
 from revo_lite.sim.paths import curvature as menger_curvature
+from revo_lite.vod.identified import (
+    IDENTIFIED_BEYOND_HORIZON_M,
+    IDENTIFIED_LATERAL_LIMIT,
+    check_lateral_limit,
+    end_speed_beyond_horizon,
+)
 from revo_lite.vod.limits import velocity_limit_curve
 from revo_lite.vod.profile import optimal_velocity_profile_batch
 
@@ -41,46 +46,14 @@ class VODConfig:
     curve entries (+13-15 % lateral acceleration measured), together a factor
     of about 1 / (1.25 * 1.14) = 0.70. With no margin VOD failed on 98 % of
     100 random paths (the tuning set); with 0.3 it fails, on 200 fresh paths
-    (`benchmarks/bench_vod.py`), on 0.5 % at speed factor 1.00, 10.5 % at 1.05,
+    (`benchmarks/studies/vod_scaled_up.py`), on 0.5 % at speed factor 1.00, 10.5 % at 1.05,
     50 % at 1.10 and 97.5 % at 1.20: the paper's "near optimality of VOD", with
     a steeper rise than the paper's (3 % at 1.05, ~50 % at 1.20).
 
     Two options go further (both off by default, which is the VOD above bit for bit;
-    `VODConfig.identified()` turns both on):
-
-    `beyond_horizon_m` = d > 0: the plan over P_s no longer ends at v_end but at the
-    speed from which the vehicle can still stop within d metres *beyond* P_s's last
-    point, b_end = max(v_end^2, 2 a_brake d) (b = v^2), never above the limit curve
-    there. Why that is safe on the paths this package drives: the random path
-    generator (`revo_lite.sim.random_paths`) changes curvature at most at rate
-    c = `PathConfig.curvature_rate_per_m2` (0.002 1/m^2). If the last point is on a
-    straight (kappa_end = 0), the road s metres further curves at most c s, and braking
-    from b_end to a stop over those d metres keeps b(s) = 2 a (d - s); its lateral
-    demand b(s) c s peaks at s = d / 2 at a c d^2 / 2 = 2.6 m/s^2 for d = 20 m, below
-    every lateral limit at those speeds (a_safe >= 3.7 m/s^2 below sqrt(2 a d) = 16.2
-    m/s in the identified table): there is always a safe continuation, and the next plan
-    (0.2 s later, a look-ahead further) starts from a feasible state. With curvature
-    at the end the plan ends at most at the limit speed there, and the worst road
-    bends on at rate c while the vehicle brakes; from |kappa_end| >=
-    sqrt(a_lat c / (2 a_brake)) (0.027 1/m for a_lat = 4.8 m/s^2) braking sheds the
-    lateral demand faster than the road adds it. In between the worst case exceeds the
-    limit briefly: with the identified table by up to 9 % (kappa_end = 0.014 1/m, 3 m
-    beyond P_s at 14.8 m/s: 4.58 m/s^2 against a_safe 4.20; a brute-force search over
-    kappa_end and the braking distance), inside the table's own 15 % roll margin. So
-    this is an assumption about the roads, not a guarantee of the model: the generator's
-    curvature rate (a clothoid no sharper than road design asks) holds beyond the
-    look-ahead, and the lateral limit's margin absorbs the rest; the measured failure
-    rates (`benchmarks/studies/room_identified_vod.py`) are the
-    check. On a real road with an unannounced hairpin it is not safe.
-
-    `lateral_limit_mps2`: a speed-dependent lateral limit a_safe(v), knots
-    ((speed m/s, a_safe m/s^2), ...), piecewise linear in the speed, constant beyond the
-    first and last knot, not rising with speed. When set it replaces the flat margin's
-    three lateral limits: v_lim(kappa) = the largest v with v^2 |kappa| <= a_safe(v)
-    (`lateral_speed_limit`); `lateral_margin` must then be 0, as it no longer applies.
-    Identified from the simulator's closed-loop response by
-    `benchmarks/studies/identify_lateral_limit.py` (steady roll plus the overshoot on
-    curve entries, which grows with speed), instead of one margin for every speed.
+    `VODConfig.identified()` turns both on): `beyond_horizon_m` and `lateral_limit_mps2`,
+    the identified VOD, explained with the assumption each one makes in
+    `revo_lite.vod.identified`.
     """
 
     speed_factor: float = 1.0  # scales the velocity limit (paper Fig. 7: 1.00-1.25)
@@ -111,7 +84,7 @@ class VODConfig:
             },
         )
         if self.lateral_limit_mps2 is not None:
-            table = _check_lateral_limit(self.lateral_limit_mps2)
+            table = check_lateral_limit(self.lateral_limit_mps2)
             object.__setattr__(self, "lateral_limit_mps2", table)  # tuples (config.json: lists)
             if self.lateral_margin != 0.0:
                 raise ValueError(
@@ -129,53 +102,6 @@ class VODConfig:
             beyond_horizon_m=IDENTIFIED_BEYOND_HORIZON_M,
             lateral_limit_mps2=IDENTIFIED_LATERAL_LIMIT,
         )
-
-
-def _check_lateral_limit(knots) -> tuple[tuple[float, float], ...]:
-    """The knots of a lateral limit as a tuple of (speed, a_safe) float pairs, or ValueError:
-    at least one knot, speeds >= 0 and strictly increasing, a_safe > 0 and not rising."""
-    where = "VODConfig.lateral_limit_mps2"
-    if isinstance(knots, str | bytes) or not hasattr(knots, "__len__") or len(knots) == 0:
-        raise ValueError(f"{where} must be a non-empty sequence of (speed, a_safe), got {knots!r}")
-    table = []
-    for i, knot in enumerate(knots):
-        if isinstance(knot, str | bytes) or not hasattr(knot, "__len__") or len(knot) != 2:
-            raise ValueError(f"{where}[{i}] must be a pair (speed m/s, a_safe m/s^2), got {knot!r}")
-        v = NON_NEGATIVE.check(f"{where}[{i}] speed", knot[0])
-        a = POSITIVE.check(f"{where}[{i}] a_safe", knot[1])
-        if table and v <= table[-1][0]:
-            raise ValueError(f"{where}: speeds must increase, got {v} after {table[-1][0]}")
-        if table and a > table[-1][1]:
-            raise ValueError(
-                f"{where}: a_safe must not rise with speed, got {a} at {v} m/s after "
-                f"{table[-1][1]} at {table[-1][0]} m/s"
-            )
-        table.append((v, a))
-    return tuple(table)
-
-
-# The identified VOD (`VODConfig.identified`). Produced by
-# benchmarks/studies/identify_lateral_limit.py (its printed table, frozen here; re-run it
-# after changing the vehicle, the pursuit or the path generator).
-IDENTIFIED_BEYOND_HORIZON_M = 20.0
-# a_safe(v): constant-speed drives through the generator's sharpest curve entries and
-# reversals, peak roll <= 85 % of the 4 deg limit (the script's docstring says why 85 %).
-# Below 8 m/s it stays 5.6 (constant before the first knot); the paper VOD's flat margin is
-# 0.7 * 6.515 = 4.56 m/s^2 at every speed.
-IDENTIFIED_LATERAL_LIMIT: tuple[tuple[float, float], ...] = (
-    (8.0, 5.60),
-    (10.0, 5.40),
-    (12.0, 5.00),
-    (14.0, 4.50),
-    (16.0, 3.80),
-    (18.0, 3.50),
-    (20.0, 3.40),
-    (22.0, 3.30),
-    (24.0, 3.20),
-    (26.0, 3.00),
-    (28.0, 2.90),
-    (30.0, 2.70),
-)
 
 
 class VODController:
@@ -223,7 +149,7 @@ class VODController:
         d = self.config.beyond_horizon_m
         if d == 0.0:
             return self.config.v_end_mps  # the paper's plan, untouched
-        return float(np.sqrt(max(self.config.v_end_mps**2, 2.0 * self.params.max_accel_mps2 * d)))
+        return end_speed_beyond_horizon(self.config.v_end_mps, self.params.max_accel_mps2, d)
 
     def profile(self, speed: np.ndarray, points: np.ndarray) -> np.ndarray:
         """The optimal profile (B, K) over P_s from the current speed: the passes of

@@ -16,7 +16,7 @@ speed        v <= v_max                       v_max
 
 with G_phi the steady-state roll gradient (`VehicleParams`). The velocity limit is the
 pointwise minimum (`velocity_limit_curve`); `limit_terms` shows every term. The
-identified VOD (`revo_lite.vod.controller.VODConfig.identified`) replaces the three
+identified VOD (`VODConfig.identified`, `revo_lite.vod.identified`) replaces the three
 lateral terms by one speed-dependent limit a_safe(v) (`lateral_speed_limit`).
 """
 
@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from revo_lite.sim.params import G, VehicleParams
+from revo_lite.vod.identified import lateral_speed_limit
 
 LIMIT_NAMES = ("sliding", "rollover", "contact", "roll_limit", "v_max")
 # With a speed-dependent lateral limit (VODConfig.lateral_limit_mps2) in place of the three
@@ -72,39 +73,6 @@ def limit_terms(
         "roll_limit": np.sqrt(scale * a_roll_limit * inv_k),
         "v_max": np.full(kappa.shape, params.v_max_mps),
     }
-
-
-def lateral_speed_limit(
-    curvature: np.ndarray, knots: tuple[tuple[float, float], ...]
-) -> np.ndarray:
-    """v_lim(kappa) [m/s] under a speed-dependent lateral limit a_safe(v): the largest v
-    with v^2 |kappa| <= a_safe(v) (inf on a straight).
-
-    a_safe is piecewise linear through `knots` = ((v_0, a_0), (v_1, a_1), ...), speeds
-    increasing, and constant beyond the first and the last knot. It must not rise with
-    speed (`VODConfig` checks), so g(v) = v^2 |kappa| - a_safe(v) rises with v and crosses
-    0 once: in the segment [v_j, v_j+1] with g(v_j) <= 0 < g(v_j+1), where a_safe =
-    a_j + m (v - v_j) (slope m <= 0) and the crossing is the root of |kappa| v^2 - m v - c
-    = 0, c = a_j - m v_j > 0:  v = 2 c / (sqrt(m^2 + 4 |kappa| c) - m)  (the usual
-    formula rearranged: no cancellation for small kappa). Before the first knot and
-    after the last, a_safe is constant: v = sqrt(a / |kappa|).
-    """
-    kappa = np.abs(np.asarray(curvature, dtype=float))
-    v_knot = np.array([v for v, _ in knots])
-    a_knot = np.array([a for _, a in knots])
-    with np.errstate(divide="ignore", over="ignore"):
-        inv_k = np.where(kappa > 0, 1.0 / kappa, np.inf)
-    # How many knots lie at or below the limit (g <= 0 there): 0 .. len(knots).
-    below = np.sum(kappa[..., None] * v_knot**2 <= a_knot, axis=-1)
-    v_lim = np.sqrt(a_knot[-1] * inv_k)  # all knots below: beyond the last one
-    v_lim = np.where(below == 0, np.sqrt(a_knot[0] * inv_k), v_lim)  # before the first
-    for j in range(len(knots) - 1):  # the crossing in segment j
-        m = (a_knot[j + 1] - a_knot[j]) / (v_knot[j + 1] - v_knot[j])
-        c = a_knot[j] - m * v_knot[j]
-        with np.errstate(divide="ignore", invalid="ignore"):  # (kappa = 0, m = 0: not used)
-            root = 2.0 * c / (np.sqrt(m * m + 4.0 * kappa * c) - m)
-        v_lim = np.where(below == j + 1, root, v_lim)
-    return v_lim
 
 
 def velocity_limit_curve(
