@@ -269,15 +269,14 @@ def test_vod_plans_with_the_environments_control_step():
     assert a_03 == pytest.approx((2 * A * (24 - 5.25) - 17.5**2) / 10.5 / A)
 
 
-def test_a_saved_vod_config_holding_the_control_step_still_loads():
-    """config.json files may still hold vod.control_dt_s: accepted at 0.2 s, its only value,
-    and refused at any other: VOD follows the environment's step."""
-    from dataclasses import asdict
+def test_the_vod_config_has_no_control_step_of_its_own():
+    """VOD follows the environment's step (EnvConfig.control_dt_s): VODConfig has no field
+    for it, and a config that still names one is refused."""
+    from dataclasses import fields
 
-    assert VODConfig(control_dt_s=0.2) == VODConfig()
-    assert "control_dt_s" not in asdict(VODConfig())
-    with pytest.raises(ValueError, match="EnvConfig.control_dt_s"):
-        VODConfig(control_dt_s=0.1)
+    assert "control_dt_s" not in {f.name for f in fields(VODConfig)}
+    with pytest.raises(TypeError, match="control_dt_s"):
+        VODConfig(control_dt_s=0.2)
 
 
 # --- closed loop -------------------------------------------------------------

@@ -16,14 +16,14 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path as FsPath
 
 from revo_lite.core.checks import POSITIVE, SEED_MAX, Range, check_fields, check_instance
 from revo_lite.ddpg import DDPGConfig
 from revo_lite.env import LEARNERS, EnvConfig
 from revo_lite.experiments.preset_names import PRESETS
-from revo_lite.experiments.rundir import read_run_config
+from revo_lite.experiments.rundir import UnknownFieldsError, read_run_config
 from revo_lite.sim import PathConfig, PursuitConfig, VehicleParams
 from revo_lite.vod import VODConfig
 
@@ -272,7 +272,13 @@ class ExperimentConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> ExperimentConfig:
-        """Inverse of `to_dict`: tuples restored, the nested configs rebuilt."""
+        """Inverse of `to_dict`: tuples restored, the nested configs rebuilt. A field that
+        this version does not have (a config.json of an older revo_lite, e.g. the retired
+        ``ddpg.eval_every``) is refused with its name (`UnknownFieldsError`), before
+        anything is built; a field that is missing takes its default."""
+        unknown = unknown_fields(d, cls)
+        if unknown:
+            raise UnknownFieldsError(", ".join(unknown))
         d = dict(d)
         baseline = d.pop("baseline_vod", None)
         e = dict(d.pop("env"))
@@ -288,11 +294,37 @@ class ExperimentConfig:
         tuples = ("methods", "seeds", "vod_factors", "single_path_episodes")
         d = {k: tuple(v) if k in tuples else v for k, v in d.items()}
         return cls(
-            ddpg=DDPGConfig.from_dict(ddpg),  # (accepts the retired ddpg.eval_every)
+            ddpg=DDPGConfig.from_dict(ddpg),
             env=env,
             baseline_vod=None if baseline is None else VODConfig(**baseline),
             **d,
         )
+
+
+# The dataclass of each nested config of ExperimentConfig.to_dict(), by its dotted name.
+NESTED = {
+    "ddpg": DDPGConfig,
+    "env": EnvConfig,
+    "env.params": VehicleParams,
+    "env.path": PathConfig,
+    "env.pursuit": PursuitConfig,
+    "env.vod": VODConfig,
+    "baseline_vod": VODConfig,
+}
+
+
+def unknown_fields(d: dict, schema: type, where: str = "") -> list[str]:
+    """The dotted names of the keys of `d` (and of its nested configs, `NESTED`) that are no
+    field of `schema`, e.g. ["ddpg.eval_every", "env.vod.control_dt_s"]."""
+    names = {f.name for f in fields(schema)}
+    unknown = []
+    for key, value in d.items():
+        name = f"{where}{key}"
+        if key not in names:
+            unknown.append(name)
+        elif name in NESTED and isinstance(value, dict):
+            unknown += unknown_fields(value, NESTED[name], f"{name}.")
+    return unknown
 
 
 def load_config(out: FsPath) -> ExperimentConfig:

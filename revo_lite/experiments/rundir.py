@@ -210,13 +210,25 @@ def training_run_config(run_dir: FsPath) -> dict:
     return saved.get("config", saved)
 
 
+class UnknownFieldsError(ValueError):
+    """A saved config holds fields that this revo_lite does not have (the message names
+    them): it was written by another version. `parse` functions raise it;
+    `read_run_config` says which version wrote the file and what to do."""
+
+
 def read_run_config(out: FsPath, parse: Callable[[dict], object]):
     """`parse` (e.g. ExperimentConfig.from_dict) of the config in `out`/config.json; what
-    it cannot parse is a damaged config.json."""
+    it cannot parse is a damaged config.json, or one from another version of revo_lite."""
     path = FsPath(out) / "config.json"
-    config = read_run_meta(out)["config"]
+    meta = read_run_meta(out)
     try:
-        return parse(config)
+        return parse(meta["config"])
+    except UnknownFieldsError as exc:
+        raise RunFileError(
+            f"{path} was written by revo_lite {meta['version']} (commit "
+            f"{str(meta['git_commit'])[:10]}) and holds {exc}, which this version does not "
+            "have: run the experiment again with this version (another --out)"
+        ) from None
     except KeyError as exc:
         raise damaged(path, f"its config has no {exc}") from None
     except (TypeError, ValueError, AttributeError) as exc:

@@ -14,7 +14,7 @@ v_end = 0 but at the speed that still stops within 20 m beyond P_s.
 
 from __future__ import annotations
 
-from dataclasses import InitVar, dataclass, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -30,8 +30,6 @@ from revo_lite.vod.identified import (
 )
 from revo_lite.vod.limits import velocity_limit_curve
 from revo_lite.vod.profile import optimal_velocity_profile_batch
-
-RETIRED_CONTROL_DT_S = 0.2  # the one value VODConfig(control_dt_s=...) accepts (see there)
 
 
 @dataclass(frozen=True)
@@ -58,22 +56,16 @@ class VODConfig:
 
     speed_factor: float = 1.0  # scales the velocity limit (paper Fig. 7: 1.00-1.25)
     v_end_mps: float = 0.0  # speed at the end of P_s: stop there, as in the paper
-    lateral_margin: float = 0.3  # safety margin on the lateral limits (see below; paper: 0)
-    # Stopping distance assumed free beyond P_s's end [m] (see above; 0: end at v_end).
+    lateral_margin: float = 0.3  # safety margin on the lateral limits (see above; paper: 0)
+    # Stopping distance assumed free beyond P_s's end [m] (revo_lite.vod.identified; 0: end
+    # at v_end).
     beyond_horizon_m: float = 0.0
-    # Speed-dependent lateral limit: ((v m/s, a_safe m/s^2), ...) (see above; None: the margin).
+    # Speed-dependent lateral limit: ((v m/s, a_safe m/s^2), ...) (revo_lite.vod.identified;
+    # None: the margin).
     lateral_limit_mps2: tuple[tuple[float, float], ...] | None = None
-    # Not a setting: VOD plans with the environment's control step, EnvConfig.control_dt_s.
-    # Accepted only at 0.2 s, the value the config.json files that still hold it carry.
-    control_dt_s: InitVar[float | None] = None
+    # (No control step here: VOD plans with the environment's, EnvConfig.control_dt_s.)
 
-    def __post_init__(self, control_dt_s: float | None) -> None:
-        if control_dt_s is not None and control_dt_s != RETIRED_CONTROL_DT_S:
-            raise ValueError(
-                "VODConfig.control_dt_s is not a setting: VOD plans with EnvConfig.control_dt_s"
-                f" (a saved config may hold it at {RETIRED_CONTROL_DT_S} s only), got "
-                f"{control_dt_s!r}"
-            )
+    def __post_init__(self) -> None:
         check_fields(
             self,
             {
