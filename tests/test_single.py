@@ -47,7 +47,7 @@ def test_the_scalar_form_follows_the_batch_form(start_speed, throttle):
         rng = np.random.default_rng(seed)
         path = random_path(rng)
         scalar, batch = DrivingSim([path], P), DrivingSim([path], P, scalar=False)
-        assert scalar._single is not None and batch._single is None
+        assert scalar.scalar and not batch.scalar
         scalar.reset(start_speed)
         batch.reset(start_speed)
         for t in range(100):

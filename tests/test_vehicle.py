@@ -298,7 +298,7 @@ def test_the_low_speed_blend_leaves_the_dynamic_tyres_untouched_from_3_mps(vx, v
     alpha_f = np.arctan2(vy + P.cg_to_front_m * r, vx) - steer
     alpha_r = np.arctan2(vy - P.cg_to_rear_m * r, vx)
     np.testing.assert_array_equal(slip[0], [alpha_f, alpha_r])
-    c = veh._cornering_stiffness
+    c = veh.cornering_stiffness
     raw = -c * np.array([alpha_f, alpha_f, alpha_r, alpha_r])
     demand = np.hypot(tau * P.max_wheel_force_n / 4 * (vx < P.v_max_mps or tau < 0), raw)
     limit = P.mu * np.maximum(veh.loads[0], 0)

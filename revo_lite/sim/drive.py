@@ -38,7 +38,7 @@ import numpy as np
 from revo_lite.sim.params import VehicleParams
 from revo_lite.sim.paths import Path, arc_length, interpolate_along, project, to_vehicle_frame
 from revo_lite.sim.pursuit import PursuitConfig, pure_pursuit_steer, rear_axle
-from revo_lite.sim.single import SingleVehicle, step_single
+from revo_lite.sim.single import ScalarStepper, Track
 from revo_lite.sim.vehicle import FAILURES, Vehicle
 
 # Path points searched around the previous closest segment in each internal step (from 4
@@ -95,8 +95,8 @@ class DrivingSim:
     """N vehicles on N paths. `step(tau)` advances one control step of `control_dt`.
 
     One vehicle with the analytic roll engine is stepped on Python floats
-    (`revo_lite.sim.single`, the same equations, ~6x faster for N = 1); `scalar=False`
-    keeps it on the batch-first code.
+    (`revo_lite.sim.single.ScalarStepper`, the same equations, ~6x faster for N = 1);
+    `scalar=False` keeps it on the batch-first code.
     """
 
     def __init__(
@@ -117,24 +117,41 @@ class DrivingSim:
         self.control_dt = control_dt
         self.pursuit = pursuit or PursuitConfig()
         self.vehicle = Vehicle(self.params, self.n, roll_engine, internal_dt)
-        one_analytic = self.n == 1 and roll_engine == "analytic"
-        self._single = SingleVehicle(self.vehicle) if scalar and one_analytic else None
+        self._scalar = None  # the scalar fast path, for one vehicle with the analytic engine
+        if scalar and self.n == 1 and roll_engine == "analytic":
+            self._scalar = ScalarStepper(
+                self.vehicle,
+                self.params,
+                self.pursuit,
+                self.substeps,
+                PROJECTION_WINDOW,
+                PROJECTION_REACH_M,
+            )
         self.set_paths(paths)
+
+    @property
+    def scalar(self) -> bool:
+        """Whether `step` runs the scalar fast path (`revo_lite.sim.single`)."""
+        return self._scalar is not None
 
     def set_paths(self, paths: list[Path], rows: np.ndarray | None = None) -> None:
         """Give every vehicle a new path, or only the vehicles `rows` (indices), one path
         each; the other rows keep theirs. Call `reset` (with the same rows) afterwards."""
         # Extended beyond each end (module docstring): two control steps at v_max.
         extension = 2.0 * self.params.v_max_mps * self.control_dt
-        self._path_lists = None  # the scalar form's copy of the path, rebuilt when needed
         if rows is None:
             if len(paths) != self.n:
                 raise ValueError(f"expected {self.n} paths, got {len(paths)}")
             self.paths = list(paths)
             self.points, self.s = stack_paths(self.paths, extension)
             self.path_length = np.array([p.length_m for p in self.paths])  # own ends [m]
-            return
-        rows = np.asarray(rows, dtype=int)
+        else:
+            self._set_rows(paths, np.asarray(rows, dtype=int), extension)
+        if self._scalar is not None:  # the scalar form's copy of the path
+            self._scalar.use_path(self.points[0], self.s[0])
+
+    def _set_rows(self, paths: list[Path], rows: np.ndarray, extension: float) -> None:
+        """`set_paths` for the vehicles `rows` only."""
         if len(paths) != len(rows):
             raise ValueError(f"expected {len(rows)} paths for {len(rows)} rows, got {len(paths)}")
         for i, path in zip(rows.tolist(), paths, strict=True):
@@ -223,14 +240,33 @@ class DrivingSim:
         tau = np.broadcast_to(np.asarray(tau, float), (self.n,))
         if not np.all(np.isfinite(tau)):
             raise ValueError("tau contains NaN or inf")
-        if self._single is not None:  # one vehicle: the same loop on floats
-            new_failure = step_single(self, float(tau[0]), PROJECTION_WINDOW, PROJECTION_REACH_M)
+        if self._scalar is not None:  # one vehicle: the same loop on floats
+            new_failure = self._step_scalar(float(tau[0]))
         else:
             new_failure = self._substeps(tau)
         self.reached_end |= (self.progress >= self.path_length) & (self.failure == "")
         self.distance = self.progress - self._start_progress
         self.vehicle_time += self.control_dt
         return new_failure
+
+    def _step_scalar(self, tau: float) -> np.ndarray:
+        """The internal steps of one control step of the one vehicle, on floats
+        (`ScalarStepper`); the new failure's name."""
+        before = Track(
+            int(self.hint[0]),
+            int(self.rear_hint[0]),
+            float(self.progress[0]),
+            float(self.deviation[0]),
+            float(self.max_abs_deviation[0]),
+            self.failure[0],
+            bool(self.reached_end[0]),
+        )
+        after, new_failure = self._scalar.step(self.vehicle, tau, before)
+        self.hint, self.rear_hint = np.array([after.hint]), np.array([after.rear_hint])
+        self.progress, self.deviation = np.array([after.progress]), np.array([after.deviation])
+        self.max_abs_deviation = np.array([after.max_abs_deviation])
+        self.failure[0] = after.failure
+        return np.array([new_failure], dtype=object)
 
     def _substeps(self, tau: np.ndarray) -> np.ndarray:
         """The internal steps of one control step (batch form); the new failures' names."""

@@ -160,6 +160,16 @@ class AnalyticRoll:
         self.ay[sel] = 0.0
         self._u[sel] = 0.0
 
+    @property
+    def held_input(self) -> np.ndarray:
+        """u of the last step (the input held over it) [rad/s^2] (read-only: `set_state`)."""
+        return self._u
+
+    def set_state(self, roll, roll_rate, ay, held_input) -> None:
+        """Replace the state (N,) arrays: roll, roll rate, the last step's a_y and held input
+        (how the scalar fast path, `revo_lite.sim.single`, writes its control step back)."""
+        self.roll, self.roll_rate, self.ay, self._u = roll, roll_rate, ay, held_input
+
     def discretisation(self, dt: float) -> tuple[float, ...]:
         """(Phi_00, Phi_01, Phi_10, Phi_11, Gamma_0, Gamma_1) of the linear part for step dt."""
         if dt not in self._discrete:
@@ -210,7 +220,7 @@ class AnalyticRoll:
                = k_phi phi + k_rate phi' + k_ay a_y + k_u u,  coefficients computed once.
         """
         p = self.params
-        k_phi, k_rate, k_ay, k_u = self._load_coefficients
+        k_phi, k_rate, k_ay, k_u = self.load_coefficients
         moment = k_phi * self.roll + k_rate * self.roll_rate + k_ay * self.ay + k_u * self._u
         half = 0.5 * p.mass_kg * G
         # Beyond lift-off (|dF_z| > m g / 2) the 1-DOF model no longer holds: the loads
@@ -219,7 +229,7 @@ class AnalyticRoll:
         return half - transfer, half + transfer
 
     @cached_property
-    def _load_coefficients(self) -> tuple[float, float, float, float]:
+    def load_coefficients(self) -> tuple[float, float, float, float]:
         """(k_phi, k_rate, k_ay, k_u) of eq. (2) with phi'' = u - (k phi + c phi') / I."""
         p = self.params
         i, c, hp = p.roll_inertia_kgm2, p.roll_damping_nms_per_rad, p.roll_arm_m

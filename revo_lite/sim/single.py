@@ -1,11 +1,13 @@
-"""One vehicle on Python floats: the scalar form of `DrivingSim.step` for N = 1.
+"""The scalar fast path of `revo_lite.sim.drive` (one vehicle on Python floats), tested
+equal to its batch-first form to 1e-9 (tests/test_single.py).
 
 Why a second form: the batch-first code makes about 150 numpy calls per internal step,
 and for one vehicle each costs 1-2 us of call overhead whatever the size of its arrays
 (an internal step of one vehicle takes ~290 us there, of which almost nothing is
 arithmetic). The same arithmetic on Python floats and the `math` module costs ~0.05 us an
 operation. A training run steps one vehicle (`VelocityControlEnv`) between its network
-updates, so this is where its time would go (docs/benchmarks.md, section 3).
+updates, so this is where its time would go (docs/benchmarks.md, "Simulator, environment,
+evaluation").
 
 Read the batch-first code for the physics: `revo_lite.sim.vehicle` (tyres, the implicit
 lateral step, the low-speed blend), `revo_lite.sim.roll` (the exact roll step, eq. (2)
@@ -19,15 +21,21 @@ variable to 1e-9. They are not bitwise equal: numpy's arctan2, arctan, tan and h
 differ from the `math` module's in the last bit for a few per cent of arguments.
 
 `DrivingSim` uses this form when it simulates one vehicle with the analytic roll engine
-(`DrivingSim(..., scalar=False)` forces the batch form). The state stays in the
-simulator's arrays between control steps: `step_single` reads it into floats, runs the
-control step's internal steps and writes it back, so callers see no difference.
+(`DrivingSim(..., scalar=False)` forces the batch form): its `step` delegates to
+`ScalarStepper.step`. The state stays in the simulator's arrays between control steps,
+so callers see no difference, and crosses over through public names only: the stepper
+reads the `Vehicle`'s state and its read-only `cornering_stiffness`, `axle_stiffness`,
+the roll engine's `load_coefficients` and `held_input`, and writes the vehicle's state
+back (the roll's with `AnalyticRoll.set_state`); what `DrivingSim` tracks of the vehicle
+(closest segments, deviation, first failure) goes in and out as a `Track`, which
+`DrivingSim` stores itself.
 """
 
 from __future__ import annotations
 
 import math
 from bisect import bisect_right
+from typing import NamedTuple
 
 import numpy as np
 
@@ -110,10 +118,10 @@ class SingleVehicle:
         self.params = vehicle.params
         self.dt = vehicle.dt
         self.roll_engine = vehicle.roll_engine
-        self.neg_stiffness = (-vehicle._cornering_stiffness).tolist()  # -C_i, FL FR RL RR
-        self.axle_stiffness = vehicle._axle_stiffness.tolist()  # C_f, C_r
+        self.neg_stiffness = (-vehicle.cornering_stiffness).tolist()  # -C_i, FL FR RL RR
+        self.axle_stiffness = vehicle.axle_stiffness.tolist()  # C_f, C_r
         self.discrete = [float(v) for v in self.roll_engine.discretisation(self.dt)]
-        self.load_coefficients = [float(v) for v in self.roll_engine._load_coefficients]
+        self.load_coefficients = [float(v) for v in self.roll_engine.load_coefficients]
 
     def load(self, vehicle) -> None:
         """Read the state of `vehicle` (N = 1) into floats."""
@@ -124,7 +132,7 @@ class SingleVehicle:
         self.loads = vehicle.loads[0].tolist()
         roll = self.roll_engine
         self.roll, self.roll_rate = float(roll.roll[0]), float(roll.roll_rate[0])
-        self.roll_ay, self.roll_u = float(roll.ay[0]), float(roll._u[0])
+        self.roll_ay, self.roll_u = float(roll.ay[0]), float(roll.held_input[0])
 
     def store(self, vehicle) -> None:
         """Write the state back into `vehicle`, as new arrays (as `Vehicle.step` does)."""
@@ -133,9 +141,12 @@ class SingleVehicle:
         vehicle.slip = np.array([self.slip])
         vehicle.saturated = np.array([self.saturated])
         vehicle.loads = np.array([self.loads])
-        roll = self.roll_engine
-        roll.roll, roll.roll_rate = np.array([self.roll]), np.array([self.roll_rate])
-        roll.ay, roll._u = np.array([self.roll_ay]), np.array([self.roll_u])
+        self.roll_engine.set_state(
+            np.array([self.roll]),
+            np.array([self.roll_rate]),
+            np.array([self.roll_ay]),
+            np.array([self.roll_u]),
+        )
 
     # ------------------------------------------------------------------
     def tyre_forces(self, tau: float, steer: float) -> tuple[list, list]:
@@ -253,36 +264,64 @@ class SingleVehicle:
         }
 
 
-def step_single(sim, tau: float, window: int, reach_m=None) -> np.ndarray:
-    """`DrivingSim.step` for a simulator of one vehicle (analytic roll engine)."""
-    if sim._path_lists is None:  # (cleared by set_paths)
-        sim._path_lists = PathLists(sim.points[0], sim.s[0])
-    path, vehicle, p = sim._path_lists, sim._single, sim.params
-    vehicle.load(sim.vehicle)
-    hint, rear_hint = int(sim.hint[0]), int(sim.rear_hint[0])
-    max_abs_deviation = float(sim.max_abs_deviation[0])
-    failure, new_failure = sim.failure[0], ""
-    still_open = not sim.reached_end[0]
-    b, cfg = p.cg_to_rear_m, sim.pursuit
-    for _ in range(sim.substeps):
-        # Pure pursuit from the rear axle (`DrivingSim.steering`).
-        cos_yaw, sin_yaw = math.cos(vehicle.yaw), math.sin(vehicle.yaw)
-        rear_x, rear_y = vehicle.x - b * cos_yaw, vehicle.y - b * sin_yaw
-        s_rear, _, rear_hint = path.project(rear_x, rear_y, rear_hint, window, reach_m)
-        target = path.point_at(s_rear + cfg.lookahead(vehicle.vx))
-        steer = pure_pursuit_steer_single(
-            (rear_x, rear_y), vehicle.yaw, target, vehicle.vx, p, cfg.understeer_feedforward
+class Track(NamedTuple):
+    """What `DrivingSim` tracks of its one vehicle besides the vehicle's own state, as
+    floats: what a control step starts from and what it leaves."""
+
+    hint: int  # closest path segment of the CoM (where the next projection starts)
+    rear_hint: int  # ... of the rear axle (pure pursuit's)
+    progress: float  # arc length of the CoM's closest point [m]
+    deviation: float  # signed distance of the CoM from the path [m]
+    max_abs_deviation: float  # largest |deviation| so far [m]
+    failure: str  # the first failure so far ("" if none)
+    reached_end: bool  # passed its path's end without failing: failures no longer count
+
+
+class ScalarStepper:
+    """`DrivingSim.step` for a simulator of one vehicle (analytic roll engine), on floats.
+
+    `DrivingSim` makes one and delegates to `step`; `use_path` gives it each new path."""
+
+    def __init__(self, vehicle, params, pursuit, substeps: int, window: int, reach_m) -> None:
+        self.floats = SingleVehicle(vehicle)
+        self.params, self.pursuit, self.substeps = params, pursuit, substeps
+        self.window, self.reach_m = window, reach_m
+        self.path: PathLists | None = None
+
+    def use_path(self, points: np.ndarray, s: np.ndarray) -> None:
+        """The (extended) path the vehicle follows from now on: points (P, 2), arc lengths (P,)."""
+        self.path = PathLists(points, s)
+
+    def step(self, vehicle, tau: float, track: Track) -> tuple[Track, str]:
+        """One control step of `vehicle` (its state read, stepped, written back) from
+        `track`: the new track and the failure of this step ("" if none)."""
+        path, floats, p = self.path, self.floats, self.params
+        floats.load(vehicle)
+        hint, rear_hint = track.hint, track.rear_hint
+        max_abs_deviation = track.max_abs_deviation
+        failure, new_failure = track.failure, ""
+        still_open = not track.reached_end
+        b, cfg, window, reach_m = p.cg_to_rear_m, self.pursuit, self.window, self.reach_m
+        for _ in range(self.substeps):
+            # Pure pursuit from the rear axle (`DrivingSim.steering`).
+            cos_yaw, sin_yaw = math.cos(floats.yaw), math.sin(floats.yaw)
+            rear_x, rear_y = floats.x - b * cos_yaw, floats.y - b * sin_yaw
+            s_rear, _, rear_hint = path.project(
+                rear_x, rear_y, rear_hint, self.window, self.reach_m
+            )
+            target = path.point_at(s_rear + cfg.lookahead(floats.vx))
+            steer = pure_pursuit_steer_single(
+                (rear_x, rear_y), floats.yaw, target, floats.vx, p, cfg.understeer_feedforward
+            )
+            floats.step(tau, steer, cos_yaw, sin_yaw)
+            progress, deviation, hint = path.project(floats.x, floats.y, hint, window, reach_m)
+            max_abs_deviation = max(max_abs_deviation, abs(deviation))
+            if failure == "" and still_open:
+                flags = floats.failures()
+                flags["deviation"] = abs(deviation) > p.d_max_m
+                failure = new_failure = next((name for name in FAILURES if flags[name]), "")
+        floats.store(vehicle)
+        after = Track(
+            hint, rear_hint, progress, deviation, max_abs_deviation, failure, track.reached_end
         )
-        vehicle.step(tau, steer, cos_yaw, sin_yaw)
-        progress, deviation, hint = path.project(vehicle.x, vehicle.y, hint, window, reach_m)
-        max_abs_deviation = max(max_abs_deviation, abs(deviation))
-        if failure == "" and still_open:
-            flags = vehicle.failures()
-            flags["deviation"] = abs(deviation) > p.d_max_m
-            failure = new_failure = next((name for name in FAILURES if flags[name]), "")
-    vehicle.store(sim.vehicle)
-    sim.hint, sim.rear_hint = np.array([hint]), np.array([rear_hint])
-    sim.progress, sim.deviation = np.array([progress]), np.array([deviation])
-    sim.max_abs_deviation = np.array([max_abs_deviation])
-    sim.failure[0] = failure
-    return np.array([new_failure], dtype=object)
+        return after, new_failure

@@ -188,6 +188,16 @@ class Vehicle:
         return np.hypot(self.vx, self.vy)
 
     @property
+    def cornering_stiffness(self) -> np.ndarray:
+        """Cornering stiffness of each wheel FL, FR, RL, RR [N/rad] (read-only)."""
+        return self._cornering_stiffness
+
+    @property
+    def axle_stiffness(self) -> np.ndarray:
+        """Axle cornering stiffnesses C_f, C_r of the linear bicycle [N/rad] (read-only)."""
+        return self._axle_stiffness
+
+    @property
     def roll(self) -> np.ndarray:
         """Body roll angle relative to the ground [rad], positive = leaning right."""
         return self.roll_engine.roll
