@@ -39,15 +39,22 @@ project = "revo_lite: time-optimal velocity control with prior knowledge"
 author = "revo_lite developers"
 copyright = "revo_lite developers"
 root_doc = "book/index"
-extensions = ["myst_nb"]
+extensions = ["myst_nb", "sphinx.ext.autodoc", "sphinx.ext.autosummary", "sphinx.ext.napoleon"]
 
 include_patterns = [
-    "book/index.md",
+    "book/*.md",
     "notebooks/0*.ipynb",
     "notebooks/exercises/exercises.ipynb",
     "notebooks/TEACHERS.md",
     "docs/results.md",
+    "docs/benchmarks.md",
 ]
+
+# The API page (book/api.md): docstrings as written (signatures without type hints, whose
+# numpy and torch types the site cannot link offline); every cross-reference must resolve.
+autodoc_typehints = "none"
+autodoc_member_order = "bysource"
+nitpicky = True
 exclude_patterns = [".*", "build", "runs", "benchmarks", "revo_lite", "tests", "examples"]
 
 # MyST: $...$ and $$...$$ math (display math inside a paragraph too, as Jupyter shows it),

@@ -27,7 +27,7 @@ def cli(argv) -> int:
 
 def snapshot(root: Path) -> dict:
     """Every file and link below `root` with its bytes (or link target) and mtime, but the
-    lock files (a command that takes the lock writes its pid there, as the README says)."""
+    lock files (a command that takes the lock writes its pid there, as book/cli.md says)."""
     found = {}
     for folder, subdirs, files in os.walk(root):
         for name in subdirs + files:

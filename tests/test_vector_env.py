@@ -355,8 +355,8 @@ def test_the_sb3_adapter_turns_same_step_returns_into_sb3s_layout():
 
 
 def test_stable_baselines3_trains_on_the_vector_env():
-    """The README's Stable-Baselines3 example, shortened (SB3 is in the dev extra: this test
-    runs in `make test`, it is never skipped)."""
+    """The Stable-Baselines3 example of book/api.md, shortened (SB3 is in the dev extra:
+    this test runs in `make test`, it is never skipped)."""
     from stable_baselines3 import DDPG
     from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 

@@ -159,7 +159,7 @@ class DDPG(checkpoint.Checkpointed):
 
     @property
     def policy_actor(self) -> Actor:
-        """The actor of the deterministic policy (evaluations, checkpoints): mu."""
+        """mu, the actor of the deterministic policy (evaluations, checkpoints)."""
         return self.actor
 
     def exploration_noise(self, n: int | None) -> np.ndarray:

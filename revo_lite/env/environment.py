@@ -107,7 +107,7 @@ class EnvConfig:
     """Everything that defines the environment (defaults: the paper's settings)."""
 
     params: VehicleParams = field(default_factory=VehicleParams)  # the vehicle
-    roll_engine: str = "analytic"  # "analytic" (default, see README) or "pymunk"
+    roll_engine: str = "analytic"  # "analytic" (default, see book/package.md) or "pymunk"
     horizon_points: int = 25  # K, points in P_s
     horizon_spacing_m: float = 1.0  # distance between the points of P_s [m]
     control_dt_s: float = CONTROL_DT_S  # one environment step [s], also VOD's (`vod_controller`)

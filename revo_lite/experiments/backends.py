@@ -238,7 +238,7 @@ def check_ray_address(address: str) -> None:
         reason = exc.strerror or type(exc).__name__
         raise ValueError(
             f"no Ray cluster answers at {address} ({reason}); start one with "
-            "`ray start --head`, or check the address (see README, Ray)"
+            "`ray start --head`, or check the address (see book/ray.md)"
         ) from None
 
 

@@ -104,12 +104,12 @@ class SinglePathJob:
 def visible_config(out: str) -> ExperimentConfig:
     """The config of run directory `out`, as a worker sees it. A worker on another machine
     sees it only if the run directory is on storage that every node mounts at the same
-    path (README, "Beyond one machine: Ray"); the error says so."""
+    path (book/ray.md, "Storage: a shared run directory"); the error says so."""
     if not (FsPath(out) / "config.json").exists():
         raise RunFileError(
             f"{out}/config.json is not visible on {socket.gethostname()}: every node of a "
             "Ray cluster must see the run directory at the same path (a shared folder, "
-            "see README)"
+            "see book/ray.md)"
         )
     return load_config(out)
 

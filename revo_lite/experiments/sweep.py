@@ -28,7 +28,7 @@ Layout of a sweep directory::
 
 Every training run is a `jobs.TrainJob`, so a sweep runs on every backend, resumes like
 `reproduce` (finished runs skipped, the others from their last checkpoint) and gives the
-same files wherever its jobs ran. Why plain Ray tasks and not Ray Tune: README, "Sweeps".
+same files wherever its jobs ran. Why plain Ray tasks and not Ray Tune: book/ray.md.
 """
 
 from __future__ import annotations
