@@ -123,18 +123,20 @@ def test_config_validation_names_the_field(field, value):
         dataclasses.replace(DDPGConfig.paper(), **{field: value})
 
 
-def test_a_saved_config_with_the_retired_eval_every_loads_and_is_checked(tmp_path):
-    saved = {**TINY.to_dict(), "hidden_sizes": [32, 32], "eval_every": 1000}  # as JSON has it
+def test_a_saved_config_with_a_field_that_is_gone_is_refused_by_name(tmp_path):
+    """eval_every was a DDPGConfig field once (how often train() calls back; now train()'s
+    argument): a config or checkpoint that still holds it is an older revo_lite's."""
+    saved = {**TINY.to_dict(), "hidden_sizes": [32, 32]}  # as JSON has it
     assert DDPGConfig.from_dict(saved) == TINY
-    for bad in (0, 2.5, True):
-        with pytest.raises(ValueError, match="DDPGConfig.eval_every"):
-            DDPGConfig.from_dict({**saved, "eval_every": bad})
+    with pytest.raises(ValueError, match="DDPGConfig has no field eval_every"):
+        DDPGConfig.from_dict({**saved, "eval_every": 1000})
     agent = DDPG.from_env(TargetEnv(), TINY, seed=0)
     agent.save(tmp_path / "new.pt")
     ckpt = torch.load(tmp_path / "new.pt", weights_only=True)
     ckpt["config"]["eval_every"] = 25  # a checkpoint written while DDPGConfig had the field
     torch.save(ckpt, tmp_path / "old.pt")
-    assert DDPG.load(tmp_path / "old.pt", expect_config=TINY).config == TINY
+    with pytest.raises(ValueError, match="old.pt"):
+        DDPG.load(tmp_path / "old.pt", expect_config=TINY)
 
 
 def test_config_is_frozen():

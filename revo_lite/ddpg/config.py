@@ -26,10 +26,6 @@ from dataclasses import dataclass
 from revo_lite.core.checks import NON_NEGATIVE, POSITIVE, UNIT_INTERVAL, Range, check_fields
 
 NOISE_TYPES = ("ou", "gaussian")
-# Retired fields: a saved config (config.json, a checkpoint) may hold them, with these values.
-# eval_every, how often train() calls its callback, is train()'s argument (for the runs of
-# an experiment: ExperimentConfig.eval_every).
-RETIRED_FIELDS = {"eval_every": Range(1, math.inf, integer=True)}
 # Sizes no experiment here comes near (the paper: 400-300 nets, a 1e6 buffer), so that a
 # typo or a crafted checkpoint is refused before it allocates terabytes.
 MAX_WIDTH, MAX_BUFFER = 65_536, 100_000_000
@@ -323,13 +319,12 @@ class DDPGConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> DDPGConfig:
-        """Inverse of ``to_dict`` (``hidden_sizes`` back to a tuple). A field of
-        ``RETIRED_FIELDS`` that a saved config still holds must have a value it could have
-        had; it is then left out."""
+        """Inverse of ``to_dict`` (``hidden_sizes`` back to a tuple). A key that is no field
+        (a config of an older revo_lite, e.g. its ``eval_every``) is refused by name."""
         d = dict(d)
-        for name, allowed in RETIRED_FIELDS.items():
-            if name in d:
-                allowed.check(f"DDPGConfig.{name} (retired)", d.pop(name))
+        unknown = sorted(set(d) - {f.name for f in dataclasses.fields(cls)})
+        if unknown:
+            raise ValueError(f"DDPGConfig has no field {', '.join(unknown)}")
         if isinstance(d.get("hidden_sizes"), list):
             d["hidden_sizes"] = tuple(d["hidden_sizes"])
         return cls(**d)
