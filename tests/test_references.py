@@ -16,8 +16,8 @@ import pytest
 ROOT = Path(__file__).parents[1]
 # A repository path as the package's text names it: benchmarks/speed/bench_env.py,
 # docs/results.md, book/ray.md, notebooks/exercises (ending at a word character: not the
-# full stop after).
-NAMED_PATH = re.compile(r"\b(?:benchmarks|notebooks|docs|book)/[\w./-]*\w")
+# full stop after). A pattern (notebooks/0N_*.ipynb) names no one file: it is left out.
+NAMED_PATH = re.compile(r"\b(?:benchmarks|notebooks|docs|book)/[\w./*-]*[\w*]")
 
 
 def named_paths() -> dict[str, list[str]]:
@@ -26,6 +26,8 @@ def named_paths() -> dict[str, list[str]]:
     for source in sorted((ROOT / "revo_lite").rglob("*.py")):
         for number, line in enumerate(source.read_text().splitlines(), 1):
             for path in NAMED_PATH.findall(line):
+                if "*" in path:
+                    continue
                 where = f"{source.relative_to(ROOT)}:{number}"
                 found.setdefault(path, []).append(where)
     return found
