@@ -193,7 +193,8 @@ class DDPG:
 
     @property
     def policy_actor(self) -> Actor:
-        """The actor of the deterministic policy (evaluations, checkpoints): mu, or mu_avg."""
+        """The actor of the deterministic policy (evaluations, checkpoints), mu, or mu_avg when
+        the policy is averaged."""
         return self.actor if self.actor_avg is None else self.actor_avg
 
     def exploration_noise(self, n: int | None) -> np.ndarray:

@@ -102,7 +102,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from revo_lite.sim.contact import PymunkRoll
 from revo_lite.sim.params import G, VehicleParams
 from revo_lite.sim.roll import AnalyticRoll, wheel_loads
 
@@ -116,6 +115,10 @@ def make_roll_engine(name: str, params: VehicleParams, n: int):
     if name == "analytic":
         return AnalyticRoll(params, n)
     if name == "pymunk":
+        # Imported here, where it is chosen: the default engine (analytic) needs no pymunk,
+        # so `import revo_lite` does not load it.
+        from revo_lite.sim.contact import PymunkRoll
+
         return PymunkRoll(params, n)
     raise ValueError(f"unknown roll engine {name!r}; choose one of {ROLL_ENGINES}")
 
@@ -183,6 +186,16 @@ class Vehicle:
     def speed(self) -> np.ndarray:
         """Speed of the CoM [m/s]."""
         return np.hypot(self.vx, self.vy)
+
+    @property
+    def cornering_stiffness(self) -> np.ndarray:
+        """Cornering stiffness of each wheel FL, FR, RL, RR [N/rad] (read-only)."""
+        return self._cornering_stiffness
+
+    @property
+    def axle_stiffness(self) -> np.ndarray:
+        """Axle cornering stiffnesses C_f, C_r of the linear bicycle [N/rad] (read-only)."""
+        return self._axle_stiffness
 
     @property
     def roll(self) -> np.ndarray:
