@@ -20,27 +20,17 @@ import threading
 from dataclasses import replace
 from pathlib import Path
 
-# = ExperimentConfig.PRESETS (tests check it), spelled out here so that `--help` stays fast:
-# importing revo_lite.experiments imports torch.
-PRESETS = (
-    "paper", "quick", "smoke", "gamma95", "gamma95_avg", "gamma95_avg_n3", "gamma95_avg_n3_roll",
-    "identified_prior", "identified_prior_paper_obs",
-)  # fmt: skip
+# The parser needs names only, from modules that do not import torch: `revo-lite --help` and
+# every command's --help answer without the learner (tests/test_light.py).
+from revo_lite.core.checks import SEED_MAX  # what numpy's and torch's generators accept
 
-
-def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
-    return value
+# shared with the other commands (revo_lite.teaching.grade)
+from revo_lite.core.commands import OneLineParser, interrupted, positive_int
+from revo_lite.env.methods import LEARNERS
+from revo_lite.experiments.preset_names import PRESETS
 
 
 def seed(text: str) -> int:
-    from revo_lite.experiments import SEED_MAX  # what numpy's and torch's generators accept
-
     try:
         value = int(text)
     except ValueError:
@@ -50,17 +40,7 @@ def seed(text: str) -> int:
     return value
 
 
-class OneLineParser(argparse.ArgumentParser):
-    """argparse, with its errors on one line like every other error of the command
-    (argparse prints the usage first; --help has it)."""
-
-    def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
-
-
 def build_parser() -> argparse.ArgumentParser:
-    from revo_lite.experiments import LEARNERS
-
     parser = OneLineParser(
         prog="revo-lite",
         description="Time-optimal velocity control of a ground vehicle: VOD, REVO, REVO+A, REVO+F.",
@@ -302,11 +282,6 @@ def error(command: str, message: str, code: int = 2) -> int:
     """Print the one-line error (a message from a library may hold newlines); exit `code`."""
     print(f"revo-lite {command}: error: {' '.join(message.split())}", file=sys.stderr)
     return code
-
-
-def interrupted(*_) -> None:
-    """SIGTERM as Ctrl-C: unwind (workers stopped, files closed) instead of dying mid-write."""
-    raise KeyboardInterrupt
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -26,13 +26,21 @@ from dataclasses import dataclass
 from revo_lite.core.checks import NON_NEGATIVE, POSITIVE, UNIT_INTERVAL, Range, check_fields
 
 NOISE_TYPES = ("ou", "gaussian")
-# Retired fields: a saved config (config.json, a checkpoint) may hold them, with these values.
-# eval_every, how often train() calls its callback, is train()'s argument (for the runs of
-# an experiment: ExperimentConfig.eval_every).
-RETIRED_FIELDS = {"eval_every": Range(1, math.inf, integer=True)}
 # Sizes no experiment here comes near (the paper: 400-300 nets, a 1e6 buffer), so that a
-# typo or a crafted checkpoint is refused before it allocates terabytes.
-MAX_WIDTH, MAX_BUFFER = 65_536, 100_000_000
+# typo or a crafted checkpoint is refused before it allocates terabytes. n-step returns:
+# 1000 steps, ten of the task's 100-step episodes (a return stops at its episode's end
+# anyway; the experiments use 3); each step of n is one pass over every minibatch, so
+# n_step = 1e9 made the first update never finish.
+MAX_WIDTH, MAX_BUFFER, MAX_N_STEP = 65_536, 100_000_000, 1000
+# The variants of DDPG (`revo_lite.ddpg.extensions`), each switched on by its own fields
+# (`DDPGConfig.variants`); a config switches on at most one: no agent here combines two.
+VARIANTS = {
+    "td3": "TD3 (twin_critics, target_noise, policy_delay)",
+    "lagrangian": "DDPG-Lagrangian (cost_budget)",
+    "prioritized": "prioritised replay (replay_alpha)",
+    "residual": "the residual remedies (actor_action_l2, critic_warmup_updates)",
+    "annealed_noise": "annealed noise (noise_decay_updates)",
+}
 
 
 @dataclass(frozen=True)
@@ -79,7 +87,7 @@ class DDPGConfig:
     lagrangian_kd: float = 0.0  # PID derivative gain (on rises of the failure rate only)
     lagrangian_window: int = 20  # the failure rate is over the last this many episodes
     # --- prioritised replay (extensions/prioritized.py) -----------------------------------
-    replay_alpha: float = 0.0  # priority exponent alpha (Schaul et al.: 0.6); 0 = off
+    replay_alpha: float = 0.0  # priority exponent alpha in [0, 1] (Schaul et al.: 0.6); 0 = off
     replay_beta0: float = 0.4  # importance-sampling exponent beta at the start (0.4)
     replay_beta_updates: int = 90_000  # beta rises to 1 over this many updates
     # --- schedule -------------------------------------------------------------------------
@@ -127,10 +135,12 @@ class DDPGConfig:
                         "lagrangian_ki",
                         "lagrangian_kp",
                         "lagrangian_kd",
-                        "replay_alpha",
                     ),
                     NON_NEGATIVE,
                 ),  # fmt: skip
+                # Schaul et al.'s range: 0 uniform, 1 fully by priority. At 50 the rare
+                # transitions' P(i), and so their weights, underflowed to 0: nothing learned.
+                "replay_alpha": UNIT_INTERVAL,
                 "gamma": UNIT_INTERVAL,
                 "tau": Range(0.0, 1.0, low_open=True),
                 "policy_average_tau": UNIT_INTERVAL,
@@ -150,7 +160,7 @@ class DDPGConfig:
                     ),
                     whole,
                 ),
-                "n_step": Range(1, math.inf, integer=True),
+                "n_step": Range(1, MAX_N_STEP, integer=True),
                 "updates_per_step": Range(1, math.inf, integer=True),
                 "lagrangian_window": Range(1, math.inf, integer=True),
             },
@@ -167,6 +177,16 @@ class DDPGConfig:
             )
         if self.critic_layer_norm and self.batch_norm:
             raise ValueError("DDPGConfig.critic_layer_norm and batch_norm exclude each other")
+        variants = self.variants()
+        if len(variants) > 1:
+            # Refused here, at construction - a sweep file before anything is written - not
+            # where an agent is built. E.g. prioritised replay with twin critics or a cost
+            # critic: their losses would need the importance weights too, and the
+            # priorities a TD error of which critic? Not written.
+            raise ValueError(
+                f"DDPGConfig switches on {' and '.join(VARIANTS[v] for v in variants)}: "
+                "no agent here combines them; switch on one"
+            )
         if self.cost_budget is not None and (
             self.lagrangian_ki + self.lagrangian_kp + self.lagrangian_kd == 0
         ):
@@ -174,6 +194,18 @@ class DDPGConfig:
                 "DDPGConfig.cost_budget needs a multiplier that can move: lagrangian_ki, _kp "
                 "or _kd > 0"
             )
+
+    def variants(self) -> list[str]:
+        """The variants (keys of VARIANTS) whose fields this config switches on: at most one
+        (checked at construction); none is the paper's DDPG."""
+        switched_on = {
+            "td3": self.twin_critics or self.target_noise > 0 or self.policy_delay > 1,
+            "lagrangian": self.cost_budget is not None,
+            "prioritized": self.replay_alpha > 0,
+            "residual": self.actor_action_l2 > 0 or self.critic_warmup_updates > 0,
+            "annealed_noise": self.noise_decay_updates > 0,
+        }
+        return [name for name, on in switched_on.items() if on]
 
     # ------------------------------------------------------------------------------ presets
     @classmethod
@@ -268,13 +300,12 @@ class DDPGConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> DDPGConfig:
-        """Inverse of ``to_dict`` (``hidden_sizes`` back to a tuple). A field of
-        ``RETIRED_FIELDS`` that a saved config still holds must have a value it could have
-        had; it is then left out."""
+        """Inverse of ``to_dict`` (``hidden_sizes`` back to a tuple). A key that is no field
+        (a config of an older revo_lite, e.g. its ``eval_every``) is refused by name."""
         d = dict(d)
-        for name, allowed in RETIRED_FIELDS.items():
-            if name in d:
-                allowed.check(f"DDPGConfig.{name} (retired)", d.pop(name))
+        unknown = sorted(set(d) - {f.name for f in dataclasses.fields(cls)})
+        if unknown:
+            raise ValueError(f"DDPGConfig has no field {', '.join(unknown)}")
         if isinstance(d.get("hidden_sizes"), list):
             d["hidden_sizes"] = tuple(d["hidden_sizes"])
         return cls(**d)

@@ -27,10 +27,13 @@ from revo_lite.env.environment import (
 )
 from revo_lite.env.methods import (
     ENV_ID,
+    LEARNERS,
     METHODS,
     REVOActionWrapper,
     REVOFeatureWrapper,
+    agent_observation,
     check_method,
+    executed_action,
     make_env,
     revo_a_action,
 )
@@ -38,6 +41,7 @@ from revo_lite.env.vector import VelocityControlVectorEnv
 
 __all__ = [
     "ENV_ID",
+    "LEARNERS",
     "METHODS",
     "EnvConfig",
     "MethodBatch",
@@ -45,8 +49,10 @@ __all__ = [
     "REVOFeatureWrapper",
     "VelocityControlEnv",
     "VelocityControlVectorEnv",
+    "agent_observation",
     "check_method",
     "evaluate",
+    "executed_action",
     "evaluation_paths",
     "is_path_end",
     "is_terminated",
