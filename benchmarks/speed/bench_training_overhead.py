@@ -7,7 +7,7 @@ For each method, with the paper preset (`ExperimentConfig.paper()`: DDPG 400/300
 batch 64, two updates per env step, a checkpoint evaluation on 100 paths every
 5000 updates):
 
-* bare: `--updates` calls of `DDPG.update_from_batch` on one fixed minibatch of
+* bare: `--updates` calls of `DDPG.update(batch)` on one fixed minibatch of
   random tensors - the network math alone (forward, backward, Adam, soft update);
 * run:  `experiments.train_run` for `--updates` updates with its evaluations at 0
   and at `--updates` (env steps, VOD, replay buffer, exploration noise, metrics,
