@@ -94,9 +94,9 @@ def test_a_combination_of_variants_is_refused_in_one_line_naming_both():
 
 
 def test_ddpg_refuses_a_config_of_a_variant_instead_of_silently_running_plain_ddpg():
-    with pytest.raises(ValueError, match="DDPG cannot run this config: it needs TD3"):
+    with pytest.raises(ValueError, match="DDPG cannot run this config: it needs the td3 variant"):
         boxed(TINY.with_td3(), DDPG)
-    with pytest.raises(ValueError, match="ResidualDDPG cannot run this config: it needs TD3"):
+    with pytest.raises(ValueError, match="ResidualDDPG cannot run this config: it needs the td3"):
         boxed(TINY.with_td3(), ResidualDDPG)
     with pytest.raises(ValueError, match="needs DDPGConfig.cost_budget"):
         boxed(TINY, DDPGLagrangian)

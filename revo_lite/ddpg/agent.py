@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import copy
 import os
+from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -85,6 +86,8 @@ def as_tensors(b: Batch, gamma: float) -> Batch:
 
 class DDPG:
     """DDPG: actor, critic, their targets, optimisers, replay buffer and noise."""
+
+    variant: ClassVar[str | None] = None  # the DDPGConfig.variants() name a subclass runs
 
     def __init__(self, obs_dim: int, action_low, action_high, config: DDPGConfig, seed: int):
         self.action_low = np.asarray(action_low).reshape(-1)
@@ -349,14 +352,13 @@ class DDPG:
 
 def check_runs(agent: DDPG, config: DDPGConfig) -> None:
     """Refuse to build ``agent`` for a config whose variant it is not (``DDPG(td3_config)``
-    would silently run plain DDPG): ``make_agent`` builds the config's class. Every class
-    runs a config without variant fields (TD3's with all three off is DDPG); so does a copy
-    of this module (lesson 3's homework plants a bug in one), hence the factory's `DDPG`."""
-    from revo_lite.ddpg import factory  # (imported here: the factory imports this module)
-
-    needed = factory.agent_class(config)
-    if needed is not factory.DDPG and not isinstance(agent, needed):
+    would silently run plain DDPG): ``make_agent`` builds the config's class. Each class
+    names the variant it runs (``variant``, one of ``DDPGConfig.variants()``'s names; None
+    for DDPG), so every class runs a config without variant fields (TD3's with all three off
+    is DDPG), and so does a copy of this module (lesson 3's homework plants a bug in one)."""
+    needed = config.variants()
+    if needed and type(agent).variant != needed[0]:
         raise ValueError(
-            f"{type(agent).__name__} cannot run this config: it needs {needed.__name__} "
+            f"{type(agent).__name__} cannot run this config: it needs the {needed[0]} variant "
             "(make_agent(config, ...) builds it)"
         )

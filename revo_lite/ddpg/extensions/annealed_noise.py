@@ -18,6 +18,8 @@ from revo_lite.ddpg.agent import DDPG
 class AnnealedNoiseDDPG(DDPG):
     """DDPG whose exploration noise is annealed (``noise_decay_updates`` > 0)."""
 
+    variant = "annealed_noise"
+
     def noise_scale(self) -> float:
         """Exploration noise multiplier now: 1, or the linear anneal of noise_decay_updates."""
         cfg = self.config

@@ -126,6 +126,8 @@ class PIDLagrangian:
 class DDPGLagrangian(DDPG):
     """DDPG with a cost critic and a Lagrange multiplier (``config.cost_budget`` set)."""
 
+    variant = "lagrangian"
+
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         cfg = self.config

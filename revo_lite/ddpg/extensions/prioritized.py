@@ -122,6 +122,8 @@ class PrioritizedReplayBuffer(NStepReplayBuffer):
 class PrioritizedDDPG(DDPG):
     """DDPG whose replay is prioritised by TD error (``replay_alpha`` > 0)."""
 
+    variant = "prioritized"
+
     def make_buffer(self) -> PrioritizedReplayBuffer:
         """[3] with priorities (and n-step returns if n_step > 1)."""
         cfg = self.config

@@ -27,6 +27,8 @@ from revo_lite.ddpg.parts import polyak_update
 class ResidualDDPG(DDPG):
     """DDPG with the prior's L2 term and / or the critic warm-up (those of its config on)."""
 
+    variant = "residual"
+
     def compute_loss_pi(self, obs: torch.Tensor, mu: torch.Tensor) -> torch.Tensor:
         """Stay near a = 0 (for REVO+A: near VOD) unless Q pays for leaving it."""
         loss = super().compute_loss_pi(obs, mu)

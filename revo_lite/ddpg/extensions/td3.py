@@ -31,6 +31,8 @@ class TD3(DDPG):
     """DDPG with TD3's remedies, those of its config that are on: with all three off (a
     plain config) it is DDPG, bitwise, as SB3's ``DDPG`` is its ``TD3`` with them off."""
 
+    variant = "td3"
+
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         if self.config.twin_critics:  # [1]-[2] for Q_2; one Adam for both (their loss is a sum)
