@@ -328,8 +328,10 @@ def test_a_broken_lesson_fails_the_build_with_its_own_error_not_a_sphinx_crash(t
     src = tmp_path / "src"
     (src / "book").mkdir(parents=True)
     (src / "notebooks").mkdir()
+    teachers_part = "<!-- teacher's site only -->\n<!-- end of the teacher's site only -->\n"
     (src / "book" / "index.md").write_text(
-        "# Course\n\n```{toctree}\n../notebooks/01_broken\n```\n", encoding="utf-8"
+        f"# Course\n\n```{{toctree}}\n../notebooks/01_broken\n```\n\n{teachers_part}",
+        encoding="utf-8",
     )
     notebook = nbformat.v4.new_notebook()
     notebook.cells = [
