@@ -64,6 +64,7 @@ from revo_lite.experiments import (
     policy_fn,
     selection_bound,
 )
+from revo_lite.experiments.rundir import UnknownFieldsError
 from revo_lite.experiments.shipped import FILES, RETIRED, load_shipped
 from revo_lite.experiments.shipped import FOLDER as SHIPPED_FOLDER
 from revo_lite.vod import VODConfig
@@ -221,10 +222,11 @@ def embedded_config(saved: dict, sub: Path) -> ExperimentConfig:
     """The ExperimentConfig a shipped-format file holds; ValueError naming a bad key."""
     try:
         return ExperimentConfig.from_dict(saved["config"])
+    except UnknownFieldsError as exc:  # its message is the unknown keys, comma-separated
+        keys = ", ".join(repr(k) for k in str(exc).split(", "))
+        raise ValueError(f"{sub}: unknown config key {keys}") from None
     except TypeError as exc:
-        unknown = re.search(r"unexpected keyword argument '(\w+)'", str(exc))
-        what = f"unknown config key {unknown[1]!r}" if unknown else str(exc)
-        raise ValueError(f"{sub}: {what}") from None
+        raise ValueError(f"{sub}: {exc}") from None
     except (KeyError, AttributeError, ValueError) as exc:
         raise ValueError(f"{sub}: its config is not a revo_lite config ({exc})") from None
 
