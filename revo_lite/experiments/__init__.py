@@ -84,13 +84,17 @@ def __getattr__(name: str):
     """`revo_lite.experiments.NAME`: imports NAME's module on first use (PEP 562) and keeps
     the value here, so the second use is an ordinary attribute. NAME may be a module too
     (`experiments.shipped`)."""
-    if name in PUBLIC_NAMES:
-        return importlib.import_module(f"{__name__}.{name}")
-    if name not in MODULE_OF:
+    if name not in MODULE_OF:  # a handed-on name wins over a module of the same name
+        if name in PUBLIC_NAMES:
+            return importlib.import_module(f"{__name__}.{name}")
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{MODULE_OF[name]}"), name)
-    globals()[name] = value
-    return value
+    module = MODULE_OF[name]
+    imported = importlib.import_module(f"{__name__}.{module}")
+    # All of the module's names at once: importing `sweep` (the module) binds the attribute
+    # `sweep` here to the module, which the function `sweep` must then replace.
+    for public in PUBLIC_NAMES[module]:
+        globals()[public] = getattr(imported, public)
+    return globals()[name]
 
 
 def __dir__() -> list[str]:
