@@ -106,12 +106,12 @@ $(VENV)/.installed-grade: $(VENV)/.installed-run
 	touch $@
 
 release: $(VENV)/.installed-grade
-	$(PY) -m revo_lite.teaching.grade release --out dist
+	$(VENV)/bin/revo-lite-grade release --out dist
 
 GRADES ?= grades.csv
 grade: $(VENV)/.installed-grade
 	test -n "$(SUBMISSIONS)" || { echo "usage: make grade SUBMISSIONS=folder [GRADES=grades.csv]"; exit 2; }
-	$(PY) -m revo_lite.teaching.grade grade "$(SUBMISSIONS)" --out "$(GRADES)"
+	$(VENV)/bin/revo-lite-grade grade "$(SUBMISSIONS)" --out "$(GRADES)"
 
 clean:
 	rm -rf $(VENV) runs build .pytest_cache .hypothesis

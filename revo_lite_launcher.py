@@ -1,4 +1,5 @@
-"""The `revo-lite` command's entry point: the command line of `revo_lite.cli`, and a Ctrl-C
+"""The entry points of the `revo-lite` and `revo-lite-grade` commands: the command lines of
+`revo_lite.cli` and `revo_lite.teaching.grade`, and a Ctrl-C
 or SIGTERM that arrives while the package is still being imported (numpy, gymnasium: the
 first second) ends with one line and exit code 130, as it does at every later moment.
 
@@ -21,6 +22,7 @@ def interrupted(*_) -> None:
 
 
 def main() -> int:
+    """`revo-lite`: the command line of `revo_lite.cli`."""
     try:
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGTERM, interrupted)
@@ -29,6 +31,19 @@ def main() -> int:
         print("revo-lite: interrupted", file=sys.stderr)
         return 130
     return cli_main()
+
+
+def grade_main() -> int:
+    """`revo-lite-grade`: the grading command, `revo_lite.teaching.grade` (release, grade),
+    with the same one line and exit code 130 for a signal while it imports."""
+    try:
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, interrupted)
+        from revo_lite.teaching.grade import main as grade_command
+    except KeyboardInterrupt:
+        print("grade: interrupted: every sandbox killed, nothing written", file=sys.stderr)
+        return 130
+    return grade_command()
 
 
 if __name__ == "__main__":

@@ -583,11 +583,43 @@ sys.exit(revo_lite_launcher.main())
     assert not out.exists()
 
 
+def test_sigterm_while_grade_imports_is_one_line_and_rc_130(tmp_path):
+    """The grading command too (`revo-lite-grade`): a SIGTERM while revo_lite.teaching.grade
+    imports (torch, numpy: seconds) is its one line and rc 130, not a silent rc 143."""
+    import subprocess
+    import sys
+
+    child = """
+import builtins, os, signal, sys
+real_import = builtins.__import__
+def import_then_sigterm(name, *args, **kwargs):
+    if name == "revo_lite.teaching.grade":
+        os.kill(os.getpid(), signal.SIGTERM)
+    return real_import(name, *args, **kwargs)
+builtins.__import__ = import_then_sigterm
+import revo_lite_launcher
+sys.argv = ["revo-lite-grade", "grade", sys.argv[1], "--out", sys.argv[1] + ".csv"]
+sys.exit(revo_lite_launcher.grade_main())
+"""
+    done = subprocess.run(
+        [sys.executable, "-c", child, str(tmp_path / "subs")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert (done.returncode, done.stderr) == (
+        130,
+        "grade: interrupted: every sandbox killed, nothing written\n",
+    )
+    assert not (tmp_path / "subs.csv").exists()
+
+
 def test_the_command_is_the_launcher():
     import tomllib
 
     scripts = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
     assert scripts["project"]["scripts"]["revo-lite"] == "revo_lite_launcher:main"
+    assert scripts["project"]["scripts"]["revo-lite-grade"] == "revo_lite_launcher:grade_main"
 
 
 # --- the learner's options: bounded, consistent, and checked again in every checkpoint -------
