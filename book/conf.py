@@ -78,12 +78,16 @@ myst_enable_extensions = ["dollarmath", "amsmath"]
 myst_dmath_double_inline = True
 myst_heading_anchors = 3
 
-# myst-nb: run every lesson afresh, fail on an error, time out generously (lesson 3 runs
-# about two minutes in full mode); merge stdout chunks; stderr output is a build warning.
+# myst-nb: run every lesson afresh, time out generously (lesson 3 runs about two minutes in
+# full mode); merge stdout chunks; stderr output is a build warning. A cell that raises is a
+# build warning too, naming the notebook and showing the cell and its traceback, which -W
+# (`make book`) turns into a failed build. Not raised: through Sphinx it would end in
+# Sphinx's crash report, which asks for a Sphinx bug report and hides the cell's error in a
+# temp log (tests/test_book.py, a broken lesson).
 nb_execution_mode = "force"
 nb_execution_excludepatterns = ["notebooks/exercises/*"]
 nb_execution_timeout = 1800
-nb_execution_raise_on_error = True
+nb_execution_raise_on_error = False
 nb_execution_show_tb = True
 nb_merge_streams = True
 nb_output_stderr = "warn"
@@ -95,6 +99,8 @@ MATHJAX_ES5 = Path(mathjax.__file__).parent / "static" / "mathjax" / "es5"
 MATHJAX_PARTS = ["tex-chtml.js", "input", "output/chtml", "a11y", "ui"]
 
 html_theme = "sphinx_book_theme"
+html_static_path = ["_static"]  # book/_static: course.css, code in tables wraps
+html_css_files = ["course.css"]
 html_title = "revo_lite course, teacher's site" if TEACHER else "revo_lite course"
 html_copy_source = True
 html_sourcelink_suffix = ""
@@ -189,7 +195,19 @@ def copy_mathjax_and_open_the_front_page(app, exception):
                 copy_asset(str(source), str(destination.parent))
 
 
+def quiet_kernels(app):
+    """The lessons' kernels read an IPython profile of the build's own (in the doctree
+    folder): its one setting keeps ipykernel from logging, once per lesson, that it "is
+    running over TCP without encryption" (the kernels listen on localhost only), and no
+    user's startup files run in the lessons."""
+    profile = Path(app.doctreedir) / "ipython" / "profile_default"
+    profile.mkdir(parents=True, exist_ok=True)
+    (profile / "ipython_kernel_config.py").write_text('c.IPKernelApp.log_level = "ERROR"\n')
+    os.environ["IPYTHONDIR"] = str(profile.parent)
+
+
 def setup(app):
+    app.connect("builder-inited", quiet_kernels)
     app.connect("source-read", teachers_part_only_in_the_teachers_site)
     app.connect("doctree-read", repository_files_stay_in_the_repository, priority=400)
     app.connect("doctree-read", offline_html_outputs)

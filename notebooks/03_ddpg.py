@@ -71,8 +71,10 @@ palette.use()  # the course's colour-blind-safe colours and line styles
 # **The task as an MDP.** At every step $t$ the agent sees a state $s_t$, chooses an
 # action $a_t$, and the environment answers with a reward $r_t = r(s_t, a_t)$ and the next
 # state $s_{t+1} \sim P(\cdot \mid s_t, a_t)$. "Markov" means that $s_t$ holds
-# everything about the past that matters for the future. The vehicle task of this package
-# (the paper's "Settings"):
+# everything about the past that matters for the future. The vehicle task of this package,
+# after the paper's "Settings" (which name two failures, a roll above 4° and more than 2 m
+# off the path; revo_lite also ends an episode when the tyres slide or a wheel lifts off,
+# lesson 1 §6):
 #
 # | | the vehicle task |
 # |---|---|
@@ -101,8 +103,9 @@ palette.use()  # the course's colour-blind-safe colours and line styles
 # policy takes the best action everywhere, and its values $Q^*$ obey the *Bellman
 # optimality equation*
 #
-# $$Q^*(s, a) = \mathbb E_{s'}\,[\,r(s, a) + \gamma\,(1 - d)\,\max_{a'} Q^*(s', a')\,],
-# \qquad d = 1 \text{ if } s' \text{ is terminal, else } 0.$$
+# $$Q^*(s, a) = \mathbb E_{s'}\,[\,r(s, a) + \gamma\,(1 - d)\,\max_{a'} Q^*(s', a')\,],$$
+#
+# with $d = 1$ if $s'$ is terminal, else $d = 0$.
 #
 # Once $Q^*$ is known, acting is easy: $\mu^*(s) = \arg\max_a Q^*(s, a)$.
 
@@ -281,7 +284,7 @@ print("a minibatch of 5:", sorted(buf.sample(5, np.random.default_rng(0)).reward
 # Lillicrap et al. use an Ornstein–Uhlenbeck process (the paper names no noise process; it
 # adopts Lillicrap's settings), $x_{t+1} = x_t - \theta x_t + \sigma
 # \epsilon_t$: noise that wanders smoothly rather than jumping every step. (This $\theta$
-# is the OU's mean-reversion rate, not the network weights $\theta_\mu, \theta_Q$ of
+# is the OU's mean-reversion rate, not the network weights $\theta^\mu, \theta^Q$ of
 # Algorithm 1.) Its $\sigma$ is the size of each *step*, not of the noise: the process's
 # stationary standard deviation is $\sigma / \sqrt{\theta(2 - \theta)}$ = 0.38 for
 # $\sigma = 0.2$, twice the Gaussian's below.
@@ -302,8 +305,9 @@ plt.show()
 #
 # With a minibatch $(s_i, a_i, r_i, s'_i, d_i)$, $d_i$ = terminated:
 #
-# $$y_i = r_i + \gamma (1 - d_i)\, Q'(s'_i, \mu'(s'_i)),\qquad
-# L_Q = \tfrac1N \textstyle\sum_i (y_i - Q(s_i, a_i))^2,\qquad
+# $$y_i = r_i + \gamma (1 - d_i)\, Q'(s'_i, \mu'(s'_i)),$$
+#
+# $$L_Q = \tfrac1N \textstyle\sum_i (y_i - Q(s_i, a_i))^2,\qquad
 # L_\mu = -\tfrac1N \sum_i Q(s_i, \mu(s_i))$$
 #
 # then the targets follow slowly: $\theta' \leftarrow \tau\theta + (1-\tau)\theta'$.
@@ -472,8 +476,8 @@ for label, curve in q_curves.items():
 # log passes -200 (the usual bar for "solved") at about 15k steps. The full run here takes
 # those settings with 64/64 networks instead of 400/300: one update then costs about a
 # quarter of the time, and the agent still reaches RL Zoo's level: on seeds 0-4 its
-# deterministic return, averaged over 20 evaluation episodes, ends between -150 and -154
-# (measured for this lesson; the cell prints seed 0's over 5 episodes). Quick mode trains
+# deterministic return, averaged over 20 evaluation episodes, ends between -135 and -138
+# (measured with this cell's settings; the cell prints seed 0's over 5 episodes, -141). Quick mode trains
 # the `quick` preset for 2,000 steps only: a smoke run (the code runs end to end) whose
 # return stays near a random policy's; run
 # the lesson without `REVO_LITE_QUICK=1` to see DDPG learn.
@@ -495,7 +499,7 @@ plt.axhline(-150, color=palette.COLOURS["vermillion"], ls="--",
 plt.title("quick mode: a smoke run, too short to learn" if QUICK else "RL Zoo's settings, 64/64")
 plt.xlabel("environment steps")
 plt.ylabel("episode return")
-plt.legend(fontsize=9, loc="lower right")
+plt.legend(fontsize=9, loc="best")  # quick mode: the returns stay low on the right
 plt.show()
 eval_env = gym.make("Pendulum-v1")
 scores = evaluate_returns(eval_env, agent, n_episodes=5)

@@ -162,6 +162,14 @@ def test_the_site_builds_without_a_warning(site):
 
 
 @ONLY_EXECUTED
+def test_the_lessons_kernels_print_nothing_while_the_site_builds(site):
+    """ipykernel logs "Kernel is running over TCP without encryption" once per kernel;
+    book/conf.py gives the kernels a profile that keeps them quiet."""
+    printed = site.build.stdout + site.build.stderr
+    assert "without encryption" not in printed, printed[-2000:]
+
+
+@ONLY_EXECUTED
 @pytest.mark.parametrize("lesson", LESSONS)
 def test_a_lesson_page_shows_every_figure_of_its_executed_notebook(site, lesson):
     executed = json.loads((site.out / "jupyter_execute/notebooks" / f"{lesson}.ipynb").read_text())
@@ -316,3 +324,36 @@ def test_the_teachers_pages_show_the_guides_passages(site, allowed, answer_file)
     found = passages(answer_file, allowed)
     shown = [p for p in found if f" {p} " in pages]
     assert len(shown) >= 0.9 * len(found), (answer_file.name, len(shown), len(found))
+
+
+def test_a_broken_lesson_fails_the_build_with_its_own_error_not_a_sphinx_crash(tmp_path):
+    """A lesson cell that raises fails `make book`'s command (-W --keep-going) naming the
+    notebook and showing the cell's own error; not Sphinx's crash report, which asks for a
+    bug report and leaves the cell's error in a temp log. A one-notebook site, with
+    book/conf.py."""
+    import nbformat
+
+    src = tmp_path / "src"
+    (src / "book").mkdir(parents=True)
+    (src / "notebooks").mkdir()
+    teachers_part = "<!-- teacher's site only -->\n<!-- end of the teacher's site only -->\n"
+    (src / "book" / "index.md").write_text(
+        f"# Course\n\n```{{toctree}}\n../notebooks/01_broken\n```\n\n{teachers_part}",
+        encoding="utf-8",
+    )
+    notebook = nbformat.v4.new_notebook()
+    notebook.cells = [
+        nbformat.v4.new_markdown_cell("# A broken lesson"),
+        nbformat.v4.new_code_cell("x = 1\nraise ZeroDivisionError('lesson cell 2 is broken')"),
+    ]
+    notebook.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3"}
+    nbformat.write(notebook, src / "notebooks" / "01_broken.ipynb")
+    command = [sys.executable, "-m", "sphinx", "-E", "-W", "--keep-going", "-q", "-b", "html"]
+    command += ["-c", str(ROOT / "book"), "-d", str(tmp_path / "doctrees")]
+    command += [str(src), str(tmp_path / "html")]
+    env = {**os.environ, "REVO_LITE_QUICK": "1", "OMP_NUM_THREADS": "1"}
+    build = subprocess.run(command, env=env, capture_output=True, text=True, timeout=600)
+    output = build.stdout + build.stderr
+    assert build.returncode != 0
+    assert "01_broken" in output and "lesson cell 2 is broken" in output, output
+    assert "bug report" not in output and "Exception occurred" not in output, output

@@ -3,8 +3,8 @@
 
 DDPG (``agent.py``) runs the paper's algorithm, with n-step returns and the averaged
 evaluation actor as options. A config that switches on the fields of one variant
-(``revo_lite.ddpg.extensions``) gets that variant; combinations that no preset, lesson,
-sweep or ablation arm uses are refused.
+(``revo_lite.ddpg.extensions``) gets that variant; combinations, which no preset, lesson,
+sweep or ablation arm uses, are refused by ``DDPGConfig`` itself.
 """
 
 from __future__ import annotations
@@ -25,37 +25,20 @@ from revo_lite.ddpg.extensions import (
     ResidualDDPG,
 )
 
+CLASSES = {
+    "td3": TD3,
+    "lagrangian": DDPGLagrangian,
+    "prioritized": PrioritizedDDPG,
+    "residual": ResidualDDPG,
+    "annealed_noise": AnnealedNoiseDDPG,
+}  # DDPGConfig.variants' names
+
 
 def agent_class(config: DDPGConfig) -> type[DDPG]:
-    """The class that runs ``config``: DDPG, or the one variant whose fields it switches on."""
-    td3 = config.twin_critics or config.target_noise > 0 or config.policy_delay > 1
-    lagrangian = config.cost_budget is not None
-    prioritized = config.replay_alpha > 0
-    residual = config.actor_action_l2 > 0 or config.critic_warmup_updates > 0
-    annealed = config.noise_decay_updates > 0
-    chosen = {
-        "TD3 (twin_critics, target_noise, policy_delay)": td3,
-        "DDPG-Lagrangian (cost_budget)": lagrangian,
-        "prioritised replay (replay_alpha)": prioritized,
-        "the residual remedies (actor_action_l2, critic_warmup_updates)": residual,
-        "annealed noise (noise_decay_updates)": annealed,
-    }
-    if sum(chosen.values()) > 1:
-        raise ValueError(
-            f"DDPGConfig switches on {' and '.join(k for k, on in chosen.items() if on)}: "
-            "no agent here combines them; switch on one"
-        )
-    if td3:
-        return TD3
-    elif lagrangian:
-        return DDPGLagrangian
-    elif prioritized:
-        return PrioritizedDDPG
-    elif residual:
-        return ResidualDDPG
-    elif annealed:
-        return AnnealedNoiseDDPG
-    return DDPG
+    """The class that runs ``config``: DDPG, or the one variant whose fields it switches on
+    (``DDPGConfig.variants``; a config of two is refused at its construction)."""
+    variants = config.variants()
+    return CLASSES[variants[0]] if variants else DDPG
 
 
 def make_agent(

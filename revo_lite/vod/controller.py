@@ -25,11 +25,16 @@ from revo_lite.sim.paths import curvature as menger_curvature
 from revo_lite.vod.identified import (
     IDENTIFIED_BEYOND_HORIZON_M,
     IDENTIFIED_LATERAL_LIMIT,
+    MAX_SPEED_MPS,
     check_lateral_limit,
     end_speed_beyond_horizon,
 )
 from revo_lite.vod.limits import velocity_limit_curve
 from revo_lite.vod.profile import optimal_velocity_profile_batch
+
+# `speed_factor` scales VOD's limits: up to 10 times (the paper's Fig. 7 sweeps 1.00-1.25).
+MAX_SPEED_FACTOR = 10.0
+SPEED = Range(0.0, MAX_SPEED_MPS)  # v_end and the table's speeds
 
 
 @dataclass(frozen=True)
@@ -45,17 +50,19 @@ class VODConfig:
     of about 1 / (1.25 * 1.14) = 0.70. With no margin VOD failed on 98 % of
     100 random paths (the tuning set); with 0.3 it fails, on 200 fresh paths
     (`benchmarks/studies/vod_scaled_up.py`), on 0.5 % at speed factor 1.00, 10.5 % at 1.05,
-    50 % at 1.10 and 97.5 % at 1.20: the paper's "near optimality of VOD", with
+    52 % at 1.10 and 97.5 % at 1.20: the paper's "near optimality of VOD", with
     a steeper rise than the paper's (3 % at 1.05, ~50 % at 1.20).
 
     Two options go further (both off by default, which is the VOD above bit for bit;
     `VODConfig.identified()` turns both on): `beyond_horizon_m` and `lateral_limit_mps2`,
     the identified VOD, explained with the assumption each one makes in
-    `revo_lite.vod.identified`.
+    `revo_lite.vod.identified`. Speeds and accelerations are checked against physical
+    ranges (`revo_lite.vod.identified`: MAX_SPEED_MPS, MIN/MAX_LATERAL_ACCEL_MPS2), as are
+    `v_end_mps` and `speed_factor` (MAX_SPEED_FACTOR).
     """
 
-    speed_factor: float = 1.0  # scales the velocity limit (paper Fig. 7: 1.00-1.25)
-    v_end_mps: float = 0.0  # speed at the end of P_s: stop there, as in the paper
+    speed_factor: float = 1.0  # scales the velocity limit (paper Fig. 7: 1.00-1.25), <= 10
+    v_end_mps: float = 0.0  # speed at the end of P_s: stop there, as in the paper; <= 400
     lateral_margin: float = 0.3  # safety margin on the lateral limits (see above; paper: 0)
     # Stopping distance assumed free beyond P_s's end [m] (revo_lite.vod.identified; 0: end
     # at v_end).
@@ -69,8 +76,8 @@ class VODConfig:
         check_fields(
             self,
             {
-                "speed_factor": POSITIVE,
-                "v_end_mps": NON_NEGATIVE,
+                "speed_factor": Range(0.0, MAX_SPEED_FACTOR, low_open=True),
+                "v_end_mps": SPEED,
                 "lateral_margin": Range(0.0, 1.0, high_open=True),
                 "beyond_horizon_m": NON_NEGATIVE,
             },

@@ -43,7 +43,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from revo_lite.core.checks import NON_NEGATIVE, POSITIVE
+from revo_lite.core.checks import Range
+
+# The physical ranges of VOD's settings, checked by VODConfig. Far beyond them the plan's
+# squares and products overflow float64: v_end near 1e154 m/s gave an OverflowError in the
+# controller, a_safe near 1e154 m/s^2 a speed limit that collapsed to 0 on curves
+# (`lateral_speed_limit`'s m^2 + 4 |kappa| c overflowed).
+# Speeds (v_end, the table's knots) [m/s]: above any ground vehicle's, the land speed record
+# being 341 m/s (ThrustSSC, 1997).
+MAX_SPEED_MPS = 400.0
+# Lateral accelerations (the table's a_safe) [m/s^2]: up to about 10 g, beyond any tyre's
+# grip (racing cars with aerodynamic downforce reach 5-6 g); at least 1/1000 g (below it the
+# speed limits, sqrt(a_safe / |kappa|), and their squares fall into float64's subnormals).
+MIN_LATERAL_ACCEL_MPS2, MAX_LATERAL_ACCEL_MPS2 = 0.01, 100.0
+# The table's knots are at least this far apart [m/s], so that a_safe's slope between two
+# knots stays a physical number (at most 1e4 m/s^2 per m/s) instead of overflowing.
+MIN_KNOT_SPACING_MPS = 0.01
+MAX_KNOTS = 1000  # each knot is one pass over the look-ahead in every control step
+SPEED_RANGE = Range(0.0, MAX_SPEED_MPS)
 
 # The identified VOD (`VODConfig.identified`). Produced by
 # benchmarks/studies/identify_lateral_limit.py (its printed table, frozen here; re-run it
@@ -110,18 +127,26 @@ def lateral_speed_limit(
 
 def check_lateral_limit(knots) -> tuple[tuple[float, float], ...]:
     """The knots of a lateral limit as a tuple of (speed, a_safe) float pairs, or ValueError:
-    at least one knot, speeds >= 0 and strictly increasing, a_safe > 0 and not rising."""
+    1 to MAX_KNOTS knots, speeds in [0, MAX_SPEED_MPS] increasing by at least
+    MIN_KNOT_SPACING_MPS, a_safe in [MIN_LATERAL_ACCEL_MPS2, MAX_LATERAL_ACCEL_MPS2] and not
+    rising."""
     where = "VODConfig.lateral_limit_mps2"
     if isinstance(knots, str | bytes) or not hasattr(knots, "__len__") or len(knots) == 0:
         raise ValueError(f"{where} must be a non-empty sequence of (speed, a_safe), got {knots!r}")
+    if len(knots) > MAX_KNOTS:
+        raise ValueError(f"{where} must have at most {MAX_KNOTS} knots, got {len(knots)}")
+    accel = Range(MIN_LATERAL_ACCEL_MPS2, MAX_LATERAL_ACCEL_MPS2)
     table = []
     for i, knot in enumerate(knots):
         if isinstance(knot, str | bytes) or not hasattr(knot, "__len__") or len(knot) != 2:
             raise ValueError(f"{where}[{i}] must be a pair (speed m/s, a_safe m/s^2), got {knot!r}")
-        v = NON_NEGATIVE.check(f"{where}[{i}] speed", knot[0])
-        a = POSITIVE.check(f"{where}[{i}] a_safe", knot[1])
-        if table and v <= table[-1][0]:
-            raise ValueError(f"{where}: speeds must increase, got {v} after {table[-1][0]}")
+        v = SPEED_RANGE.check(f"{where}[{i}] speed", knot[0])
+        a = accel.check(f"{where}[{i}] a_safe", knot[1])
+        if table and v < table[-1][0] + MIN_KNOT_SPACING_MPS:
+            raise ValueError(
+                f"{where}: speeds must increase by at least {MIN_KNOT_SPACING_MPS} m/s, got {v} "
+                f"after {table[-1][0]}"
+            )
         if table and a > table[-1][1]:
             raise ValueError(
                 f"{where}: a_safe must not rise with speed, got {a} at {v} m/s after "
