@@ -21,29 +21,40 @@ def interrupted(*_) -> None:
     raise KeyboardInterrupt
 
 
-def main() -> int:
-    """`revo-lite`: the command line of `revo_lite.cli`."""
+def launch(load_command, interrupted_line: str) -> int:
+    """Run the command that ``load_command()`` imports and returns, with SIGTERM as Ctrl-C
+    and a Ctrl-C during that import ending in ``interrupted_line`` and exit code 130."""
     try:
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGTERM, interrupted)
-        from revo_lite.cli import main as cli_main
+        command = load_command()
     except KeyboardInterrupt:
-        print("revo-lite: interrupted", file=sys.stderr)
+        print(interrupted_line, file=sys.stderr)
         return 130
-    return cli_main()
+    return command()
+
+
+def cli_command():
+    from revo_lite.cli import main as cli_main
+
+    return cli_main
+
+
+def grade_command():
+    from revo_lite.teaching.grade import main as grade_main
+
+    return grade_main
+
+
+def main() -> int:
+    """`revo-lite`: the command line of `revo_lite.cli`."""
+    return launch(cli_command, "revo-lite: interrupted")
 
 
 def grade_main() -> int:
     """`revo-lite-grade`: the grading command, `revo_lite.teaching.grade` (release, grade),
     with the same one line and exit code 130 for a signal while it imports."""
-    try:
-        if threading.current_thread() is threading.main_thread():
-            signal.signal(signal.SIGTERM, interrupted)
-        from revo_lite.teaching.grade import main as grade_command
-    except KeyboardInterrupt:
-        print("grade: interrupted: every sandbox killed, nothing written", file=sys.stderr)
-        return 130
-    return grade_command()
+    return launch(grade_command, "grade: interrupted: every sandbox killed, nothing written")
 
 
 if __name__ == "__main__":
