@@ -1,4 +1,5 @@
-"""The `revo-lite` command's entry point: the command line of `revo_lite.cli`, and a Ctrl-C
+"""The entry points of the `revo-lite` and `revo-lite-grade` commands: the command lines of
+`revo_lite.cli` and `revo_lite.teaching.grade`, and a Ctrl-C
 or SIGTERM that arrives while the package is still being imported (numpy, gymnasium: the
 first second) ends with one line and exit code 130, as it does at every later moment.
 
@@ -20,15 +21,40 @@ def interrupted(*_) -> None:
     raise KeyboardInterrupt
 
 
-def main() -> int:
+def launch(load_command, interrupted_line: str) -> int:
+    """Run the command that ``load_command()`` imports and returns, with SIGTERM as Ctrl-C
+    and a Ctrl-C during that import ending in ``interrupted_line`` and exit code 130."""
     try:
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGTERM, interrupted)
-        from revo_lite.cli import main as cli_main
+        command = load_command()
     except KeyboardInterrupt:
-        print("revo-lite: interrupted", file=sys.stderr)
+        print(interrupted_line, file=sys.stderr)
         return 130
-    return cli_main()
+    return command()
+
+
+def cli_command():
+    from revo_lite.cli import main as cli_main
+
+    return cli_main
+
+
+def grade_command():
+    from revo_lite.teaching.grade import main as grade_main
+
+    return grade_main
+
+
+def main() -> int:
+    """`revo-lite`: the command line of `revo_lite.cli`."""
+    return launch(cli_command, "revo-lite: interrupted")
+
+
+def grade_main() -> int:
+    """`revo-lite-grade`: the grading command, `revo_lite.teaching.grade` (release, grade),
+    with the same one line and exit code 130 for a signal while it imports."""
+    return launch(grade_command, "grade: interrupted: every sandbox killed, nothing written")
 
 
 if __name__ == "__main__":
