@@ -261,9 +261,10 @@ def run_jobs(backend, jobs: Sequence, progress: bool = True, desc: str = "runs")
         if error is None:
             results[job], report = outcome
             line = f"{report.line} ({report.seconds:.0f} s on {report.host})"
-        else:
-            failed.append(f"{job.name}: {one_line(error)}")
-            line = f"{job.name}: FAILED: {one_line(error)}"
+        else:  # named by the runs that failed (of a job's seeds, maybe not all)
+            name = "; ".join(getattr(error, "runs", None) or [job.name])
+            failed.append(f"{name}: {one_line(error)}")
+            line = f"{name}: FAILED: {one_line(error)}"
         if progress:
             bar.write(line)
         bar.update()
