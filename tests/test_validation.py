@@ -161,7 +161,7 @@ def test_check_env_passes_on_every_method_stack_with_rendering(method):
     [
         ("speed_factor", math.inf),
         ("v_end_mps", math.nan),
-        ("control_dt_s", math.inf),
+        ("beyond_horizon_m", math.inf),
         ("lateral_margin", math.nan),
         ("speed_factor", "1"),
     ],
