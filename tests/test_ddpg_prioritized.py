@@ -14,6 +14,7 @@ from ddpg_helpers import TINY, pendulum, run_and_resume
 
 from revo_lite.ddpg import (
     DDPG,
+    Batch,
     DDPGConfig,
     NStepReplayBuffer,
     agent_class,
@@ -94,7 +95,8 @@ def test_update_weights_the_critic_loss_and_sets_the_batch_priorities_to_the_td_
     env = pendulum()
     agent = make_agent(PER, env, seed=3)
     train(env, agent, total_updates=20)
-    batch = agent.sample()  # the draw of [11], with its weights
+    stacked = agent.sample()  # the draw of [11], with its weights: [K = 1, B, ...]
+    batch = Batch(*(None if x is None else x[0] for x in stacked))  # the one seed's
     t = [torch.from_numpy(x) for x in (batch.obs, batch.act, batch.reward, batch.next_obs)]
     with torch.no_grad():  # the update's y and Q before its step, computed here on our own
         y = critic_target(t[2], torch.from_numpy(batch.terminated),

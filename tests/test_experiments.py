@@ -56,8 +56,8 @@ def test_resume_after_interruption_gives_the_same_metrics(tmp_path, monkeypatch)
     saves = {"n": 0}
     original = DDPG.save
 
-    def save_then_die(self, path):
-        original(self, path)
+    def save_then_die(self, path, member=0):
+        original(self, path, member)
         saves["n"] += 1
         if saves["n"] == 2:  # after the checkpoint at 100 updates
             raise KeyboardInterrupt

@@ -76,7 +76,7 @@ What this implementation adds to Algorithm 1, and why:
 
 from revo_lite.ddpg.agent import DDPG
 from revo_lite.ddpg.config import DDPGConfig
-from revo_lite.ddpg.factory import agent_class, load_agent, make_agent
+from revo_lite.ddpg.factory import agent_class, load_agent, load_seeds, make_agent, stack_agents
 from revo_lite.ddpg.parts import Actor, Critic, GaussianNoise, OUNoise, critic_target, soft_update
 from revo_lite.ddpg.replay import Batch, NStepReplayBuffer, ReplayBuffer
 from revo_lite.ddpg.train_state import TrainState
@@ -87,6 +87,7 @@ from revo_lite.ddpg.training import (
     schedule_updates,
     select_action,
     train,
+    train_seeds,
     use_torch_threads,
 )
 
@@ -106,11 +107,14 @@ __all__ = [
     "evaluate_returns",
     "flush_denormals",
     "load_agent",
+    "load_seeds",
     "make_agent",
     "owed_updates",
     "schedule_updates",
     "select_action",
     "soft_update",
+    "stack_agents",
     "train",
+    "train_seeds",
     "use_torch_threads",
 ]

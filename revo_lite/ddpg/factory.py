@@ -10,8 +10,10 @@ sweep or ablation arm uses, are refused by ``DDPGConfig`` itself.
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 
 import gymnasium as gym
+import numpy as np
 
 from revo_lite.core.files import load_torch
 from revo_lite.ddpg import checkpoint
@@ -45,13 +47,14 @@ def make_agent(
     config: DDPGConfig,
     env: gym.Env | gym.vector.VectorEnv | None = None,
     *,
-    seed: int,
+    seed: int | Sequence[int],
     obs_dim: int | None = None,
     action_low=None,
     action_high=None,
 ) -> DDPG:
     """A new agent of ``agent_class(config)``, sized for ``env`` (``DDPG.from_env``) or given
-    ``obs_dim`` and the action bounds ``action_low`` / ``action_high``."""
+    ``obs_dim`` and the action bounds ``action_low`` / ``action_high``; of one seed, or of
+    the K seeds ``seed=(s0, s1, ...)``, trained together (``train_seeds``)."""
     cls = agent_class(config)
     if env is not None:
         if obs_dim is not None or action_low is not None or action_high is not None:
@@ -85,3 +88,32 @@ def from_checkpoint(ckpt: dict, expect_config=None, expect_obs_dim=None) -> DDPG
                        action_high=high)  # fmt: skip
     agent.load_state_dict(ckpt)
     return agent
+
+
+def stack_agents(agents: list[DDPG]) -> DDPG:
+    """One agent of the seeds of ``agents`` (one-seed agents of one config, at the same update
+    count), each seed exactly as it is there: its networks, optimiser moments, generator,
+    noise, buffer and training state."""
+    first = agents[0]
+    for agent in agents[1:]:
+        same = (agent.config == first.config and agent.obs_dim == first.obs_dim
+                and np.array_equal(agent.action_low, first.action_low)
+                and np.array_equal(agent.action_high, first.action_high))  # fmt: skip
+        if not same:
+            raise ValueError("stack_agents: the agents differ in config, obs_dim or actions")
+    seeds = tuple(agent.seed for agent in agents)
+    stacked = make_agent(first.config, seed=seeds, obs_dim=first.obs_dim,
+                         action_low=first.action_low, action_high=first.action_high)  # fmt: skip
+    for k, agent in enumerate(agents):
+        stacked.load_member_state_dict(k, agent.state_dict())
+    return stacked
+
+
+def load_seeds(
+    paths: Sequence[str | os.PathLike],
+    expect_config: DDPGConfig | None = None,
+    expect_obs_dim: int | None = None,
+) -> DDPG:
+    """One agent of the seeds saved at ``paths`` (one-seed checkpoints, e.g. the K files of a
+    K-seed agent's ``save(path, member=k)``), to train on together (``train_seeds``)."""
+    return stack_agents([load_agent(p, expect_config, expect_obs_dim) for p in paths])

@@ -138,7 +138,10 @@ class Actor(nn.Module):
         self.net = nn.Sequential(*layers)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.net(obs)
+        """[B, obs_dim] -> [B, act_dim]; leading axes are one batch: an agent of one seed
+        passes its [1, B, obs_dim] (``stacked.py``), and batch norm needs [B, n]."""
+        batch = obs.shape[:-1]
+        return self.net(obs.reshape(-1, obs.shape[-1])).reshape(*batch, -1)
 
 
 class Critic(nn.Module):
@@ -177,9 +180,10 @@ class Critic(nn.Module):
         self.joint_net = nn.Sequential(*joint_layers)
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        h = self.obs_net(obs)
-        q = self.joint_net(torch.cat([h, act], dim=-1))  # [B, 1]
-        return q.squeeze(-1)  # [B]: one value per transition, like the rewards
+        batch = obs.shape[:-1]  # [B], or one seed's [1, B] (as in ``Actor.forward``)
+        h = self.obs_net(obs.reshape(-1, obs.shape[-1]))
+        q = self.joint_net(torch.cat([h, act.reshape(-1, act.shape[-1])], dim=-1))  # [B, 1]
+        return q.reshape(batch)  # [B]: one value per transition, like the rewards
 
 
 # ---------------------------------------------------------------------------------- noise

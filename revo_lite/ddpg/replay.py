@@ -37,6 +37,11 @@ class Batch(NamedTuple):
     index: np.ndarray | None = None  # [B]  the rows drawn (prioritised replay)
 
 
+def stack_batches(batches: list[Batch]) -> Batch:
+    """The minibatches of K seeds as one, every field stacked [K, B, ...] (None stays None)."""
+    return Batch(*(None if x[0] is None else np.stack(x) for x in zip(*batches, strict=True)))
+
+
 class ReplayBuffer:
     """Replay buffer R: a preallocated numpy ring buffer of the last ``capacity`` transitions.
 

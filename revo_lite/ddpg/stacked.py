@@ -15,6 +15,11 @@ plain ``parts.Actor`` / ``parts.Critic`` (each initialised from its own seed's g
 and mirror their layers one for one, so ``member_state_dict(stacked, k)`` is a state dict
 that ``Actor.load_state_dict`` / ``Critic.load_state_dict`` takes, and back.
 
+One seed needs no stacking: a plain ``Actor`` maps [1, B, obs_dim] to [1, B, act_dim] (its
+``nn.Linear`` layers act on the last axis), so ``stack_networks`` of one network is that
+network, and the agent's update runs on it unchanged. ``network_state`` / ``optimizer_state``
+and their ``load_`` inverses read and write one member of either kind in the plain format.
+
 Bitwise. The kernels below are chosen so that member k computes exactly the numbers its
 plain network computes alone: with K = 1 each layer calls the plain network's function
 (``F.linear``, ``F.layer_norm``, ``F.batch_norm``) on member 0, so a one-seed stacked
@@ -25,11 +30,42 @@ function per member where none is.
 
 from __future__ import annotations
 
+import copy
+
 import torch
 import torch.nn.functional as F
 from torch import nn
 
 from revo_lite.ddpg.parts import Actor, Critic
+
+
+class StackedAffine(torch.autograd.Function):
+    """y_k = x_k W_k^T + b_k for every member k, forward and backward in the matrix products
+    that ``F.linear`` runs for one member, so that member k's numbers are those of its own
+    layer alone (``StackedLinear`` says which and why). With g_k = dL/dy_k:
+
+        dL/dx_k = g_k W_k,     dL/dW_k = g_k^T x_k,     dL/db_k = sum over the rows of g_k
+
+    (autograd's own backward of ``torch.baddbmm`` forms dL/dW_k as (x_k^T g_k)^T: the same
+    sums, in another order, a few 1e-6 apart)."""
+
+    @staticmethod
+    def forward(ctx, x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
+        ctx.save_for_backward(x, weight)
+        rows, out = x.shape[1], weight.shape[1]
+        if out == 1 and rows == 1:  # a dot product per member: F.linear's own, member by member
+            return torch.stack([F.linear(*m) for m in zip(x, weight, bias, strict=True)])
+        if out == 1:  # (W x^T + b)^T
+            return torch.baddbmm(bias.unsqueeze(2), weight, x.transpose(1, 2)).transpose(1, 2)
+        return torch.baddbmm(bias.unsqueeze(1), x, weight.transpose(1, 2))
+
+    @staticmethod
+    def backward(ctx, grad: torch.Tensor):
+        x, weight = ctx.saved_tensors
+        grad_x = torch.bmm(grad, weight) if ctx.needs_input_grad[0] else None
+        grad_weight = torch.bmm(grad.transpose(1, 2), x) if ctx.needs_input_grad[1] else None
+        grad_bias = grad.sum(1) if ctx.needs_input_grad[2] else None
+        return grad_x, grad_weight, grad_bias
 
 
 class StackedLinear(nn.Module):
@@ -38,18 +74,18 @@ class StackedLinear(nn.Module):
     ``weight`` [K, out, in] and ``bias`` [K, out] are member k's ``nn.Linear`` weight and
     bias at index k; input [K, B, in] -> output [K, B, out].
 
-    Which kernel (the same sums, in the order that makes member k bitwise ``F.linear`` on
+    Which kernels (the same sums, in the order that makes member k bitwise ``F.linear`` on
     member k alone; measured with MKL on this project's CPUs, ``tests/test_stacked.py``):
 
     * K = 1: ``F.linear`` itself.
-    * out > 1: one ``torch.baddbmm`` of x W^T (MKL's batched matrix product sums as its
-      single ``F.linear`` does, forward and backward, for every B >= 8, and forward for
-      B = 1, the rows of acting).
-    * out = 1 (the output layer of the critic, and of a one-action actor): one
-      ``torch.baddbmm`` of W x^T, the layout in which a one-column product is summed as
-      ``F.linear`` sums it, for B >= 8. With a single row too (B = 1: acting) ``F.linear``
-      computes a dot product that no batched kernel reproduces: there, ``F.linear`` per
-      member (K small calls, no gradient).
+    * K > 1: ``StackedAffine``. Its forward is one ``torch.baddbmm`` of x W^T for out > 1
+      (MKL's batched product sums as its single ``F.linear`` does, for every B >= 8 and
+      for B = 1, the rows of acting), and of W x^T for out = 1 (the output layer of the
+      critic, and of a one-action actor: the layout in which a one-column product is
+      summed as ``F.linear`` sums it, for B >= 8). With a single row too (B = 1, acting)
+      ``F.linear`` computes a dot product that no batched kernel reproduces: there,
+      ``F.linear`` per member (K small calls). Its backward forms F.linear's products.
+      For 2 <= B < 8 rows the results are a few 1e-7 apart from ``F.linear``'s.
     """
 
     def __init__(self, layers: list[nn.Linear]) -> None:
@@ -58,15 +94,9 @@ class StackedLinear(nn.Module):
         self.bias = nn.Parameter(torch.stack([layer.bias.detach() for layer in layers]))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        members, rows, out = self.weight.shape[0], x.shape[1], self.weight.shape[1]
-        if members == 1:
+        if self.weight.shape[0] == 1:
             return F.linear(x.squeeze(0), self.weight.squeeze(0), self.bias.squeeze(0))[None]
-        if out == 1 and rows == 1:
-            return torch.stack([F.linear(*m) for m in zip(x, self.weight, self.bias, strict=True)])
-        if out == 1:  # (W x^T + b)^T
-            wx = torch.baddbmm(self.bias.unsqueeze(2), self.weight, x.transpose(1, 2))
-            return wx.transpose(1, 2)
-        return torch.baddbmm(self.bias.unsqueeze(1), x, self.weight.transpose(1, 2))
+        return StackedAffine.apply(x, self.weight, self.bias)
 
 
 class StackedLayerNorm(nn.Module):
@@ -176,3 +206,66 @@ def load_member_state_dict(stacked: nn.Module, k: int, state: dict[str, torch.Te
             raise ValueError(f"{name}: shape {tuple(state[name].shape)}, member has "
                              f"{tuple(tensor[k].shape)}")  # fmt: skip
         tensor[k].copy_(state[name])
+
+
+def stack_networks(nets: list[Actor] | list[Critic]) -> nn.Module:
+    """One network of the members' ``nets`` (evaluation mode): the network itself for one
+    member, ``StackedActor`` / ``StackedCritic`` for more."""
+    if len(nets) == 1:
+        return nets[0]
+    stacked = StackedActor(nets) if isinstance(nets[0], Actor) else StackedCritic(nets)
+    return stacked.eval()
+
+
+def network_state(net: nn.Module, k: int) -> dict[str, torch.Tensor]:
+    """Member k of a network from ``stack_networks``, as its plain network's state dict."""
+    if isinstance(net, StackedActor | StackedCritic):
+        return member_state_dict(net, k)
+    if k != 0:
+        raise ValueError(f"member {k} of a one-member network")
+    return net.state_dict()
+
+
+def load_network_state(net: nn.Module, k: int, state: dict[str, torch.Tensor]) -> None:
+    """Set member k of a network from ``stack_networks`` to a plain network's ``state``."""
+    if isinstance(net, StackedActor | StackedCritic):
+        load_member_state_dict(net, k, state)
+    elif k != 0:
+        raise ValueError(f"member {k} of a one-member network")
+    else:
+        net.load_state_dict(state)
+
+
+def optimizer_state(optimizer: torch.optim.Optimizer, k: int, members: int) -> dict:
+    """Member k of an optimizer over the parameters of stacked networks (of ``members``
+    members), as the state dict of the same optimizer over that member's plain networks:
+    Adam's moments sliced at k, its step count as it is (the members step together)."""
+    state = optimizer.state_dict()
+    if members == 1:
+        return state
+    per_param = {
+        i: {key: value.clone() if key == "step" else value[k].clone() for key, value in s.items()}
+        for i, s in state["state"].items()
+    }
+    return {"state": per_param, "param_groups": copy.deepcopy(state["param_groups"])}
+
+
+def load_optimizer_state(optimizer: torch.optim.Optimizer, k: int, members: int, state: dict):
+    """Set member k of an optimizer over stacked networks to the plain ``state``
+    (``optimizer_state``'s inverse; members not yet set have zero moments)."""
+    if members == 1:
+        optimizer.load_state_dict(state)
+        return
+    own = optimizer.state_dict()["state"]
+    merged = {}
+    for i, s in state["state"].items():
+        entry = {key: value.clone() for key, value in own.get(i, {}).items()}
+        for key, value in s.items():
+            if key == "step":
+                entry[key] = value.clone()
+                continue
+            if key not in entry:
+                entry[key] = torch.zeros((members, *value.shape), dtype=value.dtype)
+            entry[key][k] = value
+        merged[i] = entry
+    optimizer.load_state_dict({"state": merged, "param_groups": state["param_groups"]})

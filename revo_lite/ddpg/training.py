@@ -21,6 +21,7 @@ from contextlib import contextmanager
 import gymnasium as gym
 import numpy as np
 import torch
+from gymnasium.vector import AutoresetMode
 
 from revo_lite.core.progress import progress_bar
 from revo_lite.ddpg.agent import DDPG
@@ -77,11 +78,15 @@ def _replay_episode(env: gym.Env, st: TrainState) -> np.ndarray:
 def select_action(agent: DDPG, obs: np.ndarray, warmup_policy=None) -> np.ndarray:
     """[8] a_t = mu(s_t) + N_t; during the warm-up uniform random actions, or those of
     ``warmup_policy`` (a prior controller), clipped to the action box. ``obs`` is one
-    observation (obs_dim,) or a batch (N, obs_dim)."""
-    if agent.train_state.env_steps >= agent.config.warmup_steps:
+    observation (obs_dim,) or a batch (N, obs_dim); for an agent of K seeds, one
+    observation per seed (K, obs_dim), each seed drawing its own random actions."""
+    lead = agent.members[0].train_state  # (the seeds of an agent step together)
+    if lead.env_steps >= agent.config.warmup_steps:
         return agent.act(obs, explore=True)
     batch_shape = np.shape(obs)[:-1]
     if warmup_policy is None:
+        if agent.n_members > 1:
+            return np.stack([agent.random_action(k) for k in range(agent.n_members)])
         if not batch_shape:
             return agent.random_action()
         return np.stack([agent.random_action() for _ in range(batch_shape[0])])
@@ -90,13 +95,15 @@ def select_action(agent: DDPG, obs: np.ndarray, warmup_policy=None) -> np.ndarra
 
 
 def schedule_updates(agent: DDPG, transitions: int = 1) -> None:
-    """After an env step that stored `transitions` transitions (one for one env, up to N for
-    N vehicles at once): owe ``updates_per_step`` updates per transition once the warm-up is
-    over and the buffer holds a minibatch (bookkeeping: the count survives a checkpoint
-    mid-step)."""
-    cfg, st = agent.config, agent.train_state
-    if st.env_steps >= cfg.warmup_steps and len(agent.buffer) >= cfg.batch_size:
-        st.pending_updates = cfg.updates_per_step * transitions
+    """After an env step that stored `transitions` transitions per seed (one for one env, up
+    to N for N vehicles at once): owe ``updates_per_step`` updates per transition once the
+    warm-up is over and the buffer holds a minibatch (bookkeeping: the count survives a
+    checkpoint mid-step)."""
+    cfg = agent.config
+    for member in agent.members:
+        st = member.train_state
+        if st.env_steps >= cfg.warmup_steps and len(member.buffer) >= cfg.batch_size:
+            st.pending_updates = cfg.updates_per_step * transitions
 
 
 def check_eval_every(eval_every: int) -> None:
@@ -111,15 +118,20 @@ def owed_updates(
     eval_every: int = 1,
     bar=None,
 ) -> None:
-    """[11]-[15] as often as the last env step still owes, never beyond ``total_updates``;
-    ``callback(agent, n_updates)`` after every ``eval_every``-th update."""
+    """[11]-[15] as often as the last env step still owes, never beyond ``total_updates``
+    (one ``agent.update()`` for all its seeds); ``callback(agent, n_updates)`` after every
+    ``eval_every``-th update."""
     check_eval_every(eval_every)
-    st = agent.train_state
-    while st.pending_updates > 0 and agent.n_updates < total_updates:
+    lead = agent.members[0].train_state
+    while lead.pending_updates > 0 and agent.n_updates < total_updates:
         losses = agent.update()  # [11]-[15]
-        st.pending_updates -= 1
-        st.critic_losses.append(losses["critic_loss"])
-        st.actor_losses.append(losses["actor_loss"])
+        if agent.n_members == 1:  # (a one-seed agent reports floats, K seeds lists)
+            losses = {name: [value] for name, value in losses.items()}
+        for k, member in enumerate(agent.members):
+            st = member.train_state
+            st.pending_updates -= 1
+            st.critic_losses.append(losses["critic_loss"][k])
+            st.actor_losses.append(losses["actor_loss"][k])
         if bar is not None:
             bar.update(1)
         if callback is not None and agent.n_updates % eval_every == 0:
@@ -148,6 +160,9 @@ def train(
     Returns ``TrainState.history()``: episode returns and lengths (exploration on, warm-up
     included) and the critic / actor loss of every update.
     """
+    if agent.n_members > 1:
+        raise ValueError(f"train steps one env for one seed; the agent has {agent.n_members} "
+                         "seeds: train_seeds steps a vector env, one sub-env each")  # fmt: skip
     cfg, st = agent.config, agent.train_state
     check_eval_every(eval_every)
     use_torch_threads(cfg)
@@ -185,6 +200,141 @@ def train(
             owed_updates(agent, total_updates, callback, eval_every, bar)  # [11]-[15]
         bar.close()
     return st.history()
+
+
+# --------------------------------------------------------------------------- K seeds at once
+
+
+def check_seed_envs(envs: gym.vector.VectorEnv, n_members: int) -> None:
+    """``train_seeds`` needs one sub-environment per seed, none of which resets itself."""
+    if not isinstance(envs, gym.vector.VectorEnv) or envs.num_envs != n_members:
+        raise ValueError(f"train_seeds needs a vector env of {n_members} sub-environments, one "
+                         f"per seed, got {envs!r}")  # fmt: skip
+    if envs.metadata.get("autoreset_mode") != AutoresetMode.DISABLED:
+        raise ValueError("train_seeds restarts each seed's episodes itself: make the vector env "
+                         "with autoreset_mode=AutoresetMode.DISABLED")  # fmt: skip
+
+
+def _start_seed_episodes(envs: gym.vector.VectorEnv, agent: DDPG, rows: np.ndarray) -> np.ndarray:
+    """[5]-[6] for the seeds ``rows`` (bool (K,)): each a new episode seed from its own
+    generator, a fresh noise process and its sub-env reset with that seed, as
+    ``_start_episode`` does for one env. The observations of all K (the others unchanged)."""
+    seeds: list[int | None] = [None] * agent.n_members
+    for k in np.flatnonzero(rows):
+        member = agent.members[k]
+        st = member.train_state
+        st.episode_seed = int(member.rng.integers(2**31 - 1))
+        st.episode_actions, st.episode_return = [], 0.0
+        member.noise.reset()
+        seeds[k] = st.episode_seed
+    return _reset_rows(envs, seeds, rows)
+
+
+def _reset_rows(envs: gym.vector.VectorEnv, seeds: list, rows: np.ndarray) -> np.ndarray:
+    """Reset the sub-environments ``rows`` (bool (K,)), sub-env k with ``seeds[k]``; the
+    observations of all K (the others unchanged)."""
+    chosen = [seed if row else None for seed, row in zip(seeds, rows, strict=True)]
+    options = None if rows.all() else {"reset_mask": rows.copy()}
+    obs, _ = envs.reset(seed=chosen, options=options)
+    return obs
+
+
+def _replay_seed_episodes(envs: gym.vector.VectorEnv, agent: DDPG) -> np.ndarray:
+    """Bring the K sub-environments back to each seed's saved s_t (resume): sub-env k is
+    reset with its episode's seed and replays its actions. The K step together, so seed k's
+    episode, L_k steps long so far, restarts at step L - L_k of the replay (L the longest);
+    until then its sub-env drives with zero actions, and is reset whenever that ends it."""
+    members, n = agent.members, agent.n_members
+    episodes = [m.train_state for m in members]
+    lengths = np.array([len(st.episode_actions) for st in episodes])
+    longest = int(lengths.max())
+    seeds = [st.episode_seed for st in episodes]
+    obs = _reset_rows(envs, seeds, np.ones(n, dtype=bool))
+    for t in range(longest + 1):
+        starting = lengths == longest - t  # the seeds whose episode begins at this step
+        if t > 0 and starting.any():
+            obs = _reset_rows(envs, seeds, starting)
+        if t == longest:
+            break
+        action = np.zeros((n, agent.act_dim), dtype=agent.action_low.dtype)
+        replaying = t >= longest - lengths
+        for k in np.flatnonzero(replaying):
+            action[k] = episodes[k].episode_actions[t - (longest - lengths[k])]
+        obs, _, terminated, truncated, _ = envs.step(action)
+        ended = terminated | truncated
+        if (ended & replaying).any():
+            raise RuntimeError("a sub-env ended an episode that was going on: is it deterministic?")
+        if ended.any():  # a waiting one: keep it drivable until its episode begins
+            obs = _reset_rows(envs, seeds, ended)
+    for k, st in enumerate(episodes):
+        if not np.array_equal(obs[k], st.obs):
+            raise RuntimeError(f"sub-env {k} did not reproduce seed {members[k].seed}'s saved "
+                               "observation: is the env deterministic?")  # fmt: skip
+    return obs
+
+
+def train_seeds(
+    envs: gym.vector.VectorEnv,
+    agent: DDPG,
+    total_updates: int,
+    *,
+    callback: Callback | None = None,
+    eval_every: int = 1,
+    warmup_policy: Callable[[np.ndarray], np.ndarray] | None = None,
+    progress: bool = False,
+) -> list[dict[str, list]]:
+    """Train the K seeds of ``agent`` together until ``agent.n_updates == total_updates``
+    (a total, as in ``train``); return each seed's history.
+
+    Seed k drives sub-environment k of ``envs``, a vector env of K sub-environments that do
+    not reset themselves (``autoreset_mode=AutoresetMode.DISABLED``). The loop is
+    ``train``'s, for K seeds: [8]-[10] for each seed, one env step of all K, then the
+    ``updates_per_step`` updates, each one ``agent.update()`` for all K. A seed's episode
+    ends and restarts on its own, its sub-env reset with an episode seed from the seed's
+    generator as ``train`` resets its env. Everything random is the seed's own (noise,
+    warm-up actions, episode seeds, minibatches), drawn in ``train``'s order, so seed k
+    meets the episodes, actions and minibatches it meets alone in ``train`` (bitwise, where
+    the stacked networks are: ``stacked.py``; tests/test_seeds.py). ``callback(agent,
+    n_updates)`` and ``eval_every`` as in ``train``; a resumed agent (``load_seeds``) picks
+    up every seed's episode where it stopped (``_replay_seed_episodes``).
+    """
+    members, n = agent.members, agent.n_members
+    check_seed_envs(envs, n)
+    check_eval_every(eval_every)
+    use_torch_threads(agent.config)
+    with flush_denormals():
+        if all(m.train_state.obs is None for m in members):  # [4]-[6] every seed's first episode
+            obs = _start_seed_episodes(envs, agent, np.ones(n, dtype=bool))
+        else:  # bookkeeping: or the episodes a checkpoint stopped in
+            obs = _replay_seed_episodes(envs, agent)
+        bar = progress_bar(
+            total=total_updates, initial=agent.n_updates, disable=not progress, desc="DDPG"
+        )
+        while agent.n_updates < total_updates:  # [7] env steps (episodes restart inside)
+            if members[0].train_state.pending_updates == 0:  # (> 0 only if stopped mid-step)
+                action = select_action(agent, obs, warmup_policy)  # [8] for each seed
+                next_obs, reward, terminated, truncated, _ = envs.step(action)  # [9] all K
+                ended = terminated | truncated
+                for k, member in enumerate(members):  # [10] and bookkeeping, seed by seed
+                    st = member.train_state
+                    member.buffer.add(obs[k], agent.env_to_unit(action[k]), reward[k],
+                                      next_obs[k], terminated[k], truncated[k])  # fmt: skip
+                    st.env_steps += 1
+                    st.episode_actions.append(action[k])
+                    st.episode_return += float(reward[k])
+                    if ended[k]:  # this seed's episode is over: record it, as in `train`
+                        st.episode_returns.append(st.episode_return)
+                        st.episode_lengths.append(len(st.episode_actions))
+                        agent.update_multiplier(episode_cost=float(terminated[k]), member=k)
+                obs = next_obs
+                if ended.any():  # [4]-[6] again for the seeds whose episode ended
+                    obs = _start_seed_episodes(envs, agent, ended)
+                for k, member in enumerate(members):
+                    member.train_state.obs = obs[k]  # s_t, kept for checkpoints
+                schedule_updates(agent)
+            owed_updates(agent, total_updates, callback, eval_every, bar)  # [11]-[15], all K
+        bar.close()
+    return [member.train_state.history() for member in members]
 
 
 def evaluate_returns(env: gym.Env, agent: DDPG, n_episodes: int = 10, seed: int = 0) -> list[float]:

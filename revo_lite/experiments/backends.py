@@ -332,9 +332,10 @@ def run_jobs(backend, jobs: Sequence, progress: bool = True, desc: str = "runs")
         elif isinstance(error, JobStopped):
             stopped += 1
             line = f"{job.name}: {one_line(error)}"
-        else:
-            failed.append(f"{job.name}: {one_line(error)}")
-            line = f"{job.name}: FAILED: {one_line(error)}"
+        else:  # named by the runs that failed (of a job's seeds, maybe not all)
+            name = "; ".join(getattr(error, "runs", None) or [job.name])
+            failed.append(f"{name}: {one_line(error)}")
+            line = f"{name}: FAILED: {one_line(error)}"
         if progress:
             bar.write(line)
         bar.update()

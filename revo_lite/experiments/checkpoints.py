@@ -25,8 +25,9 @@ from revo_lite.experiments.rundir import run_dir
 CHECKPOINTS = ("latest.pt", "previous.pt")  # newest first
 
 
-def save_checkpoint(agent: DDPG, run_dir: FsPath) -> None:
-    """Write latest.pt, keeping the checkpoint before it as previous.pt.
+def save_checkpoint(agent: DDPG, run_dir: FsPath, member: int = 0) -> None:
+    """Write latest.pt (of seed `member` of a K-seed agent: a one-seed agent's checkpoint),
+    keeping the checkpoint before it as previous.pt.
 
     A file can be damaged after it was written (a disk error, a copy cut short); then the
     run resumes from previous.pt. The old latest.pt becomes previous.pt through a hard
@@ -41,7 +42,7 @@ def save_checkpoint(agent: DDPG, run_dir: FsPath) -> None:
         except OSError:
             shutil.copyfile(latest, link)
         os.replace(link, previous)
-    agent.save(latest)
+    agent.save(latest, member=member)
 
 
 def load_checkpoint(
@@ -77,6 +78,24 @@ def load_checkpoint(
             f"no checkpoint in {run_dir} loads ({problems}); delete {names} and run again "
             "with --resume to train this run from the start"
         )
+    return None
+
+
+def load_checkpoint_at(
+    run_dir: FsPath, n_updates: int, expect_config=None, expect_obs_dim: int | None = None
+) -> DDPG | None:
+    """The checkpoint of `run_dir` at exactly `n_updates` updates that loads (latest.pt or
+    previous.pt), or None: what a seed of a group continues from when the group was killed
+    while it wrote its checkpoints (`protocol.train_runs`)."""
+    for name in CHECKPOINTS:
+        path = FsPath(run_dir) / name
+        if path.exists():
+            try:
+                agent = load_agent(path, expect_config, expect_obs_dim)
+            except RunFileError:
+                continue
+            if agent.n_updates == n_updates:
+                return agent
     return None
 
 

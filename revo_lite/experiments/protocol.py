@@ -30,6 +30,7 @@ import math
 from pathlib import Path as FsPath
 
 import numpy as np
+from gymnasium.vector import AutoresetMode
 
 from revo_lite.core.checks import Range
 from revo_lite.core.files import (
@@ -42,10 +43,16 @@ from revo_lite.core.files import (
     write_json,
 )
 from revo_lite.core.progress import progress_bar
-from revo_lite.ddpg import DDPG, make_agent, train
-from revo_lite.env import check_method, evaluate, evaluation_paths, make_env
+from revo_lite.ddpg import DDPG, make_agent, stack_agents, train_seeds
+from revo_lite.env import (
+    VelocityControlVectorEnv,
+    check_method,
+    evaluate,
+    evaluation_paths,
+    make_env,
+)
 from revo_lite.experiments.batch_train import train_batched
-from revo_lite.experiments.checkpoints import load_checkpoint, save_checkpoint
+from revo_lite.experiments.checkpoints import load_checkpoint, load_checkpoint_at, save_checkpoint
 from revo_lite.experiments.config import ExperimentConfig
 from revo_lite.experiments.metrics import read_metrics, write_metrics
 from revo_lite.sim import Path
@@ -69,9 +76,10 @@ def summarise(res: dict, vod_avg_speed: float | None = None) -> dict:
     }
 
 
-def policy_fn(agent: DDPG):
-    """The deterministic policy obs (B, d) -> actions (B, 1) used in evaluations."""
-    return lambda obs: agent.act(obs, explore=False)
+def policy_fn(agent: DDPG, member: int = 0):
+    """The deterministic policy obs (B, d) -> actions (B, 1) used in evaluations: seed
+    `member`'s (``DDPG.member_policy``)."""
+    return agent.member_policy(member)
 
 
 def vod_baseline(out: FsPath, cfg: ExperimentConfig, paths: list[Path]) -> dict:
@@ -118,6 +126,18 @@ def warmup_policy(method: str):
     return lambda obs: np.zeros(np.shape(obs)[:-1] + (1,), np.float32)  # one obs or a batch
 
 
+class RunsFailed(RuntimeError):
+    """Some runs of a group failed (``runs``: their names, e.g. "revo+a seed 2"), the others
+    finished."""
+
+    def __init__(self, runs: list[str], message: str) -> None:
+        super().__init__(runs, message)  # (both in args: the error survives pickling)
+        self.runs, self.message = runs, message
+
+    def __str__(self) -> str:
+        return self.message
+
+
 def train_run(
     run_dir: FsPath,
     method: str,
@@ -128,68 +148,172 @@ def train_run(
     progress: bool = False,
     position: int = 0,
 ) -> list[dict]:
-    """Train one method/seed with checkpoints + evaluations every `eval_every` updates.
+    """Train one method/seed with checkpoints + evaluations every `eval_every` updates
+    (`train_runs` with one seed); returns the metrics rows."""
+    return train_runs([run_dir], method, [seed], cfg, vod_avg_speed, paths, progress, position)[0]
 
-    Resumes from the newest checkpoint that loads (see `load_checkpoint`); returns the
-    metrics rows.
+
+def train_runs(
+    run_dirs: list[FsPath],
+    method: str,
+    seeds: list[int],
+    cfg: ExperimentConfig,
+    vod_avg_speed: float,
+    paths: list[Path],
+    progress: bool = False,
+    position: int = 0,
+) -> list[list[dict]]:
+    """Train the seeds `seeds` of one method together, seed k in `run_dirs[k]`, with
+    checkpoints + evaluations every `eval_every` updates; returns each seed's metrics rows.
+
+    The K seeds are one agent (``ddpg.make_agent(..., seed=seeds)``) trained by
+    ``ddpg.train_seeds`` on K vehicles stepping together: each seed gives the numbers it
+    gives trained alone (tests/test_seeds.py), and its run directory gets exactly the files
+    of a run of its own: metrics.csv, policies/, latest.pt and previous.pt (seed k's own
+    checkpoint, which a one-seed run resumes from too), done. A run resumes from its newest
+    checkpoint that loads (`load_checkpoint`); the seeds of a group continue together from
+    the newest checkpoint all of them have (a run killed while the group was checkpointing
+    has the newer one in some seeds only); finished runs are skipped. With `cfg.n_envs` > 1
+    (N vehicles per seed) each seed trains on its own (`train_batched`).
     """
     check_method(method)
-    run_dir = FsPath(run_dir)
-    (run_dir / "policies").mkdir(parents=True, exist_ok=True)
-    metrics_file = run_dir / "metrics.csv"
-    if (run_dir / "done").exists():
-        return read_metrics(metrics_file)
+    run_dirs = [FsPath(d) for d in run_dirs]
+    folders = dict(zip(seeds, run_dirs, strict=True))
     env = make_env(method, cfg.env)
     obs_dim = env.observation_space.shape[0]
-    agent = load_checkpoint(run_dir, cfg.ddpg, obs_dim) or make_agent(cfg.ddpg, env, seed=seed)
-    # Rows newer than the checkpoint belong to work that is lost: drop, then redo them.
-    rows = [r for r in read_metrics(metrics_file) if r["updates"] <= agent.n_updates]
-    if agent.n_updates > 0 and not rows:
+    rows, agents, failed = {}, {}, {}
+    for seed, folder in folders.items():
+        (folder / "policies").mkdir(parents=True, exist_ok=True)
+        try:
+            if (folder / "done").exists():
+                rows[seed] = read_metrics(folder / "metrics.csv")
+            else:
+                agents[seed] = resume_point(folder, cfg, obs_dim)
+        except RunFileError as exc:  # this seed's files: the group trains without it
+            failed[seed] = exc
+    # The seeds to train, grouped by the update count they continue from (one group unless
+    # the group was killed mid-checkpoint and no older checkpoint evens it out).
+    for group in resume_groups(agents, folders, cfg, obs_dim):
+        found = [agents[seed] for seed in group]
+        rows |= _train_group([folders[s] for s in group], method, group, found, cfg, env,
+                             vod_avg_speed, paths, progress, position)  # fmt: skip
+    if failed:
+        if len(seeds) == 1:
+            raise failed[seeds[0]]
+        raise RunsFailed([f"{method} seed {s}" for s in failed],
+                         "; ".join(str(exc) for exc in failed.values()))  # fmt: skip
+    return [rows[seed] for seed in seeds]
+
+
+def resume_point(folder: FsPath, cfg: ExperimentConfig, obs_dim: int):
+    """The agent of a run's newest checkpoint that loads (None: none yet), after checking
+    that its metrics.csv can go on from there."""
+    agent = load_checkpoint(folder, cfg.ddpg, obs_dim)
+    rows = read_metrics(folder / "metrics.csv")
+    if agent is not None and agent.n_updates > 0 and not rows:
         # A trained checkpoint without its evaluations: going on would label the trained
         # policy "0 updates" and overwrite policy_000000.pt with it.
         raise RunFileError(
-            f"{metrics_file} is missing or empty but {run_dir} holds a checkpoint at "
+            f"{folder / 'metrics.csv'} is missing or empty but {folder} holds a checkpoint at "
             f"{agent.n_updates} updates; {REMEDIES['metrics.csv']}"
         )
+    return agent
 
+
+def resume_groups(agents: dict, folders: dict, cfg: ExperimentConfig, obs_dim: int) -> list:
+    """The unfinished seeds (the keys of `agents`: seed -> its newest checkpoint's agent, or
+    None) grouped by the update count they continue from. Seeds whose newest checkpoint is
+    ahead of the others' try their previous one (`load_checkpoint_at`); `agents` is updated
+    with the checkpoints chosen. Seeds without a checkpoint start at 0."""
+    counts = {seed: 0 if agent is None else agent.n_updates for seed, agent in agents.items()}
+    if not counts:
+        return []
+    common = min(counts.values())
+    for seed, count in counts.items():
+        if count > common:
+            earlier = load_checkpoint_at(folders[seed], common, cfg.ddpg, obs_dim)
+            if earlier is not None:
+                agents[seed], counts[seed] = earlier, common
+    groups: dict[int, list[int]] = {}
+    for seed, count in counts.items():
+        groups.setdefault(count, []).append(seed)
+    return [groups[count] for count in sorted(groups)]
+
+
+def _train_group(
+    run_dirs: list[FsPath],
+    method: str,
+    seeds: list[int],
+    found: list,
+    cfg: ExperimentConfig,
+    env,
+    vod_avg_speed: float,
+    paths: list[Path],
+    progress: bool,
+    position: int,
+) -> dict[int, list[dict]]:
+    """`train_runs` for seeds that continue from the same update count (`found`: each one's
+    checkpoint's agent, or None for a fresh start). A checkpoint at 0 updates is a fresh
+    agent (nothing has happened yet), so such a group starts fresh."""
+    if any(a is None or a.n_updates == 0 for a in found):
+        agent = make_agent(cfg.ddpg, env, seed=tuple(seeds))
+    else:
+        agent = stack_agents(found)
+    # Rows newer than the checkpoint belong to work that is lost: drop, then redo them.
+    rows = {}
+    for seed, folder in zip(seeds, run_dirs, strict=True):
+        rows[seed] = [r for r in read_metrics(folder / "metrics.csv")
+                      if r["updates"] <= agent.n_updates]  # fmt: skip
+    names = ", ".join(map(str, seeds))
     bar = progress_bar(
         total=cfg.updates,
         initial=agent.n_updates,
-        desc=f"{method:7s} seed {seed}",
+        desc=f"{method:7s} seed{'s' if len(seeds) > 1 else ''} {names}",
         unit="upd",
         disable=not progress,
         position=position,
         leave=position == 0,
     )
 
+    def save(k: int, n_updates: int) -> None:
+        """Seed k's checkpoint: its policy file, its evaluation, its metrics row, then (last:
+        a crash before this redoes the checkpoint) its latest.pt."""
+        seed, folder = seeds[k], run_dirs[k]
+        # "actor" is the policy evaluated here (the averaged actor, if the config has one)
+        atomic_torch_save(agent.policy_state_dict(k),
+                          folder / "policies" / f"policy_{n_updates:06d}.pt")  # fmt: skip
+        res = evaluate(policy_fn(agent, k), method, paths, cfg.env)
+        rows[seed].append({"updates": n_updates, **summarise(res, vod_avg_speed)})
+        write_metrics(folder / "metrics.csv", rows[seed])
+        save_checkpoint(agent, folder, member=k)
+
     def checkpoint(agent: DDPG, n_updates: int) -> None:
-        atomic_torch_save(
-            # "actor" is the policy evaluated here (the averaged actor, if the config has one)
-            {"actor": agent.policy_actor.state_dict(), "critic": agent.critic.state_dict()},
-            run_dir / "policies" / f"policy_{n_updates:06d}.pt",
-        )
-        res = evaluate(policy_fn(agent), method, paths, cfg.env)
-        rows.append({"updates": n_updates, **summarise(res, vod_avg_speed)})
-        write_metrics(metrics_file, rows)
-        save_checkpoint(agent, run_dir)  # last: a crash before this redoes this checkpoint
+        for k in range(len(seeds)):
+            save(k, n_updates)
         bar.update(n_updates - bar.n)
-        last = rows[-1]
+        last = rows[seeds[0]][-1]
         bar.set_postfix(norm_speed=f"{last['norm_speed']:.3f}", fail=f"{last['failure_rate']:.0%}")
 
-    if not rows:  # the untrained policy, at 0 updates
-        checkpoint(agent, 0)
-    if cfg.n_envs == 1:
-        train(
-            env, agent, cfg.updates, callback=checkpoint, eval_every=cfg.eval_every,
+    for k, seed in enumerate(seeds):
+        if not rows[seed]:  # the untrained policy, at 0 updates
+            save(k, 0)
+    if cfg.n_envs == 1:  # the seeds' vehicles step together, one per seed
+        envs = VelocityControlVectorEnv(len(seeds), method, cfg.env,
+                                        autoreset_mode=AutoresetMode.DISABLED)  # fmt: skip
+        train_seeds(
+            envs, agent, cfg.updates, callback=checkpoint, eval_every=cfg.eval_every,
             warmup_policy=warmup_policy(method),
         )  # fmt: skip
-    else:  # N vehicles at once through the batch-first simulator
+    else:  # N vehicles of one seed at once through the batch-first simulator
+        if len(seeds) > 1:
+            raise ValueError(f"n_envs = {cfg.n_envs} vehicles per seed: train one seed at a time")
         train_batched(
             agent, method, cfg.env, cfg.n_envs, cfg.updates, callback=checkpoint,
             eval_every=cfg.eval_every, warmup_policy=warmup_policy(method),
         )  # fmt: skip
     bar.close()
-    atomic_write_text(run_dir / "done", f"{agent.n_updates}\n")
+    for folder in run_dirs:
+        atomic_write_text(folder / "done", f"{agent.n_updates}\n")
     return rows
 
 

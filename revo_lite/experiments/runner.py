@@ -1,6 +1,6 @@
 """Orchestration of the experiments: one training run, or the whole paper (`reproduce`).
 
-`reproduce` runs every (method, seed) training as an independent job
+`reproduce` runs the training of each method, its seeds together, as an independent job
 (`revo_lite.experiments.jobs`) on a backend (`revo_lite.experiments.backends`: local
 worker processes, `--jobs`, default = cores; or Ray tasks), then the further experiments,
 then the report. Each step writes its own files and is skipped when they exist, so an
@@ -39,7 +39,7 @@ def train_single(
 ) -> list[dict]:
     """`revo-lite train`: one method and seed in `out` (its own run directory)."""
     with open_run(out, cfg, resume):
-        rows = TrainJob(str(out), method, seed, progress=progress).run()
+        (rows,) = TrainJob(str(out), method, (seed,), progress=progress).run()
         atomic_write_text(FsPath(out) / "done", "train\n")
     return rows
 

@@ -29,8 +29,8 @@ class AnnealedNoiseDDPG(DDPG):
         sigma_now = cfg.noise_sigma + done * (cfg.noise_sigma_final - cfg.noise_sigma)
         return sigma_now / cfg.noise_sigma
 
-    def exploration_noise(self, n: int | None) -> np.ndarray:
-        noise = super().exploration_noise(n)
+    def exploration_noise(self, n: int | None, member: int = 0) -> np.ndarray:
+        noise = super().exploration_noise(n, member)
         if self.config.noise_decay_updates > 0:
             noise = noise * self.noise_scale()
         return noise

@@ -38,6 +38,12 @@ from revo_lite.core.files import DamagedContent
 from revo_lite.ddpg.agent import DDPG, adam_step, critic_adam, set_requires_grad, target_copy
 from revo_lite.ddpg.parts import critic_target, polyak_update, tracked_tensors
 from revo_lite.ddpg.replay import Batch, NStepReplayBuffer
+from revo_lite.ddpg.stacked import (
+    load_network_state,
+    load_optimizer_state,
+    network_state,
+    optimizer_state,
+)
 
 
 class CostReplayBuffer(NStepReplayBuffer):
@@ -135,15 +141,22 @@ class DDPGLagrangian(DDPG):
             raise ValueError("DDPGLagrangian needs DDPGConfig.cost_budget (failures allowed "
                              "per training episode)")  # fmt: skip
         # [1]-[2] the cost critic Q_c(s, a | theta_C) and its target Q_c' <- Q_c
-        self.cost_critic = self.make_critic()
+        self.cost_critic = self.new_critic()
         self.cost_critic_targ = target_copy(self.cost_critic)
         self.cost_critic_tracked = tracked_tensors(self.cost_critic_targ, self.cost_critic)
         self.cost_critic_opt = critic_adam(cfg, self.cost_critic)
         self.cost_critic_params = list(self.cost_critic.parameters())  # frozen in [14]
-        self.multiplier = PIDLagrangian(
-            cfg.cost_budget, cfg.lagrangian_kp, cfg.lagrangian_ki, cfg.lagrangian_kd,
-            cfg.lagrangian_init, cfg.lagrangian_window,
-        )  # fmt: skip
+        self.multipliers = [  # one per seed: each follows its own seed's failures
+            PIDLagrangian(cfg.cost_budget, cfg.lagrangian_kp, cfg.lagrangian_ki,
+                          cfg.lagrangian_kd, cfg.lagrangian_init, cfg.lagrangian_window)
+            for _ in self.seeds
+        ]  # fmt: skip
+
+    @property
+    def multiplier(self) -> PIDLagrangian:
+        """A one-seed agent's multiplier (``multipliers[k]``: seed k's)."""
+        self.only_member()
+        return self.multipliers[0]
 
     def make_buffer(self) -> CostReplayBuffer:
         """[3], with the cost return C of every transition (n-step like the reward's)."""
@@ -170,9 +183,10 @@ class DDPGLagrangian(DDPG):
         with torch.no_grad():
             next_qc = self.cost_critic_targ(t.next_obs, next_act)
             y_c = critic_target(t.cost, t.terminated, next_qc, t.discount)
-        loss = ((self.cost_critic(t.obs, t.act) - y_c) ** 2).mean()
-        adam_step(self.cost_critic_opt, loss)
-        return {**info, "cost_critic_loss": loss.item(), "multiplier": self.multiplier.value}
+        loss = ((self.cost_critic(t.obs, t.act) - y_c) ** 2).mean(dim=-1)  # [K], as the critic's
+        adam_step(self.cost_critic_opt, loss.sum())
+        values = [m.value for m in self.multipliers]
+        return {**info, "cost_critic_loss": loss.tolist(), "multiplier": values}
 
     def actor_objective(self, obs: torch.Tensor, mu: torch.Tensor) -> torch.Tensor:
         """[14]'s objective of the Lagrangian: (Q(s, mu(s)) - lambda Q_c(s, mu(s))) / (1 + lambda).
@@ -183,13 +197,21 @@ class DDPGLagrangian(DDPG):
         several times the learning rate. Only the weighting of the two critics changes;
         lambda -> infinity means "only reduce failures". The cost critic, like the reward
         critic, only passes the gradient through."""
-        lam = self.multiplier.value
+        lam, scale = self.multiplier_values()
         set_requires_grad(self.cost_critic_params, False)
-        objective = (super().actor_objective(obs, mu) - lam * self.cost_critic(obs, mu)) / (
-            1.0 + lam
-        )
+        objective = (super().actor_objective(obs, mu) - lam * self.cost_critic(obs, mu)) / scale
         set_requires_grad(self.cost_critic_params, True)
         return objective
+
+    def multiplier_values(self):
+        """(lambda, 1 + lambda): of one seed as Python floats; of K seeds as float32 [K, 1],
+        each seed's lambda on its rows (1 + lambda summed in double, as for one seed)."""
+        if self.n_members == 1:
+            lam = self.multipliers[0].value
+            return lam, 1.0 + lam
+        values = [[m.value] for m in self.multipliers]
+        scales = [[1.0 + m.value] for m in self.multipliers]
+        return torch.tensor(values, dtype=torch.float32), torch.tensor(scales, dtype=torch.float32)
 
     def update_targets(self, actor_turn: bool) -> None:
         """[15], and Q_c' follows Q_c like Q' follows Q."""
@@ -197,21 +219,23 @@ class DDPGLagrangian(DDPG):
         if actor_turn:
             polyak_update(*self.cost_critic_tracked, self.config.tau)
 
-    def update_multiplier(self, episode_cost: float) -> None:
-        """After a training episode with cost ``episode_cost`` (for revo_lite: 1 if it
-        failed, else 0): one step of lambda's controller."""
-        self.multiplier.update(episode_cost, self.n_updates)
+    def update_multiplier(self, episode_cost: float, member: int = 0) -> None:
+        """After a training episode of seed ``member`` with cost ``episode_cost`` (for
+        revo_lite: 1 if it failed, else 0): one step of that seed's lambda controller."""
+        self.multipliers[member].update(episode_cost, self.n_updates)
 
-    def state_dict(self) -> dict:
-        cost = ("cost_critic", "cost_critic_targ", "cost_critic_opt")
+    def member_state_dict(self, k: int) -> dict:
         return {
-            **super().state_dict(),
-            **{name: getattr(self, name).state_dict() for name in cost},
-            "lagrangian": self.multiplier.state_dict(),
+            **super().member_state_dict(k),
+            "cost_critic": network_state(self.cost_critic, k),
+            "cost_critic_targ": network_state(self.cost_critic_targ, k),
+            "cost_critic_opt": optimizer_state(self.cost_critic_opt, k, self.n_members),
+            "lagrangian": self.multipliers[k].state_dict(),
         }
 
-    def load_state_dict(self, state: dict) -> None:
-        super().load_state_dict(state)
-        for name in ("cost_critic", "cost_critic_targ", "cost_critic_opt"):
-            getattr(self, name).load_state_dict(state[name])
-        self.multiplier.load_state_dict(state["lagrangian"])
+    def load_member_state_dict(self, k: int, state: dict) -> None:
+        super().load_member_state_dict(k, state)
+        load_network_state(self.cost_critic, k, state["cost_critic"])
+        load_network_state(self.cost_critic_targ, k, state["cost_critic_targ"])
+        load_optimizer_state(self.cost_critic_opt, k, self.n_members, state["cost_critic_opt"])
+        self.multipliers[k].load_state_dict(state["lagrangian"])

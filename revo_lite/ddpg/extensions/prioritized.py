@@ -141,19 +141,23 @@ class PrioritizedDDPG(DDPG):
         """[11] by priority, with the weights of beta now (``update`` has counted itself)."""
         batch = super().sample()
         beta = self.beta(self.n_updates - 1)
-        return batch._replace(weight=self.buffer.weights(batch.index, beta))
+        weights = [m.buffer.weights(idx, beta) for m, idx in zip(self.members, batch.index,
+                                                                strict=True)]  # fmt: skip
+        return batch._replace(weight=np.stack(weights))
 
     def compute_loss_q(self, t: Batch, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """[13] with importance-sampling weights: L = 1/B sum_i w_i (y_i - Q(s_i, a_i))^2
         (DDPG's Q values, its unweighted loss unused)."""
         _, q = super().compute_loss_q(t, y)
         assert t.weight.shape == q.shape, (t.weight.shape, q.shape)
-        return (t.weight * (y - q) ** 2).mean(), q
+        return (t.weight * (y - q) ** 2).mean(dim=-1), q
 
     def after_critic_step(
         self, t: Batch, next_act: torch.Tensor, y: torch.Tensor, q: torch.Tensor
     ) -> dict[str, float]:
         """The batch's new priorities |delta_i| + eps, delta_i = y_i - Q(s_i, a_i) before the
         step."""
-        self.buffer.set_priorities(t.index.numpy(), (y - q).detach().numpy())
+        td_error = (y - q).detach().numpy()
+        for member, idx, delta in zip(self.members, t.index.numpy(), td_error, strict=True):
+            member.buffer.set_priorities(idx, delta)
         return super().after_critic_step(t, next_act, y, q)

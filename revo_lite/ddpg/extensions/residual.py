@@ -33,7 +33,7 @@ class ResidualDDPG(DDPG):
         """Stay near a = 0 (for REVO+A: near VOD) unless Q pays for leaving it."""
         loss = super().compute_loss_pi(obs, mu)
         if self.config.actor_action_l2 > 0:
-            loss = loss + self.config.actor_action_l2 * (mu**2).mean()
+            loss = loss + self.config.actor_action_l2 * (mu**2).mean(dim=(-2, -1))  # per seed
         return loss
 
     def warming_up(self) -> bool:

@@ -25,6 +25,7 @@ import torch
 from revo_lite.ddpg.agent import DDPG, critic_adam, target_copy
 from revo_lite.ddpg.parts import polyak_update, tracked_tensors
 from revo_lite.ddpg.replay import Batch
+from revo_lite.ddpg.stacked import load_network_state, network_state
 
 
 class TD3(DDPG):
@@ -36,7 +37,7 @@ class TD3(DDPG):
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         if self.config.twin_critics:  # [1]-[2] for Q_2; one Adam for both (their loss is a sum)
-            self.critic2 = self.make_critic()
+            self.critic2 = self.new_critic()
             self.critic2_targ = target_copy(self.critic2)
             self.critic2_tracked = tracked_tensors(self.critic2_targ, self.critic2)
             self.critic_opt = critic_adam(self.config, self.critic, self.critic2)
@@ -46,11 +47,12 @@ class TD3(DDPG):
         return [*super().learners(), *twin]
 
     def target_action(self, next_obs: torch.Tensor) -> torch.Tensor:
-        """Target policy smoothing: clipped noise from the agent's generator on mu'(s')."""
+        """Target policy smoothing: clipped noise from each seed's generator on mu'(s')."""
         next_act = super().target_action(next_obs)
         cfg = self.config
         if cfg.target_noise > 0:
-            eps = self.rng.normal(0.0, cfg.target_noise, tuple(next_act.shape))
+            shape = tuple(next_act.shape[1:])  # [B, act_dim] of each seed
+            eps = np.stack([m.rng.normal(0.0, cfg.target_noise, shape) for m in self.members])
             eps = np.clip(eps, -cfg.target_noise_clip, cfg.target_noise_clip)
             next_act = (next_act + torch.from_numpy(eps.astype(np.float32))).clamp(-1, 1)
         return next_act
@@ -66,7 +68,7 @@ class TD3(DDPG):
         """Both critics regress on the same y: L = L_1 + L_2."""
         loss, q = super().compute_loss_q(t, y)
         if self.config.twin_critics:
-            loss = loss + ((self.critic2(t.obs, t.act) - y) ** 2).mean()
+            loss = loss + ((self.critic2(t.obs, t.act) - y) ** 2).mean(dim=-1)
         return loss, q
 
     def actor_turn(self) -> bool:
@@ -79,15 +81,15 @@ class TD3(DDPG):
         if actor_turn and self.config.twin_critics:
             polyak_update(*self.critic2_tracked, self.config.tau)
 
-    def state_dict(self) -> dict:
-        state = super().state_dict()
+    def member_state_dict(self, k: int) -> dict:
+        state = super().member_state_dict(k)
         if self.config.twin_critics:
-            state["critic2"] = self.critic2.state_dict()
-            state["critic2_targ"] = self.critic2_targ.state_dict()
+            state["critic2"] = network_state(self.critic2, k)
+            state["critic2_targ"] = network_state(self.critic2_targ, k)
         return state
 
-    def load_state_dict(self, state: dict) -> None:
-        super().load_state_dict(state)
+    def load_member_state_dict(self, k: int, state: dict) -> None:
+        super().load_member_state_dict(k, state)
         if self.config.twin_critics:
-            self.critic2.load_state_dict(state["critic2"])
-            self.critic2_targ.load_state_dict(state["critic2_targ"])
+            load_network_state(self.critic2, k, state["critic2"])
+            load_network_state(self.critic2_targ, k, state["critic2_targ"])
