@@ -11,13 +11,22 @@ Usage::
     print(evaluate_returns(gymnasium.make("Pendulum-v1"), agent, n_episodes=10))
     agent.save("ddpg.pt");  agent = load_agent("ddpg.pt")
 
+    # five seeds at once, one sub-env each, one update for all five (each seed's numbers
+    # are those it gives trained alone)
+    envs = gymnasium.vector.SyncVectorEnv([lambda: gymnasium.make("Pendulum-v1")] * 5,
+                                          autoreset_mode=gymnasium.vector.AutoresetMode.DISABLED)
+    agent = make_agent(DDPGConfig.rl_zoo_pendulum(), envs, seed=(0, 1, 2, 3, 4))
+    histories = train_seeds(envs, agent, total_updates=10_000)   # one history per seed
+    agent.save("seed3.pt", member=3)   # a one-seed checkpoint; load_seeds(files): all again
+
 Read in this order: ``config.py`` (``DDPGConfig`` and presets), ``parts.py`` (networks,
 ``OUNoise`` / ``GaussianNoise``, ``critic_target``, ``soft_update``), ``replay.py``
 (``ReplayBuffer``, the paper's; ``NStepReplayBuffer``), ``agent.py`` (the paper's agent:
 ``act``, ``update`` in named steps, ``state_dict`` / ``save``), ``training.py`` (``train``:
 Algorithm 1 as one loop; ``evaluate_returns``) and ``factory.py`` (``make_agent``,
-``load_agent``: which class a config gets). ``train_state.py`` (the loop's bookkeeping) and
-``checkpoint.py`` (the file format) support them. The variants that no preset and no lesson
+``load_agent``: which class a config gets). ``stacked.py`` (K seeds' networks as one, for an
+agent of several seeds), ``train_state.py`` (the loop's bookkeeping) and ``checkpoint.py``
+(the file format) support them. The variants that no preset and no lesson
 uses - TD3, DDPG-Lagrangian, prioritised replay, the residual remedies, annealed noise -
 are in ``extensions/``, each a subclass of ``DDPG`` that overrides the hooks where it acts.
 The public names are importable from here. This layer uses nothing of the vehicle: it

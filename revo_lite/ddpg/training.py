@@ -6,7 +6,9 @@ by ``config.updates_per_step`` updates. The loop body is Algorithm 1's lines [7]
 order; what is only there to stop and resume exactly (``TrainState``, saved with the agent)
 is marked *bookkeeping* and kept out of the algorithm's lines. ``select_action``,
 ``schedule_updates`` and ``owed_updates`` are shared with the N-vehicle loop
-(``revo_lite.experiments.batch_train``). ``evaluate_returns`` runs the deterministic policy.
+(``revo_lite.experiments.batch_train``) and with ``train_seeds``, ``train`` for the K seeds
+of an agent at once, one sub-environment of a vector env each, one update for all K.
+``evaluate_returns`` runs the deterministic policy.
 
 Two process-wide settings while ``train`` runs: denormal floats are flushed to zero
 (``flush_denormals``), and torch uses ``config.torch_threads`` threads (default 1). Both are

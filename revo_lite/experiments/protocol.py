@@ -18,9 +18,11 @@ Protocol (paper, "Experiment Protocol"):
 What to run (methods, seeds, updates, paths, the learner and the environment):
 `revo_lite.experiments.config`. The layout of a run directory: `revo_lite.experiments.rundir`.
 
-A killed run loses at most the work since its last checkpoint: `train_run`
-resumes from latest.pt (from previous.pt if latest.pt is damaged) and drops
-metrics rows newer than it; finished steps are skipped when re-run.
+The S seeds of a method train together (`train_runs`): one agent of S seeds, whose vehicles
+step together and whose networks are updated at once, each seed giving the numbers it
+gives alone, in its own run directory. A killed run loses at most the work since its last
+checkpoint: `train_runs` resumes from latest.pt (from previous.pt if latest.pt is damaged)
+and drops metrics rows newer than it; finished steps are skipped when re-run.
 """
 
 from __future__ import annotations

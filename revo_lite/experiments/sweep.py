@@ -26,9 +26,10 @@ Layout of a sweep directory::
     sweep.csv, summary.md    the table;  figures/sweep.png  the same as a figure
     done                     written last
 
-Every training run is a `jobs.TrainJob`, so a sweep runs on every backend, resumes like
-`reproduce` (finished runs skipped, the others from their last checkpoint) and gives the
-same files wherever its jobs ran. Why plain Ray tasks and not Ray Tune: book/ray.md.
+The training runs of a setting and method, its seeds trained together, are one
+`jobs.TrainJob`, so a sweep runs on every backend, resumes like `reproduce` (finished runs
+skipped, the others from their last checkpoint) and gives the same files wherever its jobs
+ran. Why plain Ray tasks and not Ray Tune: book/ray.md.
 """
 
 from __future__ import annotations
