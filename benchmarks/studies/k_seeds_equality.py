@@ -6,9 +6,14 @@ Each case trains K seeds of one method together (``train_seeds`` on K vehicles) 
 seed alone (``train`` on its own env), on the vehicle task of the `smoke` preset, and
 prints per seed the largest |difference| of any network parameter (actor, critic, their
 targets) after 1 update and after ``--updates`` updates (the `smoke` preset's whole run:
-6,000), with the first update at which a seed's losses differ.
+6,000), with the first update at which a seed's losses differ. The K vehicles are K
+single envs (``protocol.seed_envs``, as ``train_runs`` steps them) unless a case says
+"batch".
 
 * ``k5``: the smoke preset's 64/64 learner, K = 5 (where the kernels are bitwise: 0);
+* ``k5_batch``: the same on the batch-first vector env (``VelocityControlVectorEnv``, one
+  simulator for the 5 vehicles), whose numpy arctan2, tan and hypot differ from the single
+  env's scalar form in the last bit (revo_lite/sim/single.py);
 * ``k15``: the same, K = 15: fused Adam steps the first multiple of 8 numbers of a tensor
   8 at a time and the rest one by one, and the two paths can round the last bit apart; the
   output layers' biases hold one number per seed, so stacked, 8 or more seeds put some of
@@ -29,16 +34,18 @@ from gymnasium.vector import AutoresetMode
 from revo_lite.ddpg import DDPGConfig, make_agent, train, train_seeds
 from revo_lite.env import VelocityControlVectorEnv, make_env
 from revo_lite.experiments import ExperimentConfig
-from revo_lite.experiments.protocol import warmup_policy
+from revo_lite.experiments.protocol import seed_envs, warmup_policy
 
 METHOD = "revo+a"
 NETWORKS = ("actor", "critic", "actor_targ", "critic_targ")
 
 
-def cases() -> dict[str, tuple[DDPGConfig, int]]:
+def cases() -> dict[str, tuple[DDPGConfig, int, bool]]:
+    """name -> (learner, K, on the batch-first vector env)."""
     smoke = ExperimentConfig.smoke().ddpg
     paper = dataclasses.replace(DDPGConfig.paper(), buffer_size=100_000, warmup_steps=500)
-    return {"k5": (smoke, 5), "k15": (smoke, 15), "paper_k2": (paper, 2)}
+    return {"k5": (smoke, 5, False), "k5_batch": (smoke, 5, True), "k15": (smoke, 15, False),
+            "paper_k2": (paper, 2, False)}  # fmt: skip
 
 
 def largest_differences(together, alone: list) -> list[float]:
@@ -60,10 +67,13 @@ def first_differing_update(histories: list[dict], alone: list[dict]) -> list[int
     return found
 
 
-def run(config: DDPGConfig, k: int, updates: int) -> None:
-    env_cfg = ExperimentConfig.smoke().env
-    seeds = tuple(range(k))
-    envs = VelocityControlVectorEnv(k, METHOD, env_cfg, autoreset_mode=AutoresetMode.DISABLED)
+def run(config: DDPGConfig, k: int, batch: bool, updates: int) -> None:
+    smoke = ExperimentConfig.smoke()
+    env_cfg, seeds = smoke.env, tuple(range(k))
+    if batch:
+        envs = VelocityControlVectorEnv(k, METHOD, env_cfg, autoreset_mode=AutoresetMode.DISABLED)
+    else:
+        envs = seed_envs(METHOD, smoke, k)
     together = make_agent(config, envs, seed=seeds)
     alone = [make_agent(config, make_env(METHOD, env_cfg), seed=s) for s in seeds]
     envs_alone = [make_env(METHOD, env_cfg) for _ in seeds]

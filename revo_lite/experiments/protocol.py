@@ -27,12 +27,13 @@ and drops metrics rows newer than it; finished steps are skipped when re-run.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from pathlib import Path as FsPath
 
 import numpy as np
-from gymnasium.vector import AutoresetMode
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 from revo_lite.core.checks import Range
 from revo_lite.core.files import (
@@ -47,7 +48,6 @@ from revo_lite.core.files import (
 from revo_lite.core.progress import progress_bar
 from revo_lite.ddpg import DDPG, make_agent, stack_agents, train_seeds
 from revo_lite.env import (
-    VelocityControlVectorEnv,
     check_method,
     evaluate,
     evaluation_paths,
@@ -299,9 +299,8 @@ def _train_group(
     for k, seed in enumerate(seeds):
         if not rows[seed]:  # the untrained policy, at 0 updates
             save(k, 0)
-    if cfg.n_envs == 1:  # the seeds' vehicles step together, one per seed
-        envs = VelocityControlVectorEnv(len(seeds), method, cfg.env,
-                                        autoreset_mode=AutoresetMode.DISABLED)  # fmt: skip
+    if cfg.n_envs == 1:  # the seeds' vehicles step together, one env each
+        envs = seed_envs(method, cfg, len(seeds))
         train_seeds(
             envs, agent, cfg.updates, callback=checkpoint, eval_every=cfg.eval_every,
             warmup_policy=warmup_policy(method),
@@ -317,6 +316,19 @@ def _train_group(
     for folder in run_dirs:
         atomic_write_text(folder / "done", f"{agent.n_updates}\n")
     return rows
+
+
+def seed_envs(method: str, cfg: ExperimentConfig, k: int) -> SyncVectorEnv:
+    """One env of `method` per seed, stepped together (``train_seeds``' vector env).
+
+    Each is the env a run of one seed steps (`make_env`: one vehicle, the simulator's scalar
+    form), so that each seed gives the numbers it gives alone, bitwise. The batch-first
+    vector env (`env.VelocityControlVectorEnv`, one simulator for all K) steps K >= 6
+    vehicles faster, but its numpy arctan2, tan and hypot differ from the scalar form's
+    `math` in the last bit (revo_lite/sim/single.py), so its seeds drift from their lone
+    runs (benchmarks/studies/k_seeds_equality.py, docs/benchmarks.md)."""
+    make = functools.partial(make_env, method, cfg.env)
+    return SyncVectorEnv([make] * k, autoreset_mode=AutoresetMode.DISABLED)
 
 
 def selection_bound(out: FsPath, cfg: ExperimentConfig) -> float:
