@@ -23,7 +23,7 @@ import numpy as np
 
 from revo_lite import experiments
 from revo_lite.ddpg import DDPG, make_agent
-from revo_lite.ddpg.replay import Batch
+from revo_lite.ddpg.replay import Batch, stack_batches
 from revo_lite.ddpg.training import flush_denormals
 from revo_lite.env.closed_loop import evaluation_paths
 from revo_lite.env.environment import VelocityControlEnv
@@ -48,13 +48,13 @@ class Timed:
     """Wrap a function and accumulate the time spent in it. `Timed(f).function` is a
     plain function, so it also works as a method when set on a class."""
 
-    def __init__(self, fn):
+    def __init__(self, fn, clock=time.perf_counter):
         self.fn, self.seconds, self.calls = fn, 0.0, 0
 
         def function(*args, **kwargs):
-            t0 = time.perf_counter()
+            t0 = clock()
             out = fn(*args, **kwargs)
-            self.seconds += time.perf_counter() - t0
+            self.seconds += clock() - t0
             self.calls += 1
             return out
 
@@ -75,12 +75,18 @@ def random_batch(n: int, obs_dim: int, seed: int = 0) -> Batch:
 
 
 def bare_updates(
-    cfg: experiments.ExperimentConfig, method: str, updates: int, clock=time.perf_counter
+    cfg: experiments.ExperimentConfig,
+    method: str,
+    updates: int,
+    clock=time.perf_counter,
+    seeds: tuple[int, ...] = (0,),
 ) -> float:
-    """Seconds (of `clock`) for `updates` updates on a fixed random minibatch."""
+    """Seconds (of `clock`) for `updates` updates on a fixed random minibatch (of each seed,
+    for an agent of several `seeds`: one update for all of them)."""
     env = make_env(method, cfg.env)
-    agent = make_agent(cfg.ddpg, env, seed=0)
-    batch = random_batch(cfg.ddpg.batch_size, env.observation_space.shape[0])
+    agent = make_agent(cfg.ddpg, env, seed=seeds if len(seeds) > 1 else seeds[0])
+    obs_dim = env.observation_space.shape[0]
+    batch = stack_batches([random_batch(cfg.ddpg.batch_size, obs_dim, k) for k in seeds])
     # As inside `train` (ddpg.training.flush_denormals): without it the fixed minibatch's
     # weights decay into denormals and the "bare" math runs 3-5x slower than in a run.
     with flush_denormals():
@@ -90,23 +96,28 @@ def bare_updates(
         return clock() - t0
 
 
-def training_run(cfg: experiments.ExperimentConfig, method: str) -> dict[str, float]:
-    """Seconds of one `train_run`: total, and in evaluations, DDPG.update and env steps."""
+def training_run(
+    cfg: experiments.ExperimentConfig, method: str, seeds: tuple[int, ...] = (0,), clock=None
+) -> dict[str, float]:
+    """Seconds of one `train_run` (of `train_runs`, for several `seeds` trained together):
+    total, and in evaluations, DDPG.update and env steps (of `clock`, default wall time)."""
+    clock = clock or time.perf_counter
     paths = evaluation_paths(cfg.eval_paths, cfg.eval_seed, cfg.env)
     vod = experiments.summarise(protocol.evaluate(None, "vod", paths, cfg.env))
     # Timed wrappers where train_run looks them up (restored afterwards).
     timed = {
-        "eval": (protocol, "evaluate", Timed(protocol.evaluate)),
-        "update": (DDPG, "update", Timed(DDPG.update)),
-        "env": (VelocityControlEnv, "step", Timed(VelocityControlEnv.step)),
+        "eval": (protocol, "evaluate", Timed(protocol.evaluate, clock)),
+        "update": (DDPG, "update", Timed(DDPG.update, clock)),
+        "env": (VelocityControlEnv, "step", Timed(VelocityControlEnv.step, clock)),
     }
     for owner, name, wrapper in timed.values():
         setattr(owner, name, wrapper.function)
     try:
         with tempfile.TemporaryDirectory() as tmp:
-            t0 = time.perf_counter()
-            experiments.train_run(Path(tmp) / "run", method, 0, cfg, vod["avg_speed"], paths)
-            total = time.perf_counter() - t0
+            folders = [Path(tmp) / f"run{seed}" for seed in seeds]
+            t0 = clock()
+            experiments.train_runs(folders, method, list(seeds), cfg, vod["avg_speed"], paths)
+            total = clock() - t0
     finally:
         for owner, name, wrapper in timed.values():
             setattr(owner, name, wrapper.fn)

@@ -341,12 +341,14 @@ def test_a_killed_worker_fails_its_own_run_only_and_is_reported_in_seconds(tmp_p
     assert rc == 1 and stopped_s < 15, (rc, stopped_s, err)
     assert not any(_alive(w) for w in workers)
     assert err.count("\n") == 1 and "--resume" in err, err
-    failed = re.search(r"1 of 6 training runs failed \((revo\S*) seed (\d+): ([^)]*)\)", err)
+    # One job per method, its seeds trained together: the dead worker's job names its seeds.
+    failed = re.search(r"1 of 3 training jobs failed \((revo\S*) seeds? ([\d, ]+): ([^)]*)\)", err)
     assert failed, err
-    method, seed, reason = failed.groups()
+    method, seeds, reason = failed.groups()
     assert "SIGKILL" in reason
-    run = out / "runs" / f"{method}_seed{seed}"
-    assert not (run / "done").exists()  # it had not finished: it did fail
+    for seed in seeds.split(", "):
+        run = out / "runs" / f"{method}_seed{seed}"
+        assert not (run / "done").exists()  # it had not finished: it did fail
 
 
 def test_ctrl_c_while_the_command_imports_torch_is_one_line(monkeypatch, capsys):

@@ -6,16 +6,23 @@ while it checkpoints resumes to the same files; a seed whose files are damaged f
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
-from revo_lite.ddpg import DDPG
-from revo_lite.env import evaluation_paths
+from revo_lite.ddpg import DDPG, make_agent
+from revo_lite.env import evaluate, evaluation_paths, make_env
 from revo_lite.experiments import ExperimentConfig, pending_train_jobs, read_metrics
-from revo_lite.experiments.protocol import RunsFailed, train_run, train_runs, vod_baseline
+from revo_lite.experiments.protocol import (
+    RunsFailed,
+    evaluate_seeds,
+    train_run,
+    train_runs,
+    vod_baseline,
+)
 from revo_lite.experiments.rundir import run_dir
 
-CFG = replace(ExperimentConfig.smoke(), updates=200, eval_every=100, eval_paths=2,
+CFG = replace(ExperimentConfig.smoke(), updates=200, eval_every=100, eval_paths=10,
               ddpg=replace(ExperimentConfig.smoke().ddpg, warmup_steps=64))  # fmt: skip
 METHOD, SEEDS = "revo+a", [0, 1, 2]
 
@@ -125,3 +132,22 @@ def test_the_jobs_are_one_per_method_with_its_unfinished_seeds(tmp_path):
     several = pending_train_jobs(tmp_path, replace(cfg, n_envs=4, ddpg=replace(
         cfg.ddpg, noise="gaussian")))  # fmt: skip
     assert [job.seeds for job in several] == [(0,), (1,), (2,), (1,)]  # N vehicles: one by one
+
+
+@pytest.mark.parametrize("n_paths", [2, 12])
+def test_the_seeds_evaluated_in_one_batch_get_their_own_evaluations_bitwise(n_paths):
+    """K x P vehicles in one simulator, one forward of the stacked actors per step (P >= 8;
+    seed by seed below): each seed's speeds, failures and returns are those it gets alone."""
+    agent = make_agent(CFG.ddpg, make_env(METHOD, CFG.env), seed=(4, 5, 6))
+    with torch.no_grad():  # actors away from their near-zero initial outputs
+        for p in agent.policy_actor.parameters():
+            p.mul_(60.0)
+    paths = evaluation_paths(n_paths, CFG.eval_seed, CFG.env)
+    together = evaluate_seeds(agent, METHOD, paths, CFG.env)
+    for k in range(3):
+        alone = evaluate(agent.member_policy(k), METHOD, paths, CFG.env)
+        assert together[k].keys() == alone.keys()
+        for key, value in alone.items():
+            assert np.array_equal(together[k][key], value), (k, key)
+    speeds = [r["avg_speed"] for r in together]
+    assert not np.array_equal(speeds[0], speeds[1])  # the seeds do drive differently

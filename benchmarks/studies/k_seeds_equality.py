@@ -96,13 +96,12 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
     for name in args.cases:
-        config, k = cases()[name]
-        print(
-            f"{name}: K = {k}, hidden {config.hidden_sizes}, action at critic layer "
-            f"{config.critic_action_layer}, {METHOD} on the smoke preset's task",
-            flush=True,
-        )
-        run(config, k, args.updates)
+        config, k, batch = cases()[name]
+        env = "one batch-first vector env" if batch else "one single env per seed"
+        print(f"{name}: K = {k}, hidden {config.hidden_sizes}, action at critic layer "
+              f"{config.critic_action_layer}, {METHOD} on the smoke preset's task, {env}",
+              flush=True)  # fmt: skip
+        run(config, k, batch, args.updates)
 
 
 if __name__ == "__main__":

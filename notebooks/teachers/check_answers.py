@@ -365,6 +365,7 @@ def planted(subs):
         assert src.count(old) == 1, old
         src = src.replace(old, new)
     module = types.ModuleType("planted")
+    sys.modules["planted"] = module  # (its dataclasses look their module up there)
     exec(compile(src, agent_module.__file__, "exec"), module.__dict__)
     return module.DDPG
 

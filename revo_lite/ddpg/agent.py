@@ -340,6 +340,20 @@ class DDPG:
 
         return policy
 
+    def seeds_policy(self):
+        """Every seed's deterministic policy at once: obs (K * B, obs_dim), B rows per seed
+        one after the other, -> actions (K * B, act_dim), seed k's rows from its
+        ``policy_actor`` (one forward of the stacked networks: the numbers of
+        ``member_policy(k)`` for B >= 8 rows, ``stacked.py``)."""
+
+        def policy(obs: np.ndarray) -> np.ndarray:
+            obs = np.asarray(obs, dtype=np.float32).reshape(self.n_members, -1, self.obs_dim)
+            with torch.no_grad():
+                a = self.policy_actor(torch.as_tensor(obs)).numpy()
+            return self.unit_to_env(a).reshape(-1, self.act_dim)
+
+        return policy
+
     def policy_state_dict(self, member: int = 0) -> dict:
         """Seed ``member``'s evaluated actor and its critic, as a run's policies/ file holds
         them (the plain ``Actor`` / ``Critic`` state dicts)."""

@@ -38,11 +38,13 @@ import importlib
 PUBLIC_NAMES = {
     "config": ("LEARNERS", "SEED_MAX", "SELECTION_RULES", "ExperimentConfig", "load_config"),
     "protocol": (
+        "RunsFailed",
         "eval_paths",
         "policy_fn",
         "selection_bound",
         "summarise",
         "train_run",
+        "train_runs",
         "vod_baseline",
         "warmup_policy",
     ),

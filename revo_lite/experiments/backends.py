@@ -48,6 +48,7 @@ from dataclasses import dataclass
 
 from revo_lite.core.progress import progress_bar
 from revo_lite.experiments.jobs import run_job
+from revo_lite.experiments.protocol import RunsFailed
 
 BACKENDS = ("local", "ray")
 RAY_INSTALL = 'pip install "revo-lite[ray]" (or: pip install ray)'
@@ -332,8 +333,8 @@ def run_jobs(backend, jobs: Sequence, progress: bool = True, desc: str = "runs")
         elif isinstance(error, JobStopped):
             stopped += 1
             line = f"{job.name}: {one_line(error)}"
-        else:  # named by the runs that failed (of a job's seeds, maybe not all)
-            name = "; ".join(getattr(error, "runs", None) or [job.name])
+        else:  # a job of K seeds names the runs that failed (maybe not all K)
+            name = "; ".join(error.runs) if isinstance(error, RunsFailed) else job.name
             failed.append(f"{name}: {one_line(error)}")
             line = f"{name}: FAILED: {one_line(error)}"
         if progress:

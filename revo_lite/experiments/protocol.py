@@ -277,28 +277,29 @@ def _train_group(
         leave=position == 0,
     )
 
-    def save(k: int, n_updates: int) -> None:
-        """Seed k's checkpoint: its policy file, its evaluation, its metrics row, then (last:
-        a crash before this redoes the checkpoint) its latest.pt."""
-        seed, folder = seeds[k], run_dirs[k]
-        # "actor" is the policy evaluated here (the averaged actor, if the config has one)
-        atomic_torch_save(agent.policy_state_dict(k),
-                          folder / "policies" / f"policy_{n_updates:06d}.pt")  # fmt: skip
-        res = evaluate(policy_fn(agent, k), method, paths, cfg.env)
-        rows[seed].append({"updates": n_updates, **summarise(res, vod_avg_speed)})
-        write_metrics(folder / "metrics.csv", rows[seed])
-        save_checkpoint(agent, folder, member=k)
+    def save(members: list[int], n_updates: int) -> None:
+        """The checkpoint of the seeds `members`: their evaluations (at once), then per seed
+        its policy file, its metrics row and (last: a crash before this redoes the
+        checkpoint) its latest.pt."""
+        results = evaluate_seeds(agent, method, paths, cfg.env)
+        for k in members:
+            seed, folder = seeds[k], run_dirs[k]
+            # "actor" is the policy evaluated here (the averaged actor, if the config has one)
+            atomic_torch_save(agent.policy_state_dict(k),
+                              folder / "policies" / f"policy_{n_updates:06d}.pt")  # fmt: skip
+            rows[seed].append({"updates": n_updates, **summarise(results[k], vod_avg_speed)})
+            write_metrics(folder / "metrics.csv", rows[seed])
+            save_checkpoint(agent, folder, member=k)
 
     def checkpoint(agent: DDPG, n_updates: int) -> None:
-        for k in range(len(seeds)):
-            save(k, n_updates)
+        save(list(range(len(seeds))), n_updates)
         bar.update(n_updates - bar.n)
         last = rows[seeds[0]][-1]
         bar.set_postfix(norm_speed=f"{last['norm_speed']:.3f}", fail=f"{last['failure_rate']:.0%}")
 
-    for k, seed in enumerate(seeds):
-        if not rows[seed]:  # the untrained policy, at 0 updates
-            save(k, 0)
+    untrained = [k for k, seed in enumerate(seeds) if not rows[seed]]
+    if untrained:  # the untrained policies, at 0 updates
+        save(untrained, 0)
     if cfg.n_envs == 1:  # the seeds' vehicles step together, one env each
         envs = seed_envs(method, cfg, len(seeds))
         train_seeds(
@@ -316,6 +317,19 @@ def _train_group(
     for folder in run_dirs:
         atomic_write_text(folder / "done", f"{agent.n_updates}\n")
     return rows
+
+
+def evaluate_seeds(agent: DDPG, method: str, paths: list[Path], config) -> list[dict]:
+    """`evaluate` of every seed's deterministic policy on `paths`, each result exactly the
+    one of the seed's own evaluation: for 8 paths or more in one batch of K x P vehicles
+    (one simulator step and one forward of the stacked actors for all K; bitwise each
+    seed's batch of P: the simulator's batch form is elementwise, and so are the stacked
+    networks for B >= 8 rows, ``ddpg/stacked.py``), for fewer seed by seed."""
+    k, n = agent.n_members, len(paths)
+    if k == 1 or n < 8:
+        return [evaluate(policy_fn(agent, m), method, paths, config) for m in range(k)]
+    res = evaluate(agent.seeds_policy(), method, list(paths) * k, config)
+    return [{key: value[m * n : (m + 1) * n] for key, value in res.items()} for m in range(k)]
 
 
 def seed_envs(method: str, cfg: ExperimentConfig, k: int) -> SyncVectorEnv:

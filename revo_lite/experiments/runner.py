@@ -69,7 +69,7 @@ def _reproduce(out: FsPath, cfg: ExperimentConfig, backend, progress: bool) -> N
     """The steps of `reproduce`, in the run directory it holds."""
     vod_baseline(out, cfg, eval_paths(cfg))  # once, before the workers need it
     inner = progress and backend.one_at_a_time
-    run_jobs(backend, pending_train_jobs(out, cfg, progress=inner), progress, "training runs")
+    run_jobs(backend, pending_train_jobs(out, cfg, progress=inner), progress, "training jobs")
 
     steps = progress_bar(total=4, desc="further experiments", disable=not progress)
     if not (out / "vod_factors.json").exists():

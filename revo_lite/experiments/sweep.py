@@ -254,7 +254,7 @@ def sweep(
             inner = progress and backend.one_at_a_time
             jobs += pending_train_jobs(where, cfg, label=name, progress=inner)
         with backend.session():
-            run_jobs(backend, jobs, progress, "training runs")
+            run_jobs(backend, jobs, progress, "training jobs")
         for name, _ in settings:
             atomic_write_text(out / "settings" / name / "done", "sweep\n")
         rows = sweep_rows(out, spec)
