@@ -300,7 +300,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def run_command(args) -> int:
-    from revo_lite.experiments.backends import BackendUnavailable, JobsFailed, MissingExtraError
+    # errors, not backends: which command raised what needs no learner (report runs without torch)
+    from revo_lite.experiments.errors import BackendUnavailable, JobsFailed, MissingExtraError
 
     try:
         COMMANDS[args.command](args)

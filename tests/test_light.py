@@ -2,7 +2,8 @@
 `sys.modules` afterwards (what one test imports would otherwise leak into the next).
 
 torch is the learner's (revo_lite.ddpg): the command line's --help, the simulator, VOD, the
-figures and the demo's VOD part need none of it. pymunk is the "pymunk" roll engine's, Ray
+figures, the demo's VOD part and `revo-lite report` (a run directory's files, the learner's
+config among them) need none of it. pymunk is the "pymunk" roll engine's, Ray
 the ray backend's, Stable-Baselines3 the SB3 adapter's: each is imported where it is chosen.
 (How long `revo-lite --help` takes: benchmarks/speed/bench_cli_startup.py.)
 """
@@ -45,7 +46,11 @@ COMMANDS = ("demo", "train", "evaluate", "reproduce", "sweep", "report")
 
 
 def test_the_probe_sees_torch_where_the_learner_is_imported():
-    assert "torch" in modules_after("import revo_lite.ddpg")
+    assert "torch" in modules_after("from revo_lite.ddpg import DDPG")
+
+
+def test_the_learners_config_is_read_without_torch():
+    assert "torch" not in modules_after("from revo_lite.ddpg import DDPGConfig")
 
 
 def test_the_command_line_and_each_commands_help_answer_without_torch():
@@ -58,6 +63,22 @@ def test_the_command_line_and_each_commands_help_answer_without_torch():
                 assert exc.code == 0, (args, exc.code)
         """
     assert modules_after(code) & {"torch", "pymunk", "ray", "matplotlib"} == set()
+
+
+def test_report_draws_a_finished_runs_figures_and_summary_without_torch(run):
+    # `run` (tests/conftest.py): a copy of a tiny finished `train` run, whose own report is
+    # removed first, so that the one checked here is written by the probe
+    (run / "summary.md").unlink()
+    for png in (run / "figures").glob("*.png"):
+        png.unlink()
+    code = f"""
+        from revo_lite.cli import main
+        assert main(["report", {str(run)!r}]) == 0
+        """
+    assert "torch" not in modules_after(code)
+    assert "## Learning curves" in (run / "summary.md").read_text()
+    figures = sorted(p.name for p in (run / "figures").glob("*.png"))
+    assert figures == ["fig5_velocity.png", "fig6_failures.png"]
 
 
 @pytest.mark.parametrize("module", ["revo_lite", "revo_lite.sim", "revo_lite.vod"])

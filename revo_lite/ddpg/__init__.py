@@ -20,7 +20,8 @@ Algorithm 1 as one loop; ``evaluate_returns``) and ``factory.py`` (``make_agent`
 ``checkpoint.py`` (the file format) support them. The variants that no preset and no lesson
 uses - TD3, DDPG-Lagrangian, prioritised replay, the residual remedies, annealed noise -
 are in ``extensions/``, each a subclass of ``DDPG`` that overrides the hooks where it acts.
-The public names are importable from here. This layer uses nothing of the vehicle: it
+The public names are importable from here, each module on first use (``DDPGConfig``
+without torch: see ``PUBLIC_NAMES`` below). This layer uses nothing of the vehicle: it
 learns on any Gymnasium env with a 1-D Box observation and a Box action (lesson 03 trains
 it on Pendulum-v1).
 
@@ -74,43 +75,43 @@ What this implementation adds to Algorithm 1, and why:
   (this needs an env that is deterministic given its reset seed; ``train`` checks it).
 """
 
-from revo_lite.ddpg.agent import DDPG
-from revo_lite.ddpg.config import DDPGConfig
-from revo_lite.ddpg.factory import agent_class, load_agent, make_agent
-from revo_lite.ddpg.parts import Actor, Critic, GaussianNoise, OUNoise, critic_target, soft_update
-from revo_lite.ddpg.replay import Batch, NStepReplayBuffer, ReplayBuffer
-from revo_lite.ddpg.train_state import TrainState
-from revo_lite.ddpg.training import (
-    evaluate_returns,
-    flush_denormals,
-    owed_updates,
-    schedule_updates,
-    select_action,
-    train,
-    use_torch_threads,
-)
+import importlib
 
-__all__ = [
-    "Actor",
-    "Batch",
-    "Critic",
-    "DDPG",
-    "DDPGConfig",
-    "GaussianNoise",
-    "NStepReplayBuffer",
-    "OUNoise",
-    "ReplayBuffer",
-    "TrainState",
-    "agent_class",
-    "critic_target",
-    "evaluate_returns",
-    "flush_denormals",
-    "load_agent",
-    "make_agent",
-    "owed_updates",
-    "schedule_updates",
-    "select_action",
-    "soft_update",
-    "train",
-    "use_torch_threads",
-]
+# Each module and the names it hands on, in the reading order above. Each is imported on
+# first use (PEP 562's module `__getattr__`): `from revo_lite.ddpg import DDPGConfig` reads
+# config.py alone, without torch (an experiment's config.json is read so by `revo-lite
+# report`); `from revo_lite.ddpg import DDPG` imports the agent, and torch with it.
+PUBLIC_NAMES = {
+    "config": ("DDPGConfig",),
+    "parts": ("Actor", "Critic", "GaussianNoise", "OUNoise", "critic_target", "soft_update"),
+    "replay": ("Batch", "NStepReplayBuffer", "ReplayBuffer"),
+    "agent": ("DDPG",),
+    "training": (
+        "evaluate_returns",
+        "flush_denormals",
+        "owed_updates",
+        "schedule_updates",
+        "select_action",
+        "train",
+        "use_torch_threads",
+    ),
+    "factory": ("agent_class", "load_agent", "make_agent"),
+    "train_state": ("TrainState",),
+}
+MODULE_OF = {name: module for module, names in PUBLIC_NAMES.items() for name in names}
+
+__all__ = sorted(MODULE_OF)
+
+
+def __getattr__(name: str):
+    """`revo_lite.ddpg.NAME`: imports NAME's module on first use (PEP 562) and keeps the
+    value here, so the second use is an ordinary attribute."""
+    if name not in MODULE_OF:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{MODULE_OF[name]}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -9,10 +9,12 @@ Read in this order:
 * `batch_train`: the same training on N vehicles at once (`ExperimentConfig.n_envs`).
 * `further`: the further experiments (Fig. 4, 7, 8 and the final t-test).
 * `rundir`: run directories - layout, lock, config.json.
-* `metrics`: a training run's metrics.csv, one row per checkpoint.
+* `metrics`: a training run's metrics.csv, one row per checkpoint, and VOD's vod_eval.json.
 * `checkpoints`: saving, resuming from and choosing a checkpoint (the best-checkpoint rule).
 * `jobs`: the independent jobs (one training run each) that `reproduce` and `sweep`
   hand out, and what a worker does with one.
+* `errors`: what can go wrong when jobs run (`JobsFailed`, `BackendUnavailable`,
+  `MissingExtraError`), apart from the backends so that catching them needs no torch.
 * `backends`: where jobs run - local worker processes, or Ray tasks on one machine or a
   cluster (`run_jobs`: progress lines and failures, the same for both).
 * `runner`: `train_single` (`revo-lite train`) and `reproduce` (everything, in parallel).
@@ -60,16 +62,8 @@ PUBLIC_NAMES = {
     "metrics": ("read_metrics", "write_metrics"),
     "checkpoints": ("best_checkpoint", "best_checkpoints", "load_checkpoint", "save_checkpoint"),
     "jobs": ("SinglePathJob", "TrainJob", "pending_train_jobs", "run_job"),
-    "backends": (
-        "BACKENDS",
-        "BackendUnavailable",
-        "JobsFailed",
-        "LocalBackend",
-        "MissingExtraError",
-        "RayBackend",
-        "make_backend",
-        "run_jobs",
-    ),
+    "errors": ("BackendUnavailable", "JobsFailed", "MissingExtraError"),
+    "backends": ("BACKENDS", "LocalBackend", "RayBackend", "make_backend", "run_jobs"),
     "runner": ("open_run", "reproduce", "train_single"),
     "sweep": ("SweepConfig", "load_sweep", "sweep", "sweep_rows"),
     "report": ("learning_curves", "unfinished_note", "write_report"),

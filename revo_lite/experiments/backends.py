@@ -47,27 +47,16 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 from revo_lite.core.progress import progress_bar
+from revo_lite.experiments.errors import (  # raised here; defined apart, see there
+    BackendUnavailable,
+    JobsFailed,
+    JobStopped,
+    MissingExtraError,
+)
 from revo_lite.experiments.jobs import run_job
 
 BACKENDS = ("local", "ray")
 RAY_INSTALL = 'pip install "revo-lite[ray]" (or: pip install ray)'
-
-
-class MissingExtraError(ImportError):
-    """An optional dependency that the chosen option needs is not installed."""
-
-
-class JobsFailed(RuntimeError):
-    """Some jobs failed (the others finished and kept their results)."""
-
-
-class JobStopped(RuntimeError):
-    """A job that did not run to its end, by no fault of its own: a local worker died
-    beside it and the pool stopped every job (`--resume` continues it)."""
-
-
-class BackendUnavailable(RuntimeError):
-    """The backend could not start (e.g. Ray's processes did not come up in time)."""
 
 
 def import_ray():

@@ -1,22 +1,29 @@
-"""metrics.csv: one row per checkpoint of a training run, the numbers the best one is picked by.
+"""The numbers a training run is judged by: metrics.csv, one row per checkpoint, and
+vod_eval.json, VOD's on the same evaluation paths (what every speed is divided by).
 
-Columns (`METRIC_FIELDS`): the policy updates at the checkpoint, then `protocol.summarise`
-of its evaluation: average speed over the successful episodes (m/s), that speed over VOD's
-(`norm_speed`), the failure rate, the failures by reason (JSON), the mean return. The file
-is rewritten whole at every checkpoint (atomically, `revo_lite.core.files`) and checked
-row by row when read: a checkpoint is picked by these numbers, so a damaged file must not
-reach the rule.
+metrics.csv columns (`METRIC_FIELDS`): the policy updates at the checkpoint, then
+`protocol.summarise` of its evaluation: average speed over the successful episodes (m/s),
+that speed over VOD's (`norm_speed`), the failure rate, the failures by reason (JSON), the
+mean return. The file is rewritten whole at every checkpoint (atomically,
+`revo_lite.core.files`) and checked row by row when read: a checkpoint is picked by these
+numbers, so a damaged file must not reach the rule. vod_eval.json is `protocol.summarise`
+of VOD's evaluation, written once by `protocol.vod_baseline` and range-checked when read
+(`read_vod_eval`).
+
+Reading either needs no torch: `revo-lite report` draws its figures from these files alone.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import math
 from pathlib import Path as FsPath
 
 import numpy as np
 
-from revo_lite.core.files import atomic_write_text, damaged
+from revo_lite.core.checks import Range
+from revo_lite.core.files import atomic_write_text, damaged, read_json
 
 METRIC_FIELDS = ("updates", "avg_speed", "norm_speed", "failure_rate", "failures", "return")
 FLOAT_FIELDS = ("avg_speed", "norm_speed", "failure_rate", "return")
@@ -76,3 +83,24 @@ def write_metrics(path: FsPath, rows: list[dict]) -> None:
     for r in rows:
         writer.writerow({k: r[k] for k in METRIC_FIELDS})
     atomic_write_text(path, buf.getvalue())
+
+
+def read_vod_eval(path: FsPath) -> dict:
+    """vod_eval.json, range-checked: every later speed is divided by its avg_speed (a real
+    number > 0, or null where VOD failed on every path), and failure_rate is a rate."""
+    path = FsPath(path)
+    vod = read_json(path, keys=("avg_speed", "failure_rate"))
+    speed, rate = vod["avg_speed"], vod["failure_rate"]
+    if speed is not None and not _is_real(speed, 0.0, math.inf, low_open=True):
+        raise damaged(path, f"avg_speed {speed!r} is not a speed > 0 m/s")
+    if not _is_real(rate, 0.0, 1.0):
+        raise damaged(path, f"failure_rate {rate!r} is not a rate in [0, 1]")
+    return vod
+
+
+def _is_real(value, low: float, high: float, low_open: bool = False) -> bool:
+    try:
+        Range(low, high, low_open=low_open).check("", value)
+    except ValueError:
+        return False
+    return True

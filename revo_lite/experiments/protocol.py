@@ -26,19 +26,15 @@ metrics rows newer than it; finished steps are skipped when re-run.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path as FsPath
 
 import numpy as np
 
-from revo_lite.core.checks import Range
 from revo_lite.core.files import (
     REMEDIES,
     RunFileError,
     atomic_torch_save,
     atomic_write_text,
-    damaged,
-    read_json,
     write_json,
 )
 from revo_lite.core.progress import progress_bar
@@ -47,7 +43,7 @@ from revo_lite.env import check_method, evaluate, evaluation_paths, make_env
 from revo_lite.experiments.batch_train import train_batched
 from revo_lite.experiments.checkpoints import load_checkpoint, save_checkpoint
 from revo_lite.experiments.config import ExperimentConfig
-from revo_lite.experiments.metrics import read_metrics, write_metrics
+from revo_lite.experiments.metrics import read_metrics, read_vod_eval, write_metrics
 from revo_lite.sim import Path
 
 # ---------------------------------------------------------------------------
@@ -83,27 +79,6 @@ def vod_baseline(out: FsPath, cfg: ExperimentConfig, paths: list[Path]) -> dict:
     res = summarise(evaluate(None, "vod", paths, cfg.baseline_env()))
     write_json(target, res)
     return res
-
-
-def read_vod_eval(path: FsPath) -> dict:
-    """vod_eval.json, range-checked: every later speed is divided by its avg_speed (a real
-    number > 0, or null where VOD failed on every path), and failure_rate is a rate."""
-    path = FsPath(path)
-    vod = read_json(path, keys=("avg_speed", "failure_rate"))
-    speed, rate = vod["avg_speed"], vod["failure_rate"]
-    if speed is not None and not _is_real(speed, 0.0, math.inf, low_open=True):
-        raise damaged(path, f"avg_speed {speed!r} is not a speed > 0 m/s")
-    if not _is_real(rate, 0.0, 1.0):
-        raise damaged(path, f"failure_rate {rate!r} is not a rate in [0, 1]")
-    return vod
-
-
-def _is_real(value, low: float, high: float, low_open: bool = False) -> bool:
-    try:
-        Range(low, high, low_open=low_open).check("", value)
-    except ValueError:
-        return False
-    return True
 
 
 # ---------------------------------------------------------------------------

@@ -14,8 +14,7 @@ import numpy as np
 
 from revo_lite.core.files import atomic_write_text, damaged, read_json
 from revo_lite.experiments.config import ExperimentConfig, load_config
-from revo_lite.experiments.metrics import read_metrics
-from revo_lite.experiments.protocol import read_vod_eval
+from revo_lite.experiments.metrics import read_metrics, read_vod_eval
 from revo_lite.experiments.rundir import check_run_dir, read_run_meta, run_dir, run_lock
 from revo_lite.figures import plots
 

@@ -45,12 +45,13 @@ from pathlib import Path as FsPath
 import numpy as np
 
 from revo_lite.core.files import atomic_write_text
-from revo_lite.experiments.backends import LocalBackend, MissingExtraError, run_jobs
+from revo_lite.experiments.backends import LocalBackend, run_jobs
 from revo_lite.experiments.checkpoints import best_checkpoint
 from revo_lite.experiments.config import ExperimentConfig, load_config
+from revo_lite.experiments.errors import MissingExtraError
 from revo_lite.experiments.jobs import pending_train_jobs
-from revo_lite.experiments.metrics import read_metrics
-from revo_lite.experiments.protocol import eval_paths, read_vod_eval, selection_bound, vod_baseline
+from revo_lite.experiments.metrics import read_metrics, read_vod_eval
+from revo_lite.experiments.protocol import eval_paths, selection_bound, vod_baseline
 from revo_lite.experiments.rundir import open_run_dir, run_dir
 from revo_lite.figures import plots
 
