@@ -60,6 +60,7 @@ def main() -> None:
     args = ap.parse_args()
     runs = cases(args.baseline.resolve() if args.baseline else None)
     times: dict[str, list[float]] = {name: [] for name in runs}
+    load_at_start = os.getloadavg()[0]  # 1-minute load: how idle the machine was
     for argv, checkout in runs.values():  # one warm-up each: the files in the page cache
         wall_time_s(argv, checkout)
     for _ in range(args.repeats):
@@ -68,7 +69,8 @@ def main() -> None:
     median = {name: statistics.median(t) for name, t in times.items()}
     bare, front = median["python -c pass"], median["python -c 'import revo_lite'"]
     print(f"{args.repeats} runs of each case, interleaved; median wall time; load average "
-          f"{os.getloadavg()[0]:.2f} at the end")  # fmt: skip
+          f"{load_at_start:.2f} at the start, {os.getloadavg()[0]:.2f} at the end "
+          f"({os.cpu_count()} cores)")  # fmt: skip
     print("| case | median s | min s | / python -c pass | / import revo_lite |")
     print("|---|---|---|---|---|")
     for name, t in times.items():
