@@ -160,8 +160,14 @@ class ExperimentConfig:
 
     @classmethod
     def quick(cls) -> ExperimentConfig:
-        """The paper's story on a 2-core CPU in minutes: the `gamma95_avg_n3_roll` learner
-        and environment for 25,000 updates, 2 seeds, checkpoints every 2,500.
+        """The paper's two headline learners in one lab session on a 2-core CPU: REVO+A and
+        REVO with the `gamma95_avg_n3_roll` learner and environment, all 5 seeds, 50,000
+        updates, checkpoints every 2,500.
+
+        The 5 seeds of a method train together (one agent of 5 stacked networks, each seed
+        the numbers it gives alone: `protocol.train_runs`), so a method costs about what 2
+        seeds cost one at a time. REVO+F, the third learner, is left to the full presets:
+        with two methods the two cores each train one, and the 10 minutes go to updates.
 
         Checkpoints are selected on 300 paths of the protocol's set, not 100: on the first
         100, VOD itself rolls on 2, and the young REVO+A fails exactly where VOD does, so
@@ -172,7 +178,9 @@ class ExperimentConfig:
         return replace(
             cls.smoke(),
             preset="quick",
-            updates=25_000,
+            methods=("revo", "revo+a"),
+            seeds=(0, 1, 2, 3, 4),
+            updates=50_000,
             eval_every=2_500,
             eval_paths=300,
             ddpg=learner.ddpg,
