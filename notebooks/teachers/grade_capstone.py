@@ -1,7 +1,7 @@
 """Grade a capstone submission: a student's policy against VOD on paths the teacher draws.
 
     python notebooks/teachers/grade_capstone.py SUBMISSION --seed SEED [--paths 1000]
-        [--method M] [--updates N] [--preset P] [--min-gain 0.03] [--max-failure 0.01]
+        [--method M] [--updates N] [--preset P] [--min-gain 0.06] [--max-failure 0.01]
         [--alpha 0.01]
 
 SUBMISSION is one of
@@ -105,7 +105,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--method", choices=LEARNERS, help="default: the run's or the file's own")
     p.add_argument("--updates", type=positive_int, help="in a run directory: this checkpoint")
     p.add_argument("--preset", choices=PRESETS, default="paper", help="of a bare DDPG.save file")
-    p.add_argument("--min-gain", type=fraction, default=0.03, help="speed gain over VOD needed")
+    p.add_argument("--min-gain", type=fraction, default=0.06, help="speed gain over VOD needed")
     p.add_argument("--max-failure", type=fraction, default=0.01, help="failure rate allowed")
     p.add_argument("--alpha", type=fraction, default=0.01, help="Welch p-value needed")
     p.add_argument("--any-prior", action="store_true", help="allow a prior other than VOD's")
