@@ -252,7 +252,7 @@ ax.legend(fontsize=9, loc="lower center", ncol=2)
 plt.show()
 
 # %% mystnb={"image": {"alt": "Bar chart of mean speed by road type, straight, gentle, medium and sharp curvature, for VOD (hatched bars) and the shipped REVO+A (black bars), each labelled with its value and REVO+A's gain in per cent. The speeds fall from about 15-17 m/s on straight and gentle roads to about 8 m/s in sharp curves; REVO+A is faster in every group, most on the straights."}}
-test_paths = evaluation_paths(30 if QUICK else 300, seed=123, config=env_cfg)
+test_paths = evaluation_paths(30 if QUICK else 200, seed=123, config=env_cfg)
 ours = evaluate(trained, "revo+a", test_paths, env_cfg, record=True)
 vod = evaluate(None, "vod", test_paths, env_cfg, record=True)
 ratio = ours["avg_speed"][ours["success"]].mean() / vod["avg_speed"][vod["success"]].mean()
@@ -358,6 +358,9 @@ def frame(i):
     return [artist for _, dot, line in drawn.values() for artist in (dot, line)]
 
 
+frame(0)
+fig.canvas.draw()  # lay the figure out once, at its first frame: the frames only move data,
+fig.set_layout_engine("none")  # and laying out each of them again costs time, changes nothing
 anim = FuncAnimation(fig, frame, frames=range(0, steps + 1, every), interval=300)
 plt.close(fig)
 HTML(anim.to_jshtml(default_mode="once"))
@@ -369,35 +372,73 @@ HTML(anim.to_jshtml(default_mode="once"))
 # and it runs, each step writing its files into the run directory `out`:
 #
 # 1. `vod_baseline`: VOD on the fixed evaluation paths (`eval_paths(cfg)`);
-# 2. `train_run` for every method and seed: a checkpoint and an evaluation without
-#    exploration every `eval_every` updates, as rows of `metrics.csv`;
+# 2. `train_runs` for every method, its seeds together: a checkpoint and an evaluation
+#    without exploration every `eval_every` updates, as rows of each seed's `metrics.csv`;
 # 3. the further experiments: `vod_factor_experiment` (Fig. 7), `single_path_experiment`
 #    (Fig. 8), `best_checkpoints` and `final_evaluation` (the t-test),
 #    `example_profiles` (Fig. 4);
 # 4. `write_report`: figures and summary.md (`revo-lite report`).
 #
-# Below, step 2 alone: one REVO+A seed for a few thousand updates (a few hundred in quick
-# mode), in a temporary folder that is deleted afterwards. It is too short to pass VOD
-# (the full run's REVO+A needs about 20,000 updates for 1.02x), but every row is a
-# checkpoint like those of Fig. 5.
+# **K seeds in one update.** `train_runs` trains the seeds of one method as one agent
+# (`make_agent(config, env, seed=(0, 1, 2))`): its actor and critic are K networks stacked
+# into one, every weight with a leading seed axis [K, ...] (`revo_lite/ddpg/stacked.py`).
+# One update computes each seed's losses on its own minibatch and takes one Adam step on
+# their sum, which is K Adam steps, since the seeds share no weight. Each seed keeps its
+# own generator, noise, replay buffer and vehicle, so seed k meets the episodes and
+# minibatches it meets alone; for K <= 7 its numbers are bitwise those of its lone run
+# (tests/test_seeds.py), while the K seeds pay the Python and autograd overhead of one
+# update instead of K, most of what an update of these small networks costs.
+#
+# Below, steps 1 and 2 alone: three REVO+A seeds trained together for 1,000 updates (a few
+# hundred in quick mode), in a temporary folder that is deleted afterwards. This is far
+# too short to pass VOD (the full run's REVO+A needs about 20,000 updates for 1.02x), but
+# every row is a checkpoint like those of Fig. 5, one per seed, and the mean and standard
+# deviation over the seeds are what Fig. 5's points and bars are made of.
 
-# %%
+# %% mystnb={"image": {"alt": "The average velocity relative to VOD's against updates for the three REVO+A seeds trained together in this cell, one thin line per seed and their mean as a thick dash-dot line, with VOD's level 1.0 as a solid line; every point lies within a few tenths of a per cent of 1.0."}}
 small = replace(
     experiments.ExperimentConfig.gamma95_avg_n3_roll(),
     methods=("revo+a",),
-    seeds=(0,),
-    updates=400 if QUICK else 5000,
-    eval_every=200 if QUICK else 1000,
-    eval_paths=5 if QUICK else 30,
+    seeds=(0, 1, 2),
+    updates=400 if QUICK else 1000,
+    eval_every=200 if QUICK else 250,
+    eval_paths=8 if QUICK else 20,  # from 8 paths on, all seeds in one batch (fast)
     ddpg=replace(cfg.ddpg, warmup_steps=100 if QUICK else 500),
 )
 with TemporaryDirectory(prefix="revo_lite_lesson4_") as tmp:
-    rows = experiments.train_single(tmp, "revo+a", 0, small, resume=False, progress=False)
-for row in rows:
-    print(
-        f"{row['updates']:5d} updates: {row['norm_speed']:.3f}x VOD, "
-        f"{row['failure_rate']:.0%} failed"
-    )
+    paths = experiments.eval_paths(small)  # the fixed evaluation paths of every checkpoint
+    vod_small = experiments.vod_baseline(tmp, small, paths)  # step 1: VOD on them
+    runs = experiments.train_runs(  # step 2: the three seeds, one agent; rows per seed
+        [experiments.run_dir(tmp, "revo+a", seed) for seed in small.seeds],
+        "revo+a", list(small.seeds), small, vod_small["avg_speed"], paths,
+    )  # fmt: skip
+at = [row["updates"] for row in runs[0]]  # the checkpoints
+speeds = np.array([[row["norm_speed"] for row in rows] for rows in runs])  # [seed, checkpoint]
+failed = np.array([[row["failure_rate"] for row in rows] for rows in runs])
+print(f"REVO+A, seeds {small.seeds}, on {len(paths)} paths (VOD fails on "
+      f"{vod_small['failure_rate']:.0%}): speed / VOD's (failures)")  # fmt: skip
+print("updates " + "".join(f"{f'seed {s}':>14s}" for s in small.seeds) + "   mean +- std")
+for j, n in enumerate(at):
+    cells = "".join(f"{v:8.3f} ({f:3.0%})" for v, f in zip(speeds[:, j], failed[:, j], strict=True))
+    print(f"{n:7d} {cells}   {speeds[:, j].mean():.3f} +- {speeds[:, j].std():.3f} "
+          f"({failed[:, j].mean():.0%} +- {failed[:, j].std():.0%})")  # fmt: skip
+fig, ax = plt.subplots(figsize=(6, 3), constrained_layout=True)
+# a colour and line style per seed, none of them VOD's or REVO+A's (the mean)
+for k, (seed, (colour, ls)) in enumerate(zip(small.seeds, palette.CYCLE[3:], strict=False)):
+    ax.plot(at, speeds[k], marker="o", ms=3, lw=1, color=colour, ls=ls, label=f"seed {seed}")
+revo_a, vod_style = palette.METHOD_STYLE["revo+a"], palette.METHOD_STYLE["vod"]
+ax.plot(at, speeds.mean(axis=0), color=revo_a["color"], ls=revo_a["ls"], lw=2.5, label="mean")
+ax.axhline(1.0, color=vod_style["color"], ls=vod_style["ls"], lw=1, label="VOD")
+ax.set(xlabel="updates", ylabel="speed / VOD's", title="REVO+A's seeds, trained together")
+ax.legend(fontsize=8, loc="best")
+plt.show()
+
+# %% [markdown]
+# In full mode the three seeds end between 0.998x and 1.000x VOD's speed, and no seed fails
+# on any of the 20 paths at any checkpoint: 1,000 updates have hardly moved REVO+A's actor
+# from 0, where it *is* VOD, so its seeds have not yet had the time to part. The spread of
+# Fig. 5's bars comes later in training (and a failure rate on 20 paths moves in steps of
+# 5 %). Homework (c) runs this cell with another failure reward.
 
 # %% [markdown]
 # ## 8. A better model or more learning?

@@ -44,6 +44,7 @@ FIGURES = {
         "4 Fig. 4: one path, VOD and REVO+A, VOD's cruise speed",
         "4 speed by curvature",
         "5 Fig. 8: learning on a single path",
+        "7 your own run: three REVO+A seeds trained together, each seed's speed",
     ],
 }
 
@@ -105,7 +106,7 @@ def test_lessons_01_and_02_run_without_importing_torch_and_03_imports_it():
     assert torch_imported(executed(NOTEBOOKS / "03_ddpg.ipynb")[0])
 
 
-def test_lesson_4_reads_the_shipped_full_run_and_animates_the_learner_and_vod():
+def test_lesson_4_reads_the_shipped_run_animates_it_and_trains_three_seeds_at_once():
     nb, _ = executed(NOTEBOOKS / "04_prior_knowledge.ipynb")
     stdout = "".join(o.text for o in outputs(nb) if o.get("name") == "stdout")
     # the shipped run's rule pick of REVO+A, from its metrics and final.json
@@ -113,6 +114,9 @@ def test_lesson_4_reads_the_shipped_full_run_and_animates_the_learner_and_vod():
     assert "revo+a        seed 3, 65k" in stdout
     for method in ("revo", "revo+a", "revo+f"):  # every metrics.csv is there
         assert f"{method}: 5 seeds x 19 checkpoints" in stdout
+    # section 7 trains three seeds as one agent: a row per checkpoint, a column per seed
+    assert "REVO+A, seeds (0, 1, 2), on 8 paths" in stdout
+    assert "    400 " in stdout and "+-" in stdout
     html = [o["data"]["text/html"] for o in outputs(nb) if "text/html" in o.get("data", {})]
     players = [h for h in html if "anim_step_forward" in h or "Animation(" in h]
     assert len(players) == 1
