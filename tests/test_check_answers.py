@@ -19,6 +19,16 @@ def run(*args: str) -> subprocess.CompletedProcess:
     )
 
 
+def load_script():
+    """check_answers.py as a module (its functions, without running it)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("check_answers", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def test_help_prints_the_usage_and_recomputes_nothing():
     done = run("--help")
     assert done.returncode == 0
@@ -76,15 +86,11 @@ def test_l3_q5_prints_the_discount_below_which_the_guide_says_the_policy_is_reck
 def test_a_copy_of_the_agent_module_builds_and_updates_as_lesson_3s_homework_asks():
     """Homework L3 (a) plants a bug in a copy of revo_lite/ddpg/agent.py; check_answers does
     the same (`planted`). The copy's DDPG must run the plain config like the package's."""
-    import importlib.util
-
     import gymnasium as gym
 
     from revo_lite.ddpg import DDPGConfig
 
-    spec = importlib.util.spec_from_file_location("check_answers", SCRIPT)
-    check_answers = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(check_answers)
+    check_answers = load_script()
     CopiedDDPG = check_answers.planted([])  # a copy without a bug
     env = gym.make("Pendulum-v1")
     agent = CopiedDDPG.from_env(env, DDPGConfig.quick(), seed=0)
@@ -96,3 +102,28 @@ def test_a_copy_of_the_agent_module_builds_and_updates_as_lesson_3s_homework_ask
         obs = next_obs
     losses = agent.update(agent.buffer.sample(agent.config.batch_size, agent.rng))
     assert set(losses) >= {"critic_loss", "actor_loss"}
+
+
+def test_every_planted_bug_finds_the_line_it_changes_in_the_agent_module_once():
+    """The guide's bug hunts (L3-HWa, L3-Q3) rewrite lines of revo_lite/ddpg/agent.py: when
+    the agent changes, each rewrite must still find its line, or its answer is stale."""
+    check_answers = load_script()
+    bugs = {**check_answers.BUGS, **check_answers.FREEZE_BUGS}
+    assert len(bugs) == 8
+    for name, subs in bugs.items():
+        assert check_answers.planted(subs).__name__ == "DDPG", name  # `planted` asserts each once
+
+
+def test_a_critic_of_shape_b_by_1_broadcasts_and_changes_one_update_once_its_assert_is_gone():
+    """L3-HWa's table: the planted [B, 1] critic (a [K, B, 1] Q against the [K, B] target)
+    is caught by the package's shape assert, and without it by section 7's bitwise check;
+    the copy without a bug passes that check."""
+    check_answers = load_script()
+    bugs = check_answers.BUGS
+    assert check_answers.section5_check(check_answers.planted([])) == "bitwise equal"
+    assert check_answers.section5_check(check_answers.planted(bugs["critic [B, 1]"])) == (
+        "raises AssertionError"
+    )
+    deleted = check_answers.planted(bugs["critic [B, 1], shape assert deleted"])
+    every_network = "differs in critic, actor, critic_targ, actor_targ"
+    assert check_answers.section5_check(deleted) == every_network

@@ -1,8 +1,8 @@
 """Recompute every number in the teacher's guide's answers (notebooks/teachers/answers.md).
 
-    python notebooks/teachers/check_answers.py            # the fast ones (8 min on a loaded 2-core machine)
+    python notebooks/teachers/check_answers.py            # the fast ones (2.5 min on a loaded 2-core machine)
     python notebooks/teachers/check_answers.py L2-HWa     # one answer
-    python notebooks/teachers/check_answers.py --all      # also the trainings (20-30 min)
+    python notebooks/teachers/check_answers.py --all      # also the trainings (about 9 min more)
     python notebooks/teachers/check_answers.py --list
 
 Each function prints the numbers its answer quotes; the IDs are the guide's: L<lesson>-Q<n>
@@ -387,11 +387,25 @@ BUGS = {
     ],
     "zero_grad forgotten": [("optimizer.zero_grad(set_to_none=True)", "pass")],
     "critic [B, 1]": [
-        ("q = self.critic(t.obs, t.act)\n", "q = self.critic(t.obs, t.act).unsqueeze(1)\n")
+        ("q = self.critic(t.obs, t.act)\n", "q = self.critic(t.obs, t.act).unsqueeze(-1)\n")
     ],
     "critic [B, 1], shape assert deleted": [
-        ("q = self.critic(t.obs, t.act)\n", "q = self.critic(t.obs, t.act).unsqueeze(1)\n"),
+        ("q = self.critic(t.obs, t.act)\n", "q = self.critic(t.obs, t.act).unsqueeze(-1)\n"),
         ("assert q.shape == y.shape", "assert True or q.shape == y.shape"),
+    ],
+}
+
+
+# L3-Q3: the actor's step without the critic's freeze, and without the critic's zero_grad too
+NO_FREEZE = [("set_requires_grad(self.critic_params, False)", "pass")]
+FREEZE_BUGS = {
+    "critic not frozen": NO_FREEZE,
+    "not frozen, no critic zero_grad": [
+        *NO_FREEZE,
+        (
+            "adam_step(self.critic_opt, loss_q.sum())",
+            "loss_q.sum().backward()\n        self.critic_opt.step()",
+        ),
     ],
 }
 
@@ -457,7 +471,7 @@ def section5_check(DDPG) -> str:
 
 def pendulum(DDPG, seed: int = 0, **changes) -> str:
     """Lesson 3, section 9 in full mode (RL Zoo's settings with the lesson's 64/64 networks,
-    10k updates): evaluation return."""
+    5,000 updates after the 10k warm-up): evaluation return."""
     import gymnasium as gym
 
     from revo_lite.ddpg import DDPGConfig, evaluate_returns, train
@@ -467,7 +481,7 @@ def pendulum(DDPG, seed: int = 0, **changes) -> str:
     agent = DDPG.from_env(env, config, seed=seed)
     start = time.process_time()
     try:
-        train(env, agent, 10_000)
+        train(env, agent, 5_000)
     except Exception as exc:  # noqa: BLE001
         return f"raises {type(exc).__name__}"
     scores = evaluate_returns(gym.make("Pendulum-v1"), agent, n_episodes=5)
@@ -509,21 +523,7 @@ def l3_q3():
         return agent
 
     ref = fifty_updates(DDPG)
-    freeze = "set_requires_grad(self.critic_params, False)"
-    no_freeze = [(freeze, "pass")]
-    for name, subs in (
-        ("critic not frozen", no_freeze),
-        (
-            "not frozen, no critic zero_grad",
-            [
-                *no_freeze,
-                (
-                    "adam_step(self.critic_opt, loss_q)",
-                    "loss_q.backward()\n        self.critic_opt.step()",
-                ),
-            ],
-        ),
-    ):
+    for name, subs in FREEZE_BUGS.items():
         agent = fifty_updates(planted(subs))
         same = all(
             torch.equal(p, q)
@@ -697,7 +697,8 @@ def l4_q2():
     print(f"d = 24 m: {cruise(24.0):.2f} m/s, d = 50 m: {cruise(50.0):.2f} m/s (v_max 30)")
 
 
-def shipped_vs_vod(n: int = 300, seed: int = 123):
+def shipped_vs_vod(n: int = 200, seed: int = 123):
+    """Lesson 4, section 4: the shipped REVO+A and VOD on its new paths."""
     import revo_lite
     from revo_lite import evaluate, evaluation_paths
 
@@ -720,7 +721,7 @@ def l4_q3():
     gain = 0.06 * r_vod  # 6 % more speed: 6 % more reward per step
     worst, mid = 1 + 1.06 * r_vod, 1 + 0.5 * 1.06 * r_vod  # a failure at step 1 / mid-way
     print(
-        f"VOD's return per successful episode (300 paths): {r_vod:.2f}; 6 % more speed earns "
+        f"VOD's return per successful episode ({len(vod['return'])} paths): {r_vod:.2f}; 6 % more speed earns "
         f"{gain:.2f}; a failure costs 1 + the lost rest, {mid:.1f} mid-way, {worst:.1f} at "
         f"the start; break-even extra failure rate {gain / worst:.1%} to {gain / mid:.1%}"
     )
@@ -769,20 +770,29 @@ def l4_hwc():
     run = experiments.shipped_results()
     cfg = experiments.load_config(run)
     base = experiments.ExperimentConfig.gamma95_avg_n3_roll()
-    for r_fail in (-1.0, -5.0):
-        for seed in (0, 1, 2):  # lesson 4, section 7's small run, full mode
-            small = replace(
-                base,
-                methods=("revo+a",),
-                seeds=(seed,),
-                updates=5000,
-                eval_every=1000,
-                eval_paths=30,
-                ddpg=replace(cfg.ddpg, warmup_steps=500),
-                env=replace(base.env, reward_unstable=r_fail),
+    for r_fail in (-1.0, -5.0):  # lesson 4, section 7's small run, full mode: 3 seeds at once
+        small = replace(
+            base,
+            methods=("revo+a",),
+            seeds=(0, 1, 2),
+            updates=1000,
+            eval_every=250,
+            eval_paths=20,
+            ddpg=replace(cfg.ddpg, warmup_steps=500),
+            env=replace(base.env, reward_unstable=r_fail),
+        )
+        with TemporaryDirectory() as tmp:
+            paths = experiments.eval_paths(small)
+            vod = experiments.vod_baseline(tmp, small, paths)
+            runs = experiments.train_runs(
+                [experiments.run_dir(tmp, "revo+a", seed) for seed in small.seeds],
+                "revo+a",
+                list(small.seeds),
+                small,
+                vod["avg_speed"],
+                paths,
             )
-            with TemporaryDirectory() as tmp:
-                rows = experiments.train_single(tmp, "revo+a", seed, small, False, False)
+        for seed, rows in zip(small.seeds, runs, strict=True):
             print(
                 f"reward {r_fail:+.0f} seed {seed}: "
                 + "; ".join(
