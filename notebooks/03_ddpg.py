@@ -440,7 +440,7 @@ def q_while_training(env_toy, updates):
     return np.array(curve)
 
 
-updates = 800 if QUICK else 1500
+updates = 800 if QUICK else 1000  # (at gamma 0.8 both curves settle within about 600)
 q_curves = {
     "time limit: truncated, bootstraps": q_while_training(
         TimeLimit(ConstantTask(False), max_episode_steps=3), updates
@@ -474,22 +474,22 @@ for label, curve in q_curves.items():
 # (`DDPGConfig.rl_zoo_pendulum()`: 10k random warm-up steps, Gaussian noise 0.1, 400/300
 # networks) reaches an evaluation return of about -150 after 20k steps, and its training
 # log passes -200 (the usual bar for "solved") at about 15k steps. The full run here takes
-# those settings with 64/64 networks instead of 400/300 and half RL Zoo's updates (5,000
-# after the 10k warm-up: 15k env steps): one update then costs about a quarter of the
+# those settings with 64/64 networks instead of 400/300 and 4,000 updates after the 10k
+# warm-up instead of 10,000 (14k env steps): one update then costs about a quarter of the
 # time, and the agent still reaches RL Zoo's level: on seeds 0-4 its deterministic return,
-# averaged over 20 evaluation episodes, ends between -134 and -136 (measured with this
-# cell's settings; the cell prints seed 0's over 5 episodes, -143). Quick mode trains
+# averaged over 20 evaluation episodes, ends between -138 and -142 (measured with this
+# cell's settings; the cell prints seed 0's over 5 episodes, -145). Quick mode trains
 # the `quick` preset for 2,000 steps only: a smoke run (the code runs end to end) whose
 # return stays near a random policy's; run
 # the lesson without `REVO_LITE_QUICK=1` to see DDPG learn.
 
-# %% mystnb={"image": {"alt": "Episode returns of the training episodes against environment steps, with the end of the random warm-up (dotted vertical line) and RL Zoo's return of about -150 (dashed horizontal line). During the warm-up the returns lie between about -1800 and -750. In the full run they climb within about 2,000 steps after it to between about -450 and 0, most of them between -250 and -130; the quick run is too short and stays near a random policy's."}}
+# %% mystnb={"image": {"alt": "Episode returns of the training episodes against environment steps, with the end of the random warm-up (dotted vertical line) and RL Zoo's return of about -150 (dashed horizontal line). During the warm-up the returns lie between about -1800 and -750. In the full run they climb within about 2,000 steps after it to between about -450 and 0, most of them between -360 and -130; the quick run is too short and stays near a random policy's."}}
 if QUICK:
     config = dataclasses.replace(DDPGConfig.quick(), warmup_steps=500)
     updates = 1500
 else:
     config = dataclasses.replace(DDPGConfig.rl_zoo_pendulum(), hidden_sizes=(64, 64))
-    updates = 5_000
+    updates = 4_000
 agent = make_agent(config, env, seed=0)
 history = train(env, agent, updates, progress=True)
 returns = history["episode_returns"]

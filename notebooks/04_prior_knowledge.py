@@ -319,7 +319,7 @@ plt.show()
 # %% [markdown]
 # ## 6. Watch them drive: REVO+A and VOD side by side
 #
-# Both vehicles start together on the same path; each frame is four control steps. The
+# Both vehicles start together on the same path; each frame is five control steps (1 s). The
 # learner pulls ahead on the straights and both slow down to about the same speed in the
 # curves. (`FuncAnimation` draws the frames with matplotlib, `to_jshtml` embeds them in
 # the notebook: no ffmpeg needed.)
@@ -327,7 +327,7 @@ plt.show()
 # %% mystnb={"image": {"alt": "An animation in two panels: on the left the path seen from above with VOD (square) and REVO+A (circle) moving along it; on the right both vehicles' speed against time. REVO+A pulls ahead on the straights; in the curves both slow to about the same speed."}}
 path = test_paths[0]
 steps = 40 if QUICK else 100
-every = 4  # one frame per 0.8 s keeps the notebook under 2 MB (each frame is a PNG in it)
+every = 5  # one frame per second keeps the notebook under 2 MB (each frame is a PNG in it)
 fig, (ax_map, ax_v) = plt.subplots(1, 2, figsize=(8, 3.4), dpi=80, constrained_layout=True)
 ax_map.plot(*path.points.T, color=palette.GREY, ls="-", lw=4, alpha=0.6, label="path")
 ax_map.set_aspect("equal", adjustable="datalim")

@@ -2,7 +2,7 @@
 
     python notebooks/teachers/check_answers.py            # the fast ones (2.5 min on a loaded 2-core machine)
     python notebooks/teachers/check_answers.py L2-HWa     # one answer
-    python notebooks/teachers/check_answers.py --all      # also the trainings (about 9 min more)
+    python notebooks/teachers/check_answers.py --all      # also the trainings (about 8 min more)
     python notebooks/teachers/check_answers.py --list
 
 Each function prints the numbers its answer quotes; the IDs are the guide's: L<lesson>-Q<n>
@@ -471,7 +471,7 @@ def section5_check(DDPG) -> str:
 
 def pendulum(DDPG, seed: int = 0, **changes) -> str:
     """Lesson 3, section 9 in full mode (RL Zoo's settings with the lesson's 64/64 networks,
-    5,000 updates after the 10k warm-up): evaluation return."""
+    4,000 updates after the 10k warm-up): evaluation return."""
     import gymnasium as gym
 
     from revo_lite.ddpg import DDPGConfig, evaluate_returns, train
@@ -481,7 +481,7 @@ def pendulum(DDPG, seed: int = 0, **changes) -> str:
     agent = DDPG.from_env(env, config, seed=seed)
     start = time.process_time()
     try:
-        train(env, agent, 5_000)
+        train(env, agent, 4_000)
     except Exception as exc:  # noqa: BLE001
         return f"raises {type(exc).__name__}"
     scores = evaluate_returns(gym.make("Pendulum-v1"), agent, n_episodes=5)
@@ -590,12 +590,12 @@ def l3_hwa_misses():
     ):
         task = Terminating()
         agent = agent_class.from_env(task, toy, seed=0)
-        train(task, agent, 1500, eval_every=1500)
+        train(task, agent, 1000, eval_every=1000)
         with torch.no_grad():
             o = torch.zeros(1, 1)
             q = agent.critic(o, agent.actor(o)).item()
         print(
-            f"section 8's terminating toy, {name}: Q after 1500 updates {q:.2f} (closed form 2.14)"
+            f"section 8's terminating toy, {name}: Q after 1000 updates {q:.2f} (closed form 2.14)"
         )
 
 
