@@ -401,9 +401,9 @@ small = replace(
     methods=("revo+a",),
     seeds=(0, 1, 2),
     updates=400 if QUICK else 1000,
-    eval_every=200 if QUICK else 250,
+    eval_every=200 if QUICK else 500,
     eval_paths=8 if QUICK else 20,  # from 8 paths on, all seeds in one batch (fast)
-    ddpg=replace(cfg.ddpg, warmup_steps=100 if QUICK else 500),
+    ddpg=replace(cfg.ddpg, warmup_steps=100 if QUICK else 250),
 )
 with TemporaryDirectory(prefix="revo_lite_lesson4_") as tmp:
     paths = experiments.eval_paths(small)  # the fixed evaluation paths of every checkpoint

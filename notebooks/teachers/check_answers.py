@@ -776,9 +776,9 @@ def l4_hwc():
             methods=("revo+a",),
             seeds=(0, 1, 2),
             updates=1000,
-            eval_every=250,
+            eval_every=500,
             eval_paths=20,
-            ddpg=replace(cfg.ddpg, warmup_steps=500),
+            ddpg=replace(cfg.ddpg, warmup_steps=250),
             env=replace(base.env, reward_unstable=r_fail),
         )
         with TemporaryDirectory() as tmp:
