@@ -39,7 +39,7 @@
 # the small networks of the smoke preset, discount 0.95, an averaged evaluation actor,
 # 3-step returns, and the roll state in the observation; docs/results.md, section 6, says
 # why each.) Set `REVO_LITE_QUICK=1` to run
-# the lesson in well under a minute (fewer paths, a shorter animation, a smaller run).
+# the lesson in under a minute (fewer paths, a shorter animation, a smaller run).
 #
 # ## 1. The task and the four controllers
 #
