@@ -435,10 +435,14 @@ plt.show()
 
 # %% [markdown]
 # In full mode the three seeds end between 0.998x and 1.000x VOD's speed, and no seed fails
-# on any of the 20 paths at any checkpoint: 1,000 updates have hardly moved REVO+A's actor
-# from 0, where it *is* VOD, so its seeds have not yet had the time to part. The spread of
-# Fig. 5's bars comes later in training (and a failure rate on 20 paths moves in steps of
-# 5 %). Homework (c) runs this cell with another failure reward.
+# on any of the 20 paths at any checkpoint: 1,000 updates have hardly moved REVO+A's
+# policy from 0, where it *is* VOD, so its seeds have not yet had the time to part. (What
+# is evaluated is the averaged actor, $\mu_{avg} \leftarrow \tau_{avg}\mu + (1 -
+# \tau_{avg})\mu_{avg}$ with $\tau_{avg}$ = 0.0002 on every update: after 1,000 updates
+# its starting weights, the near-zero actor that drives as VOD, still carry
+# $(1 - \tau_{avg})^{1000} \approx$ 82 % of it.) The spread of Fig. 5's bars comes later in
+# training (and a failure rate on 20 paths moves in steps of 5 %). Homework (c) runs this
+# cell with another failure reward.
 
 # %% [markdown]
 # ## 8. A better model or more learning?
