@@ -309,6 +309,43 @@ def test_a_signal_to_the_driver_or_a_worker_stops_them_all_in_seconds(tmp_path, 
 
 
 @pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux's /proc")
+def test_sigterm_to_a_script_that_calls_reproduce_stops_its_workers_too(tmp_path):
+    """Not only the CLI: a plain script driving `reproduce` (no signal handler of its own)
+    and sent SIGTERM leaves no worker training behind."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = (
+        "import sys\n"
+        "from revo_lite.experiments import ExperimentConfig\n"
+        "from revo_lite.experiments.runner import reproduce\n"
+        "reproduce(sys.argv[1], ExperimentConfig.smoke(), jobs=2, progress=False)\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script, str(tmp_path / "rp")])
+    workers = []
+    try:
+        start = time.monotonic()
+        while len(_children(proc.pid)) < 2 and time.monotonic() - start < 180:
+            time.sleep(0.2)
+        time.sleep(2)  # the workers are training
+        workers = _children(proc.pid)
+        assert len(workers) == 2, "the workers did not start"
+        os.kill(proc.pid, signal.SIGTERM)
+        proc.wait(timeout=60)
+        deadline = time.monotonic() + 15
+        while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+            time.sleep(0.2)
+    finally:
+        proc.kill()
+        left = [w for w in workers if _alive(w)]
+        for w in left:  # orphans of the failed case: not left training after the test
+            os.kill(w, signal.SIGKILL)
+    assert not left, "the workers went on training after the driver got SIGTERM"
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux's /proc")
 def test_a_killed_worker_fails_its_own_run_only_and_is_reported_in_seconds(tmp_path):
     """kill -9 of one worker (the OOM killer's way): within seconds rc 1 and one line that
     names the run of the dead worker as failed, and only it; the runs stopped with it are
@@ -558,62 +595,51 @@ def test_ctrl_c_while_the_package_itself_imports_is_one_line(monkeypatch, capsys
     assert capsys.readouterr().err == "revo-lite: interrupted\n"
 
 
-def test_sigterm_while_the_package_itself_imports_is_one_line_and_rc_130(tmp_path):
-    """SIGTERM in the command's first second (numpy, gymnasium importing): the launcher
-    turns it into the same one line and rc 130 as later, not a silent death (rc 143).
-    In a child process: the signal arrives exactly when revo_lite.cli starts importing."""
+@pytest.mark.parametrize(
+    "module, argv, entry, message",
+    [
+        (  # the launcher: numpy and gymnasium import in the command's first second
+            "revo_lite.cli",
+            ["revo-lite", "reproduce", "--preset", "smoke", "--out", "{out}"],
+            "main",
+            "revo-lite: interrupted\n",
+        ),
+        (  # the grading command: torch and numpy import for seconds
+            "revo_lite.teaching.grade",
+            ["revo-lite-grade", "grade", "{out}", "--out", "{out}.csv"],
+            "grade_main",
+            "grade: interrupted: every sandbox killed, nothing written\n",
+        ),
+    ],
+    ids=["revo-lite", "revo-lite-grade"],
+)
+def test_sigterm_while_a_command_imports_is_one_line_and_rc_130(
+    tmp_path, module, argv, entry, message
+):
+    """SIGTERM while the command's module imports: the launcher turns it into the same one
+    line and rc 130 as later, not a silent death (rc 143), and nothing is written. In a
+    child process: the signal arrives exactly when `module` starts importing."""
     import subprocess
     import sys
 
-    child = """
+    child = f"""
 import builtins, os, signal, sys
 real_import = builtins.__import__
 def import_then_sigterm(name, *args, **kwargs):
-    if name == "revo_lite.cli":
+    if name == {module!r}:
         os.kill(os.getpid(), signal.SIGTERM)
     return real_import(name, *args, **kwargs)
 builtins.__import__ = import_then_sigterm
 import revo_lite_launcher
-sys.argv = ["revo-lite", "reproduce", "--preset", "smoke", "--out", sys.argv[1]]
-sys.exit(revo_lite_launcher.main())
+sys.argv = [a.format(out=sys.argv[1]) for a in {argv!r}]
+sys.exit(revo_lite_launcher.{entry}())
 """
     out = tmp_path / "rp"
     done = subprocess.run(
         [sys.executable, "-c", child, str(out)], capture_output=True, text=True, timeout=120
     )
-    assert (done.returncode, done.stderr) == (130, "revo-lite: interrupted\n")
-    assert not out.exists()
-
-
-def test_sigterm_while_grade_imports_is_one_line_and_rc_130(tmp_path):
-    """The grading command too (`revo-lite-grade`): a SIGTERM while revo_lite.teaching.grade
-    imports (torch, numpy: seconds) is its one line and rc 130, not a silent rc 143."""
-    import subprocess
-    import sys
-
-    child = """
-import builtins, os, signal, sys
-real_import = builtins.__import__
-def import_then_sigterm(name, *args, **kwargs):
-    if name == "revo_lite.teaching.grade":
-        os.kill(os.getpid(), signal.SIGTERM)
-    return real_import(name, *args, **kwargs)
-builtins.__import__ = import_then_sigterm
-import revo_lite_launcher
-sys.argv = ["revo-lite-grade", "grade", sys.argv[1], "--out", sys.argv[1] + ".csv"]
-sys.exit(revo_lite_launcher.grade_main())
-"""
-    done = subprocess.run(
-        [sys.executable, "-c", child, str(tmp_path / "subs")],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert (done.returncode, done.stderr) == (
-        130,
-        "grade: interrupted: every sandbox killed, nothing written\n",
-    )
-    assert not (tmp_path / "subs.csv").exists()
+    assert (done.returncode, done.stderr) == (130, message)
+    assert not out.exists() and not Path(f"{out}.csv").exists()
 
 
 def test_the_command_is_the_launcher():

@@ -40,6 +40,7 @@ import multiprocessing.connection
 import os
 import signal
 import socket
+import threading
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
@@ -103,33 +104,52 @@ class LocalBackend:
         job is `JobStopped`, and the surviving workers are killed at once."""
         others = set(multiprocessing.active_children())  # not ours to stop
         started = multiprocessing.RawArray("q", len(jobs))  # job i -> pid that started it
-        pool = ProcessPoolExecutor(
-            max_workers=min(self.workers, len(jobs)),
-            initializer=_worker_init,
-            initargs=(started,),
-        )
-        try:
-            futures = {pool.submit(_record_and_run, i, job): i for i, job in enumerate(jobs)}
-            workers = set(multiprocessing.active_children()) - others  # all started by now
-            unfinished = dict(enumerate(jobs))
-            for future in as_completed(futures):
-                error = future.exception()
-                if isinstance(error, KeyboardInterrupt):  # a worker was interrupted
-                    raise KeyboardInterrupt
-                if isinstance(error, BrokenProcessPool):  # a worker died: see the docstring
-                    yield from _broken_pool_outcomes(unfinished, started, workers)
-                    break
-                job = unfinished.pop(futures[future])
-                yield job, None if error else future.result(), error
-        except BaseException:
-            # SIGKILL, not SIGTERM: a worker that unwound from SIGTERM would take the next
-            # job the pool had already queued to it. Killing is safe: every file is
-            # written atomically, and --resume continues from the last checkpoint.
-            for process in set(multiprocessing.active_children()) - others:
-                process.kill()  # the pool's workers
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        pool.shutdown()
+        with _sigterm_interrupts():  # a script's driver too, not only the CLI's
+            pool = ProcessPoolExecutor(
+                max_workers=min(self.workers, len(jobs)),
+                initializer=_worker_init,
+                initargs=(started,),
+            )
+            try:
+                futures = {pool.submit(_record_and_run, i, job): i for i, job in enumerate(jobs)}
+                workers = set(multiprocessing.active_children()) - others  # all started by now
+                unfinished = dict(enumerate(jobs))
+                for future in as_completed(futures):
+                    error = future.exception()
+                    if isinstance(error, KeyboardInterrupt):  # a worker was interrupted
+                        raise KeyboardInterrupt
+                    if isinstance(error, BrokenProcessPool):  # a worker died: see the docstring
+                        yield from _broken_pool_outcomes(unfinished, started, workers)
+                        break
+                    job = unfinished.pop(futures[future])
+                    yield job, None if error else future.result(), error
+            except BaseException:
+                # SIGKILL, not SIGTERM: a worker that unwound from SIGTERM would take the next
+                # job the pool had already queued to it. Killing is safe: every file is
+                # written atomically, and --resume continues from the last checkpoint.
+                for process in set(multiprocessing.active_children()) - others:
+                    process.kill()  # the pool's workers
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+            pool.shutdown()
+
+
+@contextmanager
+def _sigterm_interrupts():
+    """In the driver: SIGTERM raises KeyboardInterrupt while jobs run, as Ctrl-C does, so
+    that `run` kills the workers before the driver exits. The CLI installs such a handler
+    itself; a script that calls `reproduce` or `run_jobs` would otherwise die at once on
+    SIGTERM (Python's default) and leave its workers training. A handler someone else set
+    is kept, and signals can only be handled in the main thread."""
+    mine = threading.current_thread() is threading.main_thread()
+    mine = mine and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+    if mine:
+        signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        yield
+    finally:
+        if mine:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _broken_pool_outcomes(unfinished: dict, started, workers: set) -> Iterator[tuple]:
