@@ -93,8 +93,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--preset",
         choices=PRESETS,
         default="quick",
-        help="quick (< 10 min), smoke (2 min); paper, a gamma95* or an identified_prior* preset "
-        "(REVO+A over the identified VOD, speeds vs the paper's VOD; 1+ h); default quick",
+        help="quick (about 25 min on 2 cores), smoke (2 min); paper, a gamma95* or an "
+        "identified_prior* preset (REVO+A over the identified VOD, speeds vs the paper's VOD; "
+        "1+ h); default quick",
     )
     rp.add_argument("--out", required=True, help="output directory, e.g. runs/NAME")
     add_backend_options(rp)

@@ -165,9 +165,10 @@ class ExperimentConfig:
         updates, checkpoints every 2,500.
 
         The 5 seeds of a method train together (one agent of 5 stacked networks, each seed
-        the numbers it gives alone: `protocol.train_runs`), so a method costs about what 2
-        seeds cost one at a time. REVO+F, the third learner, is left to the full presets:
-        with two methods the two cores each train one, and the 10 minutes go to updates.
+        the numbers it gives alone: `protocol.train_runs`), so a method costs about what 3
+        seeds cost one at a time: 23 min 24 s for the preset on 2 idle cores
+        (docs/benchmarks.md). REVO+F, the third learner, is left to the full presets: with
+        two methods the two cores each train one.
 
         Checkpoints are selected on 300 paths of the protocol's set, not 100: on the first
         100, VOD itself rolls on 2, and the young REVO+A fails exactly where VOD does, so
