@@ -270,6 +270,19 @@ def _children(pid: int) -> list[int]:
         return []
 
 
+def _two_training_workers(pid: int) -> list[int]:
+    """The two worker processes of driver `pid`, once they have trained for 2 s."""
+    import time
+
+    start = time.monotonic()
+    while len(_children(pid)) < 2 and time.monotonic() - start < 180:
+        time.sleep(0.2)
+    time.sleep(2)  # the workers are training
+    workers = _children(pid)
+    assert len(workers) == 2, "the workers did not start"
+    return workers
+
+
 def _alive(pid: int) -> bool:
     try:  # a zombie (exited, not yet reaped) is not running
         return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
@@ -290,12 +303,7 @@ def test_a_signal_to_the_driver_or_a_worker_stops_them_all_in_seconds(tmp_path, 
         [sys.executable, "-m", "revo_lite.cli", *map(str, argv)], stderr=subprocess.PIPE, text=True
     )
     try:
-        start = time.monotonic()
-        while len(_children(proc.pid)) < 2 and time.monotonic() - start < 180:
-            time.sleep(0.2)
-        time.sleep(2)  # the workers are training
-        workers = _children(proc.pid)
-        assert len(workers) == 2, "the workers did not start"
+        workers = _two_training_workers(proc.pid)
         os.kill(proc.pid if target == "driver" else workers[0], getattr(signal, signame))
         sent = time.monotonic()
         rc = proc.wait(timeout=60)
@@ -326,12 +334,7 @@ def test_sigterm_to_a_script_that_calls_reproduce_stops_its_workers_too(tmp_path
     proc = subprocess.Popen([sys.executable, "-c", script, str(tmp_path / "rp")])
     workers = []
     try:
-        start = time.monotonic()
-        while len(_children(proc.pid)) < 2 and time.monotonic() - start < 180:
-            time.sleep(0.2)
-        time.sleep(2)  # the workers are training
-        workers = _children(proc.pid)
-        assert len(workers) == 2, "the workers did not start"
+        workers = _two_training_workers(proc.pid)
         os.kill(proc.pid, signal.SIGTERM)
         proc.wait(timeout=60)
         deadline = time.monotonic() + 15
@@ -362,12 +365,7 @@ def test_a_killed_worker_fails_its_own_run_only_and_is_reported_in_seconds(tmp_p
         [sys.executable, "-m", "revo_lite.cli", *map(str, argv)], stderr=subprocess.PIPE, text=True
     )
     try:
-        start = time.monotonic()
-        while len(_children(proc.pid)) < 2 and time.monotonic() - start < 180:
-            time.sleep(0.2)
-        time.sleep(2)  # the workers are training
-        workers = _children(proc.pid)
-        assert len(workers) == 2, "the workers did not start"
+        workers = _two_training_workers(proc.pid)
         os.kill(workers[0], signal.SIGKILL)
         sent = time.monotonic()
         rc = proc.wait(timeout=120)
