@@ -201,6 +201,11 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 # actor, 3-step returns, and the roll state; docs/results.md, section 6, has every remedy
 # that was tried, including those that did not help. (The earlier runs, without the roll
 # state, are shipped too: `experiments.shipped_results("gamma95_avg_n3")` reached 1.042x.)
+# The paper's 90,000 updates are the other limit: run to 270,000, REVO keeps climbing and
+# reaches 1.124x at 0.1 % failures on fresh paths, taking the straights at 17.9 m/s, faster
+# than any learner over the paper's VOD in 90k (docs/results.md, section 2;
+# `revo_lite.pretrained("revo")` is that pick, and
+# `experiments.shipped_results("gamma95_avg_n3_roll_270k")` holds its curves).
 #
 # (The `paper` preset, Lillicrap's DDPG settings, is not the way to "the real numbers":
 # with them the actor saturates at full throttle or brake within a few thousand updates

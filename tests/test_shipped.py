@@ -11,12 +11,13 @@ import revo_lite
 from revo_lite import experiments
 
 
-# Measured at shipping (the gamma95_avg_n3_roll run's picks): on 1000 fresh paths (seed
-# 707,000; VOD 1.0 %) REVO+A 1.076x VOD at 0.5 % failures, REVO 1.064x and REVO+F 1.055x at
-# 0.0 %; on the 100 paths below (seed 5): REVO+A 1.069x, REVO 1.058x, REVO+F 1.050x, no
-# failures, VOD none. The bars leave room for the noise of 100 paths but would catch a
-# policy that lost its edge or its safety.
-@pytest.mark.parametrize("method, min_ratio", [("revo+a", 1.04), ("revo", 1.03), ("revo+f", 1.02)])
+# Measured at shipping (the gamma95_avg_n3_roll protocol's picks): on 1000 fresh paths (seed
+# 707,000; VOD 1.0 %) REVO+A 1.076x VOD at 0.5 % failures and REVO+F 1.055x at 0.0 %; REVO
+# (the 270k run's pick) 1.124x at 0.1 % on 1000 fresh paths of seed 1,003,000 (VOD 0.6 %).
+# On the 100 paths below (seed 5): REVO+A 1.069x, REVO 1.114x, REVO+F 1.050x, no failures,
+# VOD none. The bars leave room for the noise of 100 paths but would catch a policy that
+# lost its edge or its safety (REVO's 90k pick, 1.058x here, fails its bar).
+@pytest.mark.parametrize("method, min_ratio", [("revo+a", 1.04), ("revo", 1.08), ("revo+f", 1.02)])
 def test_a_shipped_policy_keeps_its_edge_over_vod_on_fresh_paths(method, min_ratio):
     policy = revo_lite.pretrained(method)
     assert policy.env_config.revo_a_authority == 2.0 and policy.env_config.observe_roll
@@ -102,35 +103,36 @@ def test_a_shipped_full_run_holds_every_curve_of_5_seeds(preset):
             assert values.shape == (5, 19) and updates[-1] == 90_000
 
 
-@pytest.mark.parametrize(
-    "preset, prior, observation",
-    [
-        ("gamma95_avg_n3_roll", "paper", "roll"),
-        ("gamma95_avg_n3", "paper", "paper"),
-        ("identified_prior", "identified", "roll"),
-    ],
-)
-def test_the_shipped_policies_are_the_rule_picks_of_their_run(preset, prior, observation):
-    out = experiments.shipped_results(preset)
+# shipped results folder -> (prior, observation, the methods whose policy is its pick). REVO's
+# pick at the paper's observation failed on 1.1 % of its 1000 new episodes; REVO uses no
+# prior, so there is no REVO over the identified VOD; REVO at the roll observation is the
+# pick of the 270k run (it beat the 90k pick on a fresh set), REVO+A and REVO+F of the 90k run.
+PICKED_FROM = {
+    "gamma95_avg_n3_roll": ("paper", "roll", {"revo+a", "revo+f"}),
+    "gamma95_avg_n3_roll_270k": ("paper", "roll", {"revo"}),
+    "gamma95_avg_n3": ("paper", "paper", {"revo+a", "revo+f"}),
+    "identified_prior": ("identified", "roll", {"revo+a", "revo+f"}),
+}
+
+
+@pytest.mark.parametrize("folder", PICKED_FROM)
+def test_the_shipped_policies_are_the_rule_picks_of_their_run(folder):
+    prior, observation, methods = PICKED_FROM[folder]
+    out = experiments.shipped_results(folder)
     cfg = experiments.load_config(out)
     assert cfg.env.observe_roll == (observation == "roll")
     best = experiments.best_checkpoints(out, cfg.methods, cfg.seeds)
     files = experiments.shipped.FILES
-    shipped = {m for (m, p, o) in files if (p, o) == (prior, observation)}
-    for method, (seed, updates) in best.items():
-        if method in shipped:
-            assert f"{cfg.preset}_seed{seed}_{updates}" in files[method, prior, observation]
-    # REVO's pick at the paper's observation failed on 1.1 % of its 1000 new episodes; REVO
-    # uses no prior, so there is no REVO over the identified VOD
-    expected = (
-        {"revo", "revo+a", "revo+f"}
-        if (prior, observation) == ("paper", "roll")
-        else {
-            "revo+a",
-            "revo+f",
-        }
-    )
-    assert shipped == expected
+    for method in methods:
+        seed, updates = best[method]
+        assert files[method, prior, observation] == (
+            f"{method.replace('+', '_')}_{cfg.preset}_seed{seed}_{updates}.pt"
+        )
+
+
+def test_every_current_policy_is_the_pick_of_one_shipped_run():
+    picked = [(m, p, o) for p, o, methods in PICKED_FROM.values() for m in methods]
+    assert sorted(picked) == sorted(experiments.shipped.FILES)
 
 
 @pytest.mark.parametrize("method", ["revo+a", "revo+f"])
@@ -180,6 +182,20 @@ def test_the_presets_are_still_the_configs_of_the_shipped_runs(preset):
     """Presets must not drift from the runs behind the shipped results."""
     cfg = experiments.load_config(experiments.shipped_results(preset))
     assert cfg == experiments.ExperimentConfig.preset_named(preset)
+
+
+def test_the_shipped_270k_run_is_the_final_preset_with_3x_the_updates_and_every_curve():
+    """benchmarks/studies/sweep_270k.json: `gamma95_avg_n3_roll` with updates = 270,000."""
+    out = experiments.shipped_results("gamma95_avg_n3_roll_270k")
+    cfg = experiments.load_config(out)
+    base = experiments.ExperimentConfig.preset_named("gamma95_avg_n3_roll")
+    assert set(cfg.methods) == set(base.methods)  # the sweep trains REVO+A last
+    assert cfg == replace(base, updates=270_000, methods=cfg.methods)
+    for key in ("norm_speed", "failure_rate"):
+        curves = experiments.learning_curves(out, cfg, key)
+        assert set(curves) == {"revo", "revo+a", "revo+f"}
+        for updates, values in curves.values():
+            assert values.shape == (5, 55) and updates[-1] == 270_000
 
 
 # Measured at shipping, on 1000 fresh paths (seed 913,000, fixed before the identified_prior
