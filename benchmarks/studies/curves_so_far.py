@@ -26,8 +26,7 @@ from revo_lite.experiments.report import summary_markdown
 from revo_lite.experiments.rundir import run_dir
 
 
-def picks_markdown(out: Path, within: int) -> str:
-    cfg = load_config(out)
+def picks_markdown(out: Path, cfg, within: int) -> str:
     bound = selection_bound(out, cfg)
     lines = [
         f"The rule's pick so far (the fastest checkpoint failing on at most {100 * bound:.0f} % "
@@ -64,8 +63,9 @@ def main() -> None:
     parser.add_argument("--within", type=int, default=90_000)
     args = parser.parse_args()
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    curves = summary_markdown(args.out, load_config(args.out))
-    print(f"Snapshot of {now}.\n\n{curves}\n{picks_markdown(args.out, args.within)}")
+    cfg = load_config(args.out)
+    curves = summary_markdown(args.out, cfg)
+    print(f"Snapshot of {now}.\n\n{curves}\n{picks_markdown(args.out, cfg, args.within)}")
 
 
 if __name__ == "__main__":
