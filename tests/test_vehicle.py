@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from revo_lite import VehicleParams
 from revo_lite.sim.drive import DrivingSim
 from revo_lite.sim.params import G
-from revo_lite.sim.paths import Path
+from revo_lite.sim.paths import Path, path_table
 from revo_lite.sim.random_paths import random_path
 from revo_lite.sim.vehicle import Vehicle, static_loads
 
@@ -358,6 +358,27 @@ def test_a_vehicle_drives_the_same_alone_and_in_a_batch(engine):
                 got, want = getattr(batch.vehicle, name)[i], getattr(sim.vehicle, name)[0]
                 np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12, err_msg=name)
             assert batch.progress[i] == pytest.approx(sim.progress[0], rel=1e-9, abs=1e-12)
+
+
+def test_a_vehicle_given_a_new_path_is_projected_on_the_new_one():
+    """The simulator's path table (what every projection reads) follows `set_paths`, for
+    all rows and for some: a stale one would project a restarted vehicle on its old path."""
+    paths = [random_path(np.random.default_rng(i)) for i in range(4)]
+    sim = DrivingSim(paths, P)
+    sim.reset(speed=5.0)
+    new = [random_path(np.random.default_rng(10)), random_path(np.random.default_rng(11))]
+    sim.set_paths(new, rows=np.array([1, 3]))
+    sim.reset(speed=5.0, rows=np.array([1, 3]))
+    for got, want in zip(sim.table, path_table(sim.points, sim.s), strict=True):
+        assert np.array_equal(got, want)
+    fresh = DrivingSim(new, P)
+    fresh.reset(speed=5.0)
+    for _ in range(10):
+        sim.step(np.full(4, 0.5))
+        fresh.step(np.full(2, 0.5))
+    np.testing.assert_allclose(sim.deviation[[1, 3]], fresh.deviation, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(sim.progress[[1, 3]], fresh.progress, rtol=1e-9, atol=1e-12)
+    assert sim.progress[1] > 10.0  # they drove
 
 
 def test_restarting_some_vehicles_leaves_the_others_bitwise_untouched():

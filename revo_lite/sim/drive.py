@@ -36,7 +36,14 @@ import math
 import numpy as np
 
 from revo_lite.sim.params import VehicleParams
-from revo_lite.sim.paths import Path, arc_length, interpolate_along, project, to_vehicle_frame
+from revo_lite.sim.paths import (
+    Path,
+    arc_length,
+    interpolate_along,
+    path_table,
+    project,
+    to_vehicle_frame,
+)
 from revo_lite.sim.pursuit import PursuitConfig, pure_pursuit_steer, rear_axle
 from revo_lite.sim.single import ScalarStepper, Track
 from revo_lite.sim.vehicle import FAILURES, Vehicle
@@ -147,6 +154,8 @@ class DrivingSim:
             self.path_length = np.array([p.length_m for p in self.paths])  # own ends [m]
         else:
             self._set_rows(paths, np.asarray(rows, dtype=int), extension)
+        # What every projection and look-ahead reads of the paths, computed once for them
+        self.table = path_table(self.points, self.s)
         if self._scalar is not None:  # the scalar form's copy of the path
             self._scalar.use_path(self.points[0], self.s[0])
 
@@ -208,9 +217,11 @@ class DrivingSim:
         self.vehicle.reset(x, y, yaw, speed, mask)
         v = self.vehicle
         xy = np.stack([v.x[sel], v.y[sel]], axis=-1)
+        table = self.table if rows is None else None  # (rows: their own table)
         progress, deviation, hint = project(
-            self.points[sel], self.s[sel], xy, self.hint[sel], PROJECTION_WINDOW, PROJECTION_REACH_M
-        )
+            self.points[sel], self.s[sel], xy, self.hint[sel], PROJECTION_WINDOW,
+            PROJECTION_REACH_M, table,
+        )  # fmt: skip
         self.progress[sel], self.deviation[sel], self.hint[sel] = progress, deviation, hint
         self._start_progress[sel] = progress
 
@@ -218,17 +229,20 @@ class DrivingSim:
     def _project_com(self, hint):
         v = self.vehicle
         xy = np.stack([v.x, v.y], axis=-1)
-        return project(self.points, self.s, xy, hint, PROJECTION_WINDOW, PROJECTION_REACH_M)
+        return project(
+            self.points, self.s, xy, hint, PROJECTION_WINDOW, PROJECTION_REACH_M, self.table
+        )
 
     def steering(self) -> np.ndarray:
         """Pure-pursuit steering for the current state (B,) [rad]."""
         v, cfg = self.vehicle, self.pursuit
         rear = rear_axle(v.x, v.y, v.yaw, self.params)
         s_rear, _, self.rear_hint = project(
-            self.points, self.s, rear, self.rear_hint, PROJECTION_WINDOW, PROJECTION_REACH_M
-        )
+            self.points, self.s, rear, self.rear_hint, PROJECTION_WINDOW, PROJECTION_REACH_M,
+            self.table,
+        )  # fmt: skip
         ld = cfg.lookahead(v.vx)
-        target = interpolate_along(self.points, self.s, (s_rear + ld)[:, None])[:, 0]
+        target = interpolate_along(self.points, self.s, (s_rear + ld)[:, None], self.table)[:, 0]
         return pure_pursuit_steer(
             rear, v.yaw, target, v.vx, self.params, cfg.understeer_feedforward
         )
@@ -295,5 +309,6 @@ class DrivingSim:
         v = self.vehicle
         sel = slice(None) if rows is None else np.asarray(rows, dtype=int)
         s_query = self.progress[sel, None] + spacing_m * np.arange(n_points)
-        pts = interpolate_along(self.points[sel], self.s[sel], s_query)
+        table = self.table if rows is None else None  # (rows: their own table)
+        pts = interpolate_along(self.points[sel], self.s[sel], s_query, table)
         return to_vehicle_frame(pts, np.stack([v.x[sel], v.y[sel]], -1), v.yaw[sel])

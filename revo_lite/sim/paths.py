@@ -26,6 +26,7 @@ simulator; `Path` wraps them for a single path.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -118,18 +119,57 @@ def curvature(points: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------------
 
 
-def interpolate_along(points: np.ndarray, s: np.ndarray, s_query: np.ndarray) -> np.ndarray:
+class PathTable(NamedTuple):
+    """What the batched queries read of B polylines of P points, flat (B * P,) in row order:
+    the points, their segment vectors p_{i+1} - p_i and squared lengths (0 at each row's last
+    point, which starts no segment), the arc lengths, and the arc lengths shifted by a
+    per-row offset into one sorted array (one ``searchsorted`` for all rows).
+
+    `path_table` computes it; the queries compute it themselves unless given one. The
+    simulator keeps one per set of paths (`DrivingSim.table`), since it queries the same
+    paths three times per internal step: the same numbers, computed once instead of at every
+    query (a 5-seed evaluation on 300 paths 1.2x faster, docs/benchmarks.md)."""
+
+    x: np.ndarray  # (B * P,) points [m]
+    y: np.ndarray
+    seg_x: np.ndarray  # (B * P,) segment vectors [m]
+    seg_y: np.ndarray
+    seg_len2: np.ndarray  # (B * P,) their squared lengths [m^2]
+    s: np.ndarray  # (B * P,) arc lengths [m]
+    sorted_s: np.ndarray  # (B * P,) s + row_offset, increasing over all rows
+    row_offset: np.ndarray  # (B, 1) each row's shift [m]
+
+
+def path_table(points: np.ndarray, s: np.ndarray) -> PathTable:
+    """The `PathTable` of polylines `points` (B, P, 2) with arc lengths `s` (B, P)."""
+    n_batch = s.shape[0]
+    seg = np.zeros_like(points)
+    seg[:, :-1] = points[:, 1:] - points[:, :-1]
+    seg_x, seg_y = seg[..., 0], seg[..., 1]
+    # Each row's arc lengths shifted past the previous row's, so that all rows are one
+    # increasing array.
+    span = s[:, -1:] - s[:, :1] + 1.0
+    row_offset = np.arange(n_batch)[:, None] * (span.max() + 1.0)
+    return PathTable(
+        points[..., 0].ravel(), points[..., 1].ravel(), seg_x.ravel(), seg_y.ravel(),
+        (seg_x * seg_x + seg_y * seg_y).ravel(), s.ravel(), (s + row_offset).ravel(), row_offset,
+    )  # fmt: skip
+
+
+def interpolate_along(
+    points: np.ndarray, s: np.ndarray, s_query: np.ndarray, table: PathTable | None = None
+) -> np.ndarray:
     """Points at arc lengths `s_query` (B, Q) on each of B polylines -> (B, Q, 2).
 
     Linear interpolation on the polyline; beyond either end the first/last
     segment is extended in a straight line (so a look-ahead never collapses).
+    `table`: these paths' `path_table`, if kept (the same result).
     """
     n_batch, n_pts = s.shape
-    # One searchsorted for all rows: shift each row's arc lengths into its own range.
-    span = s[:, -1:] - s[:, :1] + 1.0
-    offset = np.arange(n_batch)[:, None] * (span.max() + 1.0)
-    flat = (s + offset).ravel()
-    idx = np.searchsorted(flat, (s_query + offset).ravel(), side="right").reshape(s_query.shape)
+    table = path_table(points, s) if table is None else table
+    # One searchsorted for all rows, each shifted into its own range.
+    shifted = (s_query + table.row_offset).ravel()
+    idx = np.searchsorted(table.sorted_s, shifted, side="right").reshape(s_query.shape)
     idx = idx - np.arange(n_batch)[:, None] * n_pts - 1
     idx = np.clip(idx, 0, n_pts - 2)
     rows = np.arange(n_batch)[:, None]
@@ -145,6 +185,7 @@ def project(
     hint: np.ndarray | None = None,
     window: int = 80,
     reach_m: tuple[float, float] | None = None,
+    table: PathTable | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Closest point of each of B polylines to positions `xy` (B, 2).
 
@@ -156,28 +197,28 @@ def project(
     as well, only the segments of the window that overlap the arc lengths from
     s[hint] - behind to s[hint] + ahead are searched: a window counted in points reaches
     further on a coarsely sampled path, up to a later pass of a path that crosses itself.
+    `table`: these paths' `path_table`, if kept (the same result).
     """
     n_batch, n_pts = s.shape
+    table = path_table(points, s) if table is None else table
     if hint is None:
         cand = np.broadcast_to(np.arange(n_pts - 1), (n_batch, n_pts - 1))
     else:
         start = np.clip(np.asarray(hint) - window // 4, 0, max(0, n_pts - 1 - window))
         cand = np.minimum(start[:, None] + np.arange(window), n_pts - 2)
-    # Flat indices into the (B * n_pts, 2) points: a cheap 1-D gather of the candidates only.
+    # Flat indices into the table's (B * n_pts,) arrays: a cheap 1-D gather of the candidates.
     flat = cand + (n_pts * np.arange(n_batch))[:, None]
-    flat_points = points.reshape(-1, 2)  # a view of the (contiguous) stacked paths
-    a, b = flat_points[flat], flat_points[flat + 1]  # segment starts and ends (B, W, 2)
-    ax, ay = a[..., 0], a[..., 1]
-    sx, sy = b[..., 0] - ax, b[..., 1] - ay  # segment vectors
+    ax, ay = table.x[flat], table.y[flat]  # segment starts a (B, W)
+    sx, sy = table.seg_x[flat], table.seg_y[flat]  # segment vectors b - a
     rx, ry = xy[:, :1] - ax, xy[:, 1:] - ay  # from a to the query point
-    seg_len2 = sx * sx + sy * sy
+    seg_len2 = table.seg_len2[flat]
     # Foot of the perpendicular a + t (b - a), t clipped to the segment.
     t = np.clip((rx * sx + ry * sy) / seg_len2, 0.0, 1.0)
     dx, dy = rx - t * sx, ry - t * sy
     dist2 = dx * dx + dy * dy
     if hint is not None and reach_m is not None:
         behind, ahead = reach_m
-        s_flat = s.ravel()
+        s_flat = table.s
         s_hint = s_flat[np.asarray(hint) + n_pts * np.arange(n_batch)][:, None]
         outside = (s_flat[flat] > s_hint + ahead) | (s_flat[flat + 1] < s_hint - behind)
         if outside.any():  # (never on the 1 m random paths: their window is 4 m + 12 m)
@@ -194,7 +235,7 @@ def project(
     cross = pick(sx) * pick(ry) - pick(sy) * pick(rx)
     d = np.sqrt(pick(dist2))
     lateral = np.where(cross >= 0, d, -d)
-    s_flat = s.ravel()
+    s_flat = table.s
     i_flat = i + n_pts * np.arange(n_batch)
     s_closest = s_flat[i_flat] + pick(t) * (s_flat[i_flat + 1] - s_flat[i_flat])
     return s_closest, lateral, i
