@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import pickle
 
 import gymnasium as gym
 import numpy as np
@@ -31,6 +32,7 @@ from revo_lite.ddpg import (
     train,
 )
 from revo_lite.ddpg.parts import Critic
+from revo_lite.ddpg.replay import SeedReplay
 
 
 # ------------------------------------------------------------------------------ test envs
@@ -303,6 +305,62 @@ def test_the_paper_buffer_draws_uniform_one_step_rows_as_the_n_step_buffer_does_
     for k in ("obs", "act", "reward", "next_obs", "terminated"):
         np.testing.assert_array_equal(getattr(b, k), getattr(b1, k))
     np.testing.assert_array_equal(b1.discount, np.full(32, 0.9, np.float32))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    fills=st.lists(st.integers(1, 40), min_size=1, max_size=4),
+    n_step=st.integers(1, 4),
+    plain=st.booleans(),
+)
+def test_k_buffers_in_one_block_draw_bitwise_what_each_draws_alone(fills, n_step, plain):
+    """SeedReplay's minibatches of K buffers (filled to different sizes, wrapped around or
+    not, episodes ending anywhere) are each buffer's own `sample` with the same generator,
+    bitwise; and the buffers it holds keep adding and sampling as before."""
+
+    def buffer():
+        if plain:
+            return ReplayBuffer(2, 1, 12)
+        return NStepReplayBuffer(2, 1, 12, n_step, 0.9)
+
+    def fill(buffers, seed):
+        rng = np.random.default_rng(seed)
+        for b, n in zip(buffers, fills, strict=True):
+            for _ in range(n):
+                b.add(rng.normal(size=2), rng.uniform(-1, 1, 1), rng.normal(), rng.normal(size=2),
+                      rng.random() < 0.1, rng.random() < 0.1)  # fmt: skip
+
+    alone, held = [buffer() for _ in fills], [buffer() for _ in fills]
+    replay = SeedReplay(held)
+    fill(alone, 7)
+    fill(held, 7)
+    together = replay.sample(16, [np.random.default_rng(k) for k in range(len(fills))])
+    for k, b in enumerate(alone):
+        own = b.sample(16, np.random.default_rng(k))
+        for name, got in together._asdict().items():
+            want = getattr(own, name)
+            assert (got is None) == (want is None), name
+            if want is not None:
+                assert got[k].dtype == want.dtype and np.array_equal(got[k], want), name
+        assert np.array_equal(held[k].sample(5, np.random.default_rng(1)).obs,
+                              b.sample(5, np.random.default_rng(1)).obs)  # fmt: skip
+    with pytest.raises(ValueError, match="empty"):
+        SeedReplay([buffer(), buffer()]).sample(4, [np.random.default_rng(0)] * 2)
+
+
+def test_k_buffers_in_one_block_stay_one_block_through_pickle():
+    """An unpickled SeedReplay samples what its buffers add afterwards (pickle copies the
+    buffers' rows, not the block they are views of: it is built again)."""
+    buffers = [NStepReplayBuffer(1, 1, 8, 2, 0.9) for _ in range(2)]
+    replay = SeedReplay(buffers)
+    for b in buffers:
+        b.add([1.0], [0.0], 1.0, [2.0], False)
+    copy = pickle.loads(pickle.dumps(replay))
+    for b in copy.buffers:
+        b.add([5.0], [0.0], 5.0, [6.0], False)
+    batch = copy.sample(64, [np.random.default_rng(0), np.random.default_rng(1)])
+    assert set(batch.obs[..., 0].ravel().tolist()) == {1.0, 5.0}
+    assert len(buffers[0]) == 1  # the original is untouched
 
 
 @settings(max_examples=60, deadline=None)

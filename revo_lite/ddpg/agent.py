@@ -61,7 +61,13 @@ from revo_lite.ddpg.parts import (
     polyak_update,
     tracked_tensors,
 )
-from revo_lite.ddpg.replay import Batch, NStepReplayBuffer, ReplayBuffer, stack_batches
+from revo_lite.ddpg.replay import (
+    Batch,
+    NStepReplayBuffer,
+    ReplayBuffer,
+    SeedReplay,
+    stack_batches,
+)
 from revo_lite.ddpg.stacked import (
     load_network_state,
     load_optimizer_state,
@@ -161,6 +167,10 @@ class DDPG:
         self.critic_opt = critic_adam(cfg, self.critic)
         # [3] and [5] per seed: all randomness after initialisation comes from its generator
         self.members = [self.make_member(s) for s in self.seeds]
+        # ... their buffers in one block, to draw the K minibatches of [11] at once (the
+        # variants' buffers, with costs or priorities, are sampled seed by seed)
+        buffers = [member.buffer for member in self.members]
+        self.replay = SeedReplay(buffers) if SeedReplay.holds(buffers) else None
         self.n_updates = 0  # updates done (the current one included, inside `update`)
 
     def make_member(self, seed: int) -> Member:
@@ -406,6 +416,8 @@ class DDPG:
         """[11] sample a random minibatch of N transitions from R: each seed's from its own,
         with its generator, stacked [K, N, ...]."""
         n = self.config.batch_size
+        if self.replay is not None:  # the same minibatches, drawn in one gather
+            return self.replay.sample(n, [m.rng for m in self.members])
         return stack_batches([m.buffer.sample(n, m.rng) for m in self.members])
 
     def target_action(self, next_obs: torch.Tensor) -> torch.Tensor:

@@ -114,6 +114,18 @@ class ReplayBuffer:
             getattr(self, k)[:n] = state[k].numpy()
         self.ptr, self.size = state["ptr"], n
 
+    def keep_in(self, arrays: dict[str, np.ndarray]) -> None:
+        """From now on keep the transitions in ``arrays`` (one zero array per stored field,
+        of this buffer's shapes and dtypes), the ones stored so far copied over: how
+        ``SeedReplay`` puts the K seeds' buffers in one block of memory."""
+        for name in self._STORED:
+            own, new = getattr(self, name), arrays[name]
+            if new.shape != own.shape or new.dtype != own.dtype:
+                raise ValueError(f"{name}: {new.dtype}{list(new.shape)} for a buffer of "
+                                 f"{own.dtype}{list(own.shape)}")  # fmt: skip
+            new[: self.size] = own[: self.size]
+            setattr(self, name, new)
+
 
 class NStepReplayBuffer(ReplayBuffer):
     """``ReplayBuffer`` whose minibatches carry n-step returns (``DDPGConfig.n_step`` n > 1).
@@ -155,16 +167,103 @@ class NStepReplayBuffer(ReplayBuffer):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """sum_{k<m} gamma^k x_{t+k} of the stored ``per_step`` values x (rewards, or costs),
         gamma^m and the last row t + m - 1 summed, for every t in ``idx``."""
-        newer = (self.ptr - 1 - idx) % self.capacity  # rows stored after t (ptr - 1: newest)
-        total = per_step[idx].astype(np.float64)
-        discount = np.full(len(idx), self.gamma)
-        last = idx.copy()
-        going = self.episode_end[idx] == 0  # does the episode go on after step t + k - 1?
-        for k in range(1, self.n_step):
-            j = (idx + k) % self.capacity
-            going &= k <= newer
-            total += np.where(going, self.gamma**k * per_step[j], 0.0)
-            discount = np.where(going, self.gamma ** (k + 1), discount)
-            last = np.where(going, j, last)
-            going &= self.episode_end[j] == 0
-        return total.astype(np.float32), discount.astype(np.float32), last
+        return n_step_sums(per_step, self.episode_end, idx, self.ptr, self.n_step, self.gamma)
+
+
+def n_step_sums(
+    per_step: np.ndarray, episode_end: np.ndarray, idx: np.ndarray, ptr, n_step: int,
+    gamma: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """``NStepReplayBuffer.discounted_sum`` of one buffer, or of K buffers' rows at once.
+
+    One buffer: ``per_step`` and ``episode_end`` [capacity], ``idx`` [B], ``ptr`` its write
+    position. K buffers (``SeedReplay``): [K, capacity], [K, B] and ``ptr`` [K, 1], row k
+    of each belonging to buffer k. Every step is elementwise or a gather along the last
+    axis, so row k's numbers are those of buffer k alone, bitwise."""
+
+    buffer = () if per_step.ndim == 1 else (np.arange(len(per_step))[:, None],)
+
+    def at(x: np.ndarray, j: np.ndarray) -> np.ndarray:  # x[j] of each buffer
+        return x[(*buffer, j)]
+
+    capacity = per_step.shape[-1]
+    newer = (ptr - 1 - idx) % capacity  # rows stored after t (ptr - 1: the newest)
+    total = at(per_step, idx).astype(np.float64)
+    discount = np.full(idx.shape, gamma)
+    last = idx.copy()
+    going = at(episode_end, idx) == 0  # does the episode go on after step t + k - 1?
+    for k in range(1, n_step):
+        j = (idx + k) % capacity
+        going &= k <= newer
+        total += np.where(going, gamma**k * at(per_step, j), 0.0)
+        discount = np.where(going, gamma ** (k + 1), discount)
+        last = np.where(going, j, last)
+        going &= at(episode_end, j) == 0
+    return total.astype(np.float32), discount.astype(np.float32), last
+
+
+class SeedReplay:
+    """The replay buffers of an agent's K seeds (``ReplayBuffer`` or ``NStepReplayBuffer``,
+    one config) in one block of memory, so that [11] draws the K minibatches in one gather.
+
+    Every stored field is one array [K, capacity, ...]; buffer k keeps its transitions in
+    row k (``ReplayBuffer.keep_in``) and goes on working as before (``add``, ``sample``,
+    checkpoints). ``sample`` draws each seed's rows from its own generator, as its buffer's
+    ``sample`` does, so each seed's minibatch is bitwise the one it draws alone; what is
+    saved is K - 1 rounds of numpy calls on 64 rows (docs/benchmarks.md, bench_k_seeds).
+    Variants' buffers (costs, priorities) are sampled seed by seed instead (``holds``)."""
+
+    def __init__(self, buffers: list[ReplayBuffer]) -> None:
+        if not self.holds(buffers):
+            raise ValueError("SeedReplay: buffers of one plain type and one shape only")
+        self.buffers = buffers
+        self.allocate()
+
+    @staticmethod
+    def holds(buffers: list[ReplayBuffer]) -> bool:
+        """Whether ``buffers`` can share a block: all plain ``ReplayBuffer`` or all
+        ``NStepReplayBuffer`` of one n and gamma, of one capacity and shape."""
+        first = buffers[0]
+        kinds = {(type(b), b.obs.shape, b.act.shape, getattr(b, "n_step", 1),
+                  getattr(b, "gamma", None)) for b in buffers}  # fmt: skip
+        return len(kinds) == 1 and type(first) in (ReplayBuffer, NStepReplayBuffer)
+
+    def allocate(self) -> None:
+        """One zero block per stored field; every buffer's transitions moved into its row
+        (np.zeros maps its pages only when they are written: an unfilled capacity costs no
+        memory)."""
+        first = self.buffers[0]
+        for name in ReplayBuffer._STORED:
+            own = getattr(first, name)
+            setattr(self, name, np.zeros((len(self.buffers), *own.shape), dtype=own.dtype))
+        for k, buffer in enumerate(self.buffers):
+            buffer.keep_in({name: getattr(self, name)[k] for name in ReplayBuffer._STORED})
+
+    def __getstate__(self) -> dict:
+        # The blocks are views' bases, which pickle does not keep: the buffers carry the
+        # transitions, and unpickling puts them back into new blocks.
+        return {"buffers": self.buffers}
+
+    def __setstate__(self, state: dict) -> None:
+        self.buffers = state["buffers"]
+        self.allocate()
+
+    def sample(self, batch_size: int, rngs: list[np.random.Generator]) -> Batch:
+        """[11] each seed's minibatch of ``batch_size`` transitions from its buffer, drawn
+        with its generator, stacked [K, batch_size, ...]."""
+        if any(b.size == 0 for b in self.buffers):
+            raise ValueError("cannot sample from an empty replay buffer")
+        idx = np.stack([rng.integers(0, b.size, size=batch_size)
+                        for b, rng in zip(self.buffers, rngs, strict=True)])  # fmt: skip
+        seed = np.arange(len(self.buffers))[:, None]  # row k of the block: seed k's buffer
+        first = self.buffers[0]
+        if not isinstance(first, NStepReplayBuffer):
+            return Batch(self.obs[seed, idx], self.act[seed, idx], self.reward[seed, idx],
+                         self.next_obs[seed, idx], self.terminated[seed, idx])  # fmt: skip
+        ptr = np.array([b.ptr for b in self.buffers])[:, None]
+        reward, discount, last = n_step_sums(self.reward, self.episode_end, idx, ptr,
+                                             first.n_step, first.gamma)  # fmt: skip
+        return Batch(
+            self.obs[seed, idx], self.act[seed, idx], reward, self.next_obs[seed, last],
+            self.terminated[seed, last], discount,
+        )  # fmt: skip

@@ -52,6 +52,11 @@ class StackedAffine(torch.autograd.Function):
     @staticmethod
     def forward(ctx, x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
         ctx.save_for_backward(x, weight)
+        return StackedAffine.product(x, weight, bias)
+
+    @staticmethod
+    def product(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
+        """The forward's numbers, without autograd (``StackedLinear`` under no_grad)."""
         rows, out = x.shape[1], weight.shape[1]
         if out == 1 and rows == 1:  # a dot product per member: F.linear's own, member by member
             return torch.stack([F.linear(*m) for m in zip(x, weight, bias, strict=True)])
@@ -96,6 +101,8 @@ class StackedLinear(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if self.weight.shape[0] == 1:
             return F.linear(x.squeeze(0), self.weight.squeeze(0), self.bias.squeeze(0))[None]
+        if not torch.is_grad_enabled():  # (targets, acting: no backward, and no autograd's
+            return StackedAffine.product(x, self.weight, self.bias)  # ~15 us a call)
         return StackedAffine.apply(x, self.weight, self.bias)
 
 
