@@ -13,6 +13,11 @@ an update here is ``agent.update()``, [11]-[15].
 Before timing, the script checks that after 30 updates every seed of each K-seed agent is
 bitwise the same seed updated alone (its checkpoint, ``member_state_dict``).
 
+Last, the floor that the K seeds' arithmetic sets: the batched matrix products of one update
+(counted), each timed at [K, 64, 64] against one seed's 64 x 64 product; at K = 5 they run
+near one core's peak FLOP rate, so no framework saving takes a K-seed update below one
+single-seed update + products x (t_K - t_1).
+
 Timing: `--repeats` rounds, alternating the sides; each round times `--n` updates of each;
 medians of the mean time per update, as wall time and as this process's CPU time (on a
 machine shared with other work the CPU time is the steadier one). "per seed-update" is a
@@ -86,6 +91,41 @@ def ms_per_update(agent: DDPG, n: int) -> tuple[float, float]:
         return ((time.perf_counter() - wall) / n * 1e3, (time.process_time() - cpu) / n * 1e3)
 
 
+def gemms_per_update(agent: DDPG) -> int:
+    """The batched matrix products (``torch.baddbmm``, ``torch.bmm``) one update of a K-seed
+    agent runs (counted by wrapping them for one update)."""
+    count, originals = [0], {name: getattr(torch, name) for name in ("baddbmm", "bmm")}
+
+    def counting(fn):
+        def wrapped(*args, **kwargs):
+            count[0] += 1
+            return fn(*args, **kwargs)
+
+        return wrapped
+
+    try:
+        for name, fn in originals.items():
+            setattr(torch, name, counting(fn))
+        agent.update()
+    finally:
+        for name, fn in originals.items():
+            setattr(torch, name, fn)
+    return count[0]
+
+
+def us_per_gemm(k: int, n: int = 5000) -> float:
+    """CPU microseconds of one [k, 64, 64] x [k, 64, 64] product, the size of the hidden
+    layers' (``torch.bmm``; k = 1: ``torch.mm``, what ``F.linear`` runs for one seed)."""
+    x, w = torch.randn(k, 64, 64), torch.randn(k, 64, 64)
+    product = (lambda: torch.mm(x[0], w[0])) if k == 1 else (lambda: torch.bmm(x, w))
+    for _ in range(200):
+        product()
+    t0 = time.process_time()
+    for _ in range(n):
+        product()
+    return (time.process_time() - t0) / n * 1e6
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ks", type=int, nargs="+", default=[1, 5, 15])
@@ -125,6 +165,24 @@ def main() -> None:
             f"| {k} | {k_wall:.2f} / {k_cpu:.2f} | {k_cpu / k:.2f} | {k_cpu / cpu:.2f}x | "
             f"{cpu / (k_cpu / k):.1f}x |"
         )
+
+    # The floor: a K-seed update does K seeds' arithmetic. Its matrix products at K = 5 run
+    # near one core's peak, so each costs (t_K - t_1) more than one seed's; with everything
+    # else as cheap as one seed's, one update costs at least single + n_gemm (t_K - t_1).
+    one = us_per_gemm(1)
+    print(f"\none 64 x 64 x 64 product for one seed: {one:.1f} us CPU")
+    print(
+        "| K | products per update | one [K, 64, 64] product [us] | GFLOP/s | floor: single "
+        "+ products x (t_K - t_1) [ms] | floor vs single |"
+    )
+    print("|---|---|---|---|---|---|")
+    for k in args.ks:
+        if k == 1:
+            continue
+        n_gemm, t_k = gemms_per_update(stacked[k]), us_per_gemm(k)
+        floor = cpu + n_gemm * (t_k - one) / 1e3
+        print(f"| {k} | {n_gemm} | {t_k:.1f} | {2 * k * 64**3 / t_k / 1e3:.0f} | {floor:.2f} | "
+              f"{floor / cpu:.2f}x |")  # fmt: skip
 
 
 if __name__ == "__main__":
