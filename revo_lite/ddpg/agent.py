@@ -21,9 +21,11 @@ Two options the presets use are part of this agent, each a few lines:
 K seeds at once. An agent holds the K seeds it is given (``make_agent(config, env,
 seed=(0, 1, 2, 3, 4))``; one seed is K = 1): each seed's own generator, noise, replay
 buffer and training state (a ``Member``), and its networks stacked with the other seeds'
-(``stacked.py``: member k of every network is seed k's). ``update`` then runs once for all
-K: the minibatches stacked [K, B, ...], each seed's losses its own mean over its B rows,
-and one Adam step on their sum, which is K Adam steps, since the seeds share no weight.
+(``stacked.py``: member k of every network is seed k's); the K buffers keep their
+transitions in one block of memory (``replay.SeedReplay``), so that [11] gathers the K
+minibatches at once. ``update`` then runs once for all K: the minibatches stacked
+[K, B, ...], each seed's losses its own mean over its B rows, and one Adam step on their
+sum, which is K Adam steps, since the seeds share no weight.
 A seed trained with others computes bitwise what it computes alone (tests/test_seeds.py);
 with one seed the networks are the plain ``Actor`` and ``Critic``, whose layers map
 [1, B, in] to [1, B, out] as they map [B, in] to [B, out].
