@@ -203,9 +203,9 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 # state, are shipped too: `experiments.shipped_results("gamma95_avg_n3")` reached 1.042x.)
 # The paper's 90,000 updates are the other limit: run to 270,000, REVO keeps climbing and
 # reaches 1.124x at 0.1 % failures on fresh paths, taking the straights at 17.9 m/s, faster
-# than any learner over the paper's VOD in 90k (docs/results.md, section 2;
-# `revo_lite.pretrained("revo")` is that pick, and
-# `experiments.shipped_results("gamma95_avg_n3_roll_270k")` holds its curves).
+# than any learner over the paper's VOD in 90k, and REVO+A 1.112x at 0.4 % (docs/results.md,
+# section 2; `revo_lite.pretrained("revo")` and `pretrained("revo+a")` are those picks, and
+# `experiments.shipped_results("gamma95_avg_n3_roll_270k")` holds their curves).
 #
 # (The `paper` preset, Lillicrap's DDPG settings, is not the way to "the real numbers":
 # with them the actor saturates at full throttle or brake within a few thousand updates
@@ -235,7 +235,8 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 # roll, finds where that margin is wider than needed, and gains there too.
 #
 # Below: the shipped REVO+A (`revo_lite.pretrained("revo+a")`, the rule's pick of this
-# run) and VOD on the first evaluation path (the paper's Fig. 4), then both on new paths,
+# protocol run to 270,000 updates, which beat this run's pick on fresh paths) and VOD on
+# the first evaluation path (the paper's Fig. 4), then both on new paths,
 # with every step grouped by the curvature under the vehicle. Read the bars with the
 # cruise-speed cap in mind: on straights VOD is held at about 16.5 m/s by its look-ahead,
 # and that is where the learner gains most (the brackets on REVO+A's bars give its gain in
@@ -243,7 +244,7 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 # carrying more speed through, as in Fig. 4 at about 220 m. Most of the distance is driven
 # on straights and gentle curves.
 
-# %% mystnb={"image": {"alt": "The paper's Fig. 4. Top: an evaluation path that loops around and crosses itself, with its start. Bottom: speed against distance along the path for VOD (solid) and the shipped REVO+A (dash-dot), under the velocity limit without margin (dotted grey) and VOD's planning limit (dashed grey), with VOD's cruise speed of 16.5 m/s as a dotted line. On the straights VOD stays flat at 16.5 m/s while REVO+A drives at about 18-19 m/s; in the long curve from about 60 to 140 m both hold about 10 m/s, REVO+A slightly faster."}}
+# %% mystnb={"image": {"alt": "The paper's Fig. 4. Top: an evaluation path that loops around and crosses itself, with its start. Bottom: speed against distance along the path for VOD (solid) and the shipped REVO+A (dash-dot), under the velocity limit without margin (dotted grey) and VOD's planning limit (dashed grey), with VOD's cruise speed of 16.5 m/s as a dotted line. On the straights VOD stays flat at 16.5 m/s while REVO+A drives at about 19-22 m/s; in the long curve from about 60 to 140 m both hold about 10 m/s, REVO+A slightly faster."}}
 trained = revo_lite.pretrained("revo+a")
 env_cfg = trained.env_config
 example = example_profile_data(evaluation_paths(1, cfg.eval_seed, env_cfg)[0], env_cfg, trained)
@@ -256,7 +257,7 @@ ax.axhline(v_cruise, ls=":", color=palette.METHOD_STYLE["vod"]["color"], lw=1.5,
 ax.legend(fontsize=9, loc="lower center", ncol=2)
 plt.show()
 
-# %% mystnb={"image": {"alt": "Bar chart of mean speed by road type, straight, gentle, medium and sharp curvature, for VOD (hatched bars) and the shipped REVO+A (black bars), each labelled with its value and REVO+A's gain in per cent. The speeds fall from about 15-17 m/s on straight and gentle roads to about 8 m/s in sharp curves; REVO+A is faster in every group, most on the straights."}}
+# %% mystnb={"image": {"alt": "Bar chart of mean speed by road type, straight, gentle, medium and sharp curvature, for VOD (hatched bars) and the shipped REVO+A (black bars), each labelled with its value and REVO+A's gain in per cent. The speeds fall from about 15-19 m/s on straight and gentle roads to about 8-9 m/s in sharp curves; REVO+A is faster in every group, most on the straights."}}
 test_paths = evaluation_paths(30 if QUICK else 200, seed=123, config=env_cfg)
 ours = evaluate(trained, "revo+a", test_paths, env_cfg, record=True)
 vod = evaluate(None, "vod", test_paths, env_cfg, record=True)
@@ -486,10 +487,11 @@ for name, res in drives.items():
 # Read the first four lines as two comparisons. Learning over the paper's VOD (second line)
 # against a better model without any learning (third line): on 1000 fresh paths
 # (docs/results.md, section 4) the identified VOD alone drives 1.102x at 0.2 % failures,
-# more than the shipped learner over the paper's VOD reaches after 65,000 updates (1.074x).
-# And learning over the better model (fourth line) still adds a little on top (1.128x at
-# 0.0 % on another 1000, docs/results.md section 5): it starts where the model is and
-# learns the curves. The fifth line is the same better model given as a feature: REVO+F
+# more than the learner over the paper's VOD reaches within the paper's 90,000 updates (its
+# pick, after 65,000: 1.074x). The shipped learner, trained three times as long (265,000
+# updates), passes it (1.112x at 0.4 % on another 1000, section 2). And learning over the
+# better model (fourth line) still adds a little on top (1.128x at 0.0 % on another 1000,
+# docs/results.md section 5): it starts where the model is and learns the curves. The fifth line is the same better model given as a feature: REVO+F
 # over it reaches 1.103x at 0.5 %, against 1.054x with the paper's VOD as its feature, but
 # it must first learn to drive, as REVO must. The bet on the straight road
 # is a fact about the path generator that a hand-made model states in one line, while the

@@ -23,7 +23,7 @@ from revo_lite.experiments import ExperimentConfig
 ROOT = Path(__file__).parents[1]
 SCRIPT = ROOT / "notebooks" / "teachers" / "grade_capstone.py"
 SHIPPED_REVO_A = ROOT / "revo_lite" / "shipped" / "revo_a_gamma95_avg_n3_roll_seed3_65000.pt"
-# 20 paths cannot show 3 % at p < 0.01 (the shipped REVO+A: 1.077x, p = 0.048 on these),
+# 20 paths cannot show 3 % at p < 0.01 (the 90k run's REVO+A: 1.077x, p = 0.048 on these),
 # so the tests grade at a low bar: 2 % faster, p < 0.1, failures <= 1 %.
 LOW_BAR = ["--seed", "555", "--paths", "20", "--min-gain", "0.02", "--alpha", "0.1"]
 

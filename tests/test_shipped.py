@@ -11,13 +11,14 @@ import revo_lite
 from revo_lite import experiments
 
 
-# Measured at shipping (the gamma95_avg_n3_roll protocol's picks): on 1000 fresh paths (seed
-# 707,000; VOD 1.0 %) REVO+A 1.076x VOD at 0.5 % failures and REVO+F 1.055x at 0.0 %; REVO
-# (the 270k run's pick) 1.124x at 0.1 % on 1000 fresh paths of seed 1,003,000 (VOD 0.6 %).
-# On the 100 paths below (seed 5): REVO+A 1.069x, REVO 1.114x, REVO+F 1.050x, no failures,
-# VOD none. The bars leave room for the noise of 100 paths but would catch a policy that
-# lost its edge or its safety (REVO's 90k pick, 1.058x here, fails its bar).
-@pytest.mark.parametrize("method, min_ratio", [("revo+a", 1.04), ("revo", 1.08), ("revo+f", 1.02)])
+# Measured at shipping (the gamma95_avg_n3_roll protocol's picks): REVO and REVO+A, the 270k
+# run's picks, 1.124x VOD at 0.1 % failures and 1.112x at 0.4 % on 1000 fresh paths of seed
+# 1,003,000 (VOD 0.6 %); REVO+F 1.055x at 0.0 % on 1000 fresh paths (seed 707,000; VOD 1.0 %).
+# On the 100 paths below (seed 5): REVO 1.114x, REVO+A 1.104x (1 failure), REVO+F 1.050x,
+# VOD no failures. The bars leave room for the noise of 100 paths but would catch a policy
+# that lost its edge or its safety (the 90k picks, REVO 1.058x and REVO+A 1.069x here, fail
+# theirs).
+@pytest.mark.parametrize("method, min_ratio", [("revo+a", 1.08), ("revo", 1.08), ("revo+f", 1.02)])
 def test_a_shipped_policy_keeps_its_edge_over_vod_on_fresh_paths(method, min_ratio):
     policy = revo_lite.pretrained(method)
     assert policy.env_config.revo_a_authority == 2.0 and policy.env_config.observe_roll
@@ -105,11 +106,11 @@ def test_a_shipped_full_run_holds_every_curve_of_5_seeds(preset):
 
 # shipped results folder -> (prior, observation, the methods whose policy is its pick). REVO's
 # pick at the paper's observation failed on 1.1 % of its 1000 new episodes; REVO uses no
-# prior, so there is no REVO over the identified VOD; REVO at the roll observation is the
-# pick of the 270k run (it beat the 90k pick on a fresh set), REVO+A and REVO+F of the 90k run.
+# prior, so there is no REVO over the identified VOD; REVO and REVO+A at the roll observation
+# are picks of the 270k run (each beat its 90k pick on a fresh set), REVO+F of the 90k run.
 PICKED_FROM = {
-    "gamma95_avg_n3_roll": ("paper", "roll", {"revo+a", "revo+f"}),
-    "gamma95_avg_n3_roll_270k": ("paper", "roll", {"revo"}),
+    "gamma95_avg_n3_roll": ("paper", "roll", {"revo+f"}),
+    "gamma95_avg_n3_roll_270k": ("paper", "roll", {"revo", "revo+a"}),
     "gamma95_avg_n3": ("paper", "paper", {"revo+a", "revo+f"}),
     "identified_prior": ("identified", "roll", {"revo+a", "revo+f"}),
 }

@@ -74,7 +74,7 @@ LEARNERS = tuple(m for m in METHODS if m != "vod")
 SHIPPED_METHODS = {f: key[0] for key, f in FILES.items()} | {f: k[0] for f, k in RETIRED.items()}
 # A submission whose actions differ from a shipped policy's by less than this on average
 # (actions lie in [-1, 1]) is that policy. Measured on the observations of 20 paths (seed
-# 555): two different shipped actors of one observation size differ by 0.16 to 0.53, a
+# 555): two different shipped actors of one observation size differ by 0.16 to 0.56, a
 # shipped actor and its copy with every weight nudged by 1 % of its layer's spread by 0.005
 # to 0.026.
 SHIPPED_ACTION_TOL = 0.05

@@ -13,19 +13,18 @@ failures on the protocol's 100 paths, over 5 seeds), kept only if it also fails 
 of the run's own 1000 new episodes. All three come from the `gamma95_avg_n3_roll`
 protocol (docs/results.md, section 2), whose observation includes the roll state
 (`EnvConfig.observe_roll`): evaluate them on ``policy.env_config``, not on the default
-EnvConfig. REVO+A and REVO+F are picks of `revo-lite reproduce --preset gamma95_avg_n3_roll`
-(90,000 updates); REVO is the pick of the same protocol run to 270,000 updates
-(`revo-lite sweep benchmarks/studies/sweep_270k.json`), which beat the 90k pick on a fresh
-set fixed before that run.
+EnvConfig. REVO and REVO+A are picks of the protocol run to 270,000 updates (`revo-lite
+sweep benchmarks/studies/sweep_270k.json`), each of which beat the 90k pick of `revo-lite
+reproduce --preset gamma95_avg_n3_roll` on a fresh set fixed before that run; REVO+F is
+the 90k run's pick (its 270k pick failed on 2.0 % of that set).
 
-* ``"revo+a"``: seed 3, 65,000 updates. On the run's 1000 new episodes 1.075x VOD's
-  average speed at 0.4 % failures (VOD 0.9 %), Welch p = 9e-46; on 1000 fresh paths (seed
-  707,000, fixed before the run) 1.076x at 0.5 % (VOD 1.0 %).
+* ``"revo+a"``: seed 3, 265,000 updates: on 1000 fresh paths (seed 1,003,000, fixed before
+  the 270k run) 1.112x VOD's average speed at 0.4 % failures (VOD 0.6 %), Welch p = 3e-76;
+  the 90k pick it replaced, 1.076x at 0.1 % on the same set.
 * ``"revo+f"``: seed 1, 90,000 updates: 1.054x at 0.2 % (p = 1e-29) on the run's 1000
-  episodes, 1.055x at 0.0 % on the fresh set.
-* ``"revo"``: seed 4, 240,000 updates: on 1000 fresh paths (seed 1,003,000, fixed before
-  the 270k run) 1.124x at 0.1 % (VOD 0.6 %), p = 6e-96; the 90k pick it replaced, 1.065x at
-  0.0 % on the same set.
+  new episodes, 1.055x at 0.0 % on 1000 fresh paths (seed 707,000, fixed before the run).
+* ``"revo"``: seed 4, 240,000 updates: on the seed-1,003,000 set 1.124x at 0.1 %, p = 6e-96;
+  the 90k pick it replaced, 1.065x at 0.0 % on the same set.
 
 * ``pretrained(method, observation="paper")``: the same protocol's picks at the paper's
   observation {v, P_s} (`observe_roll` off), from `revo-lite reproduce --preset
@@ -50,9 +49,11 @@ Retired picks, slower than the policy `pretrained` gives for their key, stay shi
 load by file name, so that a lesson or an answer written against one still runs:
 ``load_shipped("revo_a_identified_prior_seed1_70000.pt")`` is REVO+A over the identified
 VOD from ablation arm ``idvod_n3_roll``, seed 1, 70,000 updates (1.121x at 0.1 % on the
-seed-913,000 set); ``load_shipped("revo_gamma95_avg_n3_roll_seed3_90000.pt")`` is REVO's
-pick within 90,000 updates (seed 3: 1.064x at 0.0 % on the run's 1000 new episodes, 1.064x
-on the seed-707,000 set).
+seed-913,000 set); ``load_shipped("revo_gamma95_avg_n3_roll_seed3_90000.pt")`` and
+``load_shipped("revo_a_gamma95_avg_n3_roll_seed3_65000.pt")`` are REVO's and REVO+A's
+picks within 90,000 updates (REVO seed 3: 1.064x at 0.0 % on the run's 1000 new episodes,
+1.064x on the seed-707,000 set; REVO+A seed 3, 65,000 updates: 1.075x at 0.4 % on the
+run's episodes, 1.076x at 0.5 % on the seed-707,000 set).
 
 The results of the full run they come from are shipped too, without the checkpoints
 (``shipped_results()``: config.json, every metrics.csv, the further experiments'
@@ -89,7 +90,7 @@ OBSERVATIONS = ("roll", "paper")
 # is a stack of its own, so a name of its own: `pretrained("revo+a", prior="identified")`.
 FILES = {
     ("revo", "paper", "roll"): "revo_gamma95_avg_n3_roll_seed4_240000.pt",
-    ("revo+a", "paper", "roll"): "revo_a_gamma95_avg_n3_roll_seed3_65000.pt",
+    ("revo+a", "paper", "roll"): "revo_a_gamma95_avg_n3_roll_seed3_265000.pt",
     ("revo+f", "paper", "roll"): "revo_f_gamma95_avg_n3_roll_seed1_90000.pt",
     ("revo+a", "paper", "paper"): "revo_a_gamma95_avg_n3_seed2_70000.pt",
     ("revo+f", "paper", "paper"): "revo_f_gamma95_avg_n3_seed2_60000.pt",
@@ -100,6 +101,7 @@ FILES = {
 RETIRED = {
     "revo_a_identified_prior_seed1_70000.pt": ("revo+a", "identified", "roll"),
     "revo_gamma95_avg_n3_roll_seed3_90000.pt": ("revo", "paper", "roll"),
+    "revo_a_gamma95_avg_n3_roll_seed3_65000.pt": ("revo+a", "paper", "roll"),
 }
 
 

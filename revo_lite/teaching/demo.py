@@ -17,8 +17,8 @@
    about two-thirds the initial one: part of the calm is the average's lag.) With the quick
    preset's own learner (no n-step returns, no averaged actor) the same 2,000 updates
    swing down to 0.3x with 60 % failures at 1,500 updates.
-3. The REVO+A policy shipped with the package (`revo_lite.experiments.shipped`: 65,000
-   updates of the ``gamma95_avg_n3_roll`` preset) against VOD on 50 fresh random paths, the
+3. The REVO+A policy shipped with the package (`revo_lite.experiments.shipped`: 265,000
+   updates of the ``gamma95_avg_n3_roll`` protocol) against VOD on 50 fresh random paths, the
    speed ratio and failure rates printed, then the shipped REVO+A over the identified VOD
    (``pretrained("revo+a", prior="identified")``) on the same paths, its speed still divided
    by the paper VOD's; and ``fig4_shipped.png``: VOD's and the trained REVO+A's velocity
