@@ -376,8 +376,9 @@ def test_a_killed_worker_fails_its_own_run_only_and_is_reported_in_seconds(tmp_p
     assert rc == 1 and stopped_s < 15, (rc, stopped_s, err)
     assert not any(_alive(w) for w in workers)
     assert err.count("\n") == 1 and "--resume" in err, err
-    # One job per method, its seeds trained together: the dead worker's job names its seeds.
-    failed = re.search(r"1 of 3 training jobs failed \((revo\S*) seeds? ([\d, ]+): ([^)]*)\)", err)
+    # One job per method, its seeds trained together (and Fig. 8's two single-path learners
+    # queued behind them): the dead worker's job names its seeds.
+    failed = re.search(r"1 of 5 jobs failed \((revo\S*) seeds? ([\d, ]+): ([^)]*)\)", err)
     assert failed, err
     method, seeds, reason = failed.groups()
     assert "SIGKILL" in reason

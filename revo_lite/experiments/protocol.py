@@ -43,6 +43,7 @@ from revo_lite.core.files import (
 )
 from revo_lite.core.progress import progress_bar
 from revo_lite.ddpg import DDPG, make_agent, stack_agents, train_seeds
+from revo_lite.ddpg.training import use_torch_threads
 from revo_lite.env import (
     check_method,
     evaluate,
@@ -232,6 +233,11 @@ def _train_group(
     """`train_runs` for seeds that continue from the same update count (`found`: each one's
     checkpoint's agent, or None for a fresh start). A checkpoint at 0 updates is a fresh
     agent (nothing has happened yet), so such a group starts fresh."""
+    # The learner's torch threads from the first evaluation on (train() sets them too, but
+    # only later): with torch's default of one thread per core, the products of a K-seed
+    # batch are split across threads unlike a seed's own, and the untrained policies' scores
+    # at 0 updates were no longer bitwise each seed's alone (a 2-core machine, 8e-11 m/s).
+    use_torch_threads(cfg.ddpg)
     if any(a is None or a.n_updates == 0 for a in found):
         agent = make_agent(cfg.ddpg, env, seed=tuple(seeds))
     else:

@@ -2,9 +2,10 @@
 
 `reproduce` runs the training of each method, its seeds together, as an independent job
 (`revo_lite.experiments.jobs`) on a backend (`revo_lite.experiments.backends`: local
-worker processes, `--jobs`, default = cores; or Ray tasks), then the further experiments,
-then the report. Each step writes its own files and is skipped when they exist, so an
-interrupted `reproduce --resume` continues where it stopped, whichever backend ran it.
+worker processes, `--jobs`, default = cores; or Ray tasks), with Fig. 8's single-path
+learners queued behind them, then the further experiments, then the report. Each step
+writes its own files and is skipped when they exist, so an interrupted `reproduce
+--resume` continues where it stopped, whichever backend ran it.
 """
 
 from __future__ import annotations
@@ -69,16 +70,20 @@ def _reproduce(out: FsPath, cfg: ExperimentConfig, backend, progress: bool) -> N
     """The steps of `reproduce`, in the run directory it holds."""
     vod_baseline(out, cfg, eval_paths(cfg))  # once, before the workers need it
     inner = progress and backend.one_at_a_time
-    run_jobs(backend, pending_train_jobs(out, cfg, progress=inner), progress, "training jobs")
+    # Fig. 8's single-path learners need nothing of the training runs: queued behind them,
+    # they run on the core that the last training job leaves idle (3 methods on 2 cores).
+    done = (out / "single_path.json").exists()
+    single = [] if done else [m for m in ("revo", "revo+f") if m in cfg.methods]
+    jobs = pending_train_jobs(out, cfg, progress=inner)
+    queue = [*jobs, *(SinglePathJob(str(out), m) for m in single)]
+    found = run_jobs(backend, queue, progress, "jobs")
 
     steps = progress_bar(total=4, desc="further experiments", disable=not progress)
     if not (out / "vod_factors.json").exists():
         write_json(out / "vod_factors.json", vod_factor_experiment(cfg))
     steps.update()
-    if not (out / "single_path.json").exists():
-        methods = [m for m in ("revo", "revo+f") if m in cfg.methods]
-        found = run_jobs(backend, [SinglePathJob(str(out), m) for m in methods], False)
-        results = dict(zip(methods, found, strict=True))
+    if single:
+        results = dict(zip(single, found[len(jobs) :], strict=True))
         results["vod"] = single_path_vod(cfg)
         write_json(out / "single_path.json", results)
     steps.update()
