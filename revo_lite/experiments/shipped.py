@@ -10,7 +10,8 @@ for REVO+A the authority k matters). Only the actor is kept: acting needs nothin
 
 Shipped policies are safe examples: the paper's best-checkpoint rule (fastest with <= 1 %
 failures on the protocol's 100 paths, over 5 seeds), kept only if it also fails on <= 1 %
-of the run's own 1000 new episodes. All three come from the `gamma95_avg_n3_roll`
+of 1000 new episodes (the run's own; for a sweep, which has none, a fresh set fixed before
+it). All three come from the `gamma95_avg_n3_roll`
 protocol (docs/results.md, section 2), whose observation includes the roll state
 (`EnvConfig.observe_roll`): evaluate them on ``policy.env_config``, not on the default
 EnvConfig. REVO and REVO+A are picks of the protocol run to 270,000 updates (`revo-lite
