@@ -93,7 +93,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--preset",
         choices=PRESETS,
         default="quick",
-        help="quick (11-25 min on 2 cores), smoke (2 min); paper, a gamma95* or an "
+        help="quick (9-25 min on 2 cores), smoke (2 min); paper, a gamma95* or an "
         "identified_prior* preset (REVO+A over the identified VOD, speeds vs the paper's VOD; "
         "1+ h); default quick",
     )
