@@ -128,7 +128,8 @@ class PathTable(NamedTuple):
     `path_table` computes it; the queries compute it themselves unless given one. The
     simulator keeps one per set of paths (`DrivingSim.table`), since it queries the same
     paths three times per internal step: the same numbers, computed once instead of at every
-    query (a 5-seed evaluation on 300 paths 1.2x faster, docs/benchmarks.md)."""
+    query (a 5-seed evaluation on 300 paths 1.38x faster, docs/benchmarks.md). The scalar
+    simulator reads its lists from it too (`single.PathLists`)."""
 
     x: np.ndarray  # (B * P,) points [m]
     y: np.ndarray

@@ -40,6 +40,7 @@ from typing import NamedTuple
 import numpy as np
 
 from revo_lite.sim.params import G
+from revo_lite.sim.paths import path_table
 from revo_lite.sim.pursuit import pure_pursuit_steer_single
 from revo_lite.sim.vehicle import (
     DYNAMIC_ABOVE_MPS,
@@ -64,11 +65,11 @@ class PathLists:
     """One stacked (extended) path as Python lists, for `project` and `point_at`."""
 
     def __init__(self, points: np.ndarray, s: np.ndarray) -> None:
-        seg = np.diff(points, axis=0)  # segment vectors b - a, as `paths.project` forms them
-        self.x, self.y = points[:, 0].tolist(), points[:, 1].tolist()
-        self.dx, self.dy = seg[:, 0].tolist(), seg[:, 1].tolist()
-        self.len2 = (seg[:, 0] * seg[:, 0] + seg[:, 1] * seg[:, 1]).tolist()
-        self.s = s.tolist()
+        table = path_table(points[None], s[None])  # the batch form's numbers, as lists
+        self.x, self.y = table.x.tolist(), table.y.tolist()
+        self.dx, self.dy = table.seg_x.tolist(), table.seg_y.tolist()  # segment vectors b - a
+        self.len2 = table.seg_len2.tolist()
+        self.s = table.s.tolist()
 
     def project(
         self, qx: float, qy: float, hint: int, window: int, reach_m=None
