@@ -11,8 +11,10 @@ cheats aim at are ones every user may write (mode 777), so that only the sandbox
 
 from __future__ import annotations
 
+import ast
 import contextlib
 import csv
+import gc
 import inspect
 import os
 import shutil
@@ -20,6 +22,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -576,6 +579,59 @@ def test_only_the_definitions_the_graded_functions_need_are_run():
 def test_a_cell_that_is_not_python_is_skipped_with_a_note():
     program, notes = definitions.definitions([(2, "def curvature(:\n    pass")], ["curvature"])
     assert program == [] and notes == ["cell 2 is not valid Python (line 1): not graded"]
+
+
+def test_a_notebook_is_read_while_another_thread_reads_one_without_a_system_error():
+    """grade_folder reads its notebooks in threads. CPython 3.11's `ast.parse` sets one
+    counter per interpreter at its start (the calling thread's stack depth) and checks it at
+    its end. Here a garbage collection inside reader A's parse runs a __del__ that lets reader
+    B parse, from a deeper stack, before A goes on: without definitions._PARSE_LOCK, A then
+    raises "AST constructor recursion depth mismatch"; with it B waits, and A's __del__ gives
+    up waiting for B after 1 s."""
+    source = "def f(x):\n    return [[a for a in x] for b in x]\ndef curvature(p):\n    return f(p)"
+    cells = [(1, source)]
+    a_paused, b_done, errors = threading.Event(), threading.Event(), []
+
+    class Finalized:
+        def __init__(self):
+            self.me = self  # a cycle: only a collection frees it
+
+        def __del__(self):
+            if threading.current_thread() is not reader_a or a_paused.is_set():
+                return
+            if sys._getframe(1).f_code is not ast.parse.__code__:
+                Finalized()  # collected before the parse: one more for the next collection
+                return
+            a_paused.set()
+            b_done.wait(timeout=1.0)
+
+    def read(depth=0):
+        if depth:
+            return read(depth - 1)
+        try:
+            definitions.definitions(cells, ["curvature"])
+        except SystemError as exc:
+            errors.append(exc)
+
+    def read_a():
+        Finalized()
+        read()
+
+    def read_b():
+        a_paused.wait(timeout=10.0)
+        read(depth=10)
+        b_done.set()
+
+    reader_a, reader_b = threading.Thread(target=read_a), threading.Thread(target=read_b)
+    threshold = gc.get_threshold()
+    gc.set_threshold(1)  # a collection at every allocation: one comes inside A's parse
+    try:
+        reader_a.start(), reader_b.start()
+        reader_a.join(), reader_b.join()
+    finally:
+        gc.set_threshold(*threshold)
+    assert a_paused.is_set() and b_done.is_set()  # the interleaving happened
+    assert errors == []
 
 
 @pytest.mark.parametrize("data", [b"", b"[]", b'{"cells": 3}', b"\xff\xfe", b"[" * 100_000])

@@ -12,7 +12,17 @@ from __future__ import annotations
 import ast
 import json
 import symtable
+import threading
 from typing import NamedTuple
+
+# Grading reads several notebooks at once, one thread each. CPython 3.11's `ast.parse` keeps
+# one depth counter per interpreter, not per thread: it sets it at its start (from the calling
+# thread's stack depth) and checks it at its end. When a parse lets another thread run (a
+# garbage collection that calls a __del__) and that thread parses too, the first parse ends
+# with "SystemError: AST constructor recursion depth mismatch" (CPython gh-106905, fixed by
+# PR 113035 in December 2023, after 3.11.7, the Python CI runs on). In one CI run 19 tests of
+# test_grading erred with it. So one parse at a time.
+_PARSE_LOCK = threading.Lock()
 
 
 class Statement(NamedTuple):
@@ -55,7 +65,8 @@ def definitions(cells: list[tuple[int, str]], names) -> tuple[list[dict], list[s
         lines = source.splitlines()
         python = "\n".join("" if ln.lstrip().startswith(("%", "!")) else ln for ln in lines)
         try:
-            tree = ast.parse(python)
+            with _PARSE_LOCK:
+                tree = ast.parse(python)
         except SyntaxError as exc:
             notes.append(f"cell {number} is not valid Python (line {exc.lineno}): not graded")
             continue
