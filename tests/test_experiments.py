@@ -1,5 +1,6 @@
 """The experiment protocol through the CLI: tiny runs, resume, report, bad input."""
 
+import contextlib
 import json
 from dataclasses import replace
 
@@ -10,6 +11,8 @@ from revo_lite import experiments
 from revo_lite.cli import main
 from revo_lite.core.files import read_json, write_json
 from revo_lite.ddpg import DDPG
+from revo_lite.experiments.errors import JobsFailed
+from revo_lite.experiments.jobs import TrainJob, run_job
 from revo_lite.experiments.runner import reproduce
 
 TINY = [
@@ -185,6 +188,60 @@ def test_the_vod_rule_lets_a_pick_fail_as_often_as_vod_on_the_same_paths(tmp_pat
     assert experiments.selection_bound(tmp_path, replace(cfg, selection_rule="vod")) == 0.01
     with pytest.raises(ValueError, match="unknown selection_rule 'best'; valid: absolute, vod"):
         replace(cfg, selection_rule="best")
+
+
+class InProcess:
+    """A backend that runs the jobs here, one after the other, failing those that `fails`
+    names (a training job that crashed); it records the names of the jobs it was given."""
+
+    one_at_a_time = True
+
+    def __init__(self, fails=lambda job: False):
+        self.fails, self.given = fails, []
+
+    @contextlib.contextmanager
+    def session(self):
+        yield self
+
+    def run(self, jobs):
+        for job in jobs:
+            self.given.append(job.name)
+            if self.fails(job):
+                yield job, None, RuntimeError("the worker crashed")
+            else:
+                yield job, run_job(job), None
+
+
+def test_a_failed_training_job_loses_no_finished_single_path_run(tmp_path):
+    """Fig. 8's learners queue behind the training jobs in one batch: when a training job
+    fails, the single-path runs that finished are kept, and --resume does not run them again."""
+    cfg = replace(
+        experiments.ExperimentConfig.smoke(),
+        methods=("revo+a", "revo+f"),
+        seeds=(0,),
+        updates=100,
+        eval_every=100,
+        eval_paths=2,
+        vod_factors=(1.0,),
+        vod_factor_paths=2,
+        final_episodes=2,
+        single_path_episodes=(1, 2),
+        ddpg=replace(experiments.ExperimentConfig.smoke().ddpg, warmup_steps=64),
+    )
+    out = tmp_path / "r"
+    crashing = InProcess(fails=lambda job: isinstance(job, TrainJob) and job.method == "revo+a")
+    with pytest.raises(JobsFailed, match="1 of 3 jobs failed"):
+        reproduce(out, cfg, backend=crashing, progress=False)
+    assert "revo+f on the single path" in crashing.given
+    kept = read_json(out / "runs" / "revo+f_single_path.json")
+    assert set(kept) == {"1", "2"}
+
+    again = InProcess()
+    reproduce(out, cfg, backend=again, resume=True, progress=False)
+    assert again.given == ["revo+a seed 0"]  # the failed job only
+    single = read_json(out / "single_path.json")
+    assert single["revo+f"] == kept and set(single) == {"revo+f", "vod"}
+    assert not (out / "runs" / "revo+f_single_path.json").exists()  # gathered into it
 
 
 def test_tiny_reproduce_writes_every_result(tmp_path):

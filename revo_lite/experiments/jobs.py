@@ -25,11 +25,11 @@ import time
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 
-from revo_lite.core.files import RunFileError
+from revo_lite.core.files import RunFileError, write_json
 from revo_lite.experiments.config import ExperimentConfig, load_config
 from revo_lite.experiments.further import single_path_experiment
 from revo_lite.experiments.protocol import RunsFailed, eval_paths, train_runs, vod_baseline
-from revo_lite.experiments.rundir import run_dir
+from revo_lite.experiments.rundir import run_dir, single_path_file
 
 
 @dataclass(frozen=True)
@@ -97,8 +97,10 @@ class TrainJob:
 
 @dataclass(frozen=True)
 class SinglePathJob:
-    """`single_path_experiment` of one learner (Fig. 8); its result goes back to the driver,
-    which writes single_path.json (a few kilobytes)."""
+    """`single_path_experiment` of one learner (Fig. 8), written to its own file
+    (`rundir.single_path_file`) as soon as it is done: the single-path jobs queue behind
+    the training jobs, and a training job that fails beside them does not lose them
+    (`reproduce --resume` skips a learner whose file is there)."""
 
     out: str
     method: str
@@ -108,7 +110,9 @@ class SinglePathJob:
         return f"{self.method} on the single path"
 
     def run(self) -> dict:
-        return single_path_experiment(visible_config(self.out), self.method)
+        result = single_path_experiment(visible_config(self.out), self.method)
+        write_json(single_path_file(self.out, self.method), result)
+        return result
 
     @staticmethod
     def describe(result: dict) -> str:

@@ -9,6 +9,8 @@ Layout of a run directory (every file written atomically, `revo_lite.core.files`
                            latest.pt (full resumable state) and previous.pt (the
                            checkpoint before it), policies/policy_<updates>.pt (actor +
                            critic weights) (`revo_lite.experiments.checkpoints`)
+    runs/<method>_single_path.json  (`single_path_file`) one learner of Fig. 8, until
+                           single_path.json gathers them (then removed)
     vod_factors.json, final.json, single_path.json, example.json
     figures/*.png, summary.md   (revo_lite.experiments.report)
     done                   written last: the run is finished
@@ -125,12 +127,14 @@ def refuse_links(out: FsPath) -> None:
 
 def _own_folders(root: FsPath) -> Iterator[FsPath]:
     """The folders revo_lite writes files into below run directory `root`: the root,
-    figures/, runs/<run>/ and runs/<run>/policies/. (A sweep's settings/<name>/ and the
-    demo's revo_a/ are run directories with their own lock; they are cleaned by it.)"""
+    figures/, runs/ (the single-path results), runs/<run>/ and runs/<run>/policies/. (A
+    sweep's settings/<name>/ and the demo's revo_a/ are run directories with their own
+    lock; they are cleaned by it.)"""
     yield root
     yield root / "figures"
     runs = root / "runs"
     if runs.is_dir() and not runs.is_symlink():
+        yield runs
         for run in sorted(runs.iterdir()):
             if run.is_dir() and not run.is_symlink():
                 yield run
@@ -162,6 +166,12 @@ def remove_stale_temp_files(root: FsPath) -> list[FsPath]:
 def run_dir(out: FsPath, method: str, seed: int) -> FsPath:
     """The folder of one training run (method, seed) inside the run directory `out`."""
     return FsPath(out) / "runs" / f"{method}_seed{seed}"
+
+
+def single_path_file(out: FsPath, method: str) -> FsPath:
+    """Where Fig. 8's single-path learner `method` keeps its result until the driver
+    gathers the learners' results into single_path.json."""
+    return FsPath(out) / "runs" / f"{method}_single_path.json"
 
 
 def git_commit() -> str:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 from pathlib import Path as FsPath
 
-from revo_lite.core.files import atomic_write_text, write_json
+from revo_lite.core.files import atomic_write_text, read_json, write_json
 from revo_lite.core.progress import progress_bar
 from revo_lite.experiments.backends import LocalBackend, run_jobs
 from revo_lite.experiments.checkpoints import best_checkpoints
@@ -27,7 +27,7 @@ from revo_lite.experiments.further import (
 from revo_lite.experiments.jobs import SinglePathJob, TrainJob, pending_train_jobs
 from revo_lite.experiments.protocol import eval_paths, selection_bound, vod_baseline
 from revo_lite.experiments.report import write_report
-from revo_lite.experiments.rundir import open_run_dir
+from revo_lite.experiments.rundir import open_run_dir, single_path_file
 
 
 def open_run(out: FsPath, cfg: ExperimentConfig, resume: bool):
@@ -72,20 +72,22 @@ def _reproduce(out: FsPath, cfg: ExperimentConfig, backend, progress: bool) -> N
     inner = progress and backend.one_at_a_time
     # Fig. 8's single-path learners need nothing of the training runs: queued behind them,
     # they run on the core that the last training job leaves idle (3 methods on 2 cores).
+    # Each keeps its result in its own file at once, so a failed training job loses none.
     done = (out / "single_path.json").exists()
-    single = [] if done else [m for m in ("revo", "revo+f") if m in cfg.methods]
-    jobs = pending_train_jobs(out, cfg, progress=inner)
-    queue = [*jobs, *(SinglePathJob(str(out), m) for m in single)]
-    found = run_jobs(backend, queue, progress, "jobs")
+    learners = [] if done else [m for m in ("revo", "revo+f") if m in cfg.methods]
+    single = [SinglePathJob(str(out), m) for m in learners if not single_path_file(out, m).exists()]
+    run_jobs(backend, [*pending_train_jobs(out, cfg, progress=inner), *single], progress, "jobs")
 
     steps = progress_bar(total=4, desc="further experiments", disable=not progress)
     if not (out / "vod_factors.json").exists():
         write_json(out / "vod_factors.json", vod_factor_experiment(cfg))
     steps.update()
-    if single:
-        results = dict(zip(single, found[len(jobs) :], strict=True))
+    if not done:
+        results = {m: read_json(single_path_file(out, m)) for m in learners}
         results["vod"] = single_path_vod(cfg)
         write_json(out / "single_path.json", results)
+        for method in learners:  # gathered: single_path.json is the result now
+            single_path_file(out, method).unlink()
     steps.update()
     best = best_checkpoints(out, cfg.methods, cfg.seeds, selection_bound(out, cfg))
     if not (out / "final.json").exists():
