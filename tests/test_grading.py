@@ -587,7 +587,8 @@ def test_a_notebook_is_read_while_another_thread_reads_one_without_a_system_erro
     its end. Here a garbage collection inside reader A's parse runs a __del__ that lets reader
     B parse, from a deeper stack, before A goes on: without definitions._PARSE_LOCK, A then
     raises "AST constructor recursion depth mismatch"; with it B waits, and A's __del__ gives
-    up waiting for B after 1 s."""
+    up waiting for B after 1 s. (On a CPython with the fix, PR 113035, it passes without the
+    lock too: the lock is for the 3.11.7 of this machine and CI.)"""
     source = "def f(x):\n    return [[a for a in x] for b in x]\ndef curvature(p):\n    return f(p)"
     cells = [(1, source)]
     a_paused, b_done, errors = threading.Event(), threading.Event(), []

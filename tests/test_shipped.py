@@ -15,9 +15,10 @@ from revo_lite import experiments
 # run's picks, 1.124x VOD at 0.1 % failures and 1.112x at 0.4 % on 1000 fresh paths of seed
 # 1,003,000 (VOD 0.6 %); REVO+F 1.055x at 0.0 % on 1000 fresh paths (seed 707,000; VOD 1.0 %).
 # On the 100 paths below (seed 5): REVO 1.114x, REVO+A 1.104x (1 failure), REVO+F 1.050x,
-# VOD no failures. The bars leave room for the noise of 100 paths but would catch a policy
-# that lost its edge or its safety (the 90k picks, REVO 1.058x and REVO+A 1.069x here, fail
-# theirs).
+# VOD no failures. The speed bars leave room for the noise of 100 paths but would catch a
+# policy that lost its edge (the 90k picks, REVO 1.058x and REVO+A 1.069x here, fail theirs).
+# The failure bar, VOD's failures + 1, has no room left for REVO+A: its 1 failure here (0.4 %
+# on 1000 paths) uses it, and one more failure fails the test.
 @pytest.mark.parametrize("method, min_ratio", [("revo+a", 1.08), ("revo", 1.08), ("revo+f", 1.02)])
 def test_a_shipped_policy_keeps_its_edge_over_vod_on_fresh_paths(method, min_ratio):
     policy = revo_lite.pretrained(method)

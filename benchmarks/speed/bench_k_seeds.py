@@ -13,10 +13,10 @@ an update here is ``agent.update()``, [11]-[15].
 Before timing, the script checks that after 30 updates every seed of each K-seed agent is
 bitwise the same seed updated alone (its checkpoint, ``member_state_dict``).
 
-Last, the floor that the K seeds' arithmetic sets: the batched matrix products of one update
-(counted), each timed at [K, 64, 64] against one seed's 64 x 64 product; at K = 5 they run
-near one core's peak FLOP rate, so no framework saving takes a K-seed update below one
-single-seed update + products x (t_K - t_1).
+Last, an estimate of the floor that the K seeds' arithmetic sets: the batched matrix products
+of one update (recorded with their shapes and strides), each timed against the same product
+for one seed; one single-seed update + the difference is about what a K-seed update would
+cost if everything but its products were as cheap as one seed's.
 
 Timing: `--repeats` rounds, alternating the sides; each round times `--n` updates of each;
 medians of the mean time per update, as wall time and as this process's CPU time (on a
@@ -91,38 +91,46 @@ def ms_per_update(agent: DDPG, n: int) -> tuple[float, float]:
         return ((time.perf_counter() - wall) / n * 1e3, (time.process_time() - cpu) / n * 1e3)
 
 
-def gemms_per_update(agent: DDPG) -> int:
+def products_of_one_update(agent: DDPG) -> list[tuple[str, tuple]]:
     """The batched matrix products (``torch.baddbmm``, ``torch.bmm``) one update of a K-seed
-    agent runs (counted by wrapping them for one update)."""
-    count, originals = [0], {name: getattr(torch, name) for name in ("baddbmm", "bmm")}
+    agent runs, recorded by wrapping them for one update: (name, (shape, stride) of each
+    tensor argument), the strides too, as transposed views multiply at another speed."""
+    calls, originals = [], {name: getattr(torch, name) for name in ("baddbmm", "bmm")}
 
-    def counting(fn):
+    def recording(name, fn):
         def wrapped(*args, **kwargs):
-            count[0] += 1
+            layouts = tuple((tuple(a.shape), a.stride()) for a in args if torch.is_tensor(a))
+            calls.append((name, layouts))
             return fn(*args, **kwargs)
 
         return wrapped
 
     try:
         for name, fn in originals.items():
-            setattr(torch, name, counting(fn))
+            setattr(torch, name, recording(name, fn))
         agent.update()
     finally:
         for name, fn in originals.items():
             setattr(torch, name, fn)
-    return count[0]
+    return calls
 
 
-def us_per_gemm(k: int, n: int = 5000) -> float:
-    """CPU microseconds of one [k, 64, 64] x [k, 64, 64] product, the size of the hidden
-    layers' (``torch.bmm``; k = 1: ``torch.mm``, what ``F.linear`` runs for one seed)."""
-    x, w = torch.randn(k, 64, 64), torch.randn(k, 64, 64)
-    product = (lambda: torch.mm(x[0], w[0])) if k == 1 else (lambda: torch.bmm(x, w))
+def us_per_product(name: str, layouts: tuple, one_seed: bool, n: int = 2000) -> float:
+    """CPU microseconds of one product with these argument layouts; with `one_seed`, of the
+    same product for one seed (each argument's row 0, ``torch.mm`` / ``torch.addmm``, what
+    ``F.linear`` and its backward run for a single-seed agent)."""
+    args = []
+    for shape, stride in layouts:
+        storage = 1 + sum((size - 1) * step for size, step in zip(shape, stride, strict=True))
+        args.append(torch.as_strided(torch.randn(storage), shape, stride))
+    fn = getattr(torch, name)
+    if one_seed:
+        args, fn = [a[0] for a in args], {"bmm": torch.mm, "baddbmm": torch.addmm}[name]
     for _ in range(200):
-        product()
+        fn(*args)
     t0 = time.process_time()
     for _ in range(n):
-        product()
+        fn(*args)
     return (time.process_time() - t0) / n * 1e6
 
 
@@ -166,22 +174,22 @@ def main() -> None:
             f"{cpu / (k_cpu / k):.1f}x |"
         )
 
-    # The floor: a K-seed update does K seeds' arithmetic. Its matrix products at K = 5 run
-    # near one core's peak, so each costs (t_K - t_1) more than one seed's; with everything
-    # else as cheap as one seed's, one update costs at least single + n_gemm (t_K - t_1).
-    one = us_per_gemm(1)
-    print(f"\none 64 x 64 x 64 product for one seed: {one:.1f} us CPU")
+    # The floor: a K-seed update does K seeds' arithmetic. Each of its batched products is
+    # timed at its own shapes against the same product for one seed; with everything else
+    # as cheap as one seed's, one update costs about single + the sum of the differences.
     print(
-        "| K | products per update | one [K, 64, 64] product [us] | GFLOP/s | floor: single "
-        "+ products x (t_K - t_1) [ms] | floor vs single |"
+        "\n| K | products per update | their CPU [us]: K seeds / one seed | floor: single + "
+        "the difference [ms] | floor vs single |"
     )
-    print("|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|")
     for k in args.ks:
         if k == 1:
             continue
-        n_gemm, t_k = gemms_per_update(stacked[k]), us_per_gemm(k)
-        floor = cpu + n_gemm * (t_k - one) / 1e3
-        print(f"| {k} | {n_gemm} | {t_k:.1f} | {2 * k * 64**3 / t_k / 1e3:.0f} | {floor:.2f} | "
+        calls = products_of_one_update(stacked[k])
+        t_k = sum(us_per_product(name, layouts, one_seed=False) for name, layouts in calls)
+        t_1 = sum(us_per_product(name, layouts, one_seed=True) for name, layouts in calls)
+        floor = cpu + (t_k - t_1) / 1e3
+        print(f"| {k} | {len(calls)} | {t_k:.0f} / {t_1:.0f} | {floor:.2f} | "
               f"{floor / cpu:.2f}x |")  # fmt: skip
 
 

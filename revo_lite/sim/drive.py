@@ -217,7 +217,8 @@ class DrivingSim:
         self.vehicle.reset(x, y, yaw, speed, mask)
         v = self.vehicle
         xy = np.stack([v.x[sel], v.y[sel]], axis=-1)
-        table = self.table if rows is None else None  # (rows: their own table)
+        # the table holds all B paths; for a subset `rows`, project builds one of theirs
+        table = self.table if rows is None else None
         progress, deviation, hint = project(
             self.points[sel], self.s[sel], xy, self.hint[sel], PROJECTION_WINDOW,
             PROJECTION_REACH_M, table,
@@ -309,6 +310,7 @@ class DrivingSim:
         v = self.vehicle
         sel = slice(None) if rows is None else np.asarray(rows, dtype=int)
         s_query = self.progress[sel, None] + spacing_m * np.arange(n_points)
-        table = self.table if rows is None else None  # (rows: their own table)
+        # the table holds all B paths; for a subset `rows`, interpolate_along builds one of theirs
+        table = self.table if rows is None else None
         pts = interpolate_along(self.points[sel], self.s[sel], s_query, table)
         return to_vehicle_frame(pts, np.stack([v.x[sel], v.y[sel]], -1), v.yaw[sel])
