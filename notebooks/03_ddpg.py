@@ -258,7 +258,7 @@ print("          " + "  ".join("c" if x in CURVE else " " for x in range(N_CELLS
 # | [8] | $a_t = \mu(s_t\mid\theta^\mu) + \mathcal N_t$ | `training.py`: `select_action`, `agent.py`: `DDPG.act` |
 # | [9] | execute $a_t$, observe $r_t$, $s_{t+1}$ | `training.py`: `train` (`env.step`) |
 # | [10] | store $(s_t, a_t, r_t, s_{t+1})$ in $R$ | `training.py`: `train` (`ReplayBuffer.add`) |
-# | [11] | sample a minibatch of $N$ transitions | `agent.py`: `DDPG.update`, `DDPG.sample` (`replay.py`: `ReplayBuffer.sample`) |
+# | [11] | sample a minibatch of $N$ transitions | `agent.py`: `DDPG.update`, `DDPG.sample` (`replay.py`: `ReplayBuffer.sample`; K seeds at once: `SeedReplay.sample`) |
 # | [12] | $y_i = r_i + \gamma Q'(s_{i+1}, \mu'(s_{i+1}))$ | `agent.py`: `DDPG.update` (`DDPG.target_action`, `DDPG.target_q`; `parts.py`: `critic_target`) |
 # | [13] | critic: minimise $L = \frac1N\sum_i (y_i - Q(s_i,a_i))^2$ | `agent.py`: `DDPG.update` (`DDPG.compute_loss_q`) |
 # | [14] | actor: the sampled policy gradient | `agent.py`: `DDPG.update` (`DDPG.compute_loss_pi`) |

@@ -307,6 +307,19 @@ def test_the_paper_buffer_draws_uniform_one_step_rows_as_the_n_step_buffer_does_
     np.testing.assert_array_equal(b1.discount, np.full(32, 0.9, np.float32))
 
 
+def test_one_seed_samples_its_own_buffer_and_k_seeds_sample_theirs_in_one_block():
+    """[11] of the single-seed DDPG is the uniform buffer's own `sample` (what lesson 03's
+    table points a student to); an agent of K seeds draws from one block (`SeedReplay`)."""
+    high = np.ones(1)
+
+    def agent(seeds):
+        return make_agent(TINY, seed=seeds, obs_dim=3, action_low=-high, action_high=high)
+
+    one, three = agent(0), agent((0, 1, 2))
+    assert one.replay is None and isinstance(three.replay, SeedReplay)
+    assert three.replay.buffers == [m.buffer for m in three.members]
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     fills=st.lists(st.integers(1, 40), min_size=1, max_size=4),

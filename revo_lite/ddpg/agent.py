@@ -169,10 +169,12 @@ class DDPG:
         self.critic_opt = critic_adam(cfg, self.critic)
         # [3] and [5] per seed: all randomness after initialisation comes from its generator
         self.members = [self.make_member(s) for s in self.seeds]
-        # ... their buffers in one block, to draw the K minibatches of [11] at once (the
-        # variants' buffers, with costs or priorities, are sampled seed by seed)
+        # ... and with K > 1 their buffers in one block, to draw the K minibatches of [11] at
+        # once (one seed samples its buffer itself; the variants' buffers, with costs or
+        # priorities, are sampled seed by seed)
         buffers = [member.buffer for member in self.members]
-        self.replay = SeedReplay(buffers) if SeedReplay.holds(buffers) else None
+        grouped = len(buffers) > 1 and SeedReplay.holds(buffers)
+        self.replay = SeedReplay(buffers) if grouped else None
         self.n_updates = 0  # updates done (the current one included, inside `update`)
 
     def make_member(self, seed: int) -> Member:
