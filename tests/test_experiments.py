@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from experiment_helpers import TINY_PROTOCOL
 
 from revo_lite import experiments
 from revo_lite.cli import main
@@ -215,19 +216,7 @@ class InProcess:
 def test_a_failed_training_job_loses_no_finished_single_path_run(tmp_path):
     """Fig. 8's learners queue behind the training jobs in one batch: when a training job
     fails, the single-path runs that finished are kept, and --resume does not run them again."""
-    cfg = replace(
-        experiments.ExperimentConfig.smoke(),
-        methods=("revo+a", "revo+f"),
-        seeds=(0,),
-        updates=100,
-        eval_every=100,
-        eval_paths=2,
-        vod_factors=(1.0,),
-        vod_factor_paths=2,
-        final_episodes=2,
-        single_path_episodes=(1, 2),
-        ddpg=replace(experiments.ExperimentConfig.smoke().ddpg, warmup_steps=64),
-    )
+    cfg = TINY_PROTOCOL
     out = tmp_path / "r"
     crashing = InProcess(fails=lambda job: isinstance(job, TrainJob) and job.method == "revo+a")
     with pytest.raises(JobsFailed, match="1 of 3 jobs failed"):

@@ -9,10 +9,10 @@ import os
 import signal
 import threading
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from experiment_helpers import TINY_PROTOCOL
 
 from revo_lite import experiments
 from revo_lite.core.files import RunFileError
@@ -20,21 +20,6 @@ from revo_lite.experiments import RayBackend, reproduce, sweep
 
 ray = pytest.importorskip("ray")
 pytestmark = pytest.mark.ray
-
-QUICK = experiments.ExperimentConfig.smoke()
-TINY = replace(
-    QUICK,
-    methods=("revo+a", "revo+f"),  # revo+f: Fig. 8's single-path job runs on the backend too
-    seeds=(0,),
-    updates=300,
-    eval_every=100,
-    eval_paths=2,
-    vod_factors=(1.0,),
-    vod_factor_paths=2,
-    final_episodes=2,
-    single_path_episodes=(1, 2),
-    ddpg=replace(QUICK.ddpg, warmup_steps=64),
-)
 
 
 def files(out: Path) -> dict[str, bytes]:
@@ -48,7 +33,9 @@ def files(out: Path) -> dict[str, bytes]:
 
 @pytest.fixture(scope="module")
 def local_run(tmp_path_factory):
-    return reproduce(tmp_path_factory.mktemp("local") / "run", TINY, jobs=2, progress=False)
+    return reproduce(
+        tmp_path_factory.mktemp("local") / "run", TINY_PROTOCOL, jobs=2, progress=False
+    )
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +51,7 @@ def ray_instance(local_run, tiny_sweep):
 def test_reproduce_on_ray_writes_the_local_backends_files_byte_for_byte(
     ray_instance, local_run, tmp_path
 ):
-    out = reproduce(tmp_path / "run", TINY, backend=ray_instance, progress=False)
+    out = reproduce(tmp_path / "run", TINY_PROTOCOL, backend=ray_instance, progress=False)
     local, on_ray = files(local_run), files(out)
     assert sorted(on_ray) == sorted(local)
     assert "runs/revo+a_seed0/metrics.csv" in on_ray and "single_path.json" in on_ray
@@ -122,7 +109,7 @@ def test_a_killed_worker_fails_its_run_and_resume_completes_it_with_the_same_met
     killer.start()
     with pytest.raises(experiments.JobsFailed, match="revo\\+a seed 0.*--resume"):
         # no retries: Ray would otherwise rerun the task itself (from the same checkpoint)
-        reproduce(out, TINY, backend=RayBackend(max_retries=0), progress=False)
+        reproduce(out, TINY_PROTOCOL, backend=RayBackend(max_retries=0), progress=False)
     killer.join()
     assert killed, "no Ray worker was running a job"
     # Killed mid-run: trained past its first checkpoint, not finished, nothing after it.
@@ -130,8 +117,8 @@ def test_a_killed_worker_fails_its_run_and_resume_completes_it_with_the_same_met
     assert 2 <= len(experiments.read_metrics(run / "metrics.csv")) < 4
 
     with pytest.raises(RunFileError, match="--resume"):
-        reproduce(out, TINY, backend=ray_instance, progress=False)
-    reproduce(out, TINY, backend=ray_instance, resume=True, progress=False)
+        reproduce(out, TINY_PROTOCOL, backend=ray_instance, progress=False)
+    reproduce(out, TINY_PROTOCOL, backend=ray_instance, resume=True, progress=False)
     for name in ("runs/revo+a_seed0/metrics.csv", "runs/revo+f_seed0/metrics.csv", "final.json"):
         assert (out / name).read_bytes() == (local_run / name).read_bytes(), name
 
