@@ -492,7 +492,8 @@ for name, res in drives.items():
 # updates), passes it (1.112x at 0.4 % on another 1000, section 2). And learning over the
 # better model (fourth line) still adds a little on top (1.128x at 0.0 % on another 1000,
 # docs/results.md section 5): it starts where the model is and learns the curves. The fifth line is the same better model given as a feature: REVO+F
-# over it reaches 1.103x at 0.5 %, against 1.054x with the paper's VOD as its feature, but
+# over it reaches 1.103x at 0.5 %, against 1.054x and 1.094x with the paper's VOD as its
+# feature (the picks of two runs of one configuration; the shipped one is the second), but
 # it must first learn to drive, as REVO must. The bet on the straight road
 # is a fact about the path generator that a hand-made model states in one line, while the
 # learner must find it from rewards; the roll response in curves is where learning earns

@@ -13,13 +13,14 @@ from revo_lite import experiments
 
 # Measured at shipping (the gamma95_avg_n3_roll protocol's picks): REVO and REVO+A, the 270k
 # run's picks, 1.124x VOD at 0.1 % failures and 1.112x at 0.4 % on 1000 fresh paths of seed
-# 1,003,000 (VOD 0.6 %); REVO+F 1.055x at 0.0 % on 1000 fresh paths (seed 707,000; VOD 1.0 %).
-# On the 100 paths below (seed 5): REVO 1.114x, REVO+A 1.104x (1 failure), REVO+F 1.050x,
-# VOD no failures. The speed bars leave room for the noise of 100 paths but would catch a
-# policy that lost its edge (the 90k picks, REVO 1.058x and REVO+A 1.069x here, fail theirs).
+# 1,003,000 (VOD 0.6 %); REVO+F, the pick of the run with its seeds trained together, 1.094x
+# at 0.2 % on 1000 fresh paths (seed 1,004,000; VOD 0.2 %). On the 100 paths below (seed 5):
+# REVO 1.114x, REVO+A 1.104x (1 failure), REVO+F 1.086x, VOD no failures. The speed bars
+# leave room for the noise of 100 paths but would catch a policy that lost its edge (the
+# picks they replaced, REVO 1.058x, REVO+A 1.069x and REVO+F 1.050x here, fail theirs).
 # The failure bar, VOD's failures + 1, has no room left for REVO+A: its 1 failure here (0.4 %
 # on 1000 paths) uses it, and one more failure fails the test.
-@pytest.mark.parametrize("method, min_ratio", [("revo+a", 1.08), ("revo", 1.08), ("revo+f", 1.02)])
+@pytest.mark.parametrize("method, min_ratio", [("revo+a", 1.08), ("revo", 1.08), ("revo+f", 1.07)])
 def test_a_shipped_policy_keeps_its_edge_over_vod_on_fresh_paths(method, min_ratio):
     policy = revo_lite.pretrained(method)
     assert policy.env_config.revo_a_authority == 2.0 and policy.env_config.observe_roll
@@ -108,9 +109,10 @@ def test_a_shipped_full_run_holds_every_curve_of_5_seeds(preset):
 # shipped results folder -> (prior, observation, the methods whose policy is its pick). REVO's
 # pick at the paper's observation failed on 1.1 % of its 1000 new episodes; REVO uses no
 # prior, so there is no REVO over the identified VOD; REVO and REVO+A at the roll observation
-# are picks of the 270k run (each beat its 90k pick on a fresh set), REVO+F of the 90k run.
+# are picks of the 270k run (each beat its 90k pick on a fresh set), REVO+F of the 90k run
+# whose seeds trained together (it beat the one-seed-at-a-time run's pick on a fresh set).
 PICKED_FROM = {
-    "gamma95_avg_n3_roll": ("paper", "roll", {"revo+f"}),
+    "gamma95_avg_n3_roll_batched": ("paper", "roll", {"revo+f"}),
     "gamma95_avg_n3_roll_270k": ("paper", "roll", {"revo", "revo+a"}),
     "gamma95_avg_n3": ("paper", "paper", {"revo+a", "revo+f"}),
     "identified_prior": ("identified", "roll", {"revo+a", "revo+f"}),
@@ -283,3 +285,20 @@ def test_a_damaged_shipped_file_is_one_value_error_naming_it_and_saying_reinstal
     message = str(caught.value)
     assert name in message and "\n" not in message
     assert "reinstall" in message and "--resume" not in message
+
+
+def test_the_batched_run_is_the_preset_and_the_first_90k_of_the_270k_run_byte_for_byte():
+    """`reproduce --preset gamma95_avg_n3_roll --jobs 2` with each method's seeds trained
+    together (REVO+F's pick ships from it) wrote the metrics that the 270k sweep wrote up to
+    90k: the same seeds give the same runs however long they go on."""
+    batched = experiments.shipped_results("gamma95_avg_n3_roll_batched")
+    long_run = experiments.shipped_results("gamma95_avg_n3_roll_270k")
+    assert experiments.load_config(batched) == (
+        experiments.ExperimentConfig.preset_named("gamma95_avg_n3_roll")
+    )
+    runs = sorted(p.name for p in (batched / "runs").iterdir())
+    assert len(runs) == 15
+    for run in runs:
+        mine = (batched / "runs" / run / "metrics.csv").read_text().splitlines()
+        theirs = (long_run / "runs" / run / "metrics.csv").read_text().splitlines()
+        assert len(mine) == 20 and mine == theirs[:20], run

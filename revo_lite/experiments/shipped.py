@@ -17,13 +17,17 @@ protocol (docs/results.md, section 2), whose observation includes the roll state
 EnvConfig. REVO and REVO+A are picks of the protocol run to 270,000 updates (`revo-lite
 sweep benchmarks/studies/sweep_270k.json`), each of which beat the 90k pick of `revo-lite
 reproduce --preset gamma95_avg_n3_roll` on a fresh set fixed before that run; REVO+F is
-the 90k run's pick (its 270k pick failed on 2.0 % of that set).
+the pick of the 90k protocol run with each method's seeds trained together
+(`shipped_results("gamma95_avg_n3_roll_batched")`; its 270k pick failed on 2.0 % of that
+set), which beat the pick of the run that trained one seed at a time on a fresh set fixed
+before the check.
 
 * ``"revo+a"``: seed 3, 265,000 updates: on 1000 fresh paths (seed 1,003,000, fixed before
   the 270k run) 1.112x VOD's average speed at 0.4 % failures (VOD 0.6 %), Welch p = 3e-76;
   the 90k pick it replaced, 1.076x at 0.1 % on the same set.
-* ``"revo+f"``: seed 1, 90,000 updates: 1.054x at 0.2 % (p = 1e-29) on the run's 1000
-  new episodes, 1.055x at 0.0 % on 1000 fresh paths (seed 707,000, fixed before the run).
+* ``"revo+f"``: seed 3, 90,000 updates: 1.093x at 0.2 % on the run's 1000 new episodes,
+  1.094x at 0.2 % on 1000 fresh paths (seed 1,004,000; VOD 0.2 %), p = 1e-61; the pick it
+  replaced, 1.055x at 0.0 % on the same set.
 * ``"revo"``: seed 4, 240,000 updates: on the seed-1,003,000 set 1.124x at 0.1 %, p = 6e-96;
   the 90k pick it replaced, 1.065x at 0.0 % on the same set.
 
@@ -54,7 +58,10 @@ seed-913,000 set); ``load_shipped("revo_gamma95_avg_n3_roll_seed3_90000.pt")`` a
 ``load_shipped("revo_a_gamma95_avg_n3_roll_seed3_65000.pt")`` are REVO's and REVO+A's
 picks within 90,000 updates (REVO seed 3: 1.064x at 0.0 % on the run's 1000 new episodes,
 1.064x on the seed-707,000 set; REVO+A seed 3, 65,000 updates: 1.075x at 0.4 % on the
-run's episodes, 1.076x at 0.5 % on the seed-707,000 set).
+run's episodes, 1.076x at 0.5 % on the seed-707,000 set), and
+``load_shipped("revo_f_gamma95_avg_n3_roll_seed1_90000.pt")`` REVO+F's pick of the run
+that trained one seed at a time (1.054x at 0.2 % on its 1000 new episodes, 1.055x at 0.0 %
+on the seed-707,000 set).
 
 The results of the full run they come from are shipped too, without the checkpoints
 (``shipped_results()``: config.json, every metrics.csv, the further experiments'
@@ -92,7 +99,7 @@ OBSERVATIONS = ("roll", "paper")
 FILES = {
     ("revo", "paper", "roll"): "revo_gamma95_avg_n3_roll_seed4_240000.pt",
     ("revo+a", "paper", "roll"): "revo_a_gamma95_avg_n3_roll_seed3_265000.pt",
-    ("revo+f", "paper", "roll"): "revo_f_gamma95_avg_n3_roll_seed1_90000.pt",
+    ("revo+f", "paper", "roll"): "revo_f_gamma95_avg_n3_roll_seed3_90000.pt",
     ("revo+a", "paper", "paper"): "revo_a_gamma95_avg_n3_seed2_70000.pt",
     ("revo+f", "paper", "paper"): "revo_f_gamma95_avg_n3_seed2_60000.pt",
     ("revo+a", "identified", "roll"): "revo_a_identified_prior_seed4_85000.pt",
@@ -103,6 +110,7 @@ RETIRED = {
     "revo_a_identified_prior_seed1_70000.pt": ("revo+a", "identified", "roll"),
     "revo_gamma95_avg_n3_roll_seed3_90000.pt": ("revo", "paper", "roll"),
     "revo_a_gamma95_avg_n3_roll_seed3_65000.pt": ("revo+a", "paper", "roll"),
+    "revo_f_gamma95_avg_n3_roll_seed1_90000.pt": ("revo+f", "paper", "roll"),
 }
 
 
