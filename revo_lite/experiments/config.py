@@ -168,8 +168,8 @@ class ExperimentConfig:
         the numbers it gives alone: `protocol.train_runs`), so a method costs about what 3
         seeds cost one at a time: 8.9-12.1 min for the preset on 2 idle cores of an AMD
         EPYC machine with 2.1-3.1 ms single-seed updates (by the day), 23 min 24 s on one
-        with 6.2 ms updates (docs/benchmarks.md). REVO+F, the third learner, is left to the full presets: with
-        two methods the two cores each train one.
+        with 6.2 ms updates (docs/benchmarks.md). REVO+F, the third learner, is left to
+        the full presets: with two methods the two cores each train one.
 
         Checkpoints are selected on 300 paths of the protocol's set, not 100: on the first
         100, VOD itself rolls on 2, and the young REVO+A fails exactly where VOD does, so
