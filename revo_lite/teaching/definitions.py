@@ -20,10 +20,9 @@ from typing import NamedTuple
 # thread's stack depth) and checks it at its end. When a parse lets another thread run (a
 # garbage collection that calls a __del__) and that thread parses too, the first parse ends
 # with "SystemError: AST constructor recursion depth mismatch" (CPython gh-106905, fixed by
-# PR 113035 in December 2023, after 3.11.7, the Python CI runs on). In one CI run 19 tests of
-# test_grading erred with it. So the grader's threads parse one notebook at a time (they
-# parse nothing else: a submission's code runs, and its tracebacks form, in its sandbox's
-# own process).
+# PR 113035 in December 2023, after 3.11.7, the Python CI runs on). So the grader's threads
+# parse one notebook at a time (they parse nothing else: a submission's code runs, and its
+# tracebacks form, in its sandbox's own process).
 _PARSE_LOCK = threading.Lock()
 
 
