@@ -218,6 +218,46 @@ def test_controller_accelerates_brakes_and_batches():
     np.testing.assert_allclose(taus, [1.0, -1.0])
 
 
+def lookaheads(rng, n):
+    """n look-aheads P_s (25 points 1 m apart, vehicle frame) on random curvy lines, some
+    straight, some with a jitter of 1 mm, as the controller meets them."""
+    for trial in range(n):
+        kappa = rng.normal(0, 0.08) + rng.normal(0, 0.05, 25).cumsum() * 0.02
+        kappa *= trial % 7 != 0  # every 7th a straight
+        heading = np.cumsum(kappa)
+        pts = np.c_[np.cos(heading).cumsum(), np.sin(heading).cumsum()] - [1.0, 0.0]
+        yield pts + rng.normal(0, 1e-3, pts.shape) * (trial % 3 == 0)
+
+
+@pytest.mark.parametrize(
+    "config",
+    [VODConfig(), VODConfig.identified(), VODConfig(speed_factor=1.15, lateral_margin=0.1)],
+    ids=["paper", "identified", "factor_and_margin"],
+)
+def test_one_vehicle_plans_bitwise_as_a_batch_does(config):
+    """For one vehicle the controller runs the scalar form (revo_lite.vod.single): the
+    same tau to the last bit as the batch form's row, from standstill to speeds that cannot
+    brake in time (the profile's braking branch) or not at all within P_s."""
+    vod = VODController(P, config)
+    rng = np.random.default_rng(7)
+    for pts in lookaheads(rng, 1500):
+        v = float(rng.choice([rng.uniform(0, 3), rng.uniform(0, 25), rng.uniform(25, 60)]))
+        alone = vod(v, pts)  # the scalar form
+        batch_form = vod.plan(np.array([v]), pts[None])[0]
+        in_batch = vod(np.array([v, 0.0]), np.stack([pts, straight()]))[0]
+        assert alone == batch_form == in_batch, (v, alone, batch_form, in_batch)
+        assert vod(np.array([v]), pts[None]).tolist() == [alone]  # a batch of one: scalar too
+
+
+def test_one_vehicle_with_coinciding_points_is_refused_as_a_batch_is():
+    pts = straight()
+    pts[5] = pts[4]
+    vod = VODController(P)
+    for speed, points in ((3.0, pts), (np.array([3.0, 3.0]), np.stack([pts, pts]))):
+        with pytest.raises(ValueError, match="curvature contains NaN or inf"):
+            vod(speed, points)
+
+
 def test_controller_on_an_arc_respects_the_limit_curve():
     r = 15.0
     s = np.arange(25.0)

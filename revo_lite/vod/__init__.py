@@ -18,6 +18,9 @@ this order:
 Then `revo_lite.vod.identified`: the **identified VOD** (`VODConfig.identified()`), two
 of the paper's assumptions replaced by what the simulator shows (a speed-dependent lateral
 limit, a plan that ends beyond P_s), each with the assumption it makes.
+`revo_lite.vod.single` is steps 1-3 again for one vehicle on Python floats, what the
+controller runs for a single env (the same bits as the batch form, three times faster): read
+the three modules above for the method.
 """
 
 from revo_lite.vod.controller import VODConfig, VODController

@@ -31,6 +31,7 @@ from revo_lite.vod.identified import (
 )
 from revo_lite.vod.limits import velocity_limit_curve
 from revo_lite.vod.profile import optimal_velocity_profile_batch
+from revo_lite.vod.single import plan_tau
 
 # `speed_factor` scales VOD's limits: up to 10 times (the paper's Fig. 7 sweeps 1.00-1.25).
 MAX_SPEED_FACTOR = 10.0
@@ -170,20 +171,33 @@ class VODController:
             raise ValueError("speed and points must be finite")
         if np.any(speed < 0):
             raise ValueError("speed must be >= 0")
-        v = self.profile(speed, pts)
+        if len(pts) == 1:  # one vehicle: `plan`'s arithmetic on floats (revo_lite.vod.single)
+            try:
+                tau = plan_tau(float(speed[0]), pts[0].tolist(), self.params, self.config,
+                               self.control_dt_s, self.end_speed())  # fmt: skip
+                return tau if single else np.array([tau])
+            except ZeroDivisionError:  # coinciding points: `plan` gives numpy's inf or nan
+                pass
+        tau = self.plan(speed, pts)
+        return float(tau[0]) if single else tau
+
+    def plan(self, speed: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """tau (B,) from speeds (B,) and look-aheads (B, K, 2), checked by `__call__`: the
+        profile over P_s and its initial acceleration a_0, read off at d (class docstring).
+        The batch form; `__call__` runs the scalar one for one vehicle (the same bits)."""
+        v = self.profile(speed, points)
         s = np.concatenate(
             [
-                np.zeros((len(pts), 1)),
-                np.cumsum(np.linalg.norm(np.diff(pts, axis=1), axis=-1), axis=1),
+                np.zeros((len(points), 1)),
+                np.cumsum(np.linalg.norm(np.diff(points, axis=1), axis=-1), axis=1),
             ],
             1,
         )
         d = np.clip(speed * self.control_dt_s, s[:, 1], s[:, -1])
         # Linear interpolation of b = v^2 in s (b is piecewise linear in s by construction).
-        rows = np.arange(len(pts))
+        rows = np.arange(len(points))
         j = np.clip(np.sum(s < d[:, None], axis=1) - 1, 0, s.shape[1] - 2)
         w = (d - s[rows, j]) / (s[rows, j + 1] - s[rows, j])
         b_at_d = (1 - w) * v[rows, j] ** 2 + w * v[rows, j + 1] ** 2
         accel = (b_at_d - speed**2) / (2.0 * d)
-        tau = np.clip(accel / self.params.max_accel_mps2, -1.0, 1.0)
-        return float(tau[0]) if single else tau
+        return np.clip(accel / self.params.max_accel_mps2, -1.0, 1.0)
