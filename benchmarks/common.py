@@ -122,8 +122,10 @@ def training_run(
         for owner, name, wrapper in timed.values():
             setattr(owner, name, wrapper.fn)
     out = {k: w.seconds for k, (_, _, w) in timed.items()}
-    # The evaluations step their own batched simulator, not VelocityControlEnv.step; VOD's
-    # action (REVO+A) or feature (REVO+F) comes from wrappers around it, so it is in "rest".
+    # The evaluations step their own batched simulator, not VelocityControlEnv.step. VOD's
+    # plan for the state a step returns runs inside that step (its tau_VOD), so it is in
+    # "env"; the wrappers that use it (REVO+A's sum, REVO+F's feature) and the resets (with
+    # their own plan) are in "rest".
     return {"total": total, "n_eval": timed["eval"][2].calls, **out}
 
 

@@ -187,12 +187,12 @@ for method in ("vod", "revo", "revo+a", "revo+f"):
 # | REVO needs ~40k updates to reach VOD | **roughly**: REVO is at VOD's failure rate by 30k, at 0.98 of its speed at 40k and at 1.00 by 50-55k (mean over seeds) |
 # | REVO+F imitates VOD on a single path (Fig. 8) | **reproduced** (section 5 below) |
 # | VOD scaled up by 5-20 % fails more and more (Fig. 7) | **reproduced**, steeper than the paper's (lesson 2) |
-# | the learners end ~10 % faster than VOD with < 1 % failures | **mostly**: 5-8 % faster, at fewer failures than VOD: REVO+A 1.075x at 0.4 %, REVO 1.064x at 0.0 %, REVO+F 1.054x at 0.2 % (VOD 0.9 %) |
+# | the learners end ~10 % faster than VOD with < 1 % failures | **mostly**: 5-8 % faster, at fewer failures than VOD: REVO+A 1.075x at 0.4 %, REVO 1.064x at 0.0 %, REVO+F 1.054x at 0.2 % (VOD 0.9 %); a second run of the same configuration (its seeds trained together) picked a REVO+F at 1.093x at 0.2 % |
 #
 # Why not the paper's 10 %? Not for want of room: the identified VOD of section 8, which
 # sees only the paper's state, drives 1.102x VOD at 0.2 % failures (docs/results.md,
 # section 3). The learners over the paper's VOD take part of it: 1.04x without the roll
-# state, 1.075x with it, and checkpoints at 1.08x exist, but at 10-15 % failures. The paper's reward does not ask
+# state, 1.075x with it (1.093x for the second run's REVO+F), and checkpoints at 1.08x exist, but at 10-15 % failures. The paper's reward does not ask
 # for < 1 % failures: a penalty of $-1$ plus the lost rest of an episode costs less than
 # what 2-3 % more speed earns over many episodes, so the return prefers policies that
 # fail on a few per cent of the paths; the learners drift there late in training (Fig. 6),

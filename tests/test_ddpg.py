@@ -307,7 +307,7 @@ def test_the_paper_buffer_draws_uniform_one_step_rows_as_the_n_step_buffer_does_
     np.testing.assert_array_equal(b1.discount, np.full(32, 0.9, np.float32))
 
 
-def test_one_seed_samples_its_own_buffer_and_k_seeds_sample_theirs_in_one_block():
+def test_one_seed_samples_its_own_buffer_and_k_seeds_sample_theirs_in_one_block(monkeypatch):
     """[11] of the single-seed DDPG is the uniform buffer's own `sample` (what lesson 03's
     table points a student to); an agent of K seeds draws from one block (`SeedReplay`)."""
     high = np.ones(1)
@@ -318,6 +318,27 @@ def test_one_seed_samples_its_own_buffer_and_k_seeds_sample_theirs_in_one_block(
     one, three = agent(0), agent((0, 1, 2))
     assert one.replay is None and isinstance(three.replay, SeedReplay)
     assert three.replay.buffers == [m.buffer for m in three.members]
+    # The K buffers keep their transitions in the block's rows, not in arrays of their own.
+    assert all(np.shares_memory(m.buffer.obs, three.replay.obs) for m in three.members)
+    for member in (*one.members, *three.members):
+        member.buffer.add(np.ones(3), np.zeros(1), 1.0, np.ones(3), False)
+    calls = []
+
+    def spy(owner):  # owner.sample, noting that it ran
+        real = owner.sample
+
+        def sample(*args):
+            calls.append(owner.__name__)
+            return real(*args)
+
+        return sample
+
+    for owner in (ReplayBuffer, SeedReplay):  # which sample [11] runs
+        monkeypatch.setattr(owner, "sample", spy(owner))
+    one.sample()
+    assert calls == ["ReplayBuffer"]
+    three.sample()
+    assert calls == ["ReplayBuffer", "SeedReplay"]  # one gather, no buffer's own sample
 
 
 @settings(max_examples=40, deadline=None)

@@ -232,6 +232,14 @@ def test_a_failed_training_job_loses_no_finished_single_path_run(tmp_path):
     assert single["revo+f"] == kept and set(single) == {"revo+f", "vod"}
     assert not (out / "runs" / "revo+f_single_path.json").exists()  # gathered into it
 
+    # A stop between writing single_path.json and deleting the learner's file: the next
+    # resume deletes it and runs nothing again.
+    (out / "runs" / "revo+f_single_path.json").write_text("{}")
+    last = InProcess()
+    reproduce(out, cfg, backend=last, resume=True, progress=False)
+    assert last.given == [] and not (out / "runs" / "revo+f_single_path.json").exists()
+    assert read_json(out / "single_path.json")["revo+f"] == kept
+
 
 def test_tiny_reproduce_writes_every_result(tmp_path):
     cfg = replace(

@@ -117,8 +117,9 @@ def products_of_one_update(agent: DDPG) -> list[tuple[str, tuple]]:
 
 def us_per_product(name: str, layouts: tuple, one_seed: bool, n: int = 2000) -> float:
     """CPU microseconds of one product with these argument layouts; with `one_seed`, of the
-    same product for one seed (each argument's row 0, ``torch.mm`` / ``torch.addmm``, what
-    ``F.linear`` and its backward run for a single-seed agent)."""
+    same product for one seed (each argument's row 0, ``torch.mm`` / ``torch.addmm``: the
+    products ``F.linear`` and its backward run for a single-seed agent, at their shapes; an
+    estimate, since ``F.linear`` may order a 1-wide output's operands otherwise)."""
     args = []
     for shape, stride in layouts:
         storage = 1 + sum((size - 1) * step for size, step in zip(shape, stride, strict=True))

@@ -86,8 +86,8 @@ def _reproduce(out: FsPath, cfg: ExperimentConfig, backend, progress: bool) -> N
         results = {m: read_json(single_path_file(out, m)) for m in learners}
         results["vod"] = single_path_vod(cfg)
         write_json(out / "single_path.json", results)
-        for method in learners:  # gathered: single_path.json is the result now
-            single_path_file(out, method).unlink()
+    for method in ("revo", "revo+f"):  # gathered: single_path.json is the result now (also
+        single_path_file(out, method).unlink(missing_ok=True)  # when a stop cut this short)
     steps.update()
     best = best_checkpoints(out, cfg.methods, cfg.seeds, selection_bound(out, cfg))
     if not (out / "final.json").exists():

@@ -2,14 +2,14 @@
 equal to its batch form (tests/test_vod.py).
 
 Why a second form: for one vehicle the batch form makes about 120 numpy calls per plan,
-and each costs 1-3 us of call overhead whatever the size of its arrays, so one plan over
-the 25 points of P_s took ~0.4 ms, as long as the vehicle's ten internal steps. A training
-run plans once per control step of every seed's vehicle; the same arithmetic on floats
-costs a fraction of that (docs/benchmarks.md, "Simulator, environment, evaluation").
+each with 1-3 us of call overhead whatever the size of its arrays. On floats the same plan
+costs about a third (`benchmarks/speed/bench_vod_single.py`: 102 us against 321 us,
+docs/benchmarks.md, "K seeds in one update"). A training run plans once per control step
+of every seed's vehicle, so this was a good part of its env steps' time.
 
 Read the batch form for the method: `revo_lite.vod.limits` (the limit curve),
 `revo_lite.vod.profile` (`optimal_velocity_profile_batch`) and
-`revo_lite.vod.controller` (`VODController.__call__`). Everything here transcribes it
+`revo_lite.vod.controller` (`VODController.plan`). Everything here transcribes it
 operation for operation, in the same order, so that the two give the same bits:
 the running minima of the batch form, not the readable loops of `optimal_velocity_profile`,
 which round differently (b_back[i] = min(b_lim[i], b_back[i+1] + 2 a ds) there against
@@ -96,12 +96,11 @@ def profile(v_lim: list, ds: list, v_start: float, v_end: float, a: float) -> li
     # Forward pass. k: where the profile first runs under the backward curve.
     b0 = v_start * v_start
     braking = [b0 - s for s in s_b]
-    k = n
-    if b0 <= b_back[0] * (1 + 1e-12) + 1e-12:
+    if b0 <= b_back[0] * (1 + 1e-12) + 1e-12:  # the readable version's test
         k = 0
-    else:
+    else:  # an infeasible start: it brakes until it first runs under (n: never)
         k = next((i for i in range(1, n) if braking[i] <= b_back[i]), n)
-    b = braking[:k]
+    b = braking[:k]  # before k: braking
     if k < n:
         b_k = b0 if k == 0 else min(b_back[k], braking[k - 1] + (s_a[k] - s_a[k - 1]))
         low = b_k - s_a[k]
@@ -113,7 +112,7 @@ def profile(v_lim: list, ds: list, v_start: float, v_end: float, a: float) -> li
 
 
 def plan_tau(speed: float, points: list, params, config, control_dt_s: float, v_end: float):
-    """`VODController.__call__` for one vehicle: tau from the speed [m/s] and P_s as a list
+    """`VODController.plan` for one vehicle: tau from the speed [m/s] and P_s as a list
     of (x, y) in the vehicle frame. `v_end`: the controller's `end_speed()`."""
     xs, ys = [p[0] for p in points], [p[1] for p in points]
     v_lim = limit_curve(curvature(xs, ys), params, config)
