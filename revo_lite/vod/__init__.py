@@ -10,7 +10,7 @@ this order:
 2. `revo_lite.vod.profile`: the **time-optimal profile** under that curve, a linear
    program whose solution is the bang-bang profile of one backward and one forward pass:
    first as two plain loops (`optimal_velocity_profile`), then the same passes without a
-   loop for a batch (`optimal_velocity_profile_batch`, what the controller runs).
+   loop for a batch (`optimal_velocity_profile_batch`, what the controller runs for a batch).
 3. `revo_lite.vod.controller`: the **receding-horizon controller** (`VODController`,
    `VODConfig`): every control step, the profile over the look-ahead P_s from the current
    speed, and the throttle that realises its initial acceleration.

@@ -17,7 +17,8 @@ travel time (Shiller & Lu 1992; Bobrow, Dubowsky & Gibson 1985).
 forward, exactly the passes above. `optimal_velocity_profile_batch` runs the same passes
 for a whole batch of problems without a loop over the points (running minima; one
 1000-point profile in 60 us instead of 0.65 ms, docs/benchmarks.md): the form the
-controller runs (`revo_lite.vod.controller.VODController.profile`).
+controller runs for a batch (`revo_lite.vod.controller.VODController.profile`; for one
+vehicle it runs these running minima on floats, `revo_lite.vod.single`).
 `tests/test_vod.py` (`test_batch_version_equals_the_readable_version`) checks that the
 two agree.
 """
