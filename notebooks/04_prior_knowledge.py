@@ -536,7 +536,7 @@ for name, res in drives.items():
 #
 # **Homework.** (a) Run `revo-lite reproduce --preset quick --out runs/q` (this lesson's
 # learner, REVO+A and REVO, 5 seeds trained together as in section 7, 50,000 updates: about
-# 9-12 minutes on 2 idle cores of a fast machine) and interpret its summary.md: which of the claims in section 3
+# 8-12 minutes on 2 idle cores of a fast machine) and interpret its summary.md: which of the claims in section 3
 # can 50,000 updates show, and which not?
 # (docs/results.md, section 2, has one run of it.) Then `--preset smoke` (6,000 updates,
 # the small DDPG without the remedies, 2 minutes): what is missing there? (b) Evaluate the shipped REVO+A with VOD's look-ahead

@@ -166,7 +166,7 @@ class ExperimentConfig:
 
         The 5 seeds of a method train together (one agent of 5 stacked networks, each seed
         the numbers it gives alone: `protocol.train_runs`), so a method costs about what 3
-        seeds cost one at a time: 8.9-12.1 min for the preset on 2 idle cores of an AMD
+        seeds cost one at a time: 8.2-12.1 min for the preset on 2 idle cores of an AMD
         EPYC machine with 2.1-3.1 ms single-seed updates (by its speed), 23 min 24 s on one
         with 6.2 ms updates (docs/benchmarks.md). REVO+F, the third learner, is left to
         the full presets: with two methods the two cores each train one.
