@@ -19,8 +19,8 @@ sweep benchmarks/studies/sweep_270k.json`), each of which beat the 90k pick of `
 reproduce --preset gamma95_avg_n3_roll` on a fresh set fixed before that run; REVO+F is
 the pick of the 90k protocol run with each method's seeds trained together
 (`shipped_results("gamma95_avg_n3_roll_batched")`; REVO+F's 270k pick failed on 2.0 % of
-the 270k run's fresh set, seed 1,003,000), which beat the pick of the run that trained one seed at a time on a fresh set fixed
-before the check.
+the 270k run's fresh set, seed 1,003,000), which beat the pick of the run that trained one
+seed at a time on a fresh set fixed before the check.
 
 * ``"revo+a"``: seed 3, 265,000 updates: on 1000 fresh paths (seed 1,003,000, fixed before
   the 270k run) 1.112x VOD's average speed at 0.4 % failures (VOD 0.6 %), Welch p = 3e-76;
