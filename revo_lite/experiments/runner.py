@@ -29,6 +29,9 @@ from revo_lite.experiments.protocol import eval_paths, selection_bound, vod_base
 from revo_lite.experiments.report import write_report
 from revo_lite.experiments.rundir import open_run_dir, single_path_file
 
+# The learners of Fig. 8's single-path experiment (VOD is its third curve).
+SINGLE_PATH_LEARNERS = ("revo", "revo+f")
+
 
 def open_run(out: FsPath, cfg: ExperimentConfig, resume: bool):
     """`out` held for writing the experiment `cfg` (`rundir.open_run_dir`)."""
@@ -74,7 +77,7 @@ def _reproduce(out: FsPath, cfg: ExperimentConfig, backend, progress: bool) -> N
     # they run on the core that the last training job leaves idle (3 methods on 2 cores).
     # Each keeps its result in its own file at once, so a failed training job loses none.
     done = (out / "single_path.json").exists()
-    learners = [] if done else [m for m in ("revo", "revo+f") if m in cfg.methods]
+    learners = [] if done else [m for m in SINGLE_PATH_LEARNERS if m in cfg.methods]
     single = [SinglePathJob(str(out), m) for m in learners if not single_path_file(out, m).exists()]
     run_jobs(backend, [*pending_train_jobs(out, cfg, progress=inner), *single], progress, "jobs")
 
@@ -86,8 +89,8 @@ def _reproduce(out: FsPath, cfg: ExperimentConfig, backend, progress: bool) -> N
         results = {m: read_json(single_path_file(out, m)) for m in learners}
         results["vod"] = single_path_vod(cfg)
         write_json(out / "single_path.json", results)
-    for method in ("revo", "revo+f"):  # gathered: single_path.json is the result now (also
-        single_path_file(out, method).unlink(missing_ok=True)  # when a stop cut this short)
+    for method in SINGLE_PATH_LEARNERS:  # gathered: single_path.json is the result now
+        single_path_file(out, method).unlink(missing_ok=True)  # (also after a stop cut it short)
     steps.update()
     best = best_checkpoints(out, cfg.methods, cfg.seeds, selection_bound(out, cfg))
     if not (out / "final.json").exists():
